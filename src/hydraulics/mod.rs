@@ -1,0 +1,169 @@
+//! Pure maths of the electro-hydraulic actuation (`hydraulics-model.md`): valves,
+//! orifices, chambers, friction, end stops, cylinders and the slew motor, and the
+//! substepping of one actuator over a mechanics step with prescribed kinematics.
+//! No allocation, no I/O, no clocks.
+
+pub mod cylinder;
+pub mod integrate;
+pub mod motor;
+pub mod params;
+pub mod valve;
+
+pub use cylinder::{CylinderOutputs, CylinderState};
+pub use integrate::Integrator;
+pub use motor::{MotorOutputs, MotorState};
+pub use params::{
+    CylinderParams, EndStopParams, FrictionParams, HpuParams, MotorParams, ValveParams,
+};
+pub use valve::SpoolState;
+
+/// Parameters of one hydraulic actuator.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ActuatorParams {
+    /// A valve-controlled cylinder; x is its stroke [m].
+    Cylinder(CylinderParams),
+    /// The slew motor; x is the king's slew angle [rad].
+    Motor(MotorParams),
+}
+
+/// Integrated state of one actuator.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ActuatorState {
+    /// Cylinder state.
+    Cylinder(CylinderState),
+    /// Motor state.
+    Motor(MotorState),
+}
+
+impl ActuatorState {
+    /// The at-rest state of an actuator with the given chamber pressures.
+    pub fn at_rest(params: &ActuatorParams, pressure_a_pa: f64, pressure_b_pa: f64) -> Self {
+        match params {
+            ActuatorParams::Cylinder(_) => ActuatorState::Cylinder(CylinderState {
+                spool: SpoolState::default(),
+                chamber_a_pressure_pa: pressure_a_pa,
+                chamber_b_pressure_pa: pressure_b_pa,
+            }),
+            ActuatorParams::Motor(_) => ActuatorState::Motor(MotorState {
+                spool: SpoolState::default(),
+                line_a_pressure_pa: pressure_a_pa,
+                line_b_pressure_pa: pressure_b_pa,
+            }),
+        }
+    }
+
+    /// `[y, ẏ, p_A, p_B]`.
+    pub fn to_array(&self) -> [f64; 4] {
+        match self {
+            ActuatorState::Cylinder(s) => s.to_array(),
+            ActuatorState::Motor(s) => s.to_array(),
+        }
+    }
+}
+
+/// What one actuator reports at an instant, in the units of the signals.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ActuatorSample {
+    /// Metering opening u [-].
+    pub opening: f64,
+    /// Chamber/line A pressure [Pa].
+    pub pressure_a_pa: f64,
+    /// Chamber/line B pressure [Pa].
+    pub pressure_b_pa: f64,
+    /// Flow into A [m³/s].
+    pub flow_a_m3_s: f64,
+    /// Flow out of B [m³/s].
+    pub flow_b_m3_s: f64,
+    /// Piston force [N] (motor: net torque at the king [N·m]).
+    pub force: f64,
+}
+
+/// Right-hand side of one actuator: rates of `[y, ẏ, p_A, p_B]` and the sample.
+pub fn actuator_rates(
+    params: &ActuatorParams,
+    hpu: &HpuParams,
+    state: &[f64; 4],
+    command: f64,
+    position: f64,
+    velocity: f64,
+) -> ([f64; 4], ActuatorSample) {
+    match params {
+        ActuatorParams::Cylinder(c) => {
+            let s = CylinderState::from_array(*state);
+            let (r, o) = cylinder::cylinder_rates(c, hpu, &s, command, position, velocity);
+            (
+                r,
+                ActuatorSample {
+                    opening: o.opening,
+                    pressure_a_pa: s.chamber_a_pressure_pa,
+                    pressure_b_pa: s.chamber_b_pressure_pa,
+                    flow_a_m3_s: o.flow_a_m3_s,
+                    flow_b_m3_s: o.flow_b_m3_s,
+                    force: o.piston_force_n,
+                },
+            )
+        }
+        ActuatorParams::Motor(m) => {
+            let s = MotorState::from_array(*state);
+            let (r, o) = motor::motor_rates(m, hpu, &s, command, velocity);
+            (
+                r,
+                ActuatorSample {
+                    opening: o.opening,
+                    pressure_a_pa: s.line_a_pressure_pa,
+                    pressure_b_pa: s.line_b_pressure_pa,
+                    flow_a_m3_s: o.flow_a_m3_s,
+                    flow_b_m3_s: o.flow_b_m3_s,
+                    force: o.king_torque_n_m,
+                },
+            )
+        }
+    }
+}
+
+/// Sets the integrated state from `[y, ẏ, p_A, p_B]`, with the 0 Pa floor.
+pub fn store_state(state: &mut ActuatorState, a: [f64; 4]) {
+    match state {
+        ActuatorState::Cylinder(s) => *s = CylinderState::from_array(a),
+        ActuatorState::Motor(s) => *s = MotorState::from_array(a),
+    }
+}
+
+/// Advances one actuator over a mechanics step of `substeps` hydraulic steps of
+/// `dt_s`, with the rod moving at constant `velocity` from `position` (the
+/// mechanics' state at the start of the step) and the command held. Returns the
+/// force averaged over the step, which is what the mechanics apply.
+#[allow(clippy::too_many_arguments)] // reason: the lockstep exchange's full input, all scalars
+pub fn advance_actuator(
+    params: &ActuatorParams,
+    hpu: &HpuParams,
+    integrator: Integrator,
+    state: &mut ActuatorState,
+    command: f64,
+    position: f64,
+    velocity: f64,
+    dt_s: f64,
+    substeps: u32,
+) -> f64 {
+    let mut y = state.to_array();
+    let mut force_sum = 0.0;
+    for k in 0..substeps {
+        let t0 = f64::from(k) * dt_s;
+        let (next, mean_force) = integrate::step(integrator, &y, dt_s, |tau, s| {
+            let x = position + velocity * (t0 + tau);
+            let (r, sample) = actuator_rates(params, hpu, s, command, x, velocity);
+            (r, sample.force)
+        });
+        y = floor_pressures(next);
+        force_sum += mean_force;
+    }
+    store_state(state, y);
+    force_sum / f64::from(substeps.max(1))
+}
+
+/// Applies the 0 Pa floor to the pressure entries of `[y, ẏ, p_A, p_B]`.
+pub fn floor_pressures(mut a: [f64; 4]) -> [f64; 4] {
+    a[2] = a[2].max(0.0);
+    a[3] = a[3].max(0.0);
+    a
+}

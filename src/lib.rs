@@ -1,0 +1,10 @@
+//! cranetwin: a digital twin of a hydraulically actuated offshore knuckle-boom
+//! crane on its vessel. See `ARCHITECTURE.md` for the module map.
+
+pub mod app;
+pub mod command;
+pub mod hydraulics;
+pub mod model;
+pub mod output;
+pub mod scene;
+pub mod sim;

@@ -1,0 +1,627 @@
+//! Scene → model: applies the documented defaults, checks every value and
+//! reports each problem at its place in the file. The only builder of a Model.
+
+use super::schema::{
+    ActuatorKindSpec, ActuatorSpec, CommandSpec, IntegratorSpec, ProgramSpec, SceneFile,
+};
+use super::{Diagnostic, Locator, Seg};
+use crate::command::{CommandProgram, ValveCommand};
+use crate::hydraulics::{
+    ActuatorParams, CylinderParams, EndStopParams, FrictionParams, HpuParams, Integrator,
+    MotorParams, ValveParams,
+};
+use crate::key_path;
+use crate::model::{ActuatorModel, BenchModel, Model, Plant, SolverModel};
+
+/// Mechanics steps above this are warned about (hydraulics-model.md).
+pub const MECHANICS_STEP_WARN_S: f64 = 2.0e-3;
+
+/// Collects diagnostics while reading values.
+struct Checker<'l, 'a> {
+    loc: &'l Locator<'a>,
+    diags: Vec<Diagnostic>,
+}
+
+impl Checker<'_, '_> {
+    fn error(&mut self, path: Vec<Seg>, message: impl Into<String>) {
+        self.diags.push(self.loc.diagnostic(&path, message));
+    }
+
+    /// A finite value > 0.
+    fn positive(&mut self, path: Vec<Seg>, value: Option<f64>, default: f64) -> f64 {
+        let v = value.unwrap_or(default);
+        if !(v.is_finite() && v > 0.0) {
+            self.error(path, format!("must be a finite number > 0, got {v}"));
+        }
+        v
+    }
+
+    /// A finite value ≥ 0.
+    fn non_negative(&mut self, path: Vec<Seg>, value: Option<f64>, default: f64) -> f64 {
+        let v = value.unwrap_or(default);
+        if !(v.is_finite() && v >= 0.0) {
+            self.error(path, format!("must be a finite number ≥ 0, got {v}"));
+        }
+        v
+    }
+
+    /// A finite value.
+    fn finite(&mut self, path: Vec<Seg>, value: Option<f64>, default: f64) -> f64 {
+        let v = value.unwrap_or(default);
+        if !v.is_finite() {
+            self.error(path, format!("must be a finite number, got {v}"));
+        }
+        v
+    }
+
+    /// A required value.
+    fn required(&mut self, path: Vec<Seg>, value: Option<f64>, what: &str) -> Option<f64> {
+        if value.is_none() {
+            self.error(path, format!("missing: {what}"));
+        }
+        value
+    }
+
+    /// A valve command in [−1, 1].
+    fn command_value(&mut self, path: Vec<Seg>, value: f64) -> f64 {
+        if !(value.is_finite() && (-1.0..=1.0).contains(&value)) {
+            self.error(
+                path,
+                format!("valve command must be a finite number in [-1, 1], got {value}"),
+            );
+        }
+        value
+    }
+
+    /// `b / a` must be a whole number ≥ 1; returns it.
+    fn ratio(&mut self, path: Vec<Seg>, big: f64, small: f64, what: &str) -> u64 {
+        if !(big.is_finite() && small.is_finite() && big > 0.0 && small > 0.0) {
+            return 1;
+        }
+        let r = big / small;
+        let n = r.round();
+        if n < 1.0 || (r - n).abs() > 1e-9 * n {
+            self.error(
+                path,
+                format!("{what} ({big} s / {small} s = {r}) must be a whole number ≥ 1"),
+            );
+            return 1;
+        }
+        n as u64
+    }
+}
+
+/// Compiles a parsed scene; every problem found is returned, in file order.
+pub fn compile(file: &SceneFile, loc: &Locator<'_>) -> Result<Model, Vec<Diagnostic>> {
+    let mut c = Checker {
+        loc,
+        diags: Vec::new(),
+    };
+
+    let duration_s = c.positive(
+        key_path!["scene", "duration_s"],
+        Some(file.scene.duration_s),
+        0.0,
+    );
+
+    // solver
+    let s = &file.solver;
+    let hydraulic_step_s = c.positive(
+        key_path!["solver", "hydraulic_step_s"],
+        s.hydraulic_step_s,
+        1.0e-4,
+    );
+    let mechanics_step_s = c.positive(
+        key_path!["solver", "mechanics_step_s"],
+        s.mechanics_step_s,
+        1.0e-3,
+    );
+    let output_interval_s = c.positive(
+        key_path!["solver", "output_interval_s"],
+        s.output_interval_s,
+        0.01,
+    );
+    let substeps = c.ratio(
+        key_path!["solver", "mechanics_step_s"],
+        mechanics_step_s,
+        hydraulic_step_s,
+        "mechanics step / hydraulic step",
+    );
+    let hydraulic_steps_per_output = c.ratio(
+        key_path!["solver", "output_interval_s"],
+        output_interval_s,
+        hydraulic_step_s,
+        "output interval / hydraulic step",
+    );
+    let mechanics_steps_per_output = if file.crane.is_some() {
+        c.ratio(
+            key_path!["solver", "output_interval_s"],
+            output_interval_s,
+            mechanics_step_s,
+            "output interval / mechanics step",
+        )
+    } else {
+        1
+    };
+    let substeps = u32::try_from(substeps).unwrap_or_else(|_| {
+        c.error(
+            key_path!["solver", "mechanics_step_s"],
+            "too many hydraulic steps per mechanics step",
+        );
+        1
+    });
+    let integrator = match s.integrator {
+        Some(IntegratorSpec::Euler) => Integrator::Euler,
+        Some(IntegratorSpec::Rk4) | None => Integrator::Rk4,
+    };
+    if file.crane.is_some() && mechanics_step_s > MECHANICS_STEP_WARN_S {
+        tracing::warn!(
+            "mechanics step {} ms is above 2 ms: the coupled crane is marginal at 4 ms and diverges at 10–17 ms",
+            mechanics_step_s * 1e3
+        );
+    }
+
+    // hpu
+    let hpu = HpuParams {
+        supply_pressure_pa: c.positive(
+            key_path!["hpu", "supply_pressure_pa"],
+            file.hpu.supply_pressure_pa,
+            HpuParams::default().supply_pressure_pa,
+        ),
+        tank_pressure_pa: c.non_negative(
+            key_path!["hpu", "tank_pressure_pa"],
+            file.hpu.tank_pressure_pa,
+            HpuParams::default().tank_pressure_pa,
+        ),
+    };
+    if hpu.tank_pressure_pa >= hpu.supply_pressure_pa {
+        c.error(
+            key_path!["hpu", "tank_pressure_pa"],
+            format!(
+                "tank pressure {} Pa must be below supply pressure {} Pa",
+                hpu.tank_pressure_pa, hpu.supply_pressure_pa
+            ),
+        );
+    }
+
+    // actuators
+    if file.actuators.is_empty() {
+        c.error(
+            key_path!["actuators"],
+            "a scene needs at least one [actuators.NAME] table",
+        );
+    }
+    let mut actuators = Vec::with_capacity(file.actuators.len());
+    for (name, spec) in &file.actuators {
+        if !valid_name(name) {
+            c.error(
+                key_path!["actuators", name.as_str()],
+                format!("actuator name `{name}` must be lower-case letters, digits and `_`, starting with a letter"),
+            );
+        }
+        if let Some(a) = actuator(&mut c, name, spec) {
+            actuators.push(a);
+        }
+    }
+
+    // plant
+    let plant = match (&file.bench, &file.crane) {
+        (Some(_), Some(_)) => {
+            c.error(
+                key_path!["crane"],
+                "a scene has either [bench] or [crane], not both",
+            );
+            None
+        }
+        (None, None) => {
+            c.error(
+                key_path!["scene"],
+                "a scene needs a [bench] or a [crane] table",
+            );
+            None
+        }
+        (Some(b), None) => {
+            let index = actuators.iter().position(|a| a.name == b.actuator);
+            match index {
+                None => {
+                    c.error(
+                        key_path!["bench", "actuator"],
+                        format!("no actuator named `{}` in [actuators]", b.actuator),
+                    );
+                    None
+                }
+                Some(i) => {
+                    if !matches!(actuators[i].params, ActuatorParams::Cylinder(_)) {
+                        c.error(
+                            key_path!["bench", "actuator"],
+                            "the bench drives a cylinder, not a motor",
+                        );
+                    }
+                    if actuators.len() > 1 {
+                        c.error(
+                            key_path!["actuators"],
+                            "a bench scene has exactly one actuator",
+                        );
+                    }
+                    Some(Plant::Bench(BenchModel {
+                        actuator: i,
+                        mass_kg: c.positive(key_path!["bench", "mass_kg"], Some(b.mass_kg), 0.0),
+                        load_force_n: c.finite(
+                            key_path!["bench", "load_force_n"],
+                            Some(b.load_force_n),
+                            0.0,
+                        ),
+                        initial_stroke_m: c.finite(
+                            key_path!["bench", "initial_stroke_m"],
+                            b.initial_stroke_m,
+                            0.0,
+                        ),
+                        initial_velocity_m_s: c.finite(
+                            key_path!["bench", "initial_velocity_m_s"],
+                            b.initial_velocity_m_s,
+                            0.0,
+                        ),
+                    }))
+                }
+            }
+        }
+        (None, Some(_)) => {
+            c.error(
+                key_path!["crane"],
+                "crane scenes are not supported by this build yet",
+            );
+            None
+        }
+    };
+
+    c.diags.sort_by_key(|d| (d.line, d.column));
+    match plant {
+        Some(plant) if c.diags.is_empty() => Ok(Model {
+            name: file.scene.name.clone(),
+            description: file.scene.description.clone(),
+            duration_s,
+            solver: SolverModel {
+                hydraulic_step_s,
+                mechanics_step_s,
+                output_interval_s,
+                substeps,
+                hydraulic_steps_per_output,
+                mechanics_steps_per_output,
+                integrator,
+            },
+            hpu,
+            actuators,
+            plant,
+        }),
+        _ => Err(c.diags),
+    }
+}
+
+fn valid_name(name: &str) -> bool {
+    let mut chars = name.chars();
+    chars.next().is_some_and(|ch| ch.is_ascii_lowercase())
+        && chars.all(|ch| ch.is_ascii_lowercase() || ch.is_ascii_digit() || ch == '_')
+}
+
+fn actuator(c: &mut Checker<'_, '_>, name: &str, a: &ActuatorSpec) -> Option<ActuatorModel> {
+    let p = |key: &str| key_path!["actuators", name, key];
+    let Some(kind) = a.kind else {
+        c.error(
+            key_path!["actuators", name],
+            "missing: kind = \"cylinder\" or \"motor\"",
+        );
+        return None;
+    };
+    let valve = valve(c, name, a);
+    let bulk_modulus_pa = c.positive(p("bulk_modulus_pa"), a.bulk_modulus_pa, 1.2e9);
+    let params = match kind {
+        ActuatorKindSpec::Cylinder => {
+            for (key, present) in [
+                (
+                    "displacement_m3_per_rev",
+                    a.displacement_m3_per_rev.is_some(),
+                ),
+                ("efficiency_hm", a.efficiency_hm.is_some()),
+                ("line_volume_m3", a.line_volume_m3.is_some()),
+                ("gear_ratio", a.gear_ratio.is_some()),
+                (
+                    "bearing_damping_n_m_s_per_rad",
+                    a.bearing_damping_n_m_s_per_rad.is_some(),
+                ),
+            ] {
+                if present {
+                    c.error(
+                        p(key),
+                        format!("`{key}` is a motor parameter; this actuator is a cylinder"),
+                    );
+                }
+            }
+            let bore = c.required(p("bore_m"), a.bore_m, "bore_m (bore diameter in m)");
+            let rod = c.required(p("rod_m"), a.rod_m, "rod_m (rod diameter in m)");
+            let stroke = c.required(p("stroke_m"), a.stroke_m, "stroke_m (stroke in m)");
+            let (Some(bore), Some(rod), Some(stroke)) = (bore, rod, stroke) else {
+                return None;
+            };
+            let bore_m = c.positive(p("bore_m"), Some(bore), 0.0);
+            let rod_m = c.positive(p("rod_m"), Some(rod), 0.0);
+            let stroke_m = c.positive(p("stroke_m"), Some(stroke), 0.0);
+            if rod_m >= bore_m {
+                c.error(
+                    p("rod_m"),
+                    format!("rod diameter {rod_m} m must be smaller than the bore {bore_m} m"),
+                );
+            }
+            let f = &a.friction;
+            let fp = |key: &str| key_path!["actuators", name, "friction", key];
+            let d = FrictionParams::default();
+            let friction = FrictionParams {
+                viscous_n_s_per_m: c.non_negative(
+                    fp("viscous_n_s_per_m"),
+                    f.viscous_n_s_per_m,
+                    d.viscous_n_s_per_m,
+                ),
+                sign_smoothing_s_per_m: c.positive(
+                    fp("sign_smoothing_s_per_m"),
+                    f.sign_smoothing_s_per_m,
+                    d.sign_smoothing_s_per_m,
+                ),
+                coulomb_n: c.non_negative(fp("coulomb_n"), f.coulomb_n, d.coulomb_n),
+                static_n: c.non_negative(fp("static_n"), f.static_n, d.static_n),
+                stribeck_velocity_m_s: c.positive(
+                    fp("stribeck_velocity_m_s"),
+                    f.stribeck_velocity_m_s,
+                    d.stribeck_velocity_m_s,
+                ),
+            };
+            let e = &a.end_stop;
+            let ep = |key: &str| key_path!["actuators", name, "end_stop", key];
+            let d = EndStopParams::default();
+            let end_stop = EndStopParams {
+                stiffness_n_per_m: c.non_negative(
+                    ep("stiffness_n_per_m"),
+                    e.stiffness_n_per_m,
+                    d.stiffness_n_per_m,
+                ),
+                damping_n_s_per_m: c.non_negative(
+                    ep("damping_n_s_per_m"),
+                    e.damping_n_s_per_m,
+                    d.damping_n_s_per_m,
+                ),
+            };
+            ActuatorParams::Cylinder(CylinderParams {
+                bore_m,
+                rod_m,
+                stroke_m,
+                dead_volume_a_m3: c.positive(p("dead_volume_a_m3"), a.dead_volume_a_m3, 0.01),
+                dead_volume_b_m3: c.positive(p("dead_volume_b_m3"), a.dead_volume_b_m3, 0.01),
+                bulk_modulus_pa,
+                valve,
+                friction,
+                end_stop,
+            })
+        }
+        ActuatorKindSpec::Motor => {
+            for (key, present) in [
+                ("bore_m", a.bore_m.is_some()),
+                ("rod_m", a.rod_m.is_some()),
+                ("stroke_m", a.stroke_m.is_some()),
+                ("dead_volume_a_m3", a.dead_volume_a_m3.is_some()),
+                ("dead_volume_b_m3", a.dead_volume_b_m3.is_some()),
+            ] {
+                if present {
+                    c.error(
+                        p(key),
+                        format!("`{key}` is a cylinder parameter; this actuator is a motor"),
+                    );
+                }
+            }
+            let d = MotorParams::default();
+            let efficiency_hm = c.positive(p("efficiency_hm"), a.efficiency_hm, d.efficiency_hm);
+            if efficiency_hm > 1.0 {
+                c.error(
+                    p("efficiency_hm"),
+                    format!("efficiency must be in (0, 1], got {efficiency_hm}"),
+                );
+            }
+            ActuatorParams::Motor(MotorParams {
+                displacement_m3_per_rev: c.positive(
+                    p("displacement_m3_per_rev"),
+                    a.displacement_m3_per_rev,
+                    d.displacement_m3_per_rev,
+                ),
+                efficiency_hm,
+                line_volume_m3: c.positive(p("line_volume_m3"), a.line_volume_m3, d.line_volume_m3),
+                bulk_modulus_pa,
+                gear_ratio: c.positive(p("gear_ratio"), a.gear_ratio, d.gear_ratio),
+                bearing_damping_n_m_s_per_rad: c.non_negative(
+                    p("bearing_damping_n_m_s_per_rad"),
+                    a.bearing_damping_n_m_s_per_rad,
+                    d.bearing_damping_n_m_s_per_rad,
+                ),
+                valve,
+            })
+        }
+    };
+    let command = match &a.command {
+        Some(spec) => command(c, name, spec),
+        None => ValveCommand {
+            program: CommandProgram::Constant { value: 0.0 },
+            enabled: true,
+        },
+    };
+    Some(ActuatorModel {
+        name: name.to_string(),
+        params,
+        count: 1,
+        command,
+        initial_pressure_a_pa: c.non_negative(
+            p("initial_pressure_a_pa"),
+            a.initial_pressure_a_pa,
+            0.0,
+        ),
+        initial_pressure_b_pa: c.non_negative(
+            p("initial_pressure_b_pa"),
+            a.initial_pressure_b_pa,
+            0.0,
+        ),
+    })
+}
+
+fn valve(c: &mut Checker<'_, '_>, name: &str, a: &ActuatorSpec) -> ValveParams {
+    let v = &a.valve;
+    let vp = |key: &str| key_path!["actuators", name, "valve", key];
+    let d = ValveParams::default();
+    ValveParams {
+        kv_lpm_per_sqrt_bar: c.positive(
+            vp("kv_lpm_per_sqrt_bar"),
+            v.kv_lpm_per_sqrt_bar,
+            d.kv_lpm_per_sqrt_bar,
+        ),
+        crack_pressure_pa: c.non_negative(
+            vp("crack_pressure_pa"),
+            v.crack_pressure_pa,
+            d.crack_pressure_pa,
+        ),
+        spool_bandwidth_rad_s: c.positive(
+            vp("spool_bandwidth_rad_s"),
+            v.spool_bandwidth_rad_s,
+            d.spool_bandwidth_rad_s,
+        ),
+        spool_damping_ratio: c.positive(
+            vp("spool_damping_ratio"),
+            v.spool_damping_ratio,
+            d.spool_damping_ratio,
+        ),
+    }
+}
+
+fn command(c: &mut Checker<'_, '_>, name: &str, s: &CommandSpec) -> ValveCommand {
+    let cp = |key: &str| key_path!["actuators", name, "command", key];
+    // keys that belong to another program are errors, not silently ignored
+    let allowed: &[&str] = match s.program {
+        ProgramSpec::Constant => &["value"],
+        ProgramSpec::Step => &["before", "after", "time_s"],
+        ProgramSpec::Ramp => &["y0", "y1", "y3", "times_s"],
+        ProgramSpec::Table => &["points"],
+    };
+    let present = [
+        ("value", s.value.is_some()),
+        ("before", s.before.is_some()),
+        ("after", s.after.is_some()),
+        ("time_s", s.time_s.is_some()),
+        ("y0", s.y0.is_some()),
+        ("y1", s.y1.is_some()),
+        ("y3", s.y3.is_some()),
+        ("times_s", s.times_s.is_some()),
+        ("points", s.points.is_some()),
+    ];
+    let program_name = format!("{:?}", s.program).to_lowercase();
+    for (key, is_present) in present {
+        if is_present && !allowed.contains(&key) {
+            c.error(
+                cp(key),
+                format!(
+                    "`{key}` does not apply to program \"{program_name}\" (it takes: {})",
+                    allowed.join(", ")
+                ),
+            );
+        }
+    }
+    let value = |c: &mut Checker<'_, '_>, key: &str, v: Option<f64>| -> f64 {
+        match c.required(cp(key), v, &format!("{key} (program \"{program_name}\")")) {
+            Some(v) => c.command_value(cp(key), v),
+            None => 0.0,
+        }
+    };
+    let program = match s.program {
+        ProgramSpec::Constant => CommandProgram::Constant {
+            value: value(c, "value", s.value),
+        },
+        ProgramSpec::Step => {
+            let before = value(c, "before", s.before);
+            let after = value(c, "after", s.after);
+            let time_s = c
+                .required(cp("time_s"), s.time_s, "time_s (program \"step\")")
+                .map_or(0.0, |t| c.non_negative(cp("time_s"), Some(t), 0.0));
+            CommandProgram::Step {
+                before,
+                after,
+                time_s,
+            }
+        }
+        ProgramSpec::Ramp => {
+            let y0 = value(c, "y0", s.y0);
+            let y1 = value(c, "y1", s.y1);
+            let y3 = value(c, "y3", s.y3);
+            let mut times_s = [0.0; 6];
+            match &s.times_s {
+                None => c.error(
+                    cp("times_s"),
+                    "missing: times_s = [t0, t1, t2, t3, t4, t5] (program \"ramp\")",
+                ),
+                Some(t) if t.len() != 6 => c.error(
+                    cp("times_s"),
+                    format!("times_s needs exactly 6 breakpoints t0…t5, got {}", t.len()),
+                ),
+                Some(t) => {
+                    for (i, &ti) in t.iter().enumerate() {
+                        times_s[i] = c.non_negative(
+                            key_path!["actuators", name, "command", "times_s", i],
+                            Some(ti),
+                            0.0,
+                        );
+                        if i > 0 && ti < t[i - 1] {
+                            c.error(
+                                key_path!["actuators", name, "command", "times_s", i],
+                                format!(
+                                    "breakpoints must not decrease: t{i} = {ti} < t{} = {}",
+                                    i - 1,
+                                    t[i - 1]
+                                ),
+                            );
+                        }
+                    }
+                }
+            }
+            CommandProgram::Ramp {
+                y0,
+                y1,
+                y3,
+                times_s,
+            }
+        }
+        ProgramSpec::Table => {
+            let mut points = Vec::new();
+            match &s.points {
+                None => c.error(
+                    cp("points"),
+                    "missing: points = [[t_s, u], …] (program \"table\")",
+                ),
+                Some(p) if p.is_empty() => {
+                    c.error(cp("points"), "points needs at least one [t_s, u] pair")
+                }
+                Some(p) => {
+                    for (i, &[t, u]) in p.iter().enumerate() {
+                        let path = key_path!["actuators", name, "command", "points", i];
+                        let t = c.non_negative(path.clone(), Some(t), 0.0);
+                        let u = c.command_value(path.clone(), u);
+                        if let Some(&(prev, _)) = points.last()
+                            && t < prev
+                        {
+                            c.error(
+                                path,
+                                format!("points must be sorted by time: {t} s after {prev} s"),
+                            );
+                        }
+                        points.push((t, u));
+                    }
+                }
+            }
+            CommandProgram::Table { points }
+        }
+    };
+    ValveCommand {
+        program,
+        enabled: s.enabled.unwrap_or(true),
+    }
+}

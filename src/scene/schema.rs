@@ -1,0 +1,227 @@
+//! The scene file's TOML schema, as written by users. Every table rejects
+//! unknown keys; every model parameter is optional and defaults as documented
+//! in the README's scene reference. Validation and defaults live in `compile`.
+
+use indexmap::IndexMap;
+use serde::Deserialize;
+
+/// A whole scene file.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneFile {
+    /// `[scene]`: name, description, duration.
+    pub scene: SceneMeta,
+    /// `[solver]`: steps and output interval.
+    #[serde(default)]
+    pub solver: SolverSpec,
+    /// `[hpu]`: supply and tank pressure.
+    #[serde(default)]
+    pub hpu: HpuSpec,
+    /// `[bench]`: present for a hydraulics-only bench (lumped mass).
+    pub bench: Option<BenchSpec>,
+    /// `[crane]`: present for a scene with the multibody crane.
+    pub crane: Option<toml::Table>,
+    /// `[actuators.NAME]`, in file order.
+    #[serde(default)]
+    pub actuators: IndexMap<String, ActuatorSpec>,
+}
+
+/// `[scene]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneMeta {
+    /// Human-readable name.
+    pub name: String,
+    /// Free text.
+    #[serde(default)]
+    pub description: String,
+    /// Simulated duration [s].
+    pub duration_s: f64,
+}
+
+/// `[solver]`.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolverSpec {
+    /// Hydraulic task cycle [s], default 1e-4.
+    pub hydraulic_step_s: Option<f64>,
+    /// Mechanics step [s], default 1e-3.
+    pub mechanics_step_s: Option<f64>,
+    /// Signal output interval [s], default 0.01.
+    pub output_interval_s: Option<f64>,
+    /// `"rk4"` (default) or `"euler"`.
+    pub integrator: Option<IntegratorSpec>,
+}
+
+/// Integrator names.
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum IntegratorSpec {
+    /// Forward Euler.
+    Euler,
+    /// Classic RK4.
+    Rk4,
+}
+
+/// `[hpu]`.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HpuSpec {
+    /// Supply pressure [Pa].
+    pub supply_pressure_pa: Option<f64>,
+    /// Tank pressure [Pa].
+    pub tank_pressure_pa: Option<f64>,
+}
+
+/// `[bench]`: one actuator on a lumped mass with a constant load.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BenchSpec {
+    /// Name of the actuator in `[actuators]`.
+    pub actuator: String,
+    /// Moving mass [kg].
+    pub mass_kg: f64,
+    /// Constant load opposing extension [N].
+    pub load_force_n: f64,
+    /// Initial stroke [m], default 0.
+    pub initial_stroke_m: Option<f64>,
+    /// Initial velocity [m/s], default 0.
+    pub initial_velocity_m_s: Option<f64>,
+}
+
+/// Actuator kinds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ActuatorKindSpec {
+    /// Valve-controlled cylinder.
+    Cylinder,
+    /// Slew motor.
+    Motor,
+}
+
+/// `[actuators.NAME]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ActuatorSpec {
+    /// `"cylinder"` or `"motor"`; in a crane scene it defaults from the name.
+    pub kind: Option<ActuatorKindSpec>,
+    /// Bore diameter [m].
+    pub bore_m: Option<f64>,
+    /// Rod diameter [m].
+    pub rod_m: Option<f64>,
+    /// Stroke [m].
+    pub stroke_m: Option<f64>,
+    /// Dead volume of chamber A [m³].
+    pub dead_volume_a_m3: Option<f64>,
+    /// Dead volume of chamber B [m³].
+    pub dead_volume_b_m3: Option<f64>,
+    /// Effective bulk modulus [Pa].
+    pub bulk_modulus_pa: Option<f64>,
+    /// Motor displacement [m³/rev].
+    pub displacement_m3_per_rev: Option<f64>,
+    /// Motor hydro-mechanical efficiency [-].
+    pub efficiency_hm: Option<f64>,
+    /// Motor line volume per side [m³].
+    pub line_volume_m3: Option<f64>,
+    /// Slew gear ratio [-].
+    pub gear_ratio: Option<f64>,
+    /// Slew bearing viscous friction at the king [N·m·s/rad].
+    pub bearing_damping_n_m_s_per_rad: Option<f64>,
+    /// Initial pressure of chamber/line A [Pa].
+    pub initial_pressure_a_pa: Option<f64>,
+    /// Initial pressure of chamber/line B [Pa].
+    pub initial_pressure_b_pa: Option<f64>,
+    /// `[actuators.NAME.valve]`.
+    #[serde(default)]
+    pub valve: ValveSpec,
+    /// `[actuators.NAME.friction]`.
+    #[serde(default)]
+    pub friction: FrictionSpec,
+    /// `[actuators.NAME.end_stop]`.
+    #[serde(default)]
+    pub end_stop: EndStopSpec,
+    /// `[actuators.NAME.command]`; absent means a neutral valve.
+    pub command: Option<CommandSpec>,
+}
+
+/// `[actuators.NAME.valve]`.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ValveSpec {
+    /// Flow coefficient [L/min/√bar].
+    pub kv_lpm_per_sqrt_bar: Option<f64>,
+    /// Cracking pressure [Pa].
+    pub crack_pressure_pa: Option<f64>,
+    /// Spool bandwidth [rad/s].
+    pub spool_bandwidth_rad_s: Option<f64>,
+    /// Spool damping ratio [-].
+    pub spool_damping_ratio: Option<f64>,
+}
+
+/// `[actuators.NAME.friction]`.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FrictionSpec {
+    /// Viscous [N·s/m].
+    pub viscous_n_s_per_m: Option<f64>,
+    /// tanh sign smoothing [s/m].
+    pub sign_smoothing_s_per_m: Option<f64>,
+    /// Coulomb [N].
+    pub coulomb_n: Option<f64>,
+    /// Static excess [N].
+    pub static_n: Option<f64>,
+    /// Stribeck velocity [m/s].
+    pub stribeck_velocity_m_s: Option<f64>,
+}
+
+/// `[actuators.NAME.end_stop]`.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EndStopSpec {
+    /// Stiffness [N/m].
+    pub stiffness_n_per_m: Option<f64>,
+    /// Damping [N·s/m].
+    pub damping_n_s_per_m: Option<f64>,
+}
+
+/// Command program names.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ProgramSpec {
+    /// `value`.
+    Constant,
+    /// `before`, `after`, `time_s`.
+    Step,
+    /// `y0`, `y1`, `y3`, `times_s` (six breakpoints).
+    Ramp,
+    /// `points = [[t, u], …]`.
+    Table,
+}
+
+/// `[actuators.NAME.command]`; which keys apply depends on `program`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CommandSpec {
+    /// The program.
+    pub program: ProgramSpec,
+    /// Valve enable, default true.
+    pub enabled: Option<bool>,
+    /// constant: the value.
+    pub value: Option<f64>,
+    /// step: value before.
+    pub before: Option<f64>,
+    /// step: value after.
+    pub after: Option<f64>,
+    /// step: time [s].
+    pub time_s: Option<f64>,
+    /// ramp: y0.
+    pub y0: Option<f64>,
+    /// ramp: y1.
+    pub y1: Option<f64>,
+    /// ramp: y3.
+    pub y3: Option<f64>,
+    /// ramp: t0…t5 [s].
+    pub times_s: Option<Vec<f64>>,
+    /// table: `[t_s, u]` points.
+    pub points: Option<Vec<[f64; 2]>>,
+}

@@ -1,0 +1,64 @@
+//! The fixed-step simulation: runs a compiled model for a duration and records
+//! its signals; detects a non-finite state and stops with where and what.
+
+pub mod bench;
+pub mod signals;
+
+pub use signals::Signals;
+
+use crate::model::{Model, Plant};
+
+/// A simulation that could not go on.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SimError {
+    /// A state quantity became NaN or infinite.
+    #[error(
+        "non-finite {quantity} of `{actuator}` ({value}) at t = {time_s} s (step {step}); the run was stopped"
+    )]
+    NonFinite {
+        /// Simulated time [s].
+        time_s: f64,
+        /// Step index.
+        step: u64,
+        /// Which actuator or body.
+        actuator: String,
+        /// Which quantity.
+        quantity: String,
+        /// The value found.
+        value: f64,
+    },
+}
+
+/// Checks named quantities for finiteness.
+pub fn check_finite(
+    time_s: f64,
+    step: u64,
+    owner: &str,
+    quantities: &[(&str, f64)],
+) -> Result<(), SimError> {
+    match quantities.iter().find(|(_, v)| !v.is_finite()) {
+        None => Ok(()),
+        Some((q, v)) => Err(SimError::NonFinite {
+            time_s,
+            step,
+            actuator: owner.to_string(),
+            quantity: (*q).to_string(),
+            value: *v,
+        }),
+    }
+}
+
+/// Options of one run.
+pub struct RunOptions<'a> {
+    /// Simulated duration [s].
+    pub duration_s: f64,
+    /// Called with the completed fraction after each output row.
+    pub progress: &'a mut dyn FnMut(f64),
+}
+
+/// Runs a model; on failure the signals recorded so far come with the error.
+pub fn run(model: &Model, options: &mut RunOptions<'_>) -> Result<Signals, (Signals, SimError)> {
+    match &model.plant {
+        Plant::Bench(bench) => bench::run(model, bench, options),
+    }
+}
