@@ -151,8 +151,8 @@ mod tests {
     #[test]
     fn areas_of_the_main_cylinder() {
         let c = main_cylinder();
-        assert!(close(c.piston_area_m2(), 0.061_575_216, 1e-8));
-        assert!(close(c.annulus_area_m2(), 0.036_128_315, 1e-8));
+        assert!(close(c.piston_area_m2(), 0.061_575_216_01, 1e-9));
+        assert!(close(c.annulus_area_m2(), 0.036_128_315_51, 1e-9));
     }
 
     #[test]

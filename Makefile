@@ -1,0 +1,39 @@
+# cranetwin: the two set-up commands of the README, and their helpers.
+# Each target installs what it needs that is missing, then calls cargo.
+
+SHELL := /bin/bash
+CARGO ?= cargo
+# Debian packages the build, tests and demo need (checked with dpkg-query).
+APT_PACKAGES ?= pkg-config
+OUT ?= out
+
+.PHONY: demo test lint bench deps
+
+# The main job: run the default scene and write its outputs to $(OUT)/.
+demo: deps
+	$(CARGO) build --release --locked
+	mkdir -p $(OUT)
+	./target/release/cranetwin run scenes/thesis_test1.toml --signals $(OUT)/thesis_test1.csv --plots $(OUT)/plots
+	@echo "demo outputs are in $(OUT)/: signals $(OUT)/thesis_test1.csv, plots $(OUT)/plots/"
+
+# The whole test suite, lints included.
+test: deps lint
+	$(CARGO) test --locked --all-targets
+
+lint: deps
+	$(CARGO) fmt --check
+	$(CARGO) clippy --locked --all-targets -- -D warnings
+
+bench: deps
+	$(CARGO) bench --locked
+
+# Installs missing Debian packages (as root, or through sudo) and checks cargo.
+deps:
+	@command -v $(CARGO) >/dev/null || { echo "cargo not found: install Rust 1.95 with rustup (https://rustup.rs)"; exit 1; }
+	@missing=""; for p in $(APT_PACKAGES); do dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q "ok installed" || missing="$$missing $$p"; done; \
+	if [ -n "$$missing" ]; then \
+	  if ! command -v apt-get >/dev/null; then echo "missing system packages:$$missing (install them with your package manager)"; exit 1; fi; \
+	  if [ "$$(id -u)" = 0 ]; then SUDO=""; elif command -v sudo >/dev/null; then SUDO="sudo"; else echo "missing packages:$$missing; run as root or install sudo"; exit 1; fi; \
+	  echo "installing:$$missing"; \
+	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq --no-install-recommends $$missing; \
+	fi

@@ -1,0 +1,215 @@
+//! Guarantees bad scene files and bad command lines are refused before anything
+//! runs, with `file:line:col: message (key path)`, a non-zero exit, and no
+//! output file left behind.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const BIN: &str = env!("CARGO_BIN_EXE_cranetwin");
+
+fn base_scene() -> String {
+    std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/thesis_test1.toml"))
+        .expect("scene readable")
+}
+
+/// Writes `text` as a scene in a fresh folder; returns (folder, scene path).
+fn scene_with(text: &str) -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let path = dir.path().join("bad.toml");
+    std::fs::write(&path, text).expect("write scene");
+    (dir, path)
+}
+
+/// Runs `cranetwin run` on the scene with outputs in its folder; asserts
+/// failure, no outputs, and returns stderr.
+fn run_fails(text: &str) -> String {
+    let (dir, path) = scene_with(text);
+    let csv = dir.path().join("out.csv");
+    let plots = dir.path().join("plots");
+    let out = Command::new(BIN)
+        .args(["run", path.to_str().expect("utf8"), "--signals"])
+        .arg(&csv)
+        .arg("--plots")
+        .arg(&plots)
+        .output()
+        .expect("binary runs");
+    assert!(!out.status.success(), "must fail");
+    assert!(!csv.exists(), "no partial CSV");
+    assert!(!plots.exists(), "no plots folder");
+    let leftovers: Vec<_> = std::fs::read_dir(dir.path())
+        .expect("read dir")
+        .map(|e| e.expect("entry").file_name())
+        .filter(|n| n != "bad.toml")
+        .collect();
+    assert!(leftovers.is_empty(), "nothing written: {leftovers:?}");
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+fn line_of(text: &str, needle: &str) -> usize {
+    text.lines()
+        .position(|l| l.contains(needle))
+        .expect("needle in text")
+        + 1
+}
+
+#[test]
+fn unknown_key_is_located() {
+    let text = base_scene().replace("stroke_m = 3.07", "stroke_m = 3.07\nstrok_m = 3.0");
+    let err = run_fails(&text);
+    let line = line_of(&text, "strok_m = 3.0");
+    assert!(err.contains(&format!("bad.toml:{line}:1:")), "{err}");
+    assert!(err.contains("strok_m"), "{err}");
+}
+
+#[test]
+fn rod_not_smaller_than_bore() {
+    let text = base_scene().replace("rod_m = 0.18", "rod_m = 0.30");
+    let err = run_fails(&text);
+    let line = line_of(&text, "rod_m = 0.30");
+    assert!(err.contains(&format!("bad.toml:{line}:9:")), "{err}");
+    assert!(
+        err.contains("actuators.main.rod_m") && err.contains("smaller than the bore"),
+        "{err}"
+    );
+}
+
+#[test]
+fn nan_and_out_of_range_commands_all_reported() {
+    let text = base_scene()
+        .replace("y1 = 0.6", "y1 = nan")
+        .replace("y3 = -0.5", "y3 = -1.5");
+    let err = run_fails(&text);
+    assert!(
+        err.contains(&format!(":{}:6:", line_of(&text, "y1 = nan"))),
+        "{err}"
+    );
+    assert!(
+        err.contains(&format!(":{}:6:", line_of(&text, "y3 = -1.5"))),
+        "{err}"
+    );
+    assert!(
+        err.contains("actuators.main.command.y1") && err.contains("actuators.main.command.y3"),
+        "{err}"
+    );
+    assert!(err.contains("[-1, 1]"), "{err}");
+}
+
+#[test]
+fn non_positive_volume() {
+    let text = base_scene().replace("stroke_m = 3.07", "stroke_m = 3.07\ndead_volume_a_m3 = 0.0");
+    let err = run_fails(&text);
+    assert!(
+        err.contains("actuators.main.dead_volume_a_m3") && err.contains("> 0"),
+        "{err}"
+    );
+}
+
+#[test]
+fn hydraulic_step_must_divide_the_output_interval() {
+    let text = base_scene().replace("hydraulic_step_s = 1.0e-4", "hydraulic_step_s = 3.0e-4");
+    let err = run_fails(&text);
+    assert!(
+        err.contains("solver.output_interval_s") && err.contains("whole number"),
+        "{err}"
+    );
+}
+
+#[test]
+fn wrong_type_and_bad_enum_are_located() {
+    let text = base_scene().replace("mass_kg = 5000.0", "mass_kg = \"heavy\"");
+    let err = run_fails(&text);
+    assert!(
+        err.contains(&format!(":{}:", line_of(&text, "mass_kg = \"heavy\""))),
+        "{err}"
+    );
+    let text = base_scene().replace("program = \"ramp\"", "program = \"rampe\"");
+    let err = run_fails(&text);
+    assert!(
+        err.contains(&format!(":{}:", line_of(&text, "program = \"rampe\""))),
+        "{err}"
+    );
+}
+
+#[test]
+fn keys_of_another_program_are_rejected() {
+    let text = base_scene().replace("y0 = 0.0", "y0 = 0.0\nvalue = 0.3");
+    let err = run_fails(&text);
+    assert!(
+        err.contains("`value` does not apply to program \"ramp\""),
+        "{err}"
+    );
+}
+
+#[test]
+fn missing_file_is_a_clear_error() {
+    let out = Command::new(BIN)
+        .args(["run", "no/such/scene.toml"])
+        .output()
+        .expect("runs");
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("no/such/scene.toml") && err.contains("cannot read scene file"),
+        "{err}"
+    );
+}
+
+#[test]
+fn bad_duration_is_refused() {
+    let (_dir, path) = scene_with(&base_scene());
+    for d in ["-1", "NaN", "0"] {
+        let out = Command::new(BIN)
+            .args([
+                "run",
+                path.to_str().expect("utf8"),
+                &format!("--duration={d}"),
+            ])
+            .output()
+            .expect("runs");
+        assert!(!out.status.success(), "--duration {d}");
+        assert!(String::from_utf8_lossy(&out.stderr).contains("--duration"));
+    }
+}
+
+#[test]
+fn check_prints_a_summary_of_a_valid_scene() {
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/thesis_test1.toml");
+    let out = Command::new(BIN)
+        .arg("check")
+        .arg(&scene)
+        .output()
+        .expect("runs");
+    assert!(out.status.success());
+    let s = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        s.contains("valid") && s.contains("bore 280 mm") && s.contains("5000 kg"),
+        "{s}"
+    );
+}
+
+#[test]
+fn run_writes_signals_and_plots() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/thesis_test1.toml");
+    let out = Command::new(BIN)
+        .arg("run")
+        .arg(&scene)
+        .args(["--duration", "10", "--signals"])
+        .arg(dir.path().join("s.csv"))
+        .arg("--plots")
+        .arg(dir.path().join("plots"))
+        .output()
+        .expect("runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let csv = std::fs::read_to_string(dir.path().join("s.csv")).expect("csv");
+    assert_eq!(csv.lines().count(), 1002);
+    for f in ["pressure", "flow", "position", "velocity", "force", "valve"] {
+        let png = dir.path().join("plots").join(format!("main_{f}.png"));
+        let img = image::open(&png).expect("png decodes");
+        assert_eq!((img.width(), img.height()), (1200, 700));
+    }
+}
