@@ -4,6 +4,7 @@
 pub mod app;
 pub mod command;
 pub mod hydraulics;
+pub mod mechanics;
 pub mod model;
 pub mod output;
 pub mod scene;

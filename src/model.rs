@@ -61,6 +61,8 @@ pub struct BenchModel {
 pub enum Plant {
     /// A lumped mass.
     Bench(BenchModel),
+    /// The multibody crane on its vessel.
+    Crane(Box<CraneModel>),
 }
 
 /// A compiled scene.
@@ -87,4 +89,87 @@ impl Model {
     pub fn output_rows_for(&self, duration_s: f64) -> u64 {
         (duration_s / self.solver.output_interval_s).round() as u64
     }
+}
+
+/// Mass properties of a rigid body in its own frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BodyModel {
+    /// Mass [kg].
+    pub mass_kg: f64,
+    /// Centre of mass in the body frame [m].
+    pub com_m: [f64; 3],
+    /// Principal inertia about the CoM along the body frame's x, y, z [kg·m²].
+    pub inertia_kg_m2: [f64; 3],
+}
+
+/// A body lying along a cylinder axis (barrel or piston+rod).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AxialBodyModel {
+    /// Mass [kg].
+    pub mass_kg: f64,
+    /// Distance of the CoM from the body's pin along the axis, towards the
+    /// other pin [m].
+    pub com_from_pin_m: f64,
+    /// Inertia about the long axis [kg·m²].
+    pub axial_inertia_kg_m2: f64,
+    /// Inertia about a transverse axis through the CoM [kg·m²].
+    pub transverse_inertia_kg_m2: f64,
+}
+
+/// One pair of cylinders side by side, symmetric about the luffing plane.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CylinderPairModel {
+    /// Base pin in the parent's plane coordinates (king: (s, z); boom: (x_b, z_b)) [m].
+    pub base_pin_m: [f64; 2],
+    /// Rod pin in the child's plane coordinates (boom: (x_b, z_b); jib: (x_j, z_j)) [m].
+    pub rod_pin_m: [f64; 2],
+    /// Distance of each cylinder from the luffing plane [m].
+    pub lateral_offset_m: f64,
+    /// Pin-to-pin length at zero stroke [m], from the parked angle.
+    pub closed_length_m: f64,
+    /// The barrel (pinned at the base).
+    pub barrel: AxialBodyModel,
+    /// Piston and rod (pinned at the rod end).
+    pub rod: AxialBodyModel,
+}
+
+/// The multibody crane of `crane-reference.md` on its vessel.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CraneModel {
+    /// Crane base frame origin in the vessel frame [m].
+    pub base_in_vessel_m: [f64; 3],
+    /// The king (slews about the base z axis).
+    pub king: BodyModel,
+    /// The main boom (frame at the main pin).
+    pub boom: BodyModel,
+    /// The knuckle jib (frame at the knuckle pin).
+    pub jib: BodyModel,
+    /// Main pin in the luffing plane (s, z) of the king [m].
+    pub main_pin_m: [f64; 2],
+    /// Knuckle pin on the boom's x axis [m].
+    pub knuckle_pin_x_m: f64,
+    /// Tool point on the jib's x axis [m].
+    pub tool_point_x_m: f64,
+    /// Boom angle θ1 at zero main stroke [rad].
+    pub parked_boom_angle_rad: f64,
+    /// Jib angle φ at zero knuckle stroke [rad].
+    pub parked_jib_angle_rad: f64,
+    /// Main (luffing) cylinders, king → boom.
+    pub main_cylinders: CylinderPairModel,
+    /// Knuckle cylinders, boom → jib.
+    pub knuckle_cylinders: CylinderPairModel,
+    /// Initial main stroke [m].
+    pub initial_main_stroke_m: f64,
+    /// Initial knuckle stroke [m].
+    pub initial_knuckle_stroke_m: f64,
+    /// Initial slew angle [rad].
+    pub initial_slew_rad: f64,
+    /// Velocity solver iterations of rapier per step.
+    pub solver_iterations: usize,
+    /// Index of the `main` actuator in [`Model::actuators`].
+    pub main_actuator: usize,
+    /// Index of the `knuckle` actuator.
+    pub knuckle_actuator: usize,
+    /// Index of the `slew` actuator.
+    pub slew_actuator: usize,
 }

@@ -112,6 +112,7 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
 fn plotted_actuators(model: &Model) -> Vec<(String, bool)> {
     let used: Vec<usize> = match &model.plant {
         Plant::Bench(b) => vec![b.actuator],
+        Plant::Crane(c) => vec![c.main_actuator, c.knuckle_actuator, c.slew_actuator],
     };
     used.into_iter()
         .map(|i| {

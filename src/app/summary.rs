@@ -40,6 +40,19 @@ pub fn describe(model: &Model) -> String {
                 b.load_force_n / 1e3
             );
         }
+        Plant::Crane(c) => {
+            let _ = writeln!(
+                s,
+                "  crane: king {} kg, boom {} kg, jib {} kg; base at {:?} m in the vessel; initial strokes main {} m, knuckle {} m, slew {}°",
+                c.king.mass_kg,
+                c.boom.mass_kg,
+                c.jib.mass_kg,
+                c.base_in_vessel_m,
+                c.initial_main_stroke_m,
+                c.initial_knuckle_stroke_m,
+                c.initial_slew_rad.to_degrees()
+            );
+        }
     }
     for a in &model.actuators {
         let kind = match &a.params {

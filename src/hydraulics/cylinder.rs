@@ -121,19 +121,68 @@ pub fn cylinder_rates(
     v_m_s: f64,
 ) -> ([f64; 4], CylinderOutputs) {
     let out = cylinder_outputs(cyl, hpu, state, x_m, v_m_s);
+    (
+        chamber_rates(
+            cyl,
+            state,
+            command,
+            x_m,
+            v_m_s,
+            out.flow_a_m3_s,
+            out.flow_b_m3_s,
+        ),
+        out,
+    )
+}
+
+fn chamber_rates(
+    cyl: &CylinderParams,
+    state: &CylinderState,
+    command: f64,
+    x_m: f64,
+    v_m_s: f64,
+    flow_a_m3_s: f64,
+    flow_b_m3_s: f64,
+) -> [f64; 4] {
     let area_a = cyl.piston_area_m2();
     let area_b = cyl.annulus_area_m2();
     let volume_a = cyl.dead_volume_a_m3 + area_a * x_m;
     let volume_b = cyl.dead_volume_b_m3 + area_b * (cyl.stroke_m - x_m);
-    let dp_a = cyl.bulk_modulus_pa / volume_a * (out.flow_a_m3_s - area_a * v_m_s);
-    let dp_b = cyl.bulk_modulus_pa / volume_b * (area_b * v_m_s - out.flow_b_m3_s);
-    let rates = [
+    [
         state.spool.velocity_per_s,
         spool_acceleration(&cyl.valve, &state.spool, command),
-        dp_a,
-        dp_b,
-    ];
-    (rates, out)
+        cyl.bulk_modulus_pa / volume_a * (flow_a_m3_s - area_a * v_m_s),
+        cyl.bulk_modulus_pa / volume_b * (area_b * v_m_s - flow_b_m3_s),
+    ]
+}
+
+/// The rates of `[y, ẏ, p_A, p_B]` and the piston force *without* friction,
+/// `F_hydraulic − F_upper + F_lower`. Friction depends on the velocity alone,
+/// which is constant over a mechanics step, so the substepping adds it once.
+pub fn cylinder_rates_frictionless(
+    cyl: &CylinderParams,
+    hpu: &HpuParams,
+    state: &[f64; 4],
+    command: f64,
+    x_m: f64,
+    v_m_s: f64,
+) -> ([f64; 4], f64) {
+    let s = CylinderState::from_array(*state);
+    let opening = metering_opening(&s.spool);
+    let (q_a, q_b) = port_flows_m3_s(
+        &cyl.valve,
+        hpu,
+        opening,
+        s.chamber_a_pressure_pa,
+        s.chamber_b_pressure_pa,
+    );
+    let hydraulic = s.chamber_a_pressure_pa * cyl.piston_area_m2()
+        - s.chamber_b_pressure_pa * cyl.annulus_area_m2();
+    let (upper, lower) = end_stop_forces_n(&cyl.end_stop, cyl.stroke_m, x_m, v_m_s);
+    (
+        chamber_rates(cyl, &s, command, x_m, v_m_s, q_a, q_b),
+        hydraulic - upper + lower,
+    )
 }
 
 #[cfg(test)]
@@ -203,6 +252,14 @@ mod tests {
         };
         // Closed valve, x = 1 m, v = 0.05 m/s.
         let (rates, out) = cylinder_rates(&c, &hpu, &s, 0.0, 1.0, 0.05);
+        let (rates_nf, force_nf) =
+            cylinder_rates_frictionless(&c, &hpu, &s.to_array(), 0.0, 1.0, 0.05);
+        assert_eq!(rates, rates_nf);
+        assert!(close(
+            force_nf - friction_force_n(&c.friction, 0.05),
+            out.piston_force_n,
+            1e-12
+        ));
         let fh = 100.0e5 * c.piston_area_m2() - 20.0e5 * c.annulus_area_m2();
         assert!(close(out.hydraulic_force_n, fh, 1e-12));
         let ff = friction_force_n(&c.friction, 0.05);

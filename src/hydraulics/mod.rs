@@ -7,6 +7,7 @@ pub mod cylinder;
 pub mod integrate;
 pub mod motor;
 pub mod params;
+pub mod task;
 pub mod valve;
 
 pub use cylinder::{CylinderOutputs, CylinderState};
@@ -147,18 +148,30 @@ pub fn advance_actuator(
 ) -> f64 {
     let mut y = state.to_array();
     let mut force_sum = 0.0;
+    // friction depends on the (constant) velocity only: once per mechanics step
+    let friction_n = match params {
+        ActuatorParams::Cylinder(c) => cylinder::friction_force_n(&c.friction, velocity),
+        ActuatorParams::Motor(_) => 0.0,
+    };
     for k in 0..substeps {
         let t0 = f64::from(k) * dt_s;
         let (next, mean_force) = integrate::step(integrator, &y, dt_s, |tau, s| {
             let x = position + velocity * (t0 + tau);
-            let (r, sample) = actuator_rates(params, hpu, s, command, x, velocity);
-            (r, sample.force)
+            match params {
+                ActuatorParams::Cylinder(c) => {
+                    cylinder::cylinder_rates_frictionless(c, hpu, s, command, x, velocity)
+                }
+                ActuatorParams::Motor(_) => {
+                    let (r, sample) = actuator_rates(params, hpu, s, command, x, velocity);
+                    (r, sample.force)
+                }
+            }
         });
         y = floor_pressures(next);
         force_sum += mean_force;
     }
     store_state(state, y);
-    force_sum / f64::from(substeps.max(1))
+    force_sum / f64::from(substeps.max(1)) - friction_n
 }
 
 /// Applies the 0 Pa floor to the pressure entries of `[y, ẏ, p_A, p_B]`.

@@ -2,7 +2,8 @@
 //! reports each problem at its place in the file. The only builder of a Model.
 
 use super::schema::{
-    ActuatorKindSpec, ActuatorSpec, CommandSpec, IntegratorSpec, ProgramSpec, SceneFile,
+    ActuatorKindSpec, ActuatorSpec, BodySpec, CommandSpec, CraneSpec, IntegratorSpec, PairSpec,
+    ProgramSpec, SceneFile,
 };
 use super::{Diagnostic, Locator, Seg};
 use crate::command::{CommandProgram, ValveCommand};
@@ -11,7 +12,8 @@ use crate::hydraulics::{
     MotorParams, ValveParams,
 };
 use crate::key_path;
-use crate::model::{ActuatorModel, BenchModel, Model, Plant, SolverModel};
+use crate::mechanics::geometry;
+use crate::model::{ActuatorModel, BenchModel, BodyModel, CraneModel, Model, Plant, SolverModel};
 
 /// Mechanics steps above this are warned about (hydraulics-model.md).
 pub const MECHANICS_STEP_WARN_S: f64 = 2.0e-3;
@@ -185,21 +187,40 @@ pub fn compile(file: &SceneFile, loc: &Locator<'_>) -> Result<Model, Vec<Diagnos
     }
 
     // actuators
-    if file.actuators.is_empty() {
+    if file.actuators.is_empty() && file.crane.is_none() {
         c.error(
             key_path!["actuators"],
             "a scene needs at least one [actuators.NAME] table",
         );
     }
     let mut actuators = Vec::with_capacity(file.actuators.len());
-    for (name, spec) in &file.actuators {
+    if file.crane.is_some() {
+        for name in file.actuators.keys() {
+            if !CRANE_ROLES.contains(&name.as_str()) {
+                c.error(
+                    key_path!["actuators", name.as_str()],
+                    format!(
+                        "a crane scene's actuators are `main`, `knuckle` and `slew`, not `{name}`"
+                    ),
+                );
+            }
+        }
+        let absent = ActuatorSpec::default();
+        for name in CRANE_ROLES {
+            let spec = file.actuators.get(name).unwrap_or(&absent);
+            if let Some(a) = actuator(&mut c, name, spec, crane_role(name)) {
+                actuators.push(a);
+            }
+        }
+    }
+    for (name, spec) in file.actuators.iter().filter(|_| file.crane.is_none()) {
         if !valid_name(name) {
             c.error(
                 key_path!["actuators", name.as_str()],
                 format!("actuator name `{name}` must be lower-case letters, digits and `_`, starting with a letter"),
             );
         }
-        if let Some(a) = actuator(&mut c, name, spec) {
+        if let Some(a) = actuator(&mut c, name, spec, None) {
             actuators.push(a);
         }
     }
@@ -265,13 +286,7 @@ pub fn compile(file: &SceneFile, loc: &Locator<'_>) -> Result<Model, Vec<Diagnos
                 }
             }
         }
-        (None, Some(_)) => {
-            c.error(
-                key_path!["crane"],
-                "crane scenes are not supported by this build yet",
-            );
-            None
-        }
+        (None, Some(spec)) => crane(&mut c, spec, &actuators).map(|m| Plant::Crane(Box::new(m))),
     };
 
     c.diags.sort_by_key(|d| (d.line, d.column));
@@ -303,9 +318,55 @@ fn valid_name(name: &str) -> bool {
         && chars.all(|ch| ch.is_ascii_lowercase() || ch.is_ascii_digit() || ch == '_')
 }
 
-fn actuator(c: &mut Checker<'_, '_>, name: &str, a: &ActuatorSpec) -> Option<ActuatorModel> {
+/// Defaults an actuator takes from its role in a crane scene.
+#[derive(Clone, Copy)]
+struct RoleDefaults {
+    kind: ActuatorKindSpec,
+    /// bore, rod, stroke [m] (cylinders).
+    geometry: Option<(f64, f64, f64)>,
+    count: u32,
+}
+
+fn crane_role(name: &str) -> Option<RoleDefaults> {
+    match name {
+        "main" => Some(RoleDefaults {
+            kind: ActuatorKindSpec::Cylinder,
+            geometry: Some((0.28, 0.18, 3.07)),
+            count: 2,
+        }),
+        "knuckle" => Some(RoleDefaults {
+            kind: ActuatorKindSpec::Cylinder,
+            geometry: Some((0.22, 0.14, 2.32)),
+            count: 2,
+        }),
+        "slew" => Some(RoleDefaults {
+            kind: ActuatorKindSpec::Motor,
+            geometry: None,
+            count: 1,
+        }),
+        _ => None,
+    }
+}
+
+/// The crane scene's actuator roles, in signal order.
+pub const CRANE_ROLES: [&str; 3] = ["main", "knuckle", "slew"];
+
+fn actuator(
+    c: &mut Checker<'_, '_>,
+    name: &str,
+    a: &ActuatorSpec,
+    role: Option<RoleDefaults>,
+) -> Option<ActuatorModel> {
     let p = |key: &str| key_path!["actuators", name, key];
-    let Some(kind) = a.kind else {
+    if let (Some(r), Some(k)) = (role, a.kind)
+        && r.kind != k
+    {
+        c.error(
+            p("kind"),
+            format!("the crane's `{name}` actuator is a {:?}", r.kind).to_lowercase(),
+        );
+    }
+    let Some(kind) = a.kind.or(role.map(|r| r.kind)) else {
         c.error(
             key_path!["actuators", name],
             "missing: kind = \"cylinder\" or \"motor\"",
@@ -336,9 +397,22 @@ fn actuator(c: &mut Checker<'_, '_>, name: &str, a: &ActuatorSpec) -> Option<Act
                     );
                 }
             }
-            let bore = c.required(p("bore_m"), a.bore_m, "bore_m (bore diameter in m)");
-            let rod = c.required(p("rod_m"), a.rod_m, "rod_m (rod diameter in m)");
-            let stroke = c.required(p("stroke_m"), a.stroke_m, "stroke_m (stroke in m)");
+            let g = role.and_then(|r| r.geometry);
+            let bore = c.required(
+                p("bore_m"),
+                a.bore_m.or(g.map(|g| g.0)),
+                "bore_m (bore diameter in m)",
+            );
+            let rod = c.required(
+                p("rod_m"),
+                a.rod_m.or(g.map(|g| g.1)),
+                "rod_m (rod diameter in m)",
+            );
+            let stroke = c.required(
+                p("stroke_m"),
+                a.stroke_m.or(g.map(|g| g.2)),
+                "stroke_m (stroke in m)",
+            );
             let (Some(bore), Some(rod), Some(stroke)) = (bore, rod, stroke) else {
                 return None;
             };
@@ -452,7 +526,7 @@ fn actuator(c: &mut Checker<'_, '_>, name: &str, a: &ActuatorSpec) -> Option<Act
     Some(ActuatorModel {
         name: name.to_string(),
         params,
-        count: 1,
+        count: role.map_or(1, |r| r.count),
         command,
         initial_pressure_a_pa: c.non_negative(
             p("initial_pressure_a_pa"),
@@ -624,4 +698,161 @@ fn command(c: &mut Checker<'_, '_>, name: &str, s: &CommandSpec) -> ValveCommand
         program,
         enabled: s.enabled.unwrap_or(true),
     }
+}
+
+fn body(
+    c: &mut Checker<'_, '_>,
+    key: &str,
+    spec: &Option<BodySpec>,
+    default: BodyModel,
+) -> BodyModel {
+    let Some(b) = spec else { return default };
+    let path = |k: &str| key_path!["crane", key, k];
+    let mut com_m = b.com_m.unwrap_or(default.com_m);
+    for (i, v) in com_m.iter_mut().enumerate() {
+        *v = c.finite(key_path!["crane", key, "com_m", i], Some(*v), 0.0);
+    }
+    let mut inertia_kg_m2 = b.inertia_kg_m2.unwrap_or(default.inertia_kg_m2);
+    for (i, v) in inertia_kg_m2.iter_mut().enumerate() {
+        *v = c.positive(key_path!["crane", key, "inertia_kg_m2", i], Some(*v), 0.0);
+    }
+    let [a, b_, c_] = inertia_kg_m2;
+    if a + b_ < c_ || a + c_ < b_ || b_ + c_ < a {
+        c.error(path("inertia_kg_m2"), "principal inertias must satisfy the triangle inequality (each ≤ the sum of the others)");
+    }
+    BodyModel {
+        mass_kg: c.positive(path("mass_kg"), b.mass_kg, default.mass_kg),
+        com_m,
+        inertia_kg_m2,
+    }
+}
+
+fn pair(
+    c: &mut Checker<'_, '_>,
+    key: &str,
+    spec: &Option<PairSpec>,
+    default: &mut crate::model::CylinderPairModel,
+) {
+    let Some(p) = spec else { return };
+    let check2 = |c: &mut Checker<'_, '_>, k: &str, v: Option<[f64; 2]>, d: [f64; 2]| -> [f64; 2] {
+        let mut v = v.unwrap_or(d);
+        for (i, x) in v.iter_mut().enumerate() {
+            *x = c.finite(key_path!["crane", key, k, i], Some(*x), 0.0);
+        }
+        v
+    };
+    default.base_pin_m = check2(c, "base_pin_m", p.base_pin_m, default.base_pin_m);
+    default.rod_pin_m = check2(c, "rod_pin_m", p.rod_pin_m, default.rod_pin_m);
+    default.lateral_offset_m = c.non_negative(
+        key_path!["crane", key, "lateral_offset_m"],
+        p.lateral_offset_m,
+        default.lateral_offset_m,
+    );
+}
+
+fn crane(
+    c: &mut Checker<'_, '_>,
+    s: &CraneSpec,
+    actuators: &[ActuatorModel],
+) -> Option<CraneModel> {
+    let mut m = geometry::reference_crane();
+    let k = |key: &str| key_path!["crane", key];
+    if let Some(v) = s.base_in_vessel_m {
+        for (i, x) in v.iter().enumerate() {
+            m.base_in_vessel_m[i] =
+                c.finite(key_path!["crane", "base_in_vessel_m", i], Some(*x), 0.0);
+        }
+    }
+    if let Some(v) = s.main_pin_m {
+        for (i, x) in v.iter().enumerate() {
+            m.main_pin_m[i] = c.finite(key_path!["crane", "main_pin_m", i], Some(*x), 0.0);
+        }
+    }
+    m.knuckle_pin_x_m = c.positive(k("knuckle_pin_x_m"), s.knuckle_pin_x_m, m.knuckle_pin_x_m);
+    m.tool_point_x_m = c.positive(k("tool_point_x_m"), s.tool_point_x_m, m.tool_point_x_m);
+    m.parked_boom_angle_rad = c
+        .finite(
+            k("parked_boom_angle_deg"),
+            s.parked_boom_angle_deg,
+            m.parked_boom_angle_rad.to_degrees(),
+        )
+        .to_radians();
+    m.parked_jib_angle_rad = c
+        .finite(
+            k("parked_jib_angle_deg"),
+            s.parked_jib_angle_deg,
+            m.parked_jib_angle_rad.to_degrees(),
+        )
+        .to_radians();
+    m.initial_slew_rad = c
+        .finite(k("initial_slew_deg"), s.initial_slew_deg, 0.0)
+        .to_radians();
+    m.solver_iterations = s
+        .solver_iterations
+        .map_or(m.solver_iterations, |n| n as usize);
+    if m.solver_iterations == 0 || m.solver_iterations > 1000 {
+        c.error(
+            k("solver_iterations"),
+            "solver_iterations must be in 1..=1000",
+        );
+    }
+    m.king = body(c, "king", &s.king, m.king);
+    m.boom = body(c, "boom", &s.boom, m.boom);
+    m.jib = body(c, "jib", &s.jib, m.jib);
+    pair(
+        c,
+        "main_cylinders",
+        &s.main_cylinders,
+        &mut m.main_cylinders,
+    );
+    pair(
+        c,
+        "knuckle_cylinders",
+        &s.knuckle_cylinders,
+        &mut m.knuckle_cylinders,
+    );
+    geometry::update_closed_lengths(&mut m);
+
+    let index = |name: &str| actuators.iter().position(|a| a.name == name);
+    let (Some(main), Some(knuckle), Some(slew)) = (index("main"), index("knuckle"), index("slew"))
+    else {
+        return None;
+    };
+    (m.main_actuator, m.knuckle_actuator, m.slew_actuator) = (main, knuckle, slew);
+    let stroke_of = |i: usize| match &actuators[i].params {
+        ActuatorParams::Cylinder(cyl) => cyl.stroke_m,
+        ActuatorParams::Motor(_) => 0.0,
+    };
+    m.initial_main_stroke_m =
+        c.non_negative(k("initial_main_stroke_m"), s.initial_main_stroke_m, 0.0);
+    m.initial_knuckle_stroke_m = c.non_negative(
+        k("initial_knuckle_stroke_m"),
+        s.initial_knuckle_stroke_m,
+        0.0,
+    );
+    if m.initial_main_stroke_m > stroke_of(main) {
+        c.error(
+            k("initial_main_stroke_m"),
+            format!("beyond the main stroke of {} m", stroke_of(main)),
+        );
+    }
+    if m.initial_knuckle_stroke_m > stroke_of(knuckle) {
+        c.error(
+            k("initial_knuckle_stroke_m"),
+            format!("beyond the knuckle stroke of {} m", stroke_of(knuckle)),
+        );
+    }
+    if geometry::boom_angle_for_stroke(&m, m.initial_main_stroke_m).is_none() {
+        c.error(
+            k("initial_main_stroke_m"),
+            "the main cylinder pins cannot reach this stroke",
+        );
+    }
+    if geometry::jib_angle_for_stroke(&m, m.initial_knuckle_stroke_m).is_none() {
+        c.error(
+            k("initial_knuckle_stroke_m"),
+            "the knuckle cylinder pins cannot reach this stroke",
+        );
+    }
+    Some(m)
 }

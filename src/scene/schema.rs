@@ -20,7 +20,7 @@ pub struct SceneFile {
     /// `[bench]`: present for a hydraulics-only bench (lumped mass).
     pub bench: Option<BenchSpec>,
     /// `[crane]`: present for a scene with the multibody crane.
-    pub crane: Option<toml::Table>,
+    pub crane: Option<CraneSpec>,
     /// `[actuators.NAME]`, in file order.
     #[serde(default)]
     pub actuators: IndexMap<String, ActuatorSpec>,
@@ -100,7 +100,7 @@ pub enum ActuatorKindSpec {
 }
 
 /// `[actuators.NAME]`.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ActuatorSpec {
     /// `"cylinder"` or `"motor"`; in a crane scene it defaults from the name.
@@ -224,4 +224,64 @@ pub struct CommandSpec {
     pub times_s: Option<Vec<f64>>,
     /// table: `[t_s, u]` points.
     pub points: Option<Vec<[f64; 2]>>,
+}
+
+/// `[crane]`: overrides of the reference crane (`crane-reference.md`).
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CraneSpec {
+    /// Crane base frame origin in the vessel frame [m].
+    pub base_in_vessel_m: Option<[f64; 3]>,
+    /// Main pin (s, z) in the king's luffing plane [m].
+    pub main_pin_m: Option<[f64; 2]>,
+    /// Knuckle pin on the boom's x axis [m].
+    pub knuckle_pin_x_m: Option<f64>,
+    /// Tool point on the jib's x axis [m].
+    pub tool_point_x_m: Option<f64>,
+    /// Boom angle at zero main stroke [deg].
+    pub parked_boom_angle_deg: Option<f64>,
+    /// Jib angle at zero knuckle stroke [deg].
+    pub parked_jib_angle_deg: Option<f64>,
+    /// Initial main stroke [m].
+    pub initial_main_stroke_m: Option<f64>,
+    /// Initial knuckle stroke [m].
+    pub initial_knuckle_stroke_m: Option<f64>,
+    /// Initial slew angle [deg].
+    pub initial_slew_deg: Option<f64>,
+    /// Rapier velocity-solver iterations per step.
+    pub solver_iterations: Option<u32>,
+    /// `[crane.king]`.
+    pub king: Option<BodySpec>,
+    /// `[crane.boom]`.
+    pub boom: Option<BodySpec>,
+    /// `[crane.jib]`.
+    pub jib: Option<BodySpec>,
+    /// `[crane.main_cylinders]`.
+    pub main_cylinders: Option<PairSpec>,
+    /// `[crane.knuckle_cylinders]`.
+    pub knuckle_cylinders: Option<PairSpec>,
+}
+
+/// Mass properties of a body in its own frame.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BodySpec {
+    /// Mass [kg].
+    pub mass_kg: Option<f64>,
+    /// Centre of mass in the body frame [m].
+    pub com_m: Option<[f64; 3]>,
+    /// Principal inertia about the body frame's x, y, z [kg·m²].
+    pub inertia_kg_m2: Option<[f64; 3]>,
+}
+
+/// Pin positions of a cylinder pair.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PairSpec {
+    /// Base pin in the parent's plane coordinates [m].
+    pub base_pin_m: Option<[f64; 2]>,
+    /// Rod pin in the child's plane coordinates [m].
+    pub rod_pin_m: Option<[f64; 2]>,
+    /// Distance of each cylinder from the luffing plane [m].
+    pub lateral_offset_m: Option<f64>,
 }

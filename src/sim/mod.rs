@@ -2,6 +2,7 @@
 //! its signals; detects a non-finite state and stops with where and what.
 
 pub mod bench;
+pub mod crane;
 pub mod signals;
 
 pub use signals::Signals;
@@ -26,6 +27,29 @@ pub enum SimError {
         quantity: String,
         /// The value found.
         value: f64,
+    },
+    /// The state left the physically possible range: the step is too large
+    /// for the coupled system (hydraulics-model.md: 10–17 ms diverges).
+    #[error(
+        "diverged at t = {time_s} s (step {step}): {what}; the run was stopped (is the mechanics step too large?)"
+    )]
+    Diverged {
+        /// Simulated time [s].
+        time_s: f64,
+        /// Step index.
+        step: u64,
+        /// What left its range.
+        what: String,
+    },
+    /// The run could not start or its hydraulic link failed.
+    #[error("at t = {time_s} s (step {step}): {message}")]
+    Setup {
+        /// Simulated time [s].
+        time_s: f64,
+        /// Step index.
+        step: u64,
+        /// What failed.
+        message: String,
     },
 }
 
@@ -60,5 +84,6 @@ pub struct RunOptions<'a> {
 pub fn run(model: &Model, options: &mut RunOptions<'_>) -> Result<Signals, (Signals, SimError)> {
     match &model.plant {
         Plant::Bench(bench) => bench::run(model, bench, options),
+        Plant::Crane(crane) => crane::run(model, crane, options),
     }
 }

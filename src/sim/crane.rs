@@ -1,0 +1,319 @@
+//! The crane loop: a fixed mechanics step (rapier) in this thread, the
+//! hydraulics in their own task thread, exchanging in lockstep once per step.
+//! Time is `step · dt`; nothing here reads a clock.
+
+use anyhow::Result;
+
+use super::signals::ACTUATOR_COLUMNS;
+use super::{RunOptions, Signals, SimError, check_finite};
+use crate::hydraulics::task::{ForcesMsg, HydraulicLink, TaskConfig, Unit, UnitInput};
+use crate::hydraulics::{ActuatorState, task};
+use crate::mechanics::{Mechanics, Pair};
+use crate::model::{CraneModel, Model};
+
+/// A chamber pressure above this many times the supply means divergence.
+pub const DIVERGED_PRESSURE_FACTOR: f64 = 4.0;
+/// A pin separation above this means divergence [m].
+pub const DIVERGED_PIN_ERROR_M: f64 = 0.05;
+
+/// Hydraulic units in task order: two main cylinders, two knuckle cylinders, slew motor.
+pub const UNIT_COUNT: usize = 5;
+
+/// Everything of a crane run that changes while stepping.
+pub struct CraneState {
+    /// Mechanics steps taken.
+    pub step: u64,
+    /// The rapier crane.
+    pub mechanics: Mechanics,
+    link: HydraulicLink,
+}
+
+fn units(model: &Model, crane: &CraneModel) -> Vec<Unit> {
+    let unit = |i: usize| {
+        let a = &model.actuators[i];
+        Unit {
+            params: a.params,
+            state: ActuatorState::at_rest(
+                &a.params,
+                a.initial_pressure_a_pa,
+                a.initial_pressure_b_pa,
+            ),
+        }
+    };
+    vec![
+        unit(crane.main_actuator),
+        unit(crane.main_actuator),
+        unit(crane.knuckle_actuator),
+        unit(crane.knuckle_actuator),
+        unit(crane.slew_actuator),
+    ]
+}
+
+impl CraneState {
+    /// The parked (or scene-given) initial state, with the hydraulic task started.
+    pub fn new(model: &Model, crane: &CraneModel) -> Result<Self> {
+        let mechanics = Mechanics::new(
+            crane,
+            model.solver.mechanics_step_s,
+            crate::mechanics::still_vessel_pose(),
+        )?;
+        let config = TaskConfig {
+            hpu: model.hpu,
+            integrator: model.solver.integrator,
+            dt_s: model.solver.hydraulic_step_s,
+            substeps: model.solver.substeps,
+        };
+        let link = HydraulicLink::start(config, units(model, crane))?;
+        Ok(Self {
+            step: 0,
+            mechanics,
+            link,
+        })
+    }
+
+    /// Simulated time [s].
+    pub fn time_s(&self, model: &Model) -> f64 {
+        self.step as f64 * model.solver.mechanics_step_s
+    }
+
+    /// The lockstep exchange for the current step: commands and kinematics out,
+    /// forces back.
+    pub fn exchange(
+        &mut self,
+        model: &Model,
+        crane: &CraneModel,
+    ) -> Result<(ForcesMsg, [UnitInput; UNIT_COUNT])> {
+        let t = self.time_s(model);
+        let cmd = |i: usize| model.actuators[i].command.at(t);
+        let (u_main, u_knuckle, u_slew) = (
+            cmd(crane.main_actuator),
+            cmd(crane.knuckle_actuator),
+            cmd(crane.slew_actuator),
+        );
+        let m = &self.mechanics;
+        let input = |command: f64, s: crate::mechanics::StrokeState| UnitInput {
+            command,
+            position: s.stroke_m,
+            velocity: s.rate_m_s,
+        };
+        let (slew_rad, slew_rate) = m.slew();
+        let inputs = [
+            input(u_main, m.stroke(Pair::Main, 0)),
+            input(u_main, m.stroke(Pair::Main, 1)),
+            input(u_knuckle, m.stroke(Pair::Knuckle, 0)),
+            input(u_knuckle, m.stroke(Pair::Knuckle, 1)),
+            UnitInput {
+                command: u_slew,
+                position: slew_rad,
+                velocity: slew_rate,
+            },
+        ];
+        let forces = self.link.exchange(self.step, &inputs)?;
+        Ok((forces, inputs))
+    }
+
+    /// Applies the exchanged forces and advances the mechanics one step.
+    pub fn advance(&mut self, forces: &ForcesMsg) {
+        let f = |i: usize| forces.units[i].mean_force;
+        self.mechanics.apply([f(0), f(1)], [f(2), f(3)], f(4));
+        self.mechanics.step();
+        self.step += 1;
+    }
+}
+
+/// Signal columns of a crane run.
+pub fn columns(model: &Model, crane: &CraneModel) -> Vec<String> {
+    let mut c: Vec<String> = ["t", "boom_angle_deg", "jib_angle_deg", "slew_angle_deg"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    for i in [
+        crane.main_actuator,
+        crane.knuckle_actuator,
+        crane.slew_actuator,
+    ] {
+        let name = &model.actuators[i].name;
+        c.extend(ACTUATOR_COLUMNS.iter().map(|s| format!("{name}_{s}")));
+    }
+    c
+}
+
+fn record(
+    state: &CraneState,
+    t: f64,
+    forces: &ForcesMsg,
+    inputs: &[UnitInput; UNIT_COUNT],
+    signals: &mut Signals,
+) {
+    let m = &state.mechanics;
+    let mut row = [0.0; 4 + 3 * 9];
+    row[0] = t;
+    row[1] = m.boom_angle_rad().to_degrees();
+    row[2] = m.jib_angle_rad().to_degrees();
+    row[3] = m.slew().0.to_degrees();
+    // a pair reports its first cylinder
+    for (k, unit) in [0usize, 2, 4].into_iter().enumerate() {
+        let s = forces.units[unit].sample();
+        let i = &inputs[unit];
+        row[4 + 9 * k..4 + 9 * (k + 1)].copy_from_slice(&[
+            i.command,
+            s.opening,
+            s.pressure_a_pa,
+            s.pressure_b_pa,
+            s.flow_a_m3_s,
+            s.flow_b_m3_s,
+            i.position,
+            i.velocity,
+            s.force,
+        ]);
+    }
+    signals.push_row(&row);
+}
+
+fn finite_check(model: &Model, state: &CraneState, forces: &ForcesMsg) -> Result<(), SimError> {
+    let t = state.time_s(model);
+    let names = ["main", "main", "knuckle", "knuckle", "slew"];
+    for (u, name) in forces.units[..UNIT_COUNT].iter().zip(names) {
+        check_finite(
+            t,
+            state.step,
+            name,
+            &[
+                ("force", u.mean_force),
+                ("chamber A pressure", u.pressure_a_pa),
+                ("chamber B pressure", u.pressure_b_pa),
+            ],
+        )?;
+    }
+    // divergence: a state no real crane can be in (MuJoCo's mj_checkPos, as state not a crash)
+    let supply = model.hpu.supply_pressure_pa;
+    for (u, name) in forces.units[..UNIT_COUNT].iter().zip(names) {
+        if u.pressure_a_pa.max(u.pressure_b_pa) > DIVERGED_PRESSURE_FACTOR * supply {
+            return Err(SimError::Diverged {
+                time_s: t,
+                step: state.step,
+                what: format!(
+                    "`{name}` pressure {:.0} bar exceeds {DIVERGED_PRESSURE_FACTOR}× the supply pressure",
+                    u.pressure_a_pa.max(u.pressure_b_pa) / 1e5
+                ),
+            });
+        }
+    }
+    let pin_error = state.mechanics.max_pin_error_m();
+    if pin_error > DIVERGED_PIN_ERROR_M {
+        return Err(SimError::Diverged {
+            time_s: t,
+            step: state.step,
+            what: format!("a pin's halves are {pin_error:.3} m apart (the joints no longer hold)"),
+        });
+    }
+    if !state.mechanics.is_finite() {
+        return Err(SimError::NonFinite {
+            time_s: t,
+            step: state.step,
+            actuator: "mechanics".into(),
+            quantity: "body pose or velocity".into(),
+            value: f64::NAN,
+        });
+    }
+    Ok(())
+}
+
+/// Runs the crane for `rows` output intervals, recording t = 0 and every interval.
+pub fn run(
+    model: &Model,
+    crane: &CraneModel,
+    options: &mut RunOptions<'_>,
+) -> Result<Signals, (Signals, SimError)> {
+    let mut signals = Signals::new(columns(model, crane));
+    let fail = |signals: Signals, e: anyhow::Error, t: f64, step: u64| {
+        (
+            signals,
+            SimError::Setup {
+                time_s: t,
+                step,
+                message: format!("{e:#}"),
+            },
+        )
+    };
+    let mut state = match CraneState::new(model, crane) {
+        Ok(s) => s,
+        Err(e) => return Err(fail(signals, e, 0.0, 0)),
+    };
+    let rows = model.output_rows_for(options.duration_s);
+    signals.reserve_rows(rows as usize + 1);
+    let per_row = model.solver.mechanics_steps_per_output;
+    let last_step = rows * per_row;
+    loop {
+        let (forces, inputs) = match state.exchange(model, crane) {
+            Ok(x) => x,
+            Err(e) => {
+                let (t, k) = (state.time_s(model), state.step);
+                return Err(fail(signals, e, t, k));
+            }
+        };
+        if let Err(e) = finite_check(model, &state, &forces) {
+            return Err((signals, e));
+        }
+        if state.step % per_row == 0 {
+            record(&state, state.time_s(model), &forces, &inputs, &mut signals);
+            (options.progress)(state.step as f64 / last_step.max(1) as f64);
+        }
+        if state.step == last_step {
+            return Ok(signals);
+        }
+        state.advance(&forces);
+    }
+}
+
+/// A crane run without the task thread's lockstep, for the benchmark of the
+/// exchange's own cost: hydraulics advanced inline in this thread.
+pub fn run_inline_steps(model: &Model, crane: &CraneModel, steps: u64) -> Result<Mechanics> {
+    let mut mechanics = Mechanics::new(
+        crane,
+        model.solver.mechanics_step_s,
+        crate::mechanics::still_vessel_pose(),
+    )?;
+    let config = TaskConfig {
+        hpu: model.hpu,
+        integrator: model.solver.integrator,
+        dt_s: model.solver.hydraulic_step_s,
+        substeps: model.solver.substeps,
+    };
+    let mut units = units(model, crane);
+    for step in 0..steps {
+        let t = step as f64 * model.solver.mechanics_step_s;
+        let cmd = |i: usize| model.actuators[i].command.at(t);
+        let strokes = [
+            mechanics.stroke(Pair::Main, 0),
+            mechanics.stroke(Pair::Main, 1),
+            mechanics.stroke(Pair::Knuckle, 0),
+            mechanics.stroke(Pair::Knuckle, 1),
+        ];
+        let commands = [
+            crane.main_actuator,
+            crane.main_actuator,
+            crane.knuckle_actuator,
+            crane.knuckle_actuator,
+        ];
+        let mut f = [0.0; UNIT_COUNT];
+        for k in 0..4 {
+            let inp = UnitInput {
+                command: cmd(commands[k]),
+                position: strokes[k].stroke_m,
+                velocity: strokes[k].rate_m_s,
+            };
+            f[k] = task::advance_unit(&config, &mut units[k], &inp).mean_force;
+        }
+        let (a, w) = mechanics.slew();
+        let inp = UnitInput {
+            command: cmd(crane.slew_actuator),
+            position: a,
+            velocity: w,
+        };
+        f[4] = task::advance_unit(&config, &mut units[4], &inp).mean_force;
+        mechanics.apply([f[0], f[1]], [f[2], f[3]], f[4]);
+        mechanics.step();
+    }
+    Ok(mechanics)
+}

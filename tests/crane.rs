@@ -1,0 +1,266 @@
+//! Guarantees the multibody crane moves by its hydraulics as a crane must:
+//! Test #2 reaches full stroke and then holds, the parked crane stays parked,
+//! a held pose balances gravity by virtual work, the loops stay closed, runs
+//! are bit-identical (also side by side), and a divergent step is caught.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use cranetwin::app::{RunRequest, run};
+use cranetwin::mechanics::{Mechanics, still_vessel_pose};
+use cranetwin::model::{CraneModel, Model, Plant};
+use cranetwin::sim::Signals;
+use cranetwin::sim::crane::CraneState;
+
+fn scene(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenes")
+        .join(name)
+}
+
+fn run_scene(path: &Path, duration_s: Option<f64>) -> Signals {
+    match run(&RunRequest {
+        scene: path.to_path_buf(),
+        duration_s,
+        ..RunRequest::default()
+    }) {
+        Ok(o) => o.signals,
+        Err(e) => panic!("{e:#}"),
+    }
+}
+
+fn scene_text(text: &str) -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let path = dir.path().join("scene.toml");
+    std::fs::write(&path, text).expect("write");
+    (dir, path)
+}
+
+fn col(s: &Signals, name: &str) -> Vec<f64> {
+    s.column(name).unwrap_or_else(|| panic!("column {name}"))
+}
+
+fn spread(v: &[f64]) -> f64 {
+    let (lo, hi) = v
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+            (a.min(x), b.max(x))
+        });
+    hi - lo
+}
+
+/// Full stroke within 5 mm, then no creep and no growing oscillation.
+fn reaches_full_stroke_and_holds(scene_file: &str, actuator: &str, stroke_m: f64, angle: &str) {
+    let s = run_scene(&scene(scene_file), None);
+    let t = col(&s, "t");
+    let x = col(&s, &format!("{actuator}_x"));
+    let v = col(&s, &format!("{actuator}_v"));
+    let reached = t
+        .iter()
+        .zip(&x)
+        .find(|(_, x)| **x >= stroke_m - 0.005)
+        .map(|(t, _)| *t);
+    let Some(t_full) = reached else {
+        panic!(
+            "{actuator} never reached full stroke; max {}",
+            x.iter().copied().fold(f64::MIN, f64::max)
+        )
+    };
+    assert!(
+        t_full > 30.0 && t_full < 280.0,
+        "{actuator} full stroke at {t_full} s"
+    );
+    let n = t.len();
+    let last = |v: &[f64], secs: f64| v[n - (secs / 0.01) as usize..].to_vec();
+    // holds still: no creep over the last 30 s, at most 0.1 mm, and at rest
+    assert!(
+        spread(&last(&x, 30.0)) < 1e-4,
+        "{actuator} creeps: {}",
+        spread(&last(&x, 30.0))
+    );
+    assert!(
+        last(&v, 10.0).iter().all(|v| v.abs() < 1e-4),
+        "{actuator} still moving"
+    );
+    // no growing oscillation: the last 10 s move no more than the 10 s before
+    let a = col(&s, angle);
+    let (w1, w2) = (&a[n - 2000..n - 1000], &a[n - 1000..]);
+    assert!(
+        spread(w2) <= spread(w1) + 1e-9,
+        "{angle} oscillation grows: {} → {}",
+        spread(w1),
+        spread(w2)
+    );
+    // it stays on the end stop: stroke within 5 mm of full, not beyond 5 mm either
+    let xe = x[n - 1];
+    assert!((xe - stroke_m).abs() < 0.005, "{actuator} ends at {xe}");
+}
+
+#[test]
+fn test2_main_boom_reaches_full_stroke_and_holds() {
+    reaches_full_stroke_and_holds("thesis_test2_main.toml", "main", 3.07, "boom_angle_deg");
+}
+
+#[test]
+fn test2_knuckle_jib_reaches_full_stroke_and_holds() {
+    reaches_full_stroke_and_holds(
+        "thesis_test2_knuckle.toml",
+        "knuckle",
+        2.32,
+        "jib_angle_deg",
+    );
+}
+
+const PARKED: &str = r#"
+[scene]
+name = "parked"
+duration_s = 20.0
+[crane]
+"#;
+
+#[test]
+fn parked_crane_stays_parked() {
+    let (_d, path) = scene_text(PARKED);
+    let s = run_scene(&path, None);
+    assert_eq!(s.len(), 2001);
+    // the oil starts at 0 bar, so the loads compress it by a few millimetres of
+    // stroke (a few tenths of a degree); then everything is at rest
+    for (c, parked, tol) in [
+        ("boom_angle_deg", -15.0, 0.5),
+        ("jib_angle_deg", -100.0, 0.5),
+        ("slew_angle_deg", 0.0, 1e-3),
+    ] {
+        let v = col(&s, c);
+        assert!(
+            v.iter().all(|a| (a - parked).abs() < tol),
+            "{c} leaves {parked}: {:?}",
+            v.last()
+        );
+        assert!(
+            spread(&v[1000..]) < 1e-3,
+            "{c} still moving after 10 s: {}",
+            spread(&v[1000..])
+        );
+    }
+    for a in ["main", "knuckle"] {
+        let x = col(&s, &format!("{a}_x"));
+        assert!(
+            x.iter().all(|x| x.abs() < 5e-3),
+            "{a} stroke moves: {:?}",
+            x.last()
+        );
+        let v = col(&s, &format!("{a}_v"));
+        assert!(v[1500..].iter().all(|v| v.abs() < 1e-5), "{a} at rest");
+    }
+}
+
+fn potential_energy_j(crane: &CraneModel, main_m: f64, knuckle_m: f64) -> f64 {
+    let mut c = crane.clone();
+    c.initial_main_stroke_m = main_m;
+    c.initial_knuckle_stroke_m = knuckle_m;
+    Mechanics::new(&c, 1e-3, still_vessel_pose())
+        .expect("builds")
+        .potential_energy_j()
+}
+
+#[test]
+fn held_pose_balances_gravity_by_virtual_work() {
+    // luff up for 29 s, close the valve, let it settle, then compare the pair's
+    // piston force with dPE/dx of the whole crane at the held strokes
+    let text = r#"
+[scene]
+name = "hold"
+duration_s = 50.0
+[crane]
+[actuators.main.command]
+program = "table"
+points = [[1.0, 0.0], [2.0, 1.0], [29.0, 1.0], [30.0, 0.0]]
+"#;
+    let (_d, path) = scene_text(text);
+    let model: Model = cranetwin::scene::load(&path).expect("valid");
+    let Plant::Crane(crane) = &model.plant else {
+        panic!("crane")
+    };
+    let s = run_scene(&path, None);
+    let n = s.len() - 1;
+    let (x_main, x_knuckle) = (col(&s, "main_x")[n], col(&s, "knuckle_x")[n]);
+    let f_main = col(&s, "main_f")[n];
+    assert!(x_main > 0.2, "the boom was raised: {x_main}");
+    assert!(col(&s, "main_v")[n].abs() < 1e-4, "at rest");
+    let h = 1e-4;
+    let dpe_dx = (potential_energy_j(crane, x_main + h, x_knuckle)
+        - potential_energy_j(crane, x_main - h, x_knuckle))
+        / (2.0 * h);
+    let rel = (2.0 * f_main - dpe_dx).abs() / dpe_dx;
+    assert!(
+        rel < 0.02,
+        "2·F = {} N vs dPE/dx = {dpe_dx} N ({rel})",
+        2.0 * f_main
+    );
+}
+
+#[test]
+fn loops_stay_closed_through_the_working_cycle() {
+    let model: Model = cranetwin::scene::load(&scene("default.toml")).expect("valid");
+    let Plant::Crane(crane) = &model.plant else {
+        panic!("crane")
+    };
+    let mut state = CraneState::new(&model, crane).expect("starts");
+    let mut worst: f64 = 0.0;
+    for _ in 0..20_000 {
+        let (forces, _) = state.exchange(&model, crane).expect("exchange");
+        state.advance(&forces);
+        worst = worst.max(state.mechanics.max_pin_error_m());
+    }
+    assert!(worst < 1e-3, "a pin opened by {worst} m");
+}
+
+#[test]
+fn runs_are_bit_identical_also_side_by_side() {
+    let path = scene("default.toml");
+    let reference = run_scene(&path, Some(8.0)).to_csv();
+    // two more at once, in two threads of this process: lockstep links must not cross
+    let handles: Vec<_> = (0..2)
+        .map(|_| {
+            let p = path.clone();
+            std::thread::spawn(move || run_scene(&p, Some(8.0)).to_csv())
+        })
+        .collect();
+    for h in handles {
+        assert!(h.join().expect("thread") == reference, "a run differs");
+    }
+}
+
+#[test]
+fn a_divergent_step_is_stopped_with_the_signals_kept() {
+    let text = r#"
+[scene]
+name = "too_coarse"
+duration_s = 20.0
+[solver]
+mechanics_step_s = 0.016
+output_interval_s = 0.016
+[crane]
+[actuators.main.command]
+program = "constant"
+value = 1.0
+"#;
+    let (dir, path) = scene_text(text);
+    let csv = dir.path().join("s.csv");
+    let out = Command::new(env!("CARGO_BIN_EXE_cranetwin"))
+        .arg("run")
+        .arg(&path)
+        .arg("--signals")
+        .arg(&csv)
+        .output()
+        .expect("runs");
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("above 2 ms"), "warns about the step: {err}");
+    assert!(
+        err.contains("diverged at t = ") && err.contains("(step "),
+        "{err}"
+    );
+    let kept = std::fs::read_to_string(&csv).expect("signals kept");
+    assert!(kept.lines().count() >= 2 && kept.starts_with("t,boom_angle_deg"));
+}
