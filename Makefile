@@ -13,8 +13,8 @@ OUT ?= out
 demo: deps
 	$(CARGO) build --release --locked
 	mkdir -p $(OUT)
-	./target/release/cranetwin run scenes/thesis_test1.toml --signals $(OUT)/thesis_test1.csv --plots $(OUT)/plots
-	@echo "demo outputs are in $(OUT)/: signals $(OUT)/thesis_test1.csv, plots $(OUT)/plots/"
+	./target/release/cranetwin run scenes/default.toml --signals $(OUT)/default.csv --plots $(OUT)/plots
+	@echo "demo outputs are in $(OUT)/: signals $(OUT)/default.csv, plots $(OUT)/plots/"
 
 # The whole test suite, lints included.
 test: deps lint

@@ -101,6 +101,23 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
             output::plots::write_plots(dir, &model.name, &signals, &plotted_actuators(&model))
                 .with_context(|| format!("cannot write plots to {}", dir.display()))?,
         );
+        if matches!(model.plant, Plant::Crane(_)) {
+            let path = dir.join("joint_angles.png");
+            output::plots::write_custom_plot(
+                &path,
+                &model.name,
+                &signals,
+                "joint angles: boom θ1, jib φ, slew",
+                "angle [deg]",
+                &[
+                    ("boom angle θ1", "boom_angle_deg", 1.0),
+                    ("jib angle φ", "jib_angle_deg", 1.0),
+                    ("slew angle", "slew_angle_deg", 1.0),
+                ],
+            )
+            .with_context(|| format!("cannot write {}", path.display()))?;
+            files.push(path);
+        }
     }
     Ok(RunOutcome {
         model,
