@@ -4,7 +4,9 @@
 SHELL := /bin/bash
 CARGO ?= cargo
 # Debian packages the build, tests and demo need (checked with dpkg-query).
-APT_PACKAGES ?= pkg-config
+# mesa-vulkan-drivers: lavapipe, the software Vulkan adapter for rendering without a GPU;
+# ffmpeg: the clip's MP4.
+APT_PACKAGES ?= pkg-config mesa-vulkan-drivers libvulkan1 ffmpeg
 OUT ?= out
 
 .PHONY: demo test lint bench deps
@@ -13,8 +15,9 @@ OUT ?= out
 demo: deps
 	$(CARGO) build --release --locked
 	mkdir -p $(OUT)
-	./target/release/cranetwin run scenes/default.toml --signals $(OUT)/default.csv --plots $(OUT)/plots
-	@echo "demo outputs are in $(OUT)/: signals $(OUT)/default.csv, plots $(OUT)/plots/"
+	./target/release/cranetwin run scenes/default.toml --signals $(OUT)/default.csv --plots $(OUT)/plots \
+	  --frames $(OUT)/frames --video $(OUT)/default.mp4
+	@echo "demo outputs are in $(OUT)/: video $(OUT)/default.mp4, frames $(OUT)/frames/, signals $(OUT)/default.csv, plots $(OUT)/plots/"
 
 # The whole test suite, lints included.
 test: deps lint

@@ -82,6 +82,7 @@ fn main() {
     let mut options = RunOptions {
         duration_s: sim_s,
         progress: &mut progress,
+        frames: None,
     };
     cranetwin::sim::run(&model, &mut options)
         .map_err(|(_, e)| e)

@@ -2,10 +2,12 @@
 //! crane on its vessel. See `ARCHITECTURE.md` for the module map.
 
 pub mod app;
+pub mod assets;
 pub mod command;
 pub mod hydraulics;
 pub mod mechanics;
 pub mod model;
 pub mod output;
+pub mod render;
 pub mod scene;
 pub mod sim;

@@ -37,6 +37,24 @@ enum Command {
         /// Write PNG plots of pressures, flows, stroke, velocity and force.
         #[arg(long, value_name = "DIR")]
         plots: Option<PathBuf>,
+        /// Render the clip's frames as PNG files into DIR (crane scenes).
+        #[arg(long, value_name = "DIR")]
+        frames: Option<PathBuf>,
+        /// Render the clip as an H.264 MP4 through the ffmpeg CLI (crane scenes).
+        #[arg(long, value_name = "FILE.mp4")]
+        video: Option<PathBuf>,
+        /// Frames per second of the clip (default: the scene's render.fps, 30).
+        #[arg(long, value_name = "N")]
+        fps: Option<u32>,
+        /// Frame size, e.g. 1280x720 (default: the scene's render.width × height).
+        #[arg(long, value_name = "WxH")]
+        size: Option<String>,
+        /// Camera by name (default: the scene's render.camera, or its first camera).
+        #[arg(long, value_name = "NAME")]
+        camera: Option<String>,
+        /// Folder of the glTF assets (default: the repository's assets/).
+        #[arg(long, value_name = "DIR")]
+        assets: Option<PathBuf>,
     },
 }
 
@@ -58,22 +76,40 @@ fn main() -> ExitCode {
             duration,
             signals,
             plots,
-        } => app::run(&app::RunRequest {
-            scene,
-            duration_s: duration,
-            signals,
-            plots,
-            progress: true,
-        })
-        .map(|outcome| {
-            print!(
-                "{}",
-                app::summary::run_summary(&outcome.model, &outcome.signals)
-            );
-            for f in &outcome.files {
-                println!("  wrote {}", f.display());
-            }
-        }),
+            frames,
+            video,
+            fps,
+            size,
+            camera,
+            assets,
+        } => size
+            .as_deref()
+            .map(app::parse_size)
+            .transpose()
+            .and_then(|size| {
+                app::run(&app::RunRequest {
+                    scene,
+                    duration_s: duration,
+                    signals,
+                    plots,
+                    progress: true,
+                    frames,
+                    video,
+                    fps,
+                    size,
+                    camera,
+                    assets,
+                })
+            })
+            .map(|outcome| {
+                print!(
+                    "{}",
+                    app::summary::run_summary(&outcome.model, &outcome.signals)
+                );
+                for f in &outcome.files {
+                    println!("  wrote {}", f.display());
+                }
+            }),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -82,6 +82,8 @@ pub struct Model {
     pub actuators: Vec<ActuatorModel>,
     /// What they drive.
     pub plant: Plant,
+    /// Clip defaults and cameras.
+    pub render: RenderModel,
 }
 
 impl Model {
@@ -172,4 +174,60 @@ pub struct CraneModel {
     pub knuckle_actuator: usize,
     /// Index of the `slew` actuator.
     pub slew_actuator: usize,
+}
+
+/// How a camera moves.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum CameraKind {
+    /// Fixed eye and target [m].
+    Fixed {
+        /// Eye [m].
+        eye_m: [f64; 3],
+        /// Target [m].
+        target_m: [f64; 3],
+    },
+    /// Orbiting a target at a distance and elevation; azimuth advances with time.
+    Orbit {
+        /// Target [m].
+        target_m: [f64; 3],
+        /// Distance [m].
+        distance_m: f64,
+        /// Azimuth at t = 0 [rad].
+        azimuth_rad: f64,
+        /// Elevation [rad].
+        elevation_rad: f64,
+        /// Azimuth rate [rad/s].
+        rate_rad_s: f64,
+    },
+    /// Eye at a world offset from the tool point, looking at it.
+    Follow {
+        /// Offset [m].
+        offset_m: [f64; 3],
+    },
+}
+
+/// A named camera.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CameraModel {
+    /// Name (`--camera NAME`).
+    pub name: String,
+    /// Motion.
+    pub kind: CameraKind,
+    /// Vertical field of view [rad].
+    pub fov_rad: f64,
+}
+
+/// Clip defaults.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RenderModel {
+    /// Frames per second.
+    pub fps: u32,
+    /// Frame width [px].
+    pub width: u32,
+    /// Frame height [px].
+    pub height: u32,
+    /// Cameras; the default first.
+    pub cameras: Vec<CameraModel>,
+    /// Unit vector towards the sun (world).
+    pub sun_direction: [f64; 3],
 }

@@ -1,6 +1,7 @@
 //! The commands a user runs (`check`, `run`), shared by the binary and the
 //! tests: load the scene, run it, write outputs, print a summary.
 
+pub mod clip;
 pub mod summary;
 
 use std::path::{Path, PathBuf};
@@ -25,6 +26,43 @@ pub struct RunRequest {
     pub plots: Option<PathBuf>,
     /// Show a progress bar (when on a terminal).
     pub progress: bool,
+    /// Folder for PNG frames.
+    pub frames: Option<PathBuf>,
+    /// MP4 video file.
+    pub video: Option<PathBuf>,
+    /// Frames per second (default: the scene's).
+    pub fps: Option<u32>,
+    /// Frame size (default: the scene's).
+    pub size: Option<(u32, u32)>,
+    /// Camera name (default: the scene's first).
+    pub camera: Option<String>,
+    /// Folder of the glTF assets (default: the repository's `assets/`).
+    pub assets: Option<PathBuf>,
+}
+
+/// The repository's asset folder.
+pub fn default_assets_dir() -> PathBuf {
+    std::env::var_os("CRANETWIN_ASSETS").map_or_else(
+        || PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets"),
+        PathBuf::from,
+    )
+}
+
+/// Parses `WxH`.
+pub fn parse_size(s: &str) -> Result<(u32, u32)> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| anyhow::anyhow!("--size `{s}` must look like 1280x720"))?;
+    let parse = |v: &str| {
+        v.trim()
+            .parse::<u32>()
+            .map_err(|_| anyhow::anyhow!("--size `{s}` must look like 1280x720"))
+    };
+    let (w, h) = (parse(w)?, parse(h)?);
+    if !(16..=8192).contains(&w) || !(16..=8192).contains(&h) {
+        bail!("--size {w}x{h}: each side must be within 16..=8192 pixels");
+    }
+    Ok((w, h))
 }
 
 /// What a finished run produced.
@@ -67,13 +105,73 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
         }
     }
 
+    let fps = req.fps.unwrap_or(model.render.fps);
+    if !(1..=240).contains(&fps) {
+        bail!("--fps {fps} must be within 1..=240");
+    }
+    let clipping = req.frames.is_some() || req.video.is_some();
+    let mut sink = None;
+    if clipping {
+        if !matches!(model.plant, Plant::Crane(_)) {
+            bail!(
+                "--frames and --video need a crane scene; `{}` is a hydraulics bench",
+                req.scene.display()
+            );
+        }
+        let camera = match &req.camera {
+            None => model.render.cameras.first(),
+            Some(name) => model.render.cameras.iter().find(|c| &c.name == name),
+        }
+        .ok_or_else(|| {
+            anyhow::anyhow!(
+                "no camera `{}` in the scene; cameras: {}",
+                req.camera.as_deref().unwrap_or(""),
+                model
+                    .render
+                    .cameras
+                    .iter()
+                    .map(|c| c.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        })?
+        .clone();
+        let (width, height) = req
+            .size
+            .unwrap_or((model.render.width, model.render.height));
+        let clip_req = clip::ClipRequest {
+            frames_dir: req.frames.clone(),
+            video: req.video.clone(),
+            fps,
+            width,
+            height,
+        };
+        let assets = req.assets.clone().unwrap_or_else(default_assets_dir);
+        sink = Some(clip::ClipSink::start(&camera, &clip_req, &assets)?);
+    }
+
     let bar = progress_bar(req.progress, rows);
     let mut on_progress = |f: f64| bar.set_position((f * rows as f64) as u64);
+    let mut on_frame = |k: u64, t: f64, poses: &crate::mechanics::CranePoses| -> Result<()> {
+        match sink.as_mut() {
+            Some(s) => {
+                s.frame(&model, k, t, poses)?;
+                bar.set_message(format!("{} frames", s.frames));
+                Ok(())
+            }
+            None => Ok(()),
+        }
+    };
     let mut options = RunOptions {
         duration_s,
         progress: &mut on_progress,
+        frames: clipping.then_some(sim::FrameHook {
+            fps,
+            on_frame: &mut on_frame,
+        }),
     };
     let result = sim::run(&model, &mut options);
+    drop(options);
     bar.finish_and_clear();
     let (signals, failure) = match result {
         Ok(s) => (s, None),
@@ -81,6 +179,22 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
     };
 
     let mut files = Vec::new();
+    if let Some(mut s) = sink.take() {
+        let finished = if failure.is_none() {
+            s.finish()
+        } else {
+            Ok(())
+        };
+        if let Some(dir) = &req.frames {
+            files.push(dir.clone());
+        }
+        if failure.is_none() {
+            finished?;
+            if let Some(v) = &req.video {
+                files.push(v.clone());
+            }
+        }
+    }
     if let Some(path) = &req.signals {
         output::write_atomic(path, signals.to_csv().as_bytes())?;
         files.push(path.clone());
@@ -146,7 +260,7 @@ fn progress_bar(enabled: bool, rows: u64) -> indicatif::ProgressBar {
     // indicatif draws only when stderr is a terminal
     let bar = indicatif::ProgressBar::new(rows);
     if let Ok(style) = indicatif::ProgressStyle::with_template(
-        "{spinner} simulating [{bar:40}] {percent:>3}%  {elapsed_precise} elapsed, ETA {eta}",
+        "{spinner} simulating [{bar:40}] {percent:>3}%  {elapsed_precise} elapsed, ETA {eta}  {msg}",
     ) {
         bar.set_style(style.progress_chars("=> "));
     }

@@ -78,6 +78,11 @@ pub fn jib_angle_for_stroke(crane: &CraneModel, stroke_m: f64) -> Option<f64> {
     )
 }
 
+/// Bore, rod and stroke of the reference main cylinders [m].
+pub const REFERENCE_MAIN_CYLINDER_M: (f64, f64, f64) = (0.28, 0.18, 3.07);
+/// Bore, rod and stroke of the reference knuckle cylinders [m].
+pub const REFERENCE_KNUCKLE_CYLINDER_M: (f64, f64, f64) = (0.22, 0.14, 2.32);
+
 /// The reference crane of `crane-reference.md` (actuator indices left at 0).
 pub fn reference_crane() -> CraneModel {
     let mut crane = CraneModel {

@@ -65,6 +65,37 @@ pub struct CranePoses {
     pub tool_point_m: DVec3,
 }
 
+fn lerp_pose(a: &Pose, b: &Pose, alpha: f64) -> Pose {
+    Pose::from_parts(
+        a.translation.lerp(b.translation, alpha),
+        a.rotation.slerp(b.rotation, alpha),
+    )
+}
+
+impl CranePoses {
+    /// Poses a fraction `alpha` ∈ [0, 1] of the way from `self` to `next`
+    /// (translations lerped, rotations slerped).
+    pub fn interpolate(&self, next: &CranePoses, alpha: f64) -> CranePoses {
+        let pair = |a: &[(Pose, Pose); 2], b: &[(Pose, Pose); 2]| {
+            [0, 1].map(|i| {
+                (
+                    lerp_pose(&a[i].0, &b[i].0, alpha),
+                    lerp_pose(&a[i].1, &b[i].1, alpha),
+                )
+            })
+        };
+        CranePoses {
+            vessel: lerp_pose(&self.vessel, &next.vessel, alpha),
+            king: lerp_pose(&self.king, &next.king, alpha),
+            boom: lerp_pose(&self.boom, &next.boom, alpha),
+            jib: lerp_pose(&self.jib, &next.jib, alpha),
+            main: pair(&self.main, &next.main),
+            knuckle: pair(&self.knuckle, &next.knuckle),
+            tool_point_m: self.tool_point_m.lerp(next.tool_point_m, alpha),
+        }
+    }
+}
+
 /// Everything of the mechanics that changes while stepping (rapier's sets).
 pub struct Mechanics {
     world: PhysicsWorld,

@@ -1,6 +1,7 @@
 //! Scene → model: applies the documented defaults, checks every value and
 //! reports each problem at its place in the file. The only builder of a Model.
 
+use super::schema::CameraKindSpec;
 use super::schema::{
     ActuatorKindSpec, ActuatorSpec, BodySpec, CommandSpec, CraneSpec, IntegratorSpec, PairSpec,
     ProgramSpec, SceneFile,
@@ -13,7 +14,10 @@ use crate::hydraulics::{
 };
 use crate::key_path;
 use crate::mechanics::geometry;
-use crate::model::{ActuatorModel, BenchModel, BodyModel, CraneModel, Model, Plant, SolverModel};
+use crate::model::{
+    ActuatorModel, BenchModel, BodyModel, CameraKind, CameraModel, CraneModel, Model, Plant,
+    RenderModel, SolverModel,
+};
 
 /// Mechanics steps above this are warned about (hydraulics-model.md).
 pub const MECHANICS_STEP_WARN_S: f64 = 2.0e-3;
@@ -289,6 +293,8 @@ pub fn compile(file: &SceneFile, loc: &Locator<'_>) -> Result<Model, Vec<Diagnos
         (None, Some(spec)) => crane(&mut c, spec, &actuators).map(|m| Plant::Crane(Box::new(m))),
     };
 
+    let render = render(&mut c, file);
+
     c.diags.sort_by_key(|d| (d.line, d.column));
     match plant {
         Some(plant) if c.diags.is_empty() => Ok(Model {
@@ -307,6 +313,7 @@ pub fn compile(file: &SceneFile, loc: &Locator<'_>) -> Result<Model, Vec<Diagnos
             hpu,
             actuators,
             plant,
+            render,
         }),
         _ => Err(c.diags),
     }
@@ -331,12 +338,12 @@ fn crane_role(name: &str) -> Option<RoleDefaults> {
     match name {
         "main" => Some(RoleDefaults {
             kind: ActuatorKindSpec::Cylinder,
-            geometry: Some((0.28, 0.18, 3.07)),
+            geometry: Some(geometry::REFERENCE_MAIN_CYLINDER_M),
             count: 2,
         }),
         "knuckle" => Some(RoleDefaults {
             kind: ActuatorKindSpec::Cylinder,
-            geometry: Some((0.22, 0.14, 2.32)),
+            geometry: Some(geometry::REFERENCE_KNUCKLE_CYLINDER_M),
             count: 2,
         }),
         "slew" => Some(RoleDefaults {
@@ -855,4 +862,192 @@ fn crane(
         );
     }
     Some(m)
+}
+
+/// The cameras every scene has unless it names its own: an overview from aft
+/// starboard, a slow orbit, a side view, a close-up of the cylinders and one
+/// following the tool point.
+pub fn default_cameras() -> Vec<CameraModel> {
+    let deg = f64::to_radians;
+    let cam = |name: &str, kind| CameraModel {
+        name: name.to_string(),
+        kind,
+        fov_rad: deg(45.0),
+    };
+    vec![
+        cam(
+            "overview",
+            CameraKind::Fixed {
+                eye_m: [-68.0, -48.0, 24.0],
+                target_m: [-16.0, -4.0, 7.0],
+            },
+        ),
+        cam(
+            "orbit",
+            CameraKind::Orbit {
+                target_m: [-20.0, -6.0, 9.0],
+                distance_m: 60.0,
+                azimuth_rad: deg(-135.0),
+                elevation_rad: deg(16.0),
+                rate_rad_s: deg(3.0),
+            },
+        ),
+        cam(
+            "side",
+            CameraKind::Fixed {
+                eye_m: [-16.0, -52.0, 11.0],
+                target_m: [-16.0, -6.0, 10.0],
+            },
+        ),
+        cam(
+            "cylinders",
+            CameraKind::Fixed {
+                eye_m: [-19.0, -17.0, 10.0],
+                target_m: [-21.0, -6.0, 10.5],
+            },
+        ),
+        cam(
+            "tool",
+            CameraKind::Follow {
+                offset_m: [-16.0, -24.0, 12.0],
+            },
+        ),
+    ]
+}
+
+fn vec3(c: &mut Checker<'_, '_>, path: &[&str], v: Option<[f64; 3]>, what: &str) -> [f64; 3] {
+    let Some(v) = v else {
+        let mut p: Vec<Seg> = path.iter().map(|s| Seg::from(*s)).collect();
+        p.pop();
+        c.error(p, format!("missing: {what}"));
+        return [0.0; 3];
+    };
+    for (i, x) in v.iter().enumerate() {
+        let mut p: Vec<Seg> = path.iter().map(|s| Seg::from(*s)).collect();
+        p.push(Seg::Index(i));
+        c.finite(p, Some(*x), 0.0);
+    }
+    v
+}
+
+fn render(c: &mut Checker<'_, '_>, file: &SceneFile) -> RenderModel {
+    let r = &file.render;
+    let rp = |k: &str| key_path!["render", k];
+    let fps = r.fps.unwrap_or(30);
+    if !(1..=240).contains(&fps) {
+        c.error(rp("fps"), format!("fps must be in 1..=240, got {fps}"));
+    }
+    let (width, height) = (r.width.unwrap_or(1280), r.height.unwrap_or(720));
+    for (k, v) in [("width", width), ("height", height)] {
+        if !(16..=8192).contains(&v) {
+            c.error(rp(k), format!("{k} must be in 16..=8192 pixels, got {v}"));
+        }
+    }
+    let elevation = c
+        .finite(rp("sun_elevation_deg"), r.sun_elevation_deg, 35.0)
+        .to_radians();
+    let azimuth = c
+        .finite(rp("sun_azimuth_deg"), r.sun_azimuth_deg, 220.0)
+        .to_radians();
+    if !(0.0..=90.0f64.to_radians()).contains(&elevation) {
+        c.error(
+            rp("sun_elevation_deg"),
+            "the sun's elevation must be in 0..=90 degrees",
+        );
+    }
+    let sun_direction = [
+        elevation.cos() * azimuth.cos(),
+        elevation.cos() * azimuth.sin(),
+        elevation.sin(),
+    ];
+    let mut cameras = Vec::new();
+    for (name, spec) in &file.cameras {
+        let p = |k: &'static str| key_path!["cameras", name.as_str(), k];
+        let key = |k: &'static str| ["cameras", name.as_str(), k];
+        let allowed: &[&str] = match spec.kind {
+            CameraKindSpec::Fixed => &["eye_m", "target_m"],
+            CameraKindSpec::Orbit => &[
+                "target_m",
+                "distance_m",
+                "azimuth_deg",
+                "elevation_deg",
+                "rate_deg_s",
+            ],
+            CameraKindSpec::Follow => &["offset_m"],
+        };
+        for (k, present) in [
+            ("eye_m", spec.eye_m.is_some()),
+            ("target_m", spec.target_m.is_some()),
+            ("distance_m", spec.distance_m.is_some()),
+            ("azimuth_deg", spec.azimuth_deg.is_some()),
+            ("elevation_deg", spec.elevation_deg.is_some()),
+            ("rate_deg_s", spec.rate_deg_s.is_some()),
+            ("offset_m", spec.offset_m.is_some()),
+        ] {
+            if present && !allowed.contains(&k) {
+                c.error(
+                    p(k),
+                    format!("`{k}` does not apply to a {:?} camera", spec.kind).to_lowercase(),
+                );
+            }
+        }
+        let kind = match spec.kind {
+            CameraKindSpec::Fixed => CameraKind::Fixed {
+                eye_m: vec3(c, &key("eye_m"), spec.eye_m, "eye_m = [x, y, z]"),
+                target_m: vec3(c, &key("target_m"), spec.target_m, "target_m = [x, y, z]"),
+            },
+            CameraKindSpec::Orbit => CameraKind::Orbit {
+                target_m: vec3(c, &key("target_m"), spec.target_m, "target_m = [x, y, z]"),
+                distance_m: c.positive(p("distance_m"), spec.distance_m, 60.0),
+                azimuth_rad: c
+                    .finite(p("azimuth_deg"), spec.azimuth_deg, -135.0)
+                    .to_radians(),
+                elevation_rad: c
+                    .finite(p("elevation_deg"), spec.elevation_deg, 15.0)
+                    .to_radians(),
+                rate_rad_s: c.finite(p("rate_deg_s"), spec.rate_deg_s, 0.0).to_radians(),
+            },
+            CameraKindSpec::Follow => CameraKind::Follow {
+                offset_m: vec3(c, &key("offset_m"), spec.offset_m, "offset_m = [x, y, z]"),
+            },
+        };
+        let fov = c.positive(p("fov_deg"), spec.fov_deg, 45.0);
+        if fov >= 170.0 {
+            c.error(p("fov_deg"), "fov_deg must be below 170");
+        }
+        cameras.push(CameraModel {
+            name: name.clone(),
+            kind,
+            fov_rad: fov.to_radians(),
+        });
+    }
+    if cameras.is_empty() {
+        cameras = default_cameras();
+    }
+    if let Some(name) = &r.camera {
+        match cameras.iter().position(|cam| &cam.name == name) {
+            Some(i) => {
+                let cam = cameras.remove(i);
+                cameras.insert(0, cam);
+            }
+            None => c.error(
+                rp("camera"),
+                format!(
+                    "no camera `{name}`; cameras: {}",
+                    cameras
+                        .iter()
+                        .map(|c| c.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            ),
+        }
+    }
+    RenderModel {
+        fps,
+        width,
+        height,
+        cameras,
+        sun_direction,
+    }
 }

@@ -24,6 +24,12 @@ pub struct SceneFile {
     /// `[actuators.NAME]`, in file order.
     #[serde(default)]
     pub actuators: IndexMap<String, ActuatorSpec>,
+    /// `[render]`: clip defaults.
+    #[serde(default)]
+    pub render: RenderSpec,
+    /// `[cameras.NAME]`, in file order; the first is the default.
+    #[serde(default)]
+    pub cameras: IndexMap<String, CameraSpec>,
 }
 
 /// `[scene]`.
@@ -284,4 +290,58 @@ pub struct PairSpec {
     pub rod_pin_m: Option<[f64; 2]>,
     /// Distance of each cylinder from the luffing plane [m].
     pub lateral_offset_m: Option<f64>,
+}
+
+/// `[render]`.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RenderSpec {
+    /// Frames per second of clips, default 30.
+    pub fps: Option<u32>,
+    /// Frame width [px], default 1280.
+    pub width: Option<u32>,
+    /// Frame height [px], default 720.
+    pub height: Option<u32>,
+    /// Default camera name.
+    pub camera: Option<String>,
+    /// Sun elevation above the horizon [deg], default 35.
+    pub sun_elevation_deg: Option<f64>,
+    /// Sun azimuth, from +x towards +y [deg], default 220.
+    pub sun_azimuth_deg: Option<f64>,
+}
+
+/// Camera kinds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CameraKindSpec {
+    /// Fixed eye and target.
+    Fixed,
+    /// Orbiting a target.
+    Orbit,
+    /// Following the tool point at an offset.
+    Follow,
+}
+
+/// `[cameras.NAME]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraSpec {
+    /// The kind.
+    pub kind: CameraKindSpec,
+    /// fixed: eye [m].
+    pub eye_m: Option<[f64; 3]>,
+    /// fixed, orbit: target [m].
+    pub target_m: Option<[f64; 3]>,
+    /// orbit: distance from the target [m].
+    pub distance_m: Option<f64>,
+    /// orbit: initial azimuth from +x towards +y [deg].
+    pub azimuth_deg: Option<f64>,
+    /// orbit: elevation [deg].
+    pub elevation_deg: Option<f64>,
+    /// orbit: azimuth rate [deg/s].
+    pub rate_deg_s: Option<f64>,
+    /// follow: eye offset from the tool point [m].
+    pub offset_m: Option<[f64; 3]>,
+    /// Vertical field of view [deg], default 45.
+    pub fov_deg: Option<f64>,
 }

@@ -244,6 +244,20 @@ pub fn run(
     signals.reserve_rows(rows as usize + 1);
     let per_row = model.solver.mechanics_steps_per_output;
     let last_step = rows * per_row;
+    let dt = model.solver.mechanics_step_s;
+    // frames at t = k / fps for k = 0 ..= duration·fps, poses interpolated between steps
+    let mut next_frame = 0u64;
+    let frame_time = |k: u64, fps: u32| k as f64 / f64::from(fps);
+    let frame_count = options.frames.as_ref().map_or(0, |f| {
+        (options.duration_s * f64::from(f.fps) + 1e-9).floor() as u64 + 1
+    });
+    let mut prev_poses = options.frames.as_ref().map(|_| state.mechanics.poses());
+    if let (Some(hook), Some(p)) = (options.frames.as_mut(), prev_poses.as_ref())
+        && let Err(e) = (hook.on_frame)(0, 0.0, p)
+    {
+        return Err(fail(signals, e, 0.0, 0));
+    }
+    next_frame += 1;
     loop {
         let (forces, inputs) = match state.exchange(model, crane) {
             Ok(x) => x,
@@ -263,6 +277,19 @@ pub fn run(
             return Ok(signals);
         }
         state.advance(&forces);
+        if let (Some(hook), Some(before)) = (options.frames.as_mut(), prev_poses.as_mut()) {
+            let now = state.mechanics.poses();
+            let (t0, t1) = ((state.step - 1) as f64 * dt, state.step as f64 * dt);
+            while next_frame < frame_count && frame_time(next_frame, hook.fps) <= t1 + 1e-12 {
+                let t = frame_time(next_frame, hook.fps);
+                let alpha = ((t - t0) / dt).clamp(0.0, 1.0);
+                if let Err(e) = (hook.on_frame)(next_frame, t, &before.interpolate(&now, alpha)) {
+                    return Err(fail(signals, e, t, state.step));
+                }
+                next_frame += 1;
+            }
+            *before = now;
+        }
     }
 }
 

@@ -72,12 +72,22 @@ pub fn check_finite(
     }
 }
 
+/// Receives the crane's poses at each frame time t = k / fps.
+pub struct FrameHook<'a> {
+    /// Frames per second.
+    pub fps: u32,
+    /// Called with the frame index, its time [s] and the poses interpolated to it.
+    pub on_frame: &'a mut dyn FnMut(u64, f64, &crate::mechanics::CranePoses) -> anyhow::Result<()>,
+}
+
 /// Options of one run.
 pub struct RunOptions<'a> {
     /// Simulated duration [s].
     pub duration_s: f64,
     /// Called with the completed fraction after each output row.
     pub progress: &'a mut dyn FnMut(f64),
+    /// Frame sampling for clips (crane scenes); `None` renders nothing.
+    pub frames: Option<FrameHook<'a>>,
 }
 
 /// Runs a model; on failure the signals recorded so far come with the error.

@@ -1,0 +1,368 @@
+//! Offscreen clips: builds a frame description from the crane's poses, renders
+//! it, and hands the pixels to an encoder thread that writes PNG frames
+//! (atomically) and pipes them into ffmpeg (H.264, yuv420p, bit-exact flags,
+//! one thread). Rendering the next frame overlaps encoding the last one.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Child, ChildStdin, Command, Stdio};
+use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
+use std::thread::JoinHandle;
+
+use anyhow::{Context, Result, anyhow, bail};
+use glam::{Mat4, Quat, Vec3};
+
+use crate::assets::ASSET_NAMES;
+use crate::mechanics::CranePoses;
+use crate::model::{CameraKind, CameraModel, Model};
+use crate::render::{CameraDesc, FrameDesc, Instance, Renderer};
+
+/// Converts a rapier pose to a glam matrix (f32, for the GPU).
+pub fn pose_matrix(p: &rapier3d_f64::math::Pose) -> Mat4 {
+    let q = p.rotation;
+    let t = p.translation;
+    Mat4::from_rotation_translation(
+        Quat::from_xyzw(q.x as f32, q.y as f32, q.z as f32, q.w as f32).normalize(),
+        Vec3::new(t.x as f32, t.y as f32, t.z as f32),
+    )
+}
+
+fn v3(a: [f64; 3]) -> Vec3 {
+    Vec3::new(a[0] as f32, a[1] as f32, a[2] as f32)
+}
+
+/// The camera of `cam` at time `t_s`, given the tool point.
+pub fn camera_at(cam: &CameraModel, t_s: f64, tool_point_m: Vec3) -> CameraDesc {
+    let (eye_m, target_m) = match cam.kind {
+        CameraKind::Fixed { eye_m, target_m } => (v3(eye_m), v3(target_m)),
+        CameraKind::Orbit {
+            target_m,
+            distance_m,
+            azimuth_rad,
+            elevation_rad,
+            rate_rad_s,
+        } => {
+            let az = azimuth_rad + rate_rad_s * t_s;
+            let (c, s) = (elevation_rad.cos(), elevation_rad.sin());
+            let offset = [
+                distance_m * c * az.cos(),
+                distance_m * c * az.sin(),
+                distance_m * s,
+            ];
+            (v3(target_m) + v3(offset), v3(target_m))
+        }
+        CameraKind::Follow { offset_m } => (tool_point_m + v3(offset_m), tool_point_m),
+    };
+    CameraDesc {
+        eye_m,
+        target_m,
+        vertical_fov_rad: cam.fov_rad as f32,
+    }
+}
+
+/// The frame description of the crane on its vessel at `t_s`.
+pub fn frame_desc(model: &Model, poses: &CranePoses, t_s: f64, cam: &CameraModel) -> FrameDesc {
+    let mesh = |name: &str| ASSET_NAMES.iter().position(|n| *n == name).unwrap_or(0);
+    let mut instances = vec![
+        Instance {
+            mesh: mesh("vessel"),
+            world_from_mesh: pose_matrix(&poses.vessel),
+        },
+        Instance {
+            mesh: mesh("king"),
+            world_from_mesh: pose_matrix(&poses.king),
+        },
+        Instance {
+            mesh: mesh("boom"),
+            world_from_mesh: pose_matrix(&poses.boom),
+        },
+        Instance {
+            mesh: mesh("jib"),
+            world_from_mesh: pose_matrix(&poses.jib),
+        },
+    ];
+    for (pair, barrel, rod) in [
+        (&poses.main, "main_barrel", "main_rod"),
+        (&poses.knuckle, "knuckle_barrel", "knuckle_rod"),
+    ] {
+        for (b, r) in pair {
+            instances.push(Instance {
+                mesh: mesh(barrel),
+                world_from_mesh: pose_matrix(b),
+            });
+            instances.push(Instance {
+                mesh: mesh(rod),
+                world_from_mesh: pose_matrix(r),
+            });
+        }
+    }
+    let tool = poses.tool_point_m;
+    let tool = Vec3::new(tool.x as f32, tool.y as f32, tool.z as f32);
+    let base = poses.king.translation;
+    FrameDesc {
+        time_s: t_s,
+        camera: camera_at(cam, t_s, tool),
+        sun_direction: v3(model.render.sun_direction),
+        shadow_focus_m: Vec3::new(base.x as f32 + 12.0, base.y as f32, 6.0),
+        shadow_radius_m: 62.0,
+        instances,
+    }
+}
+
+/// The asset files, in mesh-id order.
+pub fn asset_files(assets_dir: &Path) -> Vec<PathBuf> {
+    ASSET_NAMES
+        .iter()
+        .map(|n| assets_dir.join(format!("{n}.glb")))
+        .collect()
+}
+
+/// Where a clip goes.
+#[derive(Debug, Clone, Default)]
+pub struct ClipRequest {
+    /// Folder for `frame_NNNNNN.png`.
+    pub frames_dir: Option<PathBuf>,
+    /// MP4 file.
+    pub video: Option<PathBuf>,
+    /// Frames per second.
+    pub fps: u32,
+    /// Size [px].
+    pub width: u32,
+    /// Size [px].
+    pub height: u32,
+}
+
+struct Encoded {
+    index: u64,
+    rgba: Vec<u8>,
+}
+
+/// The encoder thread's state: PNG frames and the ffmpeg pipe.
+struct Encoder {
+    frames_dir: Option<PathBuf>,
+    width: u32,
+    height: u32,
+    ffmpeg: Option<(Child, ChildStdin)>,
+}
+
+impl Encoder {
+    fn handle(&mut self, frame: Encoded) -> Result<()> {
+        if let Some(dir) = &self.frames_dir {
+            let rgb: Vec<u8> = frame
+                .rgba
+                .chunks_exact(4)
+                .flat_map(|p| [p[0], p[1], p[2]])
+                .collect();
+            let path = dir.join(format!("frame_{:06}.png", frame.index));
+            crate::output::write_png_rgb(&path, self.width, self.height, &rgb)?;
+        }
+        if let Some((_, stdin)) = &mut self.ffmpeg {
+            stdin
+                .write_all(&frame.rgba)
+                .context("ffmpeg stopped reading frames")?;
+        }
+        Ok(())
+    }
+}
+
+/// A running clip: the renderer here, the encoder in its own thread.
+pub struct ClipSink {
+    renderer: Renderer,
+    camera: CameraModel,
+    to_encoder: Option<SyncSender<Encoded>>,
+    encoder: Option<JoinHandle<Result<Option<Child>>>>,
+    video_part: Option<PathBuf>,
+    video: Option<PathBuf>,
+    ffmpeg_missing: bool,
+    /// Frames rendered so far.
+    pub frames: u64,
+}
+
+fn ffmpeg_available() -> bool {
+    Command::new("ffmpeg")
+        .arg("-version")
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success())
+}
+
+fn spawn_ffmpeg(req: &ClipRequest, part: &Path) -> Result<(Child, ChildStdin)> {
+    let mut child = Command::new("ffmpeg")
+        .args([
+            "-hide_banner",
+            "-loglevel",
+            "error",
+            "-y",
+            "-f",
+            "rawvideo",
+            "-pix_fmt",
+            "rgba",
+        ])
+        .args(["-s", &format!("{}x{}", req.width, req.height)])
+        .args(["-framerate", &req.fps.to_string(), "-i", "-"])
+        .args([
+            "-c:v", "libx264", "-preset", "medium", "-crf", "18", "-pix_fmt", "yuv420p",
+        ])
+        .args([
+            "-threads",
+            "1",
+            "-x264-params",
+            "threads=1:sliced-threads=0",
+        ])
+        .args([
+            "-fflags",
+            "+bitexact",
+            "-flags:v",
+            "+bitexact",
+            "-map_metadata",
+            "-1",
+        ])
+        .args(["-movflags", "+faststart", "-f", "mp4"])
+        .arg(part)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::null())
+        .spawn()
+        .context("cannot start ffmpeg")?;
+    let stdin = child
+        .stdin
+        .take()
+        .ok_or_else(|| anyhow!("ffmpeg has no stdin"))?;
+    Ok((child, stdin))
+}
+
+fn encoder_loop(mut enc: Encoder, rx: Receiver<Encoded>) -> Result<Option<Child>> {
+    for frame in rx {
+        enc.handle(frame)?;
+    }
+    // closing stdin ends the stream
+    Ok(enc.ffmpeg.take().map(|(child, stdin)| {
+        drop(stdin);
+        child
+    }))
+}
+
+impl ClipSink {
+    /// Opens the renderer and the encoder for a clip of `model` with `camera`.
+    pub fn start(camera: &CameraModel, req: &ClipRequest, assets_dir: &Path) -> Result<Self> {
+        let renderer = Renderer::new(req.width, req.height, &asset_files(assets_dir))?;
+        tracing::info!("rendering on {}", renderer.adapter_name());
+        if let Some(dir) = &req.frames_dir {
+            std::fs::create_dir_all(dir)
+                .with_context(|| format!("cannot create {}", dir.display()))?;
+        }
+        let mut ffmpeg_missing = false;
+        let mut ffmpeg = None;
+        let mut video_part = None;
+        if let Some(video) = &req.video {
+            if ffmpeg_available() {
+                let part = video.with_extension("mp4.part");
+                if let Some(parent) = part.parent().filter(|p| !p.as_os_str().is_empty()) {
+                    std::fs::create_dir_all(parent)?;
+                }
+                ffmpeg = Some(spawn_ffmpeg(req, &part)?);
+                video_part = Some(part);
+            } else {
+                ffmpeg_missing = true;
+                if req.frames_dir.is_none() {
+                    bail!(
+                        "ffmpeg is not installed, so {} cannot be written (Debian/Ubuntu: apt-get install ffmpeg)",
+                        video.display()
+                    );
+                }
+            }
+        }
+        let enc = Encoder {
+            frames_dir: req.frames_dir.clone(),
+            width: req.width,
+            height: req.height,
+            ffmpeg,
+        };
+        // bounded: the renderer runs at most two frames ahead of the encoder
+        let (tx, rx) = sync_channel::<Encoded>(2);
+        let encoder = std::thread::Builder::new()
+            .name("clip-encoder".into())
+            .spawn(move || encoder_loop(enc, rx))
+            .context("cannot start the encoder thread")?;
+        Ok(Self {
+            renderer,
+            camera: camera.clone(),
+            to_encoder: Some(tx),
+            encoder: Some(encoder),
+            video_part,
+            video: req.video.clone(),
+            ffmpeg_missing,
+            frames: 0,
+        })
+    }
+
+    /// Renders one frame and queues it for encoding.
+    pub fn frame(&mut self, model: &Model, index: u64, t_s: f64, poses: &CranePoses) -> Result<()> {
+        let desc = frame_desc(model, poses, t_s, &self.camera);
+        let rgba = self.renderer.render(&desc)?;
+        let tx = self
+            .to_encoder
+            .as_ref()
+            .ok_or_else(|| anyhow!("clip already finished"))?;
+        if tx.send(Encoded { index, rgba }).is_err() {
+            // the encoder stopped: its error is reported by finish()
+            return self.finish().and(Err(anyhow!("the clip encoder stopped")));
+        }
+        self.frames += 1;
+        Ok(())
+    }
+
+    /// Waits for the encoder and ffmpeg, then moves the video into place.
+    pub fn finish(&mut self) -> Result<()> {
+        drop(self.to_encoder.take());
+        let child = match self.encoder.take() {
+            Some(h) => h
+                .join()
+                .map_err(|_| anyhow!("the clip encoder panicked"))??,
+            None => None,
+        };
+        if let Some(mut child) = child {
+            let status = child.wait().context("ffmpeg did not finish")?;
+            let part = self.video_part.take();
+            if !status.success() {
+                if let Some(p) = &part {
+                    let _ = std::fs::remove_file(p);
+                }
+                bail!("ffmpeg failed ({status}); no video was written");
+            }
+            if let (Some(part), Some(video)) = (part, &self.video) {
+                std::fs::rename(&part, video)
+                    .with_context(|| format!("cannot move the video to {}", video.display()))?;
+            }
+        }
+        if self.ffmpeg_missing
+            && let Some(video) = &self.video
+        {
+            bail!(
+                "ffmpeg is not installed, so {} was not written; the PNG frames were (Debian/Ubuntu: apt-get install ffmpeg)",
+                video.display()
+            );
+        }
+        Ok(())
+    }
+
+    /// The adapter rendering the clip.
+    pub fn adapter_name(&self) -> String {
+        self.renderer.adapter_name()
+    }
+}
+
+impl Drop for ClipSink {
+    fn drop(&mut self) {
+        // an unfinished clip leaves no half-written video behind
+        drop(self.to_encoder.take());
+        if let Some(h) = self.encoder.take()
+            && let Ok(Ok(Some(mut child))) = h.join()
+        {
+            let _ = child.wait();
+        }
+        if let Some(p) = self.video_part.take() {
+            let _ = std::fs::remove_file(p);
+        }
+    }
+}

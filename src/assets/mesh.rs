@@ -1,0 +1,199 @@
+//! Procedural triangle meshes: flat-shaded boxes, prisms, cylinders and lofts,
+//! grouped by material. Pure geometry; the GLB writer turns them into files.
+
+/// A PBR metallic-roughness material (glTF's core model).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Material {
+    /// Name in the glTF file.
+    pub name: &'static str,
+    /// Linear base colour, RGBA.
+    pub base_colour: [f32; 4],
+    /// Metallic factor [0, 1].
+    pub metallic: f32,
+    /// Roughness factor [0, 1].
+    pub roughness: f32,
+}
+
+/// Triangles of one material, flat shaded (three vertices per triangle).
+#[derive(Debug, Clone, Default)]
+pub struct Primitive {
+    /// Vertex positions [m].
+    pub positions: Vec<[f32; 3]>,
+    /// Vertex normals (unit).
+    pub normals: Vec<[f32; 3]>,
+}
+
+/// A mesh: primitives with their materials.
+#[derive(Debug, Clone, Default)]
+pub struct Mesh {
+    /// `(material, triangles)` in draw order.
+    pub parts: Vec<(Material, Primitive)>,
+}
+
+type V3 = [f64; 3];
+
+fn sub(a: V3, b: V3) -> V3 {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+fn cross(a: V3, b: V3) -> V3 {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+fn f32s(v: V3) -> [f32; 3] {
+    [v[0] as f32, v[1] as f32, v[2] as f32]
+}
+
+impl Primitive {
+    /// Adds a triangle (counter-clockwise seen from outside); degenerate ones are skipped.
+    pub fn triangle(&mut self, a: V3, b: V3, c: V3) {
+        let n = cross(sub(b, a), sub(c, a));
+        let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+        if len < 1e-12 {
+            return;
+        }
+        let n = f32s([n[0] / len, n[1] / len, n[2] / len]);
+        for p in [a, b, c] {
+            self.positions.push(f32s(p));
+            self.normals.push(n);
+        }
+    }
+
+    /// Adds a planar quad a-b-c-d (counter-clockwise seen from outside).
+    pub fn quad(&mut self, a: V3, b: V3, c: V3, d: V3) {
+        self.triangle(a, b, c);
+        self.triangle(a, c, d);
+    }
+
+    /// An axis-aligned box from `min` to `max`.
+    pub fn cuboid(&mut self, min: V3, max: V3) {
+        let [x0, y0, z0] = min;
+        let [x1, y1, z1] = max;
+        self.quad([x0, y0, z0], [x0, y1, z0], [x1, y1, z0], [x1, y0, z0]); // bottom
+        self.quad([x0, y0, z1], [x1, y0, z1], [x1, y1, z1], [x0, y1, z1]); // top
+        self.quad([x0, y0, z0], [x1, y0, z0], [x1, y0, z1], [x0, y0, z1]); // −y
+        self.quad([x0, y1, z0], [x0, y1, z1], [x1, y1, z1], [x1, y1, z0]); // +y
+        self.quad([x0, y0, z0], [x0, y0, z1], [x0, y1, z1], [x0, y1, z0]); // −x
+        self.quad([x1, y0, z0], [x1, y1, z0], [x1, y1, z1], [x1, y0, z1]); // +x
+    }
+
+    /// A closed loft through rings of points: each ring a closed loop
+    /// (counter-clockwise seen from the +axis end); caps at both ends.
+    pub fn loft(&mut self, rings: &[Vec<V3>]) {
+        for w in rings.windows(2) {
+            let (a, b) = (&w[0], &w[1]);
+            let n = a.len();
+            for i in 0..n {
+                let j = (i + 1) % n;
+                self.quad(a[i], a[j], b[j], b[i]);
+            }
+        }
+        if let (Some(first), Some(last)) = (rings.first(), rings.last()) {
+            let c0 = centroid(first);
+            let c1 = centroid(last);
+            for i in 0..first.len() {
+                let j = (i + 1) % first.len();
+                self.triangle(c0, first[j], first[i]);
+                self.triangle(c1, last[i], last[j]);
+            }
+        }
+    }
+
+    /// A capped cylinder along x from `x0` to `x1`, centred at (y, z), `segments` sides.
+    pub fn cylinder_x(
+        &mut self,
+        x0: f64,
+        x1: f64,
+        centre_yz: [f64; 2],
+        radius: f64,
+        segments: usize,
+    ) {
+        let ring = |x: f64| -> Vec<V3> {
+            (0..segments)
+                .map(|k| {
+                    let a = std::f64::consts::TAU * k as f64 / segments as f64;
+                    [
+                        x,
+                        centre_yz[0] + radius * a.cos(),
+                        centre_yz[1] + radius * a.sin(),
+                    ]
+                })
+                .collect()
+        };
+        self.loft(&[ring(x0), ring(x1)]);
+    }
+
+    /// A capped cylinder along y (a pin or lug) centred at (x, z).
+    pub fn cylinder_y(
+        &mut self,
+        y0: f64,
+        y1: f64,
+        centre_xz: [f64; 2],
+        radius: f64,
+        segments: usize,
+    ) {
+        let ring = |y: f64| -> Vec<V3> {
+            (0..segments)
+                .map(|k| {
+                    let a = std::f64::consts::TAU * k as f64 / segments as f64;
+                    [
+                        centre_xz[0] + radius * a.sin(),
+                        y,
+                        centre_xz[1] + radius * a.cos(),
+                    ]
+                })
+                .collect()
+        };
+        self.loft(&[ring(y0), ring(y1)]);
+    }
+
+    /// A capped cylinder along z centred at (x, y).
+    pub fn cylinder_z(
+        &mut self,
+        z0: f64,
+        z1: f64,
+        centre_xy: [f64; 2],
+        radius: f64,
+        segments: usize,
+    ) {
+        let ring = |z: f64| -> Vec<V3> {
+            (0..segments)
+                .map(|k| {
+                    let a = std::f64::consts::TAU * k as f64 / segments as f64;
+                    [
+                        centre_xy[0] + radius * a.cos(),
+                        centre_xy[1] + radius * a.sin(),
+                        z,
+                    ]
+                })
+                .collect()
+        };
+        self.loft(&[ring(z0), ring(z1)]);
+    }
+}
+
+fn centroid(ring: &[V3]) -> V3 {
+    let n = ring.len().max(1) as f64;
+    let s = ring.iter().fold([0.0; 3], |acc, p| {
+        [acc[0] + p[0], acc[1] + p[1], acc[2] + p[2]]
+    });
+    [s[0] / n, s[1] / n, s[2] / n]
+}
+
+impl Mesh {
+    /// The primitive for `material`, created on first use.
+    pub fn part(&mut self, material: Material) -> &mut Primitive {
+        let i = match self.parts.iter().position(|(m, _)| m.name == material.name) {
+            Some(i) => i,
+            None => {
+                self.parts.push((material, Primitive::default()));
+                self.parts.len() - 1
+            }
+        };
+        &mut self.parts[i].1
+    }
+}

@@ -1,0 +1,362 @@
+//! The twin's 3D assets, generated procedurally from the reference crane's
+//! parameters (`crane-reference.md`) and written as glTF binaries with their
+//! origins at the pins: `cargo run --bin make-assets` regenerates `assets/`.
+
+pub mod glb;
+pub mod mesh;
+
+use std::path::Path;
+
+use anyhow::Result;
+
+use crate::mechanics::geometry::{
+    REFERENCE_KNUCKLE_CYLINDER_M, REFERENCE_MAIN_CYLINDER_M, reference_crane,
+};
+use mesh::{Material, Mesh};
+
+/// Every asset file name, in the order the renderer loads them.
+pub const ASSET_NAMES: [&str; 8] = [
+    "vessel",
+    "king",
+    "boom",
+    "jib",
+    "main_barrel",
+    "main_rod",
+    "knuckle_barrel",
+    "knuckle_rod",
+];
+
+const CRANE_YELLOW: Material = Material {
+    name: "crane_yellow",
+    base_colour: [0.82, 0.52, 0.02, 1.0],
+    metallic: 0.1,
+    roughness: 0.55,
+};
+const DARK_STEEL: Material = Material {
+    name: "dark_steel",
+    base_colour: [0.05, 0.05, 0.055, 1.0],
+    metallic: 0.6,
+    roughness: 0.5,
+};
+const CHROME: Material = Material {
+    name: "chrome",
+    base_colour: [0.85, 0.86, 0.88, 1.0],
+    metallic: 1.0,
+    roughness: 0.18,
+};
+const HULL: Material = Material {
+    name: "hull_navy",
+    base_colour: [0.02, 0.045, 0.11, 1.0],
+    metallic: 0.2,
+    roughness: 0.6,
+};
+const BOOT_TOP: Material = Material {
+    name: "hull_red",
+    base_colour: [0.35, 0.03, 0.02, 1.0],
+    metallic: 0.1,
+    roughness: 0.7,
+};
+const DECK: Material = Material {
+    name: "deck_grey",
+    base_colour: [0.16, 0.19, 0.17, 1.0],
+    metallic: 0.1,
+    roughness: 0.9,
+};
+const WHITE_PAINT: Material = Material {
+    name: "white_paint",
+    base_colour: [0.78, 0.79, 0.78, 1.0],
+    metallic: 0.0,
+    roughness: 0.6,
+};
+const GLASS: Material = Material {
+    name: "glass",
+    base_colour: [0.02, 0.04, 0.06, 1.0],
+    metallic: 0.4,
+    roughness: 0.1,
+};
+
+fn hull_half_beam(x: f64) -> f64 {
+    if x <= 12.0 {
+        10.0
+    } else {
+        let u = ((x - 12.0) / 33.0).min(1.0);
+        (10.0 * (1.0 - u * u).max(0.0).sqrt()).max(0.25)
+    }
+}
+
+fn hull_keel(x: f64) -> f64 {
+    if x <= 28.0 {
+        -6.0
+    } else {
+        -6.0 + 3.5 * ((x - 28.0) / 17.0).powi(2)
+    }
+}
+
+fn hull_deck(x: f64) -> f64 {
+    if x <= 18.0 {
+        2.0
+    } else {
+        2.0 + 1.8 * ((x - 18.0) / 27.0).powi(2)
+    }
+}
+
+/// The vessel: hull, deck, superstructure with bridge, pedestal (vessel frame).
+pub fn vessel() -> Mesh {
+    let mut m = Mesh::default();
+    let stations: Vec<f64> = (0..=36).map(|i| -45.0 + 2.5 * i as f64).collect();
+    // hull below the boot-top line, lofted through cross-sections (y, z)
+    let section = |x: f64, z_top: f64| -> Vec<[f64; 3]> {
+        let b = hull_half_beam(x);
+        let k = hull_keel(x);
+        let bilge = (k + 1.6).min(z_top);
+        vec![
+            [x, 0.0, k],
+            [x, 0.8 * b, k],
+            [x, b, bilge],
+            [x, b, z_top],
+            [x, -b, z_top],
+            [x, -b, bilge],
+            [x, -0.8 * b, k],
+        ]
+    };
+    let lower: Vec<_> = stations.iter().map(|&x| section(x, -0.5)).collect();
+    m.part(BOOT_TOP).loft(&lower);
+    // topsides from the boot-top to the deck edge
+    let topsides: Vec<Vec<[f64; 3]>> = stations
+        .iter()
+        .map(|&x| {
+            let b = hull_half_beam(x);
+            let d = hull_deck(x);
+            vec![
+                [x, 0.0, -0.5],
+                [x, b, -0.5],
+                [x, b, d],
+                [x, -b, d],
+                [x, -b, -0.5],
+            ]
+        })
+        .collect();
+    m.part(HULL).loft(&topsides);
+    // deck surface slightly above the hull's top, and bulwarks
+    for w in stations.windows(2) {
+        let (x0, x1) = (w[0], w[1]);
+        let (b0, b1) = (hull_half_beam(x0) - 0.05, hull_half_beam(x1) - 0.05);
+        let (d0, d1) = (hull_deck(x0) + 0.02, hull_deck(x1) + 0.02);
+        m.part(DECK)
+            .quad([x0, -b0, d0], [x1, -b1, d1], [x1, b1, d1], [x0, b0, d0]);
+        for side in [-1.0, 1.0] {
+            let (y0, y1) = (side * hull_half_beam(x0), side * hull_half_beam(x1));
+            let p = m.part(HULL);
+            p.quad(
+                [x0, y0, d0],
+                [x1, y1, d1],
+                [x1, y1, d1 + 1.0],
+                [x0, y0, d0 + 1.0],
+            );
+            p.quad(
+                [x1, y1, d1],
+                [x0, y0, d0],
+                [x0, y0, d0 + 1.0],
+                [x1, y1, d1 + 1.0],
+            );
+        }
+    }
+    // superstructure forward: accommodation block, bridge deck, wheelhouse
+    let ws = m.part(WHITE_PAINT);
+    ws.cuboid([14.0, -9.0, 2.0], [33.0, 9.0, 8.0]);
+    ws.cuboid([18.0, -7.5, 8.0], [32.0, 7.5, 11.0]);
+    ws.cuboid([25.0, -9.6, 11.0], [32.5, 9.6, 14.6]);
+    ws.cylinder_z(14.6, 21.0, [29.0, 0.0], 0.25, 8); // mast
+    ws.cuboid([28.0, -2.5, 18.5], [29.5, 2.5, 18.8]); // yard
+    m.part(GLASS).cuboid([32.45, -9.0, 12.4], [32.6, 9.0, 13.9]);
+    m.part(GLASS)
+        .cuboid([25.5, -9.65, 12.4], [32.0, 9.65, 13.9]);
+    m.part(GLASS).cuboid([14.5, -9.05, 5.0], [32.5, 9.05, 5.8]);
+    m.part(DARK_STEEL)
+        .cuboid([16.0, -1.6, 11.0], [19.0, 1.6, 16.0]); // funnel
+    // crane pedestal, from the deck to the crane base frame 4 m above it
+    let crane = reference_crane();
+    let [px, py, pz] = crane.base_in_vessel_m;
+    m.part(CRANE_YELLOW)
+        .cylinder_z(2.0, pz - 0.05, [px, py], 1.5, 32);
+    m.part(DARK_STEEL)
+        .cuboid([px - 2.2, py - 2.2, 2.0], [px + 2.2, py + 2.2, 2.4]);
+    // boom rest, aft of the pedestal on deck
+    m.part(CRANE_YELLOW)
+        .cuboid([px - 2.0, py - 0.4, 2.0], [px - 1.6, py + 0.4, 3.2]);
+    m
+}
+
+/// The king: slew ring, column, main-pin lugs, cylinder-base lugs, cabin (base frame).
+pub fn king() -> Mesh {
+    let c = reference_crane();
+    let mut m = Mesh::default();
+    let [ps, pz] = c.main_pin_m;
+    let [bs, bz] = c.main_cylinders.base_pin_m;
+    let half = c.main_cylinders.lateral_offset_m;
+    m.part(DARK_STEEL)
+        .cylinder_z(0.0, 0.45, [0.0, 0.0], 1.35, 40);
+    let y = m.part(CRANE_YELLOW);
+    y.cylinder_z(0.45, 1.2, [0.0, 0.0], 1.2, 32);
+    y.loft(&[
+        vec![
+            [-1.0, -0.42, 1.2],
+            [0.9, -0.42, 1.2],
+            [0.9, 0.42, 1.2],
+            [-1.0, 0.42, 1.2],
+        ],
+        vec![
+            [-0.55, -0.42, pz - 0.2],
+            [0.55, -0.42, pz - 0.2],
+            [0.55, 0.42, pz - 0.2],
+            [-0.55, 0.42, pz - 0.2],
+        ],
+    ]);
+    y.cylinder_y(-0.45, 0.45, [ps, pz], 0.55, 24);
+    y.cuboid(
+        [bs - 0.35, -half - 0.25, bz - 0.35],
+        [bs + 0.5, half + 0.25, bz + 0.25],
+    );
+    m.part(DARK_STEEL)
+        .cylinder_y(-half - 0.3, half + 0.3, [bs, bz], 0.16, 16);
+    m.part(DARK_STEEL).cylinder_y(-0.6, 0.6, [ps, pz], 0.2, 16);
+    // operator cabin on the side of the king
+    m.part(WHITE_PAINT)
+        .cuboid([-1.6, 0.45, 2.4], [-0.2, 1.7, 4.3]);
+    m.part(GLASS).cuboid([-0.25, 0.55, 3.3], [-0.15, 1.6, 4.1]);
+    m
+}
+
+/// The main boom: box girder with lugs at its pins (boom frame).
+pub fn boom() -> Mesh {
+    let c = reference_crane();
+    let mut m = Mesh::default();
+    let [rx, rz] = c.main_cylinders.rod_pin_m;
+    let [kx, kz] = c.knuckle_cylinders.base_pin_m;
+    let (mo, ko) = (
+        c.main_cylinders.lateral_offset_m,
+        c.knuckle_cylinders.lateral_offset_m,
+    );
+    let end = c.knuckle_pin_x_m;
+    let y = m.part(CRANE_YELLOW);
+    // tapered box girder: taller at the root
+    y.loft(&[
+        vec![
+            [-0.6, -0.36, -0.6],
+            [-0.6, 0.36, -0.6],
+            [-0.6, 0.36, 0.6],
+            [-0.6, -0.36, 0.6],
+        ],
+        vec![
+            [end + 0.2, -0.3, -0.45],
+            [end + 0.2, 0.3, -0.45],
+            [end + 0.2, 0.3, 0.45],
+            [end + 0.2, -0.3, 0.45],
+        ],
+    ]);
+    y.cylinder_y(-0.38, 0.38, [0.0, 0.0], 0.6, 24);
+    y.cylinder_y(-0.32, 0.32, [end, 0.0], 0.46, 24);
+    // main cylinder rod-end lug below the boom
+    y.cuboid([rx - 0.45, -0.36, rz], [rx + 0.45, 0.36, -0.45]);
+    y.cylinder_y(-0.36, 0.36, [rx, rz], 0.3, 20);
+    // knuckle cylinder base lug on top
+    y.cuboid([kx - 0.4, -0.3, kz - 0.3], [kx + 0.4, 0.3, 0.55]);
+    let d = m.part(DARK_STEEL);
+    d.cylinder_y(-mo - 0.25, mo + 0.25, [rx, rz], 0.12, 16);
+    d.cylinder_y(-ko - 0.2, ko + 0.2, [kx, kz], 0.11, 16);
+    d.cylinder_y(-0.42, 0.42, [0.0, 0.0], 0.18, 16);
+    m
+}
+
+/// The knuckle jib with its rod-end lug and a hook block at the tool point (jib frame).
+pub fn jib() -> Mesh {
+    let c = reference_crane();
+    let mut m = Mesh::default();
+    let [rx, rz] = c.knuckle_cylinders.rod_pin_m;
+    let ko = c.knuckle_cylinders.lateral_offset_m;
+    let tip = c.tool_point_x_m;
+    let y = m.part(CRANE_YELLOW);
+    y.loft(&[
+        vec![
+            [-0.45, -0.3, -0.45],
+            [-0.45, 0.3, -0.45],
+            [-0.45, 0.3, 0.45],
+            [-0.45, -0.3, 0.45],
+        ],
+        vec![
+            [tip + 0.3, -0.24, -0.32],
+            [tip + 0.3, 0.24, -0.32],
+            [tip + 0.3, 0.24, 0.32],
+            [tip + 0.3, -0.24, 0.32],
+        ],
+    ]);
+    y.cylinder_y(-0.3, 0.3, [0.0, 0.0], 0.45, 24);
+    y.cuboid([rx - 0.4, -0.3, rz], [rx + 0.4, 0.3, -0.4]);
+    y.cylinder_y(-0.3, 0.3, [rx, rz], 0.26, 20);
+    let d = m.part(DARK_STEEL);
+    d.cylinder_y(-ko - 0.2, ko + 0.2, [rx, rz], 0.1, 16);
+    // tool point: sheave and hook block hanging below the tip
+    d.cylinder_y(-0.12, 0.12, [tip, 0.0], 0.35, 20);
+    d.cuboid([tip - 0.25, -0.2, -1.9], [tip + 0.25, 0.2, -1.2]);
+    d.cylinder_z(-1.2, 0.0, [tip, 0.0], 0.03, 6);
+    m.part(CRANE_YELLOW)
+        .cuboid([tip - 0.08, -0.08, -2.4], [tip + 0.08, 0.08, -1.9]);
+    m
+}
+
+/// A barrel along +x from its base pin, `length_m` long.
+pub fn barrel(bore_m: f64, length_m: f64) -> Mesh {
+    let mut m = Mesh::default();
+    let r = bore_m / 2.0 + 0.035;
+    m.part(CRANE_YELLOW)
+        .cylinder_x(0.15, length_m, [0.0, 0.0], r, 28);
+    let d = m.part(DARK_STEEL);
+    d.cylinder_x(length_m - 0.12, length_m + 0.05, [0.0, 0.0], r + 0.02, 28);
+    d.cylinder_x(0.05, 0.25, [0.0, 0.0], r + 0.015, 28);
+    d.cylinder_y(-0.12, 0.12, [0.0, 0.0], r * 0.9, 20);
+    m
+}
+
+/// A piston rod along −x from its rod pin (the axis points from base to rod).
+pub fn rod(rod_m: f64, length_m: f64) -> Mesh {
+    let mut m = Mesh::default();
+    m.part(CHROME)
+        .cylinder_x(-length_m, -0.12, [0.0, 0.0], rod_m / 2.0, 24);
+    m.part(DARK_STEEL)
+        .cylinder_y(-0.1, 0.1, [0.0, 0.0], rod_m / 2.0 + 0.07, 20);
+    m
+}
+
+/// Every asset as `(name, mesh)`, from the reference parameters.
+pub fn all() -> Vec<(&'static str, Mesh)> {
+    let c = reference_crane();
+    let (mb, mr, ms) = REFERENCE_MAIN_CYLINDER_M;
+    let (kb, kr, ks) = REFERENCE_KNUCKLE_CYLINDER_M;
+    vec![
+        ("vessel", vessel()),
+        ("king", king()),
+        ("boom", boom()),
+        ("jib", jib()),
+        (
+            "main_barrel",
+            barrel(mb, c.main_cylinders.closed_length_m - 0.3),
+        ),
+        ("main_rod", rod(mr, ms + 0.4)),
+        (
+            "knuckle_barrel",
+            barrel(kb, c.knuckle_cylinders.closed_length_m - 0.3),
+        ),
+        ("knuckle_rod", rod(kr, ks + 0.4)),
+    ]
+}
+
+/// Writes every asset as `NAME.glb` into `dir` (atomically, each).
+pub fn write_all(dir: &Path) -> Result<Vec<std::path::PathBuf>> {
+    let mut written = Vec::new();
+    for (name, mesh) in all() {
+        let path = dir.join(format!("{name}.glb"));
+        crate::output::write_atomic(&path, &glb::to_glb(name, &mesh))?;
+        written.push(path);
+    }
+    Ok(written)
+}

@@ -1,0 +1,41 @@
+//! The plain frame description the renderer draws: what to draw where, seen
+//! from where, lit from where. Built by the application from simulation poses.
+
+use glam::{Mat4, Vec3};
+
+/// One mesh instance.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Instance {
+    /// Index of the mesh in the renderer's mesh list.
+    pub mesh: usize,
+    /// world_from_mesh transform.
+    pub world_from_mesh: Mat4,
+}
+
+/// A perspective camera, z up.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CameraDesc {
+    /// Eye position [m].
+    pub eye_m: Vec3,
+    /// Point looked at [m].
+    pub target_m: Vec3,
+    /// Vertical field of view [rad].
+    pub vertical_fov_rad: f32,
+}
+
+/// Everything one frame shows.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrameDesc {
+    /// Simulated time [s] (animates the sea's ripples).
+    pub time_s: f64,
+    /// The camera.
+    pub camera: CameraDesc,
+    /// Unit vector towards the sun.
+    pub sun_direction: Vec3,
+    /// Centre of the shadow map's coverage [m].
+    pub shadow_focus_m: Vec3,
+    /// Half-size of the shadow map's coverage [m].
+    pub shadow_radius_m: f32,
+    /// Meshes to draw.
+    pub instances: Vec<Instance>,
+}

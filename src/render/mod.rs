@@ -1,0 +1,678 @@
+//! The wgpu renderer: draws a plain [`FrameDesc`] (mesh instances with world
+//! transforms, a camera, the sun, time) offscreen and reads the pixels back.
+//! It knows nothing of rapier, hydraulics or scenes.
+
+pub mod frame;
+
+use std::path::Path;
+
+use anyhow::{Context, Result, anyhow, bail};
+use bytemuck::{Pod, Zeroable};
+use glam::Vec3;
+
+pub use frame::{CameraDesc, FrameDesc, Instance};
+
+/// The scene shader, validated by the tests with naga.
+pub const SCENE_WGSL: &str = include_str!("../../shaders/scene.wgsl");
+
+const COLOUR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+const SHADOW_SIZE: u32 = 2048;
+const MSAA: u32 = 4;
+const MAX_INSTANCES: usize = 64;
+
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct Vertex {
+    position: [f32; 3],
+    normal: [f32; 3],
+    colour: [f32; 4],
+    material: [f32; 2],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct Globals {
+    view_proj: [[f32; 4]; 4],
+    inv_view_proj: [[f32; 4]; 4],
+    light_view_proj: [[f32; 4]; 4],
+    camera_pos: [f32; 4],
+    sun_dir: [f32; 4],
+    sun_colour: [f32; 4],
+    sky_zenith: [f32; 4],
+    sky_horizon: [f32; 4],
+    water_deep: [f32; 4],
+}
+
+/// Where a mesh's vertices are in the shared vertex buffer.
+#[derive(Debug, Clone, Copy)]
+struct MeshRange {
+    first: u32,
+    count: u32,
+}
+
+/// The GPU device, pipelines, meshes and targets of one output size.
+pub struct Renderer {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    adapter_info: wgpu::AdapterInfo,
+    width: u32,
+    height: u32,
+    meshes: Vec<MeshRange>,
+    vertices: wgpu::Buffer,
+    sea_vertices: wgpu::Buffer,
+    sea_vertex_count: u32,
+    globals: wgpu::Buffer,
+    models: wgpu::Buffer,
+    shadow_bind: wgpu::BindGroup,
+    main_bind: wgpu::BindGroup,
+    shadow_pipeline: wgpu::RenderPipeline,
+    mesh_pipeline: wgpu::RenderPipeline,
+    sea_pipeline: wgpu::RenderPipeline,
+    sky_pipeline: wgpu::RenderPipeline,
+    shadow_view: wgpu::TextureView,
+    msaa_view: wgpu::TextureView,
+    depth_view: wgpu::TextureView,
+    resolve: wgpu::Texture,
+    readback: wgpu::Buffer,
+    padded_row_bytes: u32,
+}
+
+/// Loads a `.glb` into vertices (base colour and metallic-roughness per vertex).
+pub fn load_glb(path: &Path) -> Result<Vec<[f32; 12]>> {
+    let (doc, buffers, _) =
+        gltf::import(path).with_context(|| format!("cannot load glTF {}", path.display()))?;
+    let mut out = Vec::new();
+    for mesh in doc.meshes() {
+        for prim in mesh.primitives() {
+            let pbr = prim.material().pbr_metallic_roughness();
+            let c = pbr.base_color_factor();
+            let (metal, rough) = (pbr.metallic_factor(), pbr.roughness_factor());
+            let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
+            let positions: Vec<[f32; 3]> = reader
+                .read_positions()
+                .ok_or_else(|| anyhow!("{}: a primitive has no positions", path.display()))?
+                .collect();
+            let normals: Vec<[f32; 3]> = reader
+                .read_normals()
+                .ok_or_else(|| anyhow!("{}: a primitive has no normals", path.display()))?
+                .collect();
+            let indices: Vec<u32> = match reader.read_indices() {
+                Some(i) => i.into_u32().collect(),
+                None => (0..positions.len() as u32).collect(),
+            };
+            for i in indices {
+                let (p, n) = (
+                    positions.get(i as usize).copied().unwrap_or_default(),
+                    normals.get(i as usize).copied().unwrap_or_default(),
+                );
+                out.push([
+                    p[0], p[1], p[2], n[0], n[1], n[2], c[0], c[1], c[2], c[3], metal, rough,
+                ]);
+            }
+        }
+    }
+    Ok(out)
+}
+
+fn sea_grid() -> Vec<[f32; 3]> {
+    // a flat sea: a fine grid near the vessel, coarse rings out to the horizon
+    let mut v = Vec::new();
+    let n = 64;
+    let half = 3000.0f32;
+    for i in 0..n {
+        for j in 0..n {
+            let x0 = -half + 2.0 * half * i as f32 / n as f32;
+            let x1 = -half + 2.0 * half * (i + 1) as f32 / n as f32;
+            let y0 = -half + 2.0 * half * j as f32 / n as f32;
+            let y1 = -half + 2.0 * half * (j + 1) as f32 / n as f32;
+            v.extend_from_slice(&[
+                [x0, y0, 0.0],
+                [x1, y0, 0.0],
+                [x1, y1, 0.0],
+                [x0, y0, 0.0],
+                [x1, y1, 0.0],
+                [x0, y1, 0.0],
+            ]);
+        }
+    }
+    v
+}
+
+impl Renderer {
+    /// A renderer for `width × height` offscreen frames with the meshes of
+    /// `mesh_files` (mesh id = index). Fails with a clear message when no GPU
+    /// or software (lavapipe) adapter is available.
+    pub fn new(width: u32, height: u32, mesh_files: &[std::path::PathBuf]) -> Result<Self> {
+        if width == 0 || height == 0 || width > 8192 || height > 8192 {
+            bail!("frame size {width}×{height} must be within 1..=8192 on each side");
+        }
+        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
+            backends: wgpu::Backends::VULKAN,
+            ..wgpu::InstanceDescriptor::new_without_display_handle()
+        });
+        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::HighPerformance,
+            force_fallback_adapter: false,
+            compatible_surface: None,
+            apply_limit_buckets: false,
+        }))
+        .map_err(|e| {
+            anyhow!(
+                "no Vulkan adapter found ({e}); install a GPU driver or Mesa's lavapipe \
+                 (Debian/Ubuntu: apt-get install mesa-vulkan-drivers), or run `make demo`, which installs it"
+            )
+        })?;
+        let adapter_info = adapter.get_info();
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("cranetwin"),
+            required_features: wgpu::Features::empty(),
+            required_limits: wgpu::Limits::downlevel_defaults().using_resolution(adapter.limits()),
+            ..Default::default()
+        }))
+        .context("cannot open the GPU device")?;
+
+        // meshes
+        let mut all = Vec::new();
+        let mut meshes = Vec::new();
+        for f in mesh_files {
+            let v = load_glb(f)?;
+            meshes.push(MeshRange {
+                first: all.len() as u32,
+                count: v.len() as u32,
+            });
+            all.extend(v.into_iter().map(|a| Vertex {
+                position: [a[0], a[1], a[2]],
+                normal: [a[3], a[4], a[5]],
+                colour: [a[6], a[7], a[8], a[9]],
+                material: [a[10], a[11]],
+            }));
+        }
+        use wgpu::util::DeviceExt;
+        let vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("mesh vertices"),
+            contents: bytemuck::cast_slice(&all),
+            usage: wgpu::BufferUsages::VERTEX,
+        });
+        let sea = sea_grid();
+        let sea_vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("sea vertices"),
+            contents: bytemuck::cast_slice(&sea),
+            usage: wgpu::BufferUsages::VERTEX,
+        });
+        let globals = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("globals"),
+            size: std::mem::size_of::<Globals>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let models = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("model matrices"),
+            size: (MAX_INSTANCES * 64) as u64,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+
+        // targets
+        let texture = |label, format, samples, usage| {
+            device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size: wgpu::Extent3d {
+                    width,
+                    height,
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: samples,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            })
+        };
+        let msaa_view = texture(
+            "msaa colour",
+            COLOUR_FORMAT,
+            MSAA,
+            wgpu::TextureUsages::RENDER_ATTACHMENT,
+        )
+        .create_view(&Default::default());
+        let depth_view = texture(
+            "depth",
+            DEPTH_FORMAT,
+            MSAA,
+            wgpu::TextureUsages::RENDER_ATTACHMENT,
+        )
+        .create_view(&Default::default());
+        let resolve = texture(
+            "resolved colour",
+            COLOUR_FORMAT,
+            1,
+            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        );
+        let shadow = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("shadow map"),
+            size: wgpu::Extent3d {
+                width: SHADOW_SIZE,
+                height: SHADOW_SIZE,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: DEPTH_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+            view_formats: &[],
+        });
+        let shadow_view = shadow.create_view(&Default::default());
+        let shadow_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("shadow sampler"),
+            address_mode_u: wgpu::AddressMode::ClampToEdge,
+            address_mode_v: wgpu::AddressMode::ClampToEdge,
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            compare: Some(wgpu::CompareFunction::LessEqual),
+            ..Default::default()
+        });
+        // bytes_per_row padded to 256 for the copy into the readback buffer
+        let padded_row_bytes = (width * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
+            * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let readback = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("readback"),
+            size: u64::from(padded_row_bytes) * u64::from(height),
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+
+        // bind groups
+        let vis = wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT;
+        let globals_entry = wgpu::BindGroupLayoutEntry {
+            binding: 0,
+            visibility: vis,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        };
+        let models_entry = wgpu::BindGroupLayoutEntry {
+            binding: 1,
+            visibility: wgpu::ShaderStages::VERTEX,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Storage { read_only: true },
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        };
+        let shadow_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("shadow pass"),
+            entries: &[globals_entry, models_entry],
+        });
+        let main_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("main pass"),
+            entries: &[
+                globals_entry,
+                models_entry,
+                wgpu::BindGroupLayoutEntry {
+                    binding: 2,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Depth,
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 3,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
+                    count: None,
+                },
+            ],
+        });
+        let shadow_bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("shadow pass"),
+            layout: &shadow_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: globals.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: models.as_entire_binding(),
+                },
+            ],
+        });
+        let main_bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("main pass"),
+            layout: &main_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: globals.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: models.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::TextureView(&shadow_view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: wgpu::BindingResource::Sampler(&shadow_sampler),
+                },
+            ],
+        });
+
+        // pipelines
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("scene.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(SCENE_WGSL.into()),
+        });
+        let shadow_pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("shadow"),
+            bind_group_layouts: &[Some(&shadow_layout)],
+            immediate_size: 0,
+        });
+        let main_pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("main"),
+            bind_group_layouts: &[Some(&main_layout)],
+            immediate_size: 0,
+        });
+        let mesh_attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x4, 3 => Float32x2];
+        let mesh_layout = wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<Vertex>() as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &mesh_attrs,
+        };
+        let sea_attrs = wgpu::vertex_attr_array![0 => Float32x3];
+        let sea_layout = wgpu::VertexBufferLayout {
+            array_stride: 12,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &sea_attrs,
+        };
+        let depth = |write: bool, compare| {
+            Some(wgpu::DepthStencilState {
+                format: DEPTH_FORMAT,
+                depth_write_enabled: Some(write),
+                depth_compare: Some(compare),
+                stencil: Default::default(),
+                bias: Default::default(),
+            })
+        };
+        let colour_target = [Some(wgpu::ColorTargetState {
+            format: COLOUR_FORMAT,
+            blend: None,
+            write_mask: wgpu::ColorWrites::ALL,
+        })];
+        let msaa = wgpu::MultisampleState {
+            count: MSAA,
+            ..Default::default()
+        };
+        let pipeline = |label: &str,
+                        layout: &wgpu::PipelineLayout,
+                        vs: &str,
+                        fs: Option<&str>,
+                        buffers: &[Option<wgpu::VertexBufferLayout<'_>>],
+                        depth_stencil: Option<wgpu::DepthStencilState>,
+                        multisample: wgpu::MultisampleState| {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(label),
+                layout: Some(layout),
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some(vs),
+                    compilation_options: Default::default(),
+                    buffers,
+                },
+                primitive: wgpu::PrimitiveState {
+                    cull_mode: None,
+                    ..Default::default()
+                },
+                depth_stencil,
+                multisample,
+                fragment: fs.map(|fs| wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some(fs),
+                    compilation_options: Default::default(),
+                    targets: &colour_target,
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        let shadow_pipeline = pipeline(
+            "shadow",
+            &shadow_pl,
+            "vs_shadow",
+            None,
+            &[Some(mesh_layout.clone())],
+            depth(true, wgpu::CompareFunction::LessEqual),
+            wgpu::MultisampleState::default(),
+        );
+        let mesh_pipeline = pipeline(
+            "meshes",
+            &main_pl,
+            "vs_mesh",
+            Some("fs_mesh"),
+            &[Some(mesh_layout.clone())],
+            depth(true, wgpu::CompareFunction::Less),
+            msaa,
+        );
+        let sea_pipeline = pipeline(
+            "sea",
+            &main_pl,
+            "vs_sea",
+            Some("fs_sea"),
+            &[Some(sea_layout.clone())],
+            depth(true, wgpu::CompareFunction::Less),
+            msaa,
+        );
+        let sky_pipeline = pipeline(
+            "sky",
+            &main_pl,
+            "vs_sky",
+            Some("fs_sky"),
+            &[],
+            depth(false, wgpu::CompareFunction::LessEqual),
+            msaa,
+        );
+        Ok(Self {
+            device,
+            queue,
+            adapter_info,
+            width,
+            height,
+            meshes,
+            vertices,
+            sea_vertices,
+            sea_vertex_count: sea.len() as u32,
+            globals,
+            models,
+            shadow_bind,
+            main_bind,
+            shadow_pipeline,
+            mesh_pipeline,
+            sea_pipeline,
+            sky_pipeline,
+            shadow_view,
+            msaa_view,
+            depth_view,
+            resolve,
+            readback,
+            padded_row_bytes,
+        })
+    }
+
+    /// The adapter in use, e.g. "llvmpipe (LLVM 15.0.6, 256 bits)".
+    pub fn adapter_name(&self) -> String {
+        format!(
+            "{} ({:?})",
+            self.adapter_info.name, self.adapter_info.device_type
+        )
+    }
+
+    /// Frame size in pixels.
+    pub fn size(&self) -> (u32, u32) {
+        (self.width, self.height)
+    }
+
+    fn globals_for(&self, frame: &FrameDesc) -> Globals {
+        let aspect = self.width as f32 / self.height as f32;
+        let cam = &frame.camera;
+        let view = glam::camera::rh::view::look_at_mat4(cam.eye_m, cam.target_m, Vec3::Z);
+        let proj =
+            glam::camera::rh::proj::directx::perspective(cam.vertical_fov_rad, aspect, 0.5, 6000.0);
+        let view_proj = proj * view;
+        // the sun's orthographic view around the shadow focus
+        let sun = frame.sun_direction.normalize();
+        let focus = frame.shadow_focus_m;
+        let light_view = glam::camera::rh::view::look_at_mat4(focus + sun * 200.0, focus, Vec3::Z);
+        let r = frame.shadow_radius_m;
+        let light_proj = glam::camera::rh::proj::directx::orthographic(-r, r, -r, r, 1.0, 400.0);
+        Globals {
+            view_proj: view_proj.to_cols_array_2d(),
+            inv_view_proj: view_proj.inverse().to_cols_array_2d(),
+            light_view_proj: (light_proj * light_view).to_cols_array_2d(),
+            camera_pos: cam.eye_m.extend(1.0).to_array(),
+            sun_dir: sun.extend(frame.time_s as f32).to_array(),
+            sun_colour: [2.6, 2.45, 2.25, 1.0],
+            sky_zenith: [0.16, 0.32, 0.62, 1.0],
+            sky_horizon: [0.62, 0.70, 0.78, 1.0],
+            water_deep: [0.008, 0.035, 0.055, 1.0 / SHADOW_SIZE as f32],
+        }
+    }
+
+    /// Renders a frame and returns its RGBA8 (sRGB) pixels, row by row, top first.
+    pub fn render(&mut self, frame: &FrameDesc) -> Result<Vec<u8>> {
+        if frame.instances.len() > MAX_INSTANCES {
+            bail!(
+                "{} instances exceed the renderer's {MAX_INSTANCES}",
+                frame.instances.len()
+            );
+        }
+        let globals = self.globals_for(frame);
+        self.queue
+            .write_buffer(&self.globals, 0, bytemuck::bytes_of(&globals));
+        let matrices: Vec<[[f32; 4]; 4]> = frame
+            .instances
+            .iter()
+            .map(|i| i.world_from_mesh.to_cols_array_2d())
+            .collect();
+        if !matrices.is_empty() {
+            self.queue
+                .write_buffer(&self.models, 0, bytemuck::cast_slice(&matrices));
+        }
+        let draws: Vec<(MeshRange, u32)> = frame
+            .instances
+            .iter()
+            .enumerate()
+            .filter_map(|(k, inst)| self.meshes.get(inst.mesh).map(|m| (*m, k as u32)))
+            .collect();
+
+        let mut enc = self.device.create_command_encoder(&Default::default());
+        {
+            // shadow map from the sun
+            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("shadow"),
+                color_attachments: &[],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &self.shadow_view,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Store,
+                    }),
+                    stencil_ops: None,
+                }),
+                ..Default::default()
+            });
+            pass.set_pipeline(&self.shadow_pipeline);
+            pass.set_bind_group(0, &self.shadow_bind, &[]);
+            pass.set_vertex_buffer(0, self.vertices.slice(..));
+            for (m, k) in &draws {
+                pass.draw(m.first..m.first + m.count, *k..*k + 1);
+            }
+        }
+        {
+            // sky, sea and meshes, multisampled, resolved into the readback texture
+            let resolve_view = self.resolve.create_view(&Default::default());
+            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("main"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &self.msaa_view,
+                    depth_slice: None,
+                    resolve_target: Some(&resolve_view),
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                        store: wgpu::StoreOp::Discard,
+                    },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &self.depth_view,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Discard,
+                    }),
+                    stencil_ops: None,
+                }),
+                ..Default::default()
+            });
+            pass.set_bind_group(0, &self.main_bind, &[]);
+            pass.set_pipeline(&self.mesh_pipeline);
+            pass.set_vertex_buffer(0, self.vertices.slice(..));
+            for (m, k) in &draws {
+                pass.draw(m.first..m.first + m.count, *k..*k + 1);
+            }
+            pass.set_pipeline(&self.sea_pipeline);
+            pass.set_vertex_buffer(0, self.sea_vertices.slice(..));
+            pass.draw(0..self.sea_vertex_count, 0..1);
+            pass.set_pipeline(&self.sky_pipeline);
+            pass.draw(0..3, 0..1);
+        }
+        enc.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture: &self.resolve,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &self.readback,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(self.padded_row_bytes),
+                    rows_per_image: Some(self.height),
+                },
+            },
+            wgpu::Extent3d {
+                width: self.width,
+                height: self.height,
+                depth_or_array_layers: 1,
+            },
+        );
+        self.queue.submit([enc.finish()]);
+        let slice = self.readback.slice(..);
+        slice.map_async(wgpu::MapMode::Read, |_| {});
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| anyhow!("GPU did not finish the frame: {e}"))?;
+        let mut pixels = Vec::with_capacity((self.width * self.height * 4) as usize);
+        {
+            let data = slice
+                .get_mapped_range()
+                .map_err(|e| anyhow!("cannot read the frame back: {e}"))?;
+            for row in 0..self.height as usize {
+                let start = row * self.padded_row_bytes as usize;
+                pixels.extend_from_slice(&data[start..start + self.width as usize * 4]);
+            }
+        }
+        self.readback.unmap();
+        Ok(pixels)
+    }
+}
