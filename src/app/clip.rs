@@ -366,3 +366,30 @@ impl Drop for ClipSink {
         }
     }
 }
+
+/// Renders one still of a crane scene at its initial state (t = 0) with the
+/// named camera: the golden-image tests and the render benchmark use it.
+pub fn render_still(
+    model: &Model,
+    camera: &str,
+    width: u32,
+    height: u32,
+    assets_dir: &Path,
+) -> Result<Vec<u8>> {
+    let crate::model::Plant::Crane(crane) = &model.plant else {
+        bail!("a still needs a crane scene");
+    };
+    let cam = model
+        .render
+        .cameras
+        .iter()
+        .find(|c| c.name == camera)
+        .ok_or_else(|| anyhow!("no camera `{camera}`"))?;
+    let mechanics = crate::mechanics::Mechanics::new(
+        crane,
+        model.solver.mechanics_step_s,
+        crate::mechanics::still_vessel_pose(),
+    )?;
+    let mut renderer = Renderer::new(width, height, &asset_files(assets_dir))?;
+    renderer.render(&frame_desc(model, &mechanics.poses(), 0.0, cam))
+}

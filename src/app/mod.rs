@@ -171,7 +171,6 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
         }),
     };
     let result = sim::run(&model, &mut options);
-    drop(options);
     bar.finish_and_clear();
     let (signals, failure) = match result {
         Ok(s) => (s, None),

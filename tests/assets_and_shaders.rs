@@ -1,0 +1,93 @@
+//! Guarantees the committed glTF assets are exactly what `make-assets`
+//! generates from the reference parameters, that they load with their pins at
+//! the origins, and that every WGSL shader parses and validates without a GPU.
+
+use std::path::Path;
+
+use cranetwin::assets::{ASSET_NAMES, all, glb};
+
+fn assets_dir() -> &'static Path {
+    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/assets"))
+}
+
+#[test]
+fn committed_assets_match_a_regeneration() {
+    for (name, mesh) in all() {
+        let committed =
+            std::fs::read(assets_dir().join(format!("{name}.glb"))).expect("asset committed");
+        assert!(
+            glb::to_glb(name, &mesh) == committed,
+            "assets/{name}.glb differs from its regeneration: run `cargo run --bin make-assets` and review"
+        );
+    }
+}
+
+#[test]
+fn assets_load_with_materials_and_pins_at_the_origin() {
+    for name in ASSET_NAMES {
+        let verts =
+            cranetwin::render::load_glb(&assets_dir().join(format!("{name}.glb"))).expect("loads");
+        assert!(
+            verts.len() > 36 && verts.len().is_multiple_of(3),
+            "{name}: {} vertices",
+            verts.len()
+        );
+        // a pin-origin part has geometry around its origin (vessel: the waterline amidships)
+        let (lo, hi) = verts
+            .iter()
+            .fold(([f32::MAX; 3], [f32::MIN; 3]), |(mut lo, mut hi), v| {
+                for k in 0..3 {
+                    lo[k] = lo[k].min(v[k]);
+                    hi[k] = hi[k].max(v[k]);
+                }
+                (lo, hi)
+            });
+        for k in 0..3 {
+            assert!(
+                lo[k] <= 0.0 && hi[k] >= 0.0,
+                "{name}: origin outside its bounds on axis {k}: {lo:?}..{hi:?}"
+            );
+        }
+        assert!(
+            verts
+                .iter()
+                .all(|v| v[6..10].iter().all(|c| (0.0..=1.0).contains(c))),
+            "{name}: base colour"
+        );
+    }
+    // the vessel is 90 m long, 20 m in beam, keel 6 m below the waterline
+    let v = cranetwin::render::load_glb(&assets_dir().join("vessel.glb")).expect("loads");
+    let x: Vec<f32> = v.iter().map(|v| v[0]).collect();
+    let (xmin, xmax) = x
+        .iter()
+        .fold((f32::MAX, f32::MIN), |(a, b), &x| (a.min(x), b.max(x)));
+    assert!(
+        (xmin + 45.0).abs() < 1e-3 && (xmax - 45.0).abs() < 1e-3,
+        "length {xmin}..{xmax}"
+    );
+    let zmin = v.iter().map(|v| v[2]).fold(f32::MAX, f32::min);
+    assert!((zmin + 6.0).abs() < 1e-3, "keel at {zmin}");
+}
+
+#[test]
+fn every_wgsl_shader_validates() {
+    let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders"));
+    let mut count = 0;
+    for entry in std::fs::read_dir(dir).expect("shaders/") {
+        let path = entry.expect("entry").path();
+        if path.extension().is_none_or(|e| e != "wgsl") {
+            continue;
+        }
+        let source = std::fs::read_to_string(&path).expect("readable");
+        let module = naga::front::wgsl::parse_str(&source)
+            .unwrap_or_else(|e| panic!("{}: {}", path.display(), e.emit_to_string(&source)));
+        naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            naga::valid::Capabilities::all(),
+        )
+        .validate(&module)
+        .unwrap_or_else(|e| panic!("{}: {}", path.display(), e.emit_to_string(&source)));
+        count += 1;
+    }
+    assert!(count >= 1, "no shader found");
+}

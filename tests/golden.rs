@@ -1,0 +1,150 @@
+//! Guarantees the rendered crane and vessel look as reviewed: four views
+//! rendered offscreen are compared with the references in `tests/golden/`
+//! using NVIDIA FLIP. On failure `NAME-actual.png` and `NAME-difference.png`
+//! are written beside the reference. `UPDATE_GOLDEN=1 cargo test --test golden`
+//! rewrites the references (look at each picture before committing it).
+//! A missing Vulkan adapter fails these tests; `make test` installs lavapipe.
+
+use std::path::{Path, PathBuf};
+
+use cranetwin::app::clip::render_still;
+use cranetwin::app::default_assets_dir;
+use cranetwin::model::Model;
+
+const WIDTH: u32 = 640;
+const HEIGHT: u32 = 360;
+
+// Thresholds, bounded by lavapipe (Mesa llvmpipe, 2-core CI) against itself,
+// where the same input renders the same bytes. A GPU's rasteriser differs in
+// edge and shadow sampling: we have not calibrated one yet, so a GPU run may
+// need the looser bound noted in the README's testing section.
+const MEAN_MAX: f32 = 0.01;
+const P99_MAX: f32 = 0.2;
+
+fn golden_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden")
+}
+
+fn scene(crane: &str, cameras: &str) -> Model {
+    let text = format!("[scene]\nname = \"golden\"\nduration_s = 1.0\n[crane]\n{crane}\n{cameras}");
+    match cranetwin::scene::load_str(&text, Path::new("golden.toml")) {
+        Ok(m) => m,
+        Err(e) => panic!("{e}"),
+    }
+}
+
+fn rgb(rgba: &[u8]) -> Vec<u8> {
+    rgba.chunks_exact(4)
+        .flat_map(|p| [p[0], p[1], p[2]])
+        .collect()
+}
+
+/// FLIP mean and 99th percentile of `actual` against `reference` (RGB8).
+fn flip_stats(reference: &[u8], actual: &[u8]) -> (f32, f32, Vec<u8>) {
+    let r = nv_flip::FlipImageRgb8::with_data(WIDTH, HEIGHT, reference);
+    let a = nv_flip::FlipImageRgb8::with_data(WIDTH, HEIGHT, actual);
+    let err = nv_flip::flip(r, a, nv_flip::DEFAULT_PIXELS_PER_DEGREE);
+    let mut pool = nv_flip::FlipPool::from_image(&err);
+    let vis = err.apply_color_lut(&nv_flip::magma_lut()).to_vec();
+    (pool.mean(), pool.get_percentile(0.99, true), vis)
+}
+
+fn save(path: &Path, rgb: &[u8]) {
+    image::save_buffer(path, rgb, WIDTH, HEIGHT, image::ExtendedColorType::Rgb8).expect("save png");
+}
+
+fn check(name: &str, model: &Model, camera: &str) {
+    let actual = match render_still(model, camera, WIDTH, HEIGHT, &default_assets_dir()) {
+        Ok(px) => rgb(&px),
+        Err(e) => panic!("cannot render `{name}`: {e:#}"),
+    };
+    let reference_path = golden_dir().join(format!("{name}.png"));
+    if std::env::var_os("UPDATE_GOLDEN").is_some() {
+        save(&reference_path, &actual);
+        return;
+    }
+    let reference = image::open(&reference_path)
+        .unwrap_or_else(|e| {
+            panic!(
+                "no reference {}: {e} (run with UPDATE_GOLDEN=1)",
+                reference_path.display()
+            )
+        })
+        .to_rgb8()
+        .into_raw();
+    let (mean, p99, vis) = flip_stats(&reference, &actual);
+    if mean > MEAN_MAX || p99 > P99_MAX {
+        save(&golden_dir().join(format!("{name}-actual.png")), &actual);
+        save(&golden_dir().join(format!("{name}-difference.png")), &vis);
+        panic!(
+            "`{name}` differs from its reference: FLIP mean {mean:.4} (max {MEAN_MAX}), p99 {p99:.4} (max {P99_MAX})"
+        );
+    }
+}
+
+const CLOSE_UP: &str = "[cameras.cylinders]\nkind = \"fixed\"\neye_m = [-19.0, -17.0, 10.0]\ntarget_m = [-21.0, -6.0, 10.5]";
+
+#[test]
+fn parked_crane() {
+    check("parked", &scene("", ""), "overview");
+}
+
+#[test]
+fn boom_raised() {
+    check(
+        "boom_raised",
+        &scene("initial_main_stroke_m = 2.6", ""),
+        "side",
+    );
+}
+
+#[test]
+fn jib_unfolded() {
+    check(
+        "jib_unfolded",
+        &scene(
+            "initial_main_stroke_m = 1.6\ninitial_knuckle_stroke_m = 2.1",
+            "",
+        ),
+        "overview",
+    );
+}
+
+#[test]
+fn cylinders_close_up() {
+    check(
+        "cylinders",
+        &scene("initial_main_stroke_m = 1.0", CLOSE_UP),
+        "cylinders",
+    );
+}
+
+#[test]
+fn the_comparison_fails_when_the_geometry_changes() {
+    // the parked reference against the crane with its boom 0.3 m of stroke up
+    let reference = image::open(golden_dir().join("parked.png"))
+        .expect("reference")
+        .to_rgb8()
+        .into_raw();
+    let moved = rgb(&render_still(
+        &scene("initial_main_stroke_m = 0.3", ""),
+        "overview",
+        WIDTH,
+        HEIGHT,
+        &default_assets_dir(),
+    )
+    .expect("renders"));
+    let (mean, p99, _) = flip_stats(&reference, &moved);
+    assert!(
+        mean > MEAN_MAX || p99 > P99_MAX,
+        "a moved boom must fail: mean {mean}, p99 {p99}"
+    );
+}
+
+#[test]
+fn the_same_scene_renders_the_same_bytes() {
+    let model = scene("initial_main_stroke_m = 0.7", "");
+    let a = render_still(&model, "orbit", WIDTH, HEIGHT, &default_assets_dir()).expect("renders");
+    let b = render_still(&model, "orbit", WIDTH, HEIGHT, &default_assets_dir()).expect("renders");
+    assert!(a == b, "two renders differ");
+}
