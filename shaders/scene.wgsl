@@ -45,13 +45,18 @@ fn vs_shadow(v: VertexIn, @builtin(instance_index) instance: u32) -> @builtin(po
 
 fn sky_colour(dir: vec3<f32>) -> vec3<f32> {
     let up = clamp(dir.z, 0.0, 1.0);
-    var c = mix(globals.sky_horizon.rgb, globals.sky_zenith.rgb, pow(up, 0.45));
+    var c = mix(globals.sky_horizon.rgb, globals.sky_zenith.rgb, sqrt(up));
     // below the horizon: a hazy sea-coloured ground
     if dir.z < 0.0 {
         c = mix(globals.sky_horizon.rgb, globals.water_deep.rgb * 2.0, clamp(-dir.z * 4.0, 0.0, 1.0));
     }
-    let s = max(dot(dir, globals.sun_dir.xyz), 0.0);
-    c += globals.sun_colour.rgb * (0.06 * pow(s, 8.0) + 0.25 * pow(s, 256.0));
+    // sun glow and disc by repeated squaring (pow is slow on software rasterisers)
+    let s1 = max(dot(dir, globals.sun_dir.xyz), 0.0);
+    let s2 = s1 * s1;
+    let s8 = s2 * s2 * s2 * s2;
+    let s64 = s8 * s8 * s8 * s8 * s8 * s8 * s8 * s8;
+    let s256 = s64 * s64 * s64 * s64;
+    c += globals.sun_colour.rgb * (0.06 * s8 + 0.25 * s256);
     return c;
 }
 
@@ -63,15 +68,8 @@ fn shadow_factor(world: vec3<f32>, normal: vec3<f32>) -> f32 {
     if any(uv < vec2<f32>(0.0)) || any(uv > vec2<f32>(1.0)) || ndc.z > 1.0 {
         return 1.0;
     }
-    let texel = globals.water_deep.w;
-    var sum = 0.0;
-    for (var i = -1; i <= 1; i++) {
-        for (var j = -1; j <= 1; j++) {
-            let o = vec2<f32>(f32(i), f32(j)) * texel;
-            sum += textureSampleCompareLevel(shadow_map, shadow_sampler, uv + o, ndc.z - 0.0015);
-        }
-    }
-    return sum / 9.0;
+    // one bilinear comparison tap: the sampler's 2×2 PCF softens the edge
+    return textureSampleCompareLevel(shadow_map, shadow_sampler, uv, ndc.z - 0.0015);
 }
 
 fn fog(colour: vec3<f32>, world: vec3<f32>) -> vec3<f32> {
@@ -91,10 +89,13 @@ fn ggx_specular(n: vec3<f32>, v: vec3<f32>, l: vec3<f32>, roughness: f32, f0: ve
     let nh = max(dot(n, h), 0.0);
     let nl = max(dot(n, l), 0.0);
     let nv = max(dot(n, v), 0.001);
-    let d = a * a / (3.14159265 * pow(nh * nh * (a * a - 1.0) + 1.0, 2.0));
+    let q = nh * nh * (a * a - 1.0) + 1.0;
+    let d = a * a / (3.14159265 * q * q);
     let k = a / 2.0;
     let g = (nl / (nl * (1.0 - k) + k)) * (nv / (nv * (1.0 - k) + k));
-    let f = f0 + (vec3<f32>(1.0) - f0) * pow(1.0 - max(dot(h, v), 0.0), 5.0);
+    let m = 1.0 - max(dot(h, v), 0.0);
+    let m2 = m * m;
+    let f = f0 + (vec3<f32>(1.0) - f0) * (m2 * m2 * m);
     return d * g * f / max(4.0 * nl * nv, 0.001);
 }
 
@@ -135,7 +136,9 @@ fn fs_mesh(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     let hemi = mix(globals.water_deep.rgb * 3.0, globals.sky_zenith.rgb, n.z * 0.5 + 0.5);
     colour += base * (1.0 - metallic) * hemi * 0.42;
     let r = reflect(-v, n);
-    let fres = f0 + (vec3<f32>(1.0) - f0) * pow(1.0 - max(dot(n, v), 0.0), 5.0);
+    let m = 1.0 - max(dot(n, v), 0.0);
+    let m2 = m * m;
+    let fres = f0 + (vec3<f32>(1.0) - f0) * (m2 * m2 * m);
     colour += sky_colour(r) * fres * (1.0 - roughness) * (1.0 - roughness) * 0.9;
     return vec4<f32>(tonemap(fog(colour, in.world)), 1.0);
 }
@@ -177,7 +180,9 @@ fn fs_sea(in: SeaOut) -> @location(0) vec4<f32> {
     let v = normalize(globals.camera_pos.xyz - in.world);
     let l = globals.sun_dir.xyz;
     let cos_v = max(dot(n, v), 0.0);
-    let fresnel = 0.02 + 0.98 * pow(1.0 - cos_v, 5.0);
+    let m = 1.0 - cos_v;
+    let m2 = m * m;
+    let fresnel = 0.02 + 0.98 * (m2 * m2 * m);
     let shadow = shadow_factor(in.world, vec3<f32>(0.0, 0.0, 1.0));
     let refl = sky_colour(reflect(-v, n));
     let body = globals.water_deep.rgb * (0.35 + 0.65 * shadow) + globals.water_deep.rgb * 0.6 * max(dot(n, l), 0.0);

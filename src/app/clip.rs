@@ -202,7 +202,7 @@ fn spawn_ffmpeg(req: &ClipRequest, part: &Path) -> Result<(Child, ChildStdin)> {
         .args(["-s", &format!("{}x{}", req.width, req.height)])
         .args(["-framerate", &req.fps.to_string(), "-i", "-"])
         .args([
-            "-c:v", "libx264", "-preset", "medium", "-crf", "18", "-pix_fmt", "yuv420p",
+            "-c:v", "libx264", "-preset", "veryfast", "-crf", "20", "-pix_fmt", "yuv420p",
         ])
         .args([
             "-threads",

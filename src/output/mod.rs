@@ -42,7 +42,12 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 /// Encodes an RGB8 buffer as PNG and writes it atomically.
 pub fn write_png_rgb(path: &Path, width: u32, height: u32, rgb: &[u8]) -> Result<()> {
     let mut png = Vec::new();
-    let encoder = image::codecs::png::PngEncoder::new(&mut png);
+    // fast deflate: clips write thousands of frames; the bytes stay deterministic
+    let encoder = image::codecs::png::PngEncoder::new_with_quality(
+        &mut png,
+        image::codecs::png::CompressionType::Fast,
+        image::codecs::png::FilterType::Adaptive,
+    );
     image::ImageEncoder::write_image(encoder, rgb, width, height, image::ExtendedColorType::Rgb8)
         .with_context(|| format!("cannot encode {}", path.display()))?;
     write_atomic(path, &png)

@@ -116,9 +116,10 @@ pub fn load_glb(path: &Path) -> Result<Vec<[f32; 12]>> {
 }
 
 fn sea_grid() -> Vec<[f32; 3]> {
-    // a flat sea: a fine grid near the vessel, coarse rings out to the horizon
+    // a flat sea to the horizon; few large triangles keep the rasteriser's
+    // binning cheap on software adapters (a displaced sea needs a finer grid)
     let mut v = Vec::new();
-    let n = 64;
+    let n = 4;
     let half = 3000.0f32;
     for i in 0..n {
         for j in 0..n {
