@@ -36,7 +36,8 @@ fn main() {
             r.adapter_name()
         );
     }
-    for (w, h) in [(1280, 720)] {
+    {
+        let (w, h) = (1280, 720);
         let dir = tempfile::tempdir().expect("tmp");
         let seconds = 2.0;
         let t0 = Instant::now();
@@ -50,7 +51,7 @@ fn main() {
             ..RunRequest::default()
         })
         .expect("clip");
-        let frames = (seconds * 30.0) as f64 + 1.0;
+        let frames = seconds * 30.0 + 1.0;
         println!(
             "whole clip pipeline {w}×{h} (sim + render + PNG + MP4): {:.1} frames/s",
             frames / t0.elapsed().as_secs_f64()
