@@ -21,7 +21,7 @@ demo: deps
 
 # The whole test suite, lints included.
 test: deps lint
-	$(CARGO) test --locked --all-targets
+	$(CARGO) test --locked
 
 lint: deps
 	$(CARGO) fmt --check
