@@ -18,6 +18,12 @@ struct Globals {
 @group(0) @binding(2) var shadow_map: texture_depth_2d;
 @group(0) @binding(3) var shadow_sampler: sampler_comparison;
 
+struct Waves {
+    count: vec4<u32>,                 // x: waves in use
+    data: array<vec4<f32>, 64>,       // per wave: (k_x, k_y, ω, a), (φ, 0, 0, 0)
+};
+@group(0) @binding(4) var<uniform> waves: Waves;
+
 struct VertexIn {
     @location(0) position: vec3<f32>,
     @location(1) normal: vec3<f32>,
@@ -148,13 +154,27 @@ fn fs_mesh(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
 struct SeaOut {
     @builtin(position) clip: vec4<f32>,
     @location(0) world: vec3<f32>,
+    @location(1) normal: vec3<f32>,
 };
 
 @vertex
 fn vs_sea(@location(0) position: vec3<f32>) -> SeaOut {
+    // the same Airy components as the simulation, faded out far from the vessel
+    let t = globals.sun_dir.w;
+    let fade = 1.0 - smoothstep(600.0, 1800.0, length(position.xy));
+    var h = 0.0;
+    var grad = vec2<f32>(0.0);
+    for (var i = 0u; i < waves.count.x; i++) {
+        let w = waves.data[2u * i];
+        let phase = w.x * position.x + w.y * position.y - w.z * t + waves.data[2u * i + 1u].x;
+        h += w.w * cos(phase);
+        grad -= w.w * sin(phase) * w.xy;
+    }
+    let p = vec3<f32>(position.xy, h * fade);
     var out: SeaOut;
-    out.clip = globals.view_proj * vec4<f32>(position, 1.0);
-    out.world = position;
+    out.clip = globals.view_proj * vec4<f32>(p, 1.0);
+    out.world = p;
+    out.normal = normalize(vec3<f32>(-grad * fade, 1.0));
     return out;
 }
 
@@ -176,7 +196,8 @@ fn ripple_normal(p: vec2<f32>, t: f32) -> vec3<f32> {
 
 @fragment
 fn fs_sea(in: SeaOut) -> @location(0) vec4<f32> {
-    let n = ripple_normal(in.world.xy, globals.sun_dir.w);
+    let r = ripple_normal(in.world.xy, globals.sun_dir.w);
+    let n = normalize(normalize(in.normal) + vec3<f32>(r.xy, 0.0));
     let v = normalize(globals.camera_pos.xyz - in.world);
     let l = globals.sun_dir.xyz;
     let cos_v = max(dot(n, v), 0.0);

@@ -10,4 +10,5 @@ pub mod model;
 pub mod output;
 pub mod render;
 pub mod scene;
+pub mod sea;
 pub mod sim;

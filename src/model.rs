@@ -84,6 +84,8 @@ pub struct Model {
     pub plant: Plant,
     /// Clip defaults and cameras.
     pub render: RenderModel,
+    /// The sea and the vessel's response to it.
+    pub sea: crate::sea::SeaModel,
 }
 
 impl Model {

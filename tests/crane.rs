@@ -209,7 +209,7 @@ fn loops_stay_closed_through_the_working_cycle() {
     let mut worst: f64 = 0.0;
     for _ in 0..20_000 {
         let (forces, _) = state.exchange(&model, crane).expect("exchange");
-        state.advance(&forces);
+        state.advance(&model, &forces);
         worst = worst.max(state.mechanics.max_pin_error_m());
     }
     assert!(worst < 1e-3, "a pin opened by {worst} m");

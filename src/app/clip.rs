@@ -106,7 +106,31 @@ pub fn frame_desc(model: &Model, poses: &CranePoses, t_s: f64, cam: &CameraModel
         shadow_focus_m: Vec3::new(base.x as f32 + 12.0, base.y as f32, 6.0),
         shadow_radius_m: 62.0,
         instances,
+        waves: sea_waves(model, t_s),
     }
+}
+
+/// The largest wave components, ramped like the vessel's motion, for the sea surface.
+pub fn sea_waves(model: &Model, t_s: f64) -> Vec<[f32; 5]> {
+    let ramp = model.sea.ramp(t_s);
+    model
+        .sea
+        .field
+        .components
+        .iter()
+        .take(crate::render::MAX_WAVES)
+        .map(|c| {
+            let (s, co) = c.direction_rad.sin_cos();
+            let k = c.wavenumber_per_m;
+            [
+                (k * co) as f32,
+                (k * s) as f32,
+                c.omega_rad_s as f32,
+                (c.amplitude_m * ramp) as f32,
+                c.phase_rad as f32,
+            ]
+        })
+        .collect()
 }
 
 /// The asset files, in mesh-id order.

@@ -38,4 +38,8 @@ pub struct FrameDesc {
     pub shadow_radius_m: f32,
     /// Meshes to draw.
     pub instances: Vec<Instance>,
+    /// Sea surface waves, largest first: `[k_x, k_y, ω, amplitude, phase]`
+    /// (1/m, 1/m, rad/s, m, rad); the renderer displaces the sea with the
+    /// first [`MAX_WAVES`](super::MAX_WAVES).
+    pub waves: Vec<[f32; 5]>,
 }

@@ -20,6 +20,17 @@ const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 const SHADOW_SIZE: u32 = 2048;
 const MSAA: u32 = 4;
 const MAX_INSTANCES: usize = 64;
+/// Waves the sea surface is displaced with.
+pub const MAX_WAVES: usize = 32;
+
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct Waves {
+    /// x: number of waves in use.
+    count: [u32; 4],
+    /// Per wave: (k_x, k_y, ω, a), then (φ, 0, 0, 0).
+    data: [[f32; 4]; 2 * MAX_WAVES],
+}
 
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
@@ -61,7 +72,9 @@ pub struct Renderer {
     meshes: Vec<MeshRange>,
     vertices: wgpu::Buffer,
     sea_vertices: wgpu::Buffer,
-    sea_vertex_count: u32,
+    sea_indices: wgpu::Buffer,
+    sea_index_count: u32,
+    waves: wgpu::Buffer,
     globals: wgpu::Buffer,
     models: wgpu::Buffer,
     shadow_bind: wgpu::BindGroup,
@@ -115,29 +128,28 @@ pub fn load_glb(path: &Path) -> Result<Vec<[f32; 12]>> {
     Ok(out)
 }
 
-fn sea_grid() -> Vec<[f32; 3]> {
-    // a flat sea to the horizon; few large triangles keep the rasteriser's
-    // binning cheap on software adapters (a displaced sea needs a finer grid)
-    let mut v = Vec::new();
-    let n = 4;
-    let half = 3000.0f32;
-    for i in 0..n {
-        for j in 0..n {
-            let x0 = -half + 2.0 * half * i as f32 / n as f32;
-            let x1 = -half + 2.0 * half * (i + 1) as f32 / n as f32;
-            let y0 = -half + 2.0 * half * j as f32 / n as f32;
-            let y1 = -half + 2.0 * half * (j + 1) as f32 / n as f32;
-            v.extend_from_slice(&[
-                [x0, y0, 0.0],
-                [x1, y0, 0.0],
-                [x1, y1, 0.0],
-                [x0, y0, 0.0],
-                [x1, y1, 0.0],
-                [x0, y1, 0.0],
-            ]);
+/// The sea grid: (2N+1)² vertices at x = 5·i + c·i³ (fine, ~5 m, near the
+/// vessel, growing to 3 km at the edge), and its triangle indices.
+fn sea_grid() -> (Vec<[f32; 3]>, Vec<u32>) {
+    let n: i32 = 64;
+    let c = (3000.0 - 5.0 * n as f32) / (n as f32).powi(3);
+    let coord = |i: i32| 5.0 * i as f32 + c * (i as f32).powi(3);
+    let side = (2 * n + 1) as u32;
+    let mut v = Vec::with_capacity((side * side) as usize);
+    for j in -n..=n {
+        for i in -n..=n {
+            v.push([coord(i), coord(j), 0.0]);
         }
     }
-    v
+    let mut idx = Vec::with_capacity(((side - 1) * (side - 1) * 6) as usize);
+    for j in 0..side - 1 {
+        for i in 0..side - 1 {
+            let a = j * side + i;
+            let (b, cc, d) = (a + 1, a + side + 1, a + side);
+            idx.extend_from_slice(&[a, b, cc, a, cc, d]);
+        }
+    }
+    (v, idx)
 }
 
 impl Renderer {
@@ -195,11 +207,22 @@ impl Renderer {
             contents: bytemuck::cast_slice(&all),
             usage: wgpu::BufferUsages::VERTEX,
         });
-        let sea = sea_grid();
+        let (sea, sea_idx) = sea_grid();
         let sea_vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("sea vertices"),
             contents: bytemuck::cast_slice(&sea),
             usage: wgpu::BufferUsages::VERTEX,
+        });
+        let sea_indices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("sea indices"),
+            contents: bytemuck::cast_slice(&sea_idx),
+            usage: wgpu::BufferUsages::INDEX,
+        });
+        let waves = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("waves"),
+            size: std::mem::size_of::<Waves>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
         });
         let globals = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("globals"),
@@ -332,6 +355,16 @@ impl Renderer {
                     ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
                     count: None,
                 },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 4,
+                    visibility: wgpu::ShaderStages::VERTEX,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                },
             ],
         });
         let shadow_bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -367,6 +400,10 @@ impl Renderer {
                 wgpu::BindGroupEntry {
                     binding: 3,
                     resource: wgpu::BindingResource::Sampler(&shadow_sampler),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 4,
+                    resource: waves.as_entire_binding(),
                 },
             ],
         });
@@ -493,7 +530,9 @@ impl Renderer {
             meshes,
             vertices,
             sea_vertices,
-            sea_vertex_count: sea.len() as u32,
+            sea_indices,
+            sea_index_count: sea_idx.len() as u32,
+            waves,
             globals,
             models,
             shadow_bind,
@@ -561,6 +600,15 @@ impl Renderer {
         let globals = self.globals_for(frame);
         self.queue
             .write_buffer(&self.globals, 0, bytemuck::bytes_of(&globals));
+        let mut waves = Waves::zeroed();
+        let used = frame.waves.len().min(MAX_WAVES);
+        waves.count[0] = used as u32;
+        for (i, w) in frame.waves.iter().take(used).enumerate() {
+            waves.data[2 * i] = [w[0], w[1], w[2], w[3]];
+            waves.data[2 * i + 1] = [w[4], 0.0, 0.0, 0.0];
+        }
+        self.queue
+            .write_buffer(&self.waves, 0, bytemuck::bytes_of(&waves));
         let matrices: Vec<[[f32; 4]; 4]> = frame
             .instances
             .iter()
@@ -632,7 +680,8 @@ impl Renderer {
             }
             pass.set_pipeline(&self.sea_pipeline);
             pass.set_vertex_buffer(0, self.sea_vertices.slice(..));
-            pass.draw(0..self.sea_vertex_count, 0..1);
+            pass.set_index_buffer(self.sea_indices.slice(..), wgpu::IndexFormat::Uint32);
+            pass.draw_indexed(0..self.sea_index_count, 0, 0..1);
             pass.set_pipeline(&self.sky_pipeline);
             pass.draw(0..3, 0..1);
         }

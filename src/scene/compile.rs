@@ -1,11 +1,11 @@
 //! Scene → model: applies the documented defaults, checks every value and
 //! reports each problem at its place in the file. The only builder of a Model.
 
-use super::schema::CameraKindSpec;
 use super::schema::{
     ActuatorKindSpec, ActuatorSpec, BodySpec, CommandSpec, CraneSpec, IntegratorSpec, PairSpec,
     ProgramSpec, SceneFile,
 };
+use super::schema::{CameraKindSpec, SeaKindSpec};
 use super::{Diagnostic, Locator, Seg};
 use crate::command::{CommandProgram, ValveCommand};
 use crate::hydraulics::{
@@ -294,6 +294,7 @@ pub fn compile(file: &SceneFile, loc: &Locator<'_>) -> Result<Model, Vec<Diagnos
     };
 
     let render = render(&mut c, file);
+    let sea = sea(&mut c, file);
 
     c.diags.sort_by_key(|d| (d.line, d.column));
     match plant {
@@ -314,6 +315,7 @@ pub fn compile(file: &SceneFile, loc: &Locator<'_>) -> Result<Model, Vec<Diagnos
             actuators,
             plant,
             render,
+            sea,
         }),
         _ => Err(c.diags),
     }
@@ -1050,4 +1052,148 @@ fn render(c: &mut Checker<'_, '_>, file: &SceneFile) -> RenderModel {
         cameras,
         sun_direction,
     }
+}
+
+fn sea(c: &mut Checker<'_, '_>, file: &SceneFile) -> crate::sea::SeaModel {
+    use crate::sea::{DofResponse, JonswapParams, SeaModel, VesselResponse, WaveField};
+    let v = file.vessel.as_ref();
+    let vp = |k: &str| key_path!["vessel", k];
+    let d = VesselResponse::default();
+    let dof = |c: &mut Checker<'_, '_>,
+               pk: &str,
+               dk: &str,
+               p: Option<f64>,
+               z: Option<f64>,
+               def: DofResponse| {
+        let natural_period_s = c.positive(vp(pk), p, def.natural_period_s);
+        let damping_ratio = c.positive(vp(dk), z, def.damping_ratio);
+        DofResponse {
+            natural_period_s,
+            damping_ratio,
+        }
+    };
+    let response = VesselResponse {
+        heave: dof(
+            c,
+            "heave_period_s",
+            "heave_damping",
+            v.and_then(|v| v.heave_period_s),
+            v.and_then(|v| v.heave_damping),
+            d.heave,
+        ),
+        roll: dof(
+            c,
+            "roll_period_s",
+            "roll_damping",
+            v.and_then(|v| v.roll_period_s),
+            v.and_then(|v| v.roll_damping),
+            d.roll,
+        ),
+        pitch: dof(
+            c,
+            "pitch_period_s",
+            "pitch_damping",
+            v.and_then(|v| v.pitch_period_s),
+            v.and_then(|v| v.pitch_damping),
+            d.pitch,
+        ),
+        ..d
+    };
+    let Some(s) = &file.sea else {
+        return SeaModel::new(WaveField::still(), response, 0.0);
+    };
+    if file.bench.is_some() {
+        c.error(
+            key_path!["sea"],
+            "a hydraulics bench has no vessel: [sea] needs a crane scene",
+        );
+    }
+    let sp = |k: &str| key_path!["sea", k];
+    let allowed: &[&str] = match s.kind {
+        SeaKindSpec::Still => &[],
+        SeaKindSpec::Regular => &[
+            "height_m",
+            "period_s",
+            "phase_deg",
+            "direction_deg",
+            "ramp_s",
+        ],
+        SeaKindSpec::Jonswap => &[
+            "hs_m",
+            "tp_s",
+            "gamma",
+            "spreading_s",
+            "components",
+            "seed",
+            "direction_deg",
+            "ramp_s",
+        ],
+    };
+    for (k, present) in [
+        ("height_m", s.height_m.is_some()),
+        ("period_s", s.period_s.is_some()),
+        ("phase_deg", s.phase_deg.is_some()),
+        ("hs_m", s.hs_m.is_some()),
+        ("tp_s", s.tp_s.is_some()),
+        ("gamma", s.gamma.is_some()),
+        ("spreading_s", s.spreading_s.is_some()),
+        ("components", s.components.is_some()),
+        ("seed", s.seed.is_some()),
+        ("direction_deg", s.direction_deg.is_some()),
+        ("ramp_s", s.ramp_s.is_some()),
+    ] {
+        if present && !allowed.contains(&k) {
+            c.error(
+                sp(k),
+                format!("`{k}` does not apply to a {:?} sea", s.kind).to_lowercase(),
+            );
+        }
+    }
+    let direction_rad = c
+        .finite(sp("direction_deg"), s.direction_deg, 0.0)
+        .to_radians();
+    let ramp_s = c.non_negative(sp("ramp_s"), s.ramp_s, 10.0);
+    let field = match s.kind {
+        SeaKindSpec::Still => WaveField::still(),
+        SeaKindSpec::Regular => {
+            let h = c.required(sp("height_m"), s.height_m, "height_m (crest to trough, m)");
+            let t = c.required(sp("period_s"), s.period_s, "period_s");
+            let (Some(h), Some(t)) = (h, t) else {
+                return SeaModel::still();
+            };
+            let h = c.non_negative(sp("height_m"), Some(h), 0.0);
+            let t = c.positive(sp("period_s"), Some(t), 0.0);
+            WaveField::regular(
+                h,
+                t,
+                direction_rad,
+                c.finite(sp("phase_deg"), s.phase_deg, 0.0).to_radians(),
+            )
+        }
+        SeaKindSpec::Jonswap => {
+            let hs = c.required(sp("hs_m"), s.hs_m, "hs_m (significant wave height, m)");
+            let tp = c.required(sp("tp_s"), s.tp_s, "tp_s (peak period, s)");
+            let (Some(hs), Some(tp)) = (hs, tp) else {
+                return SeaModel::still();
+            };
+            let gamma = c.positive(sp("gamma"), s.gamma, 3.3);
+            if !(1.0..=10.0).contains(&gamma) {
+                c.error(sp("gamma"), format!("gamma must be in 1..=10, got {gamma}"));
+            }
+            let components = s.components.unwrap_or(128);
+            if !(1..=4096).contains(&components) {
+                c.error(sp("components"), "components must be in 1..=4096");
+            }
+            WaveField::jonswap(&JonswapParams {
+                hs_m: c.non_negative(sp("hs_m"), Some(hs), 0.0),
+                tp_s: c.positive(sp("tp_s"), Some(tp), 0.0),
+                gamma,
+                direction_rad,
+                spreading_s: c.non_negative(sp("spreading_s"), s.spreading_s, 0.0),
+                components: components as usize,
+                seed: s.seed.unwrap_or(1),
+            })
+        }
+    };
+    SeaModel::new(field, response, ramp_s)
 }

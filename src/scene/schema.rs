@@ -30,6 +30,10 @@ pub struct SceneFile {
     /// `[cameras.NAME]`, in file order; the first is the default.
     #[serde(default)]
     pub cameras: IndexMap<String, CameraSpec>,
+    /// `[sea]`: waves (crane scenes); absent is still water.
+    pub sea: Option<SeaSpec>,
+    /// `[vessel]`: the vessel's motion response.
+    pub vessel: Option<VesselSpec>,
 }
 
 /// `[scene]`.
@@ -344,4 +348,64 @@ pub struct CameraSpec {
     pub offset_m: Option<[f64; 3]>,
     /// Vertical field of view [deg], default 45.
     pub fov_deg: Option<f64>,
+}
+
+/// Sea kinds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SeaKindSpec {
+    /// No waves.
+    Still,
+    /// One Airy wave.
+    Regular,
+    /// An irregular JONSWAP sea.
+    Jonswap,
+}
+
+/// `[sea]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SeaSpec {
+    /// The kind.
+    pub kind: SeaKindSpec,
+    /// regular: wave height, crest to trough [m].
+    pub height_m: Option<f64>,
+    /// regular: period [s].
+    pub period_s: Option<f64>,
+    /// regular: phase [deg].
+    pub phase_deg: Option<f64>,
+    /// jonswap: significant wave height [m].
+    pub hs_m: Option<f64>,
+    /// jonswap: peak period [s].
+    pub tp_s: Option<f64>,
+    /// jonswap: peak enhancement factor, default 3.3.
+    pub gamma: Option<f64>,
+    /// jonswap: spreading exponent s of cos^(2s)(Δθ/2), default 0 (long-crested).
+    pub spreading_s: Option<f64>,
+    /// jonswap: frequency components, default 128.
+    pub components: Option<u32>,
+    /// jonswap: random seed, default 1.
+    pub seed: Option<u64>,
+    /// (Mean) propagation direction in the vessel frame, from +x towards +y [deg].
+    pub direction_deg: Option<f64>,
+    /// Ramp-in time from t = 0 [s], default 10.
+    pub ramp_s: Option<f64>,
+}
+
+/// `[vessel]`: the parametric RAO (natural periods and damping ratios).
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VesselSpec {
+    /// Heave natural period [s].
+    pub heave_period_s: Option<f64>,
+    /// Heave damping ratio [-].
+    pub heave_damping: Option<f64>,
+    /// Roll natural period [s].
+    pub roll_period_s: Option<f64>,
+    /// Roll damping ratio [-].
+    pub roll_damping: Option<f64>,
+    /// Pitch natural period [s].
+    pub pitch_period_s: Option<f64>,
+    /// Pitch damping ratio [-].
+    pub pitch_damping: Option<f64>,
 }

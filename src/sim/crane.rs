@@ -113,9 +113,15 @@ impl CraneState {
     }
 
     /// Applies the exchanged forces and advances the mechanics one step.
-    pub fn advance(&mut self, forces: &ForcesMsg) {
+    pub fn advance(&mut self, model: &Model, forces: &ForcesMsg) {
         let f = |i: usize| forces.units[i].mean_force;
         self.mechanics.apply([f(0), f(1)], [f(2), f(3)], f(4));
+        // the vessel is kinematic: its pose at the end of the step is prescribed by the sea
+        if !model.sea.is_still() {
+            let t_next = (self.step + 1) as f64 * model.solver.mechanics_step_s;
+            let pose = crate::sea::SeaModel::vessel_pose(&model.sea.vessel_motion(t_next));
+            self.mechanics.set_vessel_pose(pose);
+        }
         self.mechanics.step();
         self.step += 1;
     }
@@ -135,10 +141,22 @@ pub fn columns(model: &Model, crane: &CraneModel) -> Vec<String> {
         let name = &model.actuators[i].name;
         c.extend(ACTUATOR_COLUMNS.iter().map(|s| format!("{name}_{s}")));
     }
+    c.extend(VESSEL_COLUMNS.iter().map(|s| s.to_string()));
     c
 }
 
+/// Vessel motion and tool-point columns, after the actuators.
+pub const VESSEL_COLUMNS: [&str; 6] = [
+    "vessel_heave_m",
+    "vessel_roll_deg",
+    "vessel_pitch_deg",
+    "tool_x_m",
+    "tool_y_m",
+    "tool_z_m",
+];
+
 fn record(
+    model: &Model,
     state: &CraneState,
     t: f64,
     forces: &ForcesMsg,
@@ -146,7 +164,7 @@ fn record(
     signals: &mut Signals,
 ) {
     let m = &state.mechanics;
-    let mut row = [0.0; 4 + 3 * 9];
+    let mut row = [0.0; 4 + 3 * 9 + 6];
     row[0] = t;
     row[1] = m.boom_angle_rad().to_degrees();
     row[2] = m.jib_angle_rad().to_degrees();
@@ -167,6 +185,16 @@ fn record(
             s.force,
         ]);
     }
+    let motion = model.sea.vessel_motion(t);
+    let tool = m.poses().tool_point_m;
+    row[31..37].copy_from_slice(&[
+        motion.heave_m,
+        motion.roll_rad.to_degrees(),
+        motion.pitch_rad.to_degrees(),
+        tool.x,
+        tool.y,
+        tool.z,
+    ]);
     signals.push_row(&row);
 }
 
@@ -270,13 +298,20 @@ pub fn run(
             return Err((signals, e));
         }
         if state.step % per_row == 0 {
-            record(&state, state.time_s(model), &forces, &inputs, &mut signals);
+            record(
+                model,
+                &state,
+                state.time_s(model),
+                &forces,
+                &inputs,
+                &mut signals,
+            );
             (options.progress)(state.step as f64 / last_step.max(1) as f64);
         }
         if state.step == last_step {
             return Ok(signals);
         }
-        state.advance(&forces);
+        state.advance(model, &forces);
         if let (Some(hook), Some(before)) = (options.frames.as_mut(), prev_poses.as_mut()) {
             let now = state.mechanics.poses();
             let (t0, t1) = ((state.step - 1) as f64 * dt, state.step as f64 * dt);

@@ -1,0 +1,408 @@
+//! Sea state and vessel motion: a wave field as a sum of seeded Airy
+//! components (still, regular, or JONSWAP with directional spreading), and the
+//! vessel's heave, roll and pitch from it through a parametric RAO model.
+//! Everything is a function of simulated time only: same seed, same sea.
+
+use std::f64::consts::{PI, TAU};
+
+use rand::{RngExt, SeedableRng};
+
+/// Gravity [m/s²].
+pub const G: f64 = 9.81;
+
+/// One Airy (linear, deep-water) component: `a·cos(k·(x cosθ + y sinθ) − ω t + φ)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WaveComponent {
+    /// Amplitude [m].
+    pub amplitude_m: f64,
+    /// Angular frequency [rad/s].
+    pub omega_rad_s: f64,
+    /// Wave number k = ω²/g [1/m].
+    pub wavenumber_per_m: f64,
+    /// Propagation direction, from +x towards +y [rad].
+    pub direction_rad: f64,
+    /// Phase [rad].
+    pub phase_rad: f64,
+}
+
+/// JONSWAP sea parameters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JonswapParams {
+    /// Significant wave height Hs = 4√m0 [m].
+    pub hs_m: f64,
+    /// Peak period [s].
+    pub tp_s: f64,
+    /// Peak enhancement factor γ [-].
+    pub gamma: f64,
+    /// Mean propagation direction [rad].
+    pub direction_rad: f64,
+    /// Spreading exponent s of cos^(2s)((θ − θ0)/2); 0 = long-crested.
+    pub spreading_s: f64,
+    /// Number of frequency components.
+    pub components: usize,
+    /// Seed of phases, frequencies within their bins and directions.
+    pub seed: u64,
+}
+
+/// The JONSWAP spectral density shape S(ω) (unnormalised, Hasselmann's form).
+pub fn jonswap_shape(omega: f64, omega_p: f64, gamma: f64) -> f64 {
+    if omega <= 0.0 {
+        return 0.0;
+    }
+    let sigma = if omega <= omega_p { 0.07 } else { 0.09 };
+    let r = (-(omega - omega_p).powi(2) / (2.0 * sigma * sigma * omega_p * omega_p)).exp();
+    G * G * omega.powi(-5) * (-1.25 * (omega_p / omega).powi(4)).exp() * gamma.powf(r)
+}
+
+/// The frequency band the JONSWAP synthesis covers, in multiples of ω_p.
+pub const JONSWAP_BAND: (f64, f64) = (0.55, 3.5);
+
+/// The wave field.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct WaveField {
+    /// Components, largest amplitude first.
+    pub components: Vec<WaveComponent>,
+}
+
+impl WaveField {
+    /// Still water.
+    pub fn still() -> Self {
+        Self::default()
+    }
+
+    /// A regular wave of height H (crest to trough) and period T.
+    pub fn regular(height_m: f64, period_s: f64, direction_rad: f64, phase_rad: f64) -> Self {
+        let omega = TAU / period_s;
+        Self {
+            components: vec![WaveComponent {
+                amplitude_m: height_m / 2.0,
+                omega_rad_s: omega,
+                wavenumber_per_m: omega * omega / G,
+                direction_rad,
+                phase_rad,
+            }],
+        }
+    }
+
+    /// An irregular sea from a JONSWAP spectrum: one component per frequency
+    /// bin, at a seeded frequency inside the bin (so the record never repeats),
+    /// with a seeded phase and a direction drawn from the spreading function;
+    /// amplitudes `√(2 S(ω) Δω)` scaled so that 4√m0 = Hs exactly.
+    pub fn jonswap(p: &JonswapParams) -> Self {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(p.seed);
+        let omega_p = TAU / p.tp_s;
+        let (lo, hi) = (JONSWAP_BAND.0 * omega_p, JONSWAP_BAND.1 * omega_p);
+        let n = p.components.max(1);
+        let d_omega = (hi - lo) / n as f64;
+        let mut components: Vec<WaveComponent> = (0..n)
+            .map(|i| {
+                let omega = lo + (i as f64 + rng.random::<f64>()) * d_omega;
+                let phase_rad = TAU * rng.random::<f64>();
+                let direction_rad = p.direction_rad + spread_sample(&mut rng, p.spreading_s);
+                WaveComponent {
+                    amplitude_m: (2.0 * jonswap_shape(omega, omega_p, p.gamma) * d_omega).sqrt(),
+                    omega_rad_s: omega,
+                    wavenumber_per_m: omega * omega / G,
+                    direction_rad,
+                    phase_rad,
+                }
+            })
+            .collect();
+        let m0: f64 = components
+            .iter()
+            .map(|c| c.amplitude_m * c.amplitude_m / 2.0)
+            .sum();
+        let scale = if m0 > 0.0 {
+            p.hs_m / (4.0 * m0.sqrt())
+        } else {
+            0.0
+        };
+        for c in &mut components {
+            c.amplitude_m *= scale;
+        }
+        components.sort_by(|a, b| b.amplitude_m.total_cmp(&a.amplitude_m));
+        Self { components }
+    }
+
+    /// Surface elevation η(x, y, t) [m].
+    pub fn elevation_m(&self, x_m: f64, y_m: f64, t_s: f64) -> f64 {
+        self.components
+            .iter()
+            .map(|c| {
+                let (s, co) = c.direction_rad.sin_cos();
+                c.amplitude_m
+                    * (c.wavenumber_per_m * (x_m * co + y_m * s) - c.omega_rad_s * t_s
+                        + c.phase_rad)
+                        .cos()
+            })
+            .sum()
+    }
+
+    /// Zeroth spectral moment Σ a²/2 [m²].
+    pub fn m0_m2(&self) -> f64 {
+        self.components
+            .iter()
+            .map(|c| c.amplitude_m * c.amplitude_m / 2.0)
+            .sum()
+    }
+}
+
+/// A direction offset from cos^(2s)(Δ/2) on (−π, π] by rejection sampling.
+fn spread_sample(rng: &mut rand_chacha::ChaCha8Rng, s: f64) -> f64 {
+    if s <= 0.0 {
+        return 0.0;
+    }
+    loop {
+        let d = PI * (2.0 * rng.random::<f64>() - 1.0);
+        if rng.random::<f64>() <= (d / 2.0).cos().powf(2.0 * s) {
+            return d;
+        }
+    }
+}
+
+/// One degree of freedom of the parametric RAO: a damped oscillator driven by
+/// the wave's long-wave equilibrium response.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DofResponse {
+    /// Natural period [s].
+    pub natural_period_s: f64,
+    /// Damping ratio [-].
+    pub damping_ratio: f64,
+}
+
+impl DofResponse {
+    /// The oscillator's transfer function H(ω) = 1 / (1 − r² + 2iζr), r = ω/ωn, as (re, im).
+    pub fn transfer(&self, omega: f64) -> (f64, f64) {
+        let r = omega * self.natural_period_s / TAU;
+        let (re, im) = (1.0 - r * r, 2.0 * self.damping_ratio * r);
+        let d = re * re + im * im;
+        (re / d, -im / d)
+    }
+}
+
+/// The vessel's response model (RAO parameters and its waterplane size).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VesselResponse {
+    /// Heave.
+    pub heave: DofResponse,
+    /// Roll.
+    pub roll: DofResponse,
+    /// Pitch.
+    pub pitch: DofResponse,
+    /// Waterline length [m], for the short-wave attenuation.
+    pub length_m: f64,
+    /// Beam [m].
+    pub beam_m: f64,
+}
+
+impl Default for VesselResponse {
+    fn default() -> Self {
+        Self {
+            heave: DofResponse {
+                natural_period_s: 7.5,
+                damping_ratio: 0.25,
+            },
+            roll: DofResponse {
+                natural_period_s: 11.0,
+                damping_ratio: 0.08,
+            },
+            pitch: DofResponse {
+                natural_period_s: 6.5,
+                damping_ratio: 0.3,
+            },
+            length_m: 90.0,
+            beam_m: 20.0,
+        }
+    }
+}
+
+fn sinc(x: f64) -> f64 {
+    if x.abs() < 1e-9 { 1.0 } else { x.sin() / x }
+}
+
+/// The vessel's motion at an instant (vessel frame at its waterline origin).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct VesselMotion {
+    /// Heave, up [m].
+    pub heave_m: f64,
+    /// Roll about x, port side up positive (right-handed about +x) [rad].
+    pub roll_rad: f64,
+    /// Pitch about y, bow down positive (right-handed about +y) [rad].
+    pub pitch_rad: f64,
+}
+
+/// Per-component complex response coefficients of heave, roll and pitch: the
+/// compiled RAO, so a step costs three cosines per component.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct ComponentResponse {
+    omega: f64,
+    phase: f64,
+    heave: (f64, f64),
+    roll: (f64, f64),
+    pitch: (f64, f64),
+}
+
+/// The sea of a scene: its wave field, the vessel's response and the ramp-in.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SeaModel {
+    /// The wave field.
+    pub field: WaveField,
+    /// The response model.
+    pub response: VesselResponse,
+    /// The sea ramps in over this time from t = 0 [s] (0: at once).
+    pub ramp_s: f64,
+    compiled: Vec<ComponentResponse>,
+}
+
+fn mul(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
+    (a.0 * b.0 - a.1 * b.1, a.0 * b.1 + a.1 * b.0)
+}
+
+impl SeaModel {
+    /// Compiles the response coefficients. Per component of amplitude a,
+    /// wave number k and heading β (wave direction in the vessel frame), the
+    /// equilibrium (long-wave) responses are heave a, roll a·k·sin β and pitch
+    /// −a·k·cos β with the phase of the slope, each attenuated by
+    /// sinc(k·L·|cos β|/2)·sinc(k·B·|sin β|/2) and filtered by its oscillator.
+    pub fn new(field: WaveField, response: VesselResponse, ramp_s: f64) -> Self {
+        let compiled = field
+            .components
+            .iter()
+            .map(|c| {
+                let (sb, cb) = c.direction_rad.sin_cos();
+                let k = c.wavenumber_per_m;
+                let att = sinc(k * response.length_m * cb.abs() / 2.0)
+                    * sinc(k * response.beam_m * sb.abs() / 2.0);
+                let a = c.amplitude_m * att;
+                // η = Re(a e^{i(φ − ωt)}); ∂η/∂x = Re(i k cosβ · a e^{i(…)}), ∂η/∂y likewise with sinβ.
+                // Following the surface: pitch = −∂η/∂x, roll = ∂η/∂y.
+                let heave = mul((a, 0.0), response.heave.transfer(c.omega_rad_s));
+                let roll = mul((0.0, a * k * sb), response.roll.transfer(c.omega_rad_s));
+                let pitch = mul((0.0, -a * k * cb), response.pitch.transfer(c.omega_rad_s));
+                ComponentResponse {
+                    omega: c.omega_rad_s,
+                    phase: c.phase_rad,
+                    heave,
+                    roll,
+                    pitch,
+                }
+            })
+            .collect();
+        Self {
+            field,
+            response,
+            ramp_s,
+            compiled,
+        }
+    }
+
+    /// A still sea.
+    pub fn still() -> Self {
+        Self::new(WaveField::still(), VesselResponse::default(), 0.0)
+    }
+
+    /// True when there are no waves.
+    pub fn is_still(&self) -> bool {
+        self.field.components.iter().all(|c| c.amplitude_m == 0.0)
+    }
+
+    /// The ramp-in factor at `t_s`: a half-cosine from 0 to 1 over `ramp_s`.
+    pub fn ramp(&self, t_s: f64) -> f64 {
+        if self.ramp_s <= 0.0 || t_s >= self.ramp_s {
+            1.0
+        } else if t_s <= 0.0 {
+            0.0
+        } else {
+            0.5 - 0.5 * (PI * t_s / self.ramp_s).cos()
+        }
+    }
+
+    /// The vessel's motion at `t_s`.
+    pub fn vessel_motion(&self, t_s: f64) -> VesselMotion {
+        let mut m = VesselMotion::default();
+        for c in &self.compiled {
+            let (s, co) = (c.phase - c.omega * t_s).sin_cos();
+            // Re(z · e^{iψ}) = z.re cos ψ − z.im sin ψ
+            m.heave_m += c.heave.0 * co - c.heave.1 * s;
+            m.roll_rad += c.roll.0 * co - c.roll.1 * s;
+            m.pitch_rad += c.pitch.0 * co - c.pitch.1 * s;
+        }
+        let r = self.ramp(t_s);
+        VesselMotion {
+            heave_m: m.heave_m * r,
+            roll_rad: m.roll_rad * r,
+            pitch_rad: m.pitch_rad * r,
+        }
+    }
+
+    /// The vessel frame's world pose for a motion: translation up by heave,
+    /// rotation roll about x then pitch about y.
+    pub fn vessel_pose(motion: &VesselMotion) -> rapier3d_f64::math::Pose {
+        use rapier3d_f64::glamx::{DQuat, DVec3};
+        let rotation =
+            DQuat::from_rotation_y(motion.pitch_rad) * DQuat::from_rotation_x(motion.roll_rad);
+        rapier3d_f64::math::Pose::from_parts(DVec3::new(0.0, 0.0, motion.heave_m), rotation)
+    }
+
+    /// Amplitude and phase of one DOF's response to a single component, for tests.
+    pub fn component_response(&self, index: usize) -> Option<[(f64, f64); 3]> {
+        self.compiled.get(index).map(|c| [c.heave, c.roll, c.pitch])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn still_water_is_still() {
+        let s = SeaModel::still();
+        for t in [0.0, 1.0, 100.0] {
+            assert_eq!(s.vessel_motion(t), VesselMotion::default());
+            assert_eq!(s.field.elevation_m(3.0, 4.0, t), 0.0);
+        }
+    }
+
+    #[test]
+    fn regular_wave_elevation_hand_value() {
+        let f = WaveField::regular(2.0, 8.0, 0.0, 0.0);
+        let k = (TAU / 8.0).powi(2) / G;
+        assert!((f.elevation_m(0.0, 0.0, 0.0) - 1.0).abs() < 1e-12);
+        assert!((f.elevation_m(10.0, 0.0, 2.0) - (k * 10.0 - TAU / 8.0 * 2.0).cos()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn oscillator_transfer_at_resonance_and_static() {
+        let d = DofResponse {
+            natural_period_s: 10.0,
+            damping_ratio: 0.1,
+        };
+        let (re, im) = d.transfer(1e-6);
+        assert!((re - 1.0).abs() < 1e-9 && im.abs() < 1e-6);
+        let (re, im) = d.transfer(TAU / 10.0);
+        assert!(
+            re.abs() < 1e-12 && (im + 5.0).abs() < 1e-9,
+            "|H| = 1/(2ζ) at resonance, lagging 90°"
+        );
+    }
+
+    #[test]
+    fn same_seed_same_sea_other_seed_other_sea() {
+        let p = JonswapParams {
+            hs_m: 2.0,
+            tp_s: 8.0,
+            gamma: 3.3,
+            direction_rad: 0.3,
+            spreading_s: 4.0,
+            components: 64,
+            seed: 7,
+        };
+        let a = WaveField::jonswap(&p);
+        assert_eq!(a, WaveField::jonswap(&p));
+        assert_ne!(a, WaveField::jonswap(&JonswapParams { seed: 8, ..p }));
+        assert!(
+            (4.0 * a.m0_m2().sqrt() - 2.0).abs() < 1e-12,
+            "Hs exact by construction"
+        );
+    }
+}
