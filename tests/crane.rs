@@ -197,6 +197,22 @@ points = [[1.0, 0.0], [2.0, 1.0], [29.0, 1.0], [30.0, 0.0]]
         "2·F = {} N vs dPE/dx = {dpe_dx} N ({rel})",
         2.0 * f_main
     );
+
+    // energy: the work of the four piston forces on the mechanism equals the gain
+    // in potential energy (the crane starts and ends at rest; friction is inside F)
+    let work = |a: &str| {
+        let (f, v) = (col(&s, &format!("{a}_f")), col(&s, &format!("{a}_v")));
+        (0..n)
+            .map(|i| 0.5 * (f[i] * v[i] + f[i + 1] * v[i + 1]) * 0.01)
+            .sum::<f64>()
+            * 2.0
+    };
+    let w = work("main") + work("knuckle");
+    let (x0m, x0k) = (col(&s, "main_x")[0], col(&s, "knuckle_x")[0]);
+    let d_pe = potential_energy_j(crane, x_main, x_knuckle) - potential_energy_j(crane, x0m, x0k);
+    assert!(d_pe > 1e4, "the crane was lifted: ΔPE = {d_pe} J");
+    let rel = (w - d_pe).abs() / d_pe;
+    assert!(rel < 0.03, "piston work {w} J vs ΔPE {d_pe} J ({rel})");
 }
 
 #[test]
