@@ -83,6 +83,7 @@ fn main() {
         duration_s: sim_s,
         progress: &mut progress,
         frames: None,
+        external: None,
     };
     cranetwin::sim::run(&model, &mut options)
         .map_err(|(_, e)| e)

@@ -17,7 +17,16 @@ struct Cli {
     command: Command,
 }
 
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum ControlArg {
+    /// The scene's command programs.
+    Scene,
+    /// Commands from the iceoryx2 service cranetwin/INSTANCE/commands.
+    External,
+}
+
 #[derive(Subcommand)]
+#[allow(clippy::large_enum_variant)] // reason: parsed once per process; boxing clap args buys nothing
 enum Command {
     /// Validate a scene file and print a summary of it.
     Check {
@@ -55,6 +64,27 @@ enum Command {
         /// Folder of the glTF assets (default: the repository's assets/).
         #[arg(long, value_name = "DIR")]
         assets: Option<PathBuf>,
+        /// Where valve commands come from: the scene's programs, or external controllers over iceoryx2.
+        #[arg(long, value_enum, default_value_t = ControlArg::Scene)]
+        control: ControlArg,
+        /// Instance name in the IPC service names (cranetwin/INSTANCE/...).
+        #[arg(long, value_name = "NAME", default_value = "default")]
+        instance: String,
+        /// Pace the physics step to the wall clock (watchdog in wall time).
+        #[arg(long, conflicts_with = "lockstep")]
+        realtime: bool,
+        /// Advance `steps` mechanics steps per command message (deterministic co-simulation).
+        #[arg(long)]
+        lockstep: bool,
+        /// Watchdog: valves go neutral when no valid command arrives within this time [ms].
+        #[arg(long, value_name = "MS", default_value_t = 100.0)]
+        watchdog_ms: f64,
+        /// Publish the state every N mechanics steps.
+        #[arg(long, value_name = "N", default_value_t = 10)]
+        state_every: u64,
+        /// Real-time runs: write the per-step latency as CSV.
+        #[arg(long, value_name = "FILE.csv")]
+        latency: Option<PathBuf>,
     },
 }
 
@@ -82,6 +112,13 @@ fn main() -> ExitCode {
             size,
             camera,
             assets,
+            control,
+            instance,
+            realtime,
+            lockstep,
+            watchdog_ms,
+            state_every,
+            latency,
         } => size
             .as_deref()
             .map(app::parse_size)
@@ -99,6 +136,22 @@ fn main() -> ExitCode {
                     size,
                     camera,
                     assets,
+                    control: (control == ControlArg::External).then(|| {
+                        cranetwin::ipc::control::ControlConfig {
+                            instance,
+                            pacing: if realtime {
+                                cranetwin::ipc::control::Pacing::Realtime
+                            } else if lockstep {
+                                cranetwin::ipc::control::Pacing::Lockstep
+                            } else {
+                                cranetwin::ipc::control::Pacing::Batch
+                            },
+                            watchdog_s: watchdog_ms / 1000.0,
+                            state_every: state_every.max(1),
+                            dt_s: 1e-3,
+                        }
+                    }),
+                    latency_csv: latency,
                 })
             })
             .map(|outcome| {

@@ -101,6 +101,7 @@ fn frame_k_shows_t_equal_k_over_fps() {
             fps: 30,
             on_frame: &mut on_frame,
         }),
+        external: None,
     };
     cranetwin::sim::run(&model, &mut options)
         .map_err(|(_, e)| e)

@@ -224,7 +224,7 @@ fn loops_stay_closed_through_the_working_cycle() {
     let mut state = CraneState::new(&model, crane).expect("starts");
     let mut worst: f64 = 0.0;
     for _ in 0..20_000 {
-        let (forces, _) = state.exchange(&model, crane).expect("exchange");
+        let (forces, _) = state.exchange(&model, crane, None).expect("exchange");
         state.advance(&model, &forces);
         worst = worst.max(state.mechanics.max_pin_error_m());
     }

@@ -38,6 +38,10 @@ pub struct RunRequest {
     pub camera: Option<String>,
     /// Folder of the glTF assets (default: the repository's `assets/`).
     pub assets: Option<PathBuf>,
+    /// External control over iceoryx2 instead of the scene's command programs.
+    pub control: Option<crate::ipc::control::ControlConfig>,
+    /// Real-time runs: where to write the per-step latency CSV.
+    pub latency_csv: Option<PathBuf>,
 }
 
 /// The repository's asset folder.
@@ -162,6 +166,17 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
             None => Ok(()),
         }
     };
+    let mut external = match &req.control {
+        None => None,
+        Some(c) => {
+            if !matches!(model.plant, Plant::Crane(_)) {
+                bail!("--control external needs a crane scene");
+            }
+            let mut c = c.clone();
+            c.dt_s = model.solver.mechanics_step_s;
+            Some(crate::ipc::control::ExternalControl::open(c)?)
+        }
+    };
     let mut options = RunOptions {
         duration_s,
         progress: &mut on_progress,
@@ -169,8 +184,35 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
             fps,
             on_frame: &mut on_frame,
         }),
+        external: external.as_mut(),
     };
     let result = sim::run(&model, &mut options);
+    if let Some(x) = &external {
+        if let Err((_, e)) = &result {
+            x.report_error(0, 0.0);
+            tracing::debug!("reported the stop to the controller: {e}");
+        }
+        if req
+            .control
+            .as_ref()
+            .is_some_and(|c| c.pacing == crate::ipc::control::Pacing::Realtime)
+        {
+            let [p50, p99, p999, max] = x.latency.percentiles_us();
+            eprintln!(
+                "real time: {} steps, step latency p50 {p50} µs, p99 {p99} µs, p99.9 {p999} µs, max {max} µs, {} overruns; {} commands rejected",
+                x.latency.step_latency_us.len(),
+                x.latency.overruns,
+                x.rejected()
+            );
+            if let Some(path) = &req.latency_csv {
+                let mut csv = String::from("step,latency_us\n");
+                for (k, v) in x.latency.step_latency_us.iter().enumerate() {
+                    csv.push_str(&format!("{k},{v}\n"));
+                }
+                output::write_atomic(path, csv.as_bytes())?;
+            }
+        }
+    }
     bar.finish_and_clear();
     let (signals, failure) = match result {
         Ok(s) => (s, None),

@@ -82,14 +82,18 @@ impl CraneState {
         &mut self,
         model: &Model,
         crane: &CraneModel,
+        external: Option<[f64; 3]>,
     ) -> Result<(ForcesMsg, [UnitInput; UNIT_COUNT])> {
         let t = self.time_s(model);
         let cmd = |i: usize| model.actuators[i].command.at(t);
-        let (u_main, u_knuckle, u_slew) = (
-            cmd(crane.main_actuator),
-            cmd(crane.knuckle_actuator),
-            cmd(crane.slew_actuator),
-        );
+        let (u_main, u_knuckle, u_slew) = match external {
+            Some([a, b, c]) => (a, b, c),
+            None => (
+                cmd(crane.main_actuator),
+                cmd(crane.knuckle_actuator),
+                cmd(crane.slew_actuator),
+            ),
+        };
         let m = &self.mechanics;
         let input = |command: f64, s: crate::mechanics::StrokeState| UnitInput {
             command,
@@ -198,6 +202,47 @@ fn record(
     signals.push_row(&row);
 }
 
+/// The public state message of the current step.
+fn state_msg(
+    model: &Model,
+    state: &CraneState,
+    forces: &ForcesMsg,
+    inputs: &[UnitInput; UNIT_COUNT],
+) -> crate::ipc::StateMsg {
+    let m = &state.mechanics;
+    let t = state.time_s(model);
+    let actuator = |unit: usize| {
+        let s = forces.units[unit].sample();
+        let i = &inputs[unit];
+        crate::ipc::ActuatorStateMsg {
+            command: i.command,
+            opening: s.opening,
+            pressure_a_pa: s.pressure_a_pa,
+            pressure_b_pa: s.pressure_b_pa,
+            flow_a_m3_s: s.flow_a_m3_s,
+            flow_b_m3_s: s.flow_b_m3_s,
+            position: i.position,
+            velocity: i.velocity,
+            force: s.force,
+        }
+    };
+    let motion = model.sea.vessel_motion(t);
+    let tool = m.poses().tool_point_m;
+    crate::ipc::StateMsg {
+        step: state.step,
+        sim_time_s: t,
+        actuators: [actuator(0), actuator(2), actuator(4)],
+        boom_angle_rad: m.boom_angle_rad(),
+        jib_angle_rad: m.jib_angle_rad(),
+        slew_angle_rad: m.slew().0,
+        tool_point_m: [tool.x, tool.y, tool.z],
+        vessel_heave_m: motion.heave_m,
+        vessel_roll_rad: motion.roll_rad,
+        vessel_pitch_rad: motion.pitch_rad,
+        ..crate::ipc::StateMsg::default()
+    }
+}
+
 fn finite_check(model: &Model, state: &CraneState, forces: &ForcesMsg) -> Result<(), SimError> {
     let t = state.time_s(model);
     let names = ["main", "main", "knuckle", "knuckle", "slew"];
@@ -287,7 +332,17 @@ pub fn run(
     }
     next_frame += 1;
     loop {
-        let (forces, inputs) = match state.exchange(model, crane) {
+        let t_now = state.time_s(model);
+        let external = match options
+            .external
+            .as_mut()
+            .map(|x| x.commands(state.step, t_now))
+        {
+            None => None,
+            Some(Ok(c)) => Some(c),
+            Some(Err(e)) => return Err(fail(signals, e, t_now, state.step)),
+        };
+        let (forces, inputs) = match state.exchange(model, crane, external) {
             Ok(x) => x,
             Err(e) => {
                 let (t, k) = (state.time_s(model), state.step);
@@ -308,10 +363,18 @@ pub fn run(
             );
             (options.progress)(state.step as f64 / last_step.max(1) as f64);
         }
+        if let Some(x) = options.external.as_mut()
+            && let Err(e) = x.publish_state(state_msg(model, &state, &forces, &inputs))
+        {
+            return Err(fail(signals, e, t_now, state.step));
+        }
         if state.step == last_step {
             return Ok(signals);
         }
         state.advance(model, &forces);
+        if let Some(x) = options.external.as_mut() {
+            x.pace(state.step - 1);
+        }
         if let (Some(hook), Some(before)) = (options.frames.as_mut(), prev_poses.as_mut()) {
             let now = state.mechanics.poses();
             let (t0, t1) = ((state.step - 1) as f64 * dt, state.step as f64 * dt);

@@ -88,6 +88,8 @@ pub struct RunOptions<'a> {
     pub progress: &'a mut dyn FnMut(f64),
     /// Frame sampling for clips (crane scenes); `None` renders nothing.
     pub frames: Option<FrameHook<'a>>,
+    /// External control over iceoryx2 (crane scenes); `None` follows the scene's programs.
+    pub external: Option<&'a mut crate::ipc::control::ExternalControl>,
 }
 
 /// Runs a model; on failure the signals recorded so far come with the error.

@@ -1,0 +1,294 @@
+//! External control of a running twin: subscribes to the command service,
+//! validates every message, runs the watchdog, publishes state and events, and
+//! paces the loop (batch, real time, or lockstep with the controller).
+//!
+//! Wall-clock time enters only here, and only in real-time mode and in the
+//! lockstep wait; batch and lockstep results depend on the messages alone.
+
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result, anyhow};
+use iceoryx2::prelude::*;
+
+use super::{
+    CommandMsg, EventMsg, LAYOUT_VERSION, StateMsg, event, service_name, validate,
+    validate_instance,
+};
+
+type Sub<T> = iceoryx2::port::subscriber::Subscriber<ipc::Service, T, ()>;
+type Pub<T> = iceoryx2::port::publisher::Publisher<ipc::Service, T, ()>;
+
+/// How the loop is paced against the outside world.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Pacing {
+    /// As fast as possible; the watchdog counts simulated time.
+    Batch,
+    /// Each step at its wall-clock time; the watchdog counts wall time.
+    Realtime,
+    /// The twin advances `steps` steps per command message.
+    Lockstep,
+}
+
+/// Settings of external control.
+#[derive(Debug, Clone)]
+pub struct ControlConfig {
+    /// Instance name in the service names.
+    pub instance: String,
+    /// Pacing.
+    pub pacing: Pacing,
+    /// Watchdog time [s].
+    pub watchdog_s: f64,
+    /// Publish the state every this many mechanics steps (≥ 1).
+    pub state_every: u64,
+    /// Mechanics step [s].
+    pub dt_s: f64,
+}
+
+/// Step-time statistics of a real-time run.
+#[derive(Debug, Clone, Default)]
+pub struct LatencyStats {
+    /// Per step: wall time from its due time to its end [µs].
+    pub step_latency_us: Vec<u32>,
+    /// Steps that ended after the next one was due.
+    pub overruns: u64,
+}
+
+impl LatencyStats {
+    /// p50, p99, p99.9 and max [µs].
+    pub fn percentiles_us(&self) -> [u32; 4] {
+        let mut v = self.step_latency_us.clone();
+        v.sort_unstable();
+        let at = |q: f64| {
+            v.get(((v.len().max(1) - 1) as f64 * q).round() as usize)
+                .copied()
+                .unwrap_or(0)
+        };
+        [at(0.5), at(0.99), at(0.999), v.last().copied().unwrap_or(0)]
+    }
+}
+
+/// The twin's end of external control.
+pub struct ExternalControl {
+    _node: Node<ipc::Service>,
+    commands: Sub<CommandMsg>,
+    state: Pub<StateMsg>,
+    events: Pub<EventMsg>,
+    config: ControlConfig,
+    current: Option<CommandMsg>,
+    last_valid_sim_s: f64,
+    last_valid_wall: Instant,
+    tripped: bool,
+    rejected: u64,
+    lockstep_budget: u64,
+    start: Option<Instant>,
+    /// Real-time statistics.
+    pub latency: LatencyStats,
+}
+
+impl ExternalControl {
+    /// Opens (or creates) the instance's services.
+    pub fn open(config: ControlConfig) -> Result<Self> {
+        validate_instance(&config.instance).map_err(|e| anyhow!(e))?;
+        let ipc_config = iceoryx2::config::Config::default();
+        let node = NodeBuilder::new()
+            .config(&ipc_config)
+            .create::<ipc::Service>()
+            .map_err(|e| anyhow!("cannot create the iceoryx2 node: {e:?}"))?;
+        let name = |topic: &str| -> Result<ServiceName> {
+            service_name(&config.instance, topic)
+                .as_str()
+                .try_into()
+                .map_err(|e| anyhow!("bad service name: {e:?}"))
+        };
+        let commands = node
+            .service_builder(&name("commands")?)
+            .publish_subscribe::<CommandMsg>()
+            .subscriber_max_buffer_size(64)
+            .history_size(1)
+            .open_or_create()
+            .map_err(|e| anyhow!("cannot open the commands service: {e:?}"))?
+            .subscriber_builder()
+            .create()
+            .map_err(|e| anyhow!("cannot subscribe to commands: {e:?}"))?;
+        let state = node
+            .service_builder(&name("state")?)
+            .publish_subscribe::<StateMsg>()
+            .history_size(1)
+            .subscriber_max_buffer_size(64)
+            .open_or_create()
+            .map_err(|e| anyhow!("cannot open the state service: {e:?}"))?
+            .publisher_builder()
+            .create()
+            .map_err(|e| anyhow!("cannot publish state: {e:?}"))?;
+        let events = node
+            .service_builder(&name("events")?)
+            .publish_subscribe::<EventMsg>()
+            .history_size(16)
+            .subscriber_max_buffer_size(64)
+            .open_or_create()
+            .map_err(|e| anyhow!("cannot open the events service: {e:?}"))?
+            .publisher_builder()
+            .create()
+            .map_err(|e| anyhow!("cannot publish events: {e:?}"))?;
+        Ok(Self {
+            _node: node,
+            commands,
+            state,
+            events,
+            config,
+            current: None,
+            last_valid_sim_s: 0.0,
+            last_valid_wall: Instant::now(),
+            tripped: false,
+            rejected: 0,
+            lockstep_budget: 0,
+            start: None,
+            latency: LatencyStats::default(),
+        })
+    }
+
+    fn event(&self, kind: u32, step: u64, t: f64, value: f64) {
+        let msg = EventMsg {
+            layout_version: LAYOUT_VERSION,
+            kind,
+            step,
+            sim_time_s: t,
+            value,
+        };
+        // an event nobody reads is not an error of the twin
+        if let Ok(s) = self.events.loan_uninit() {
+            let _ = s.write_payload(msg).send();
+        }
+    }
+
+    /// Takes every waiting command; returns whether a valid one arrived.
+    fn drain(&mut self, step: u64, t: f64) -> Result<bool> {
+        let mut fresh = false;
+        while let Some(sample) = self
+            .commands
+            .receive()
+            .map_err(|e| anyhow!("command receive failed: {e:?}"))?
+        {
+            let cmd = *sample;
+            match validate(&cmd) {
+                Ok(()) => {
+                    self.current = Some(cmd);
+                    self.lockstep_budget += u64::from(cmd.steps.max(1));
+                    fresh = true;
+                }
+                Err(why) => {
+                    self.rejected += 1;
+                    tracing::warn!("rejected command {}: {why}", cmd.sequence);
+                    self.event(event::COMMAND_REJECTED, step, t, why.code());
+                }
+            }
+        }
+        Ok(fresh)
+    }
+
+    /// The valve commands for the step starting at `t` (main, knuckle, slew),
+    /// neutral while the watchdog is tripped. In lockstep mode it waits for the
+    /// controller's next message (at most the watchdog time).
+    pub fn commands(&mut self, step: u64, t: f64) -> Result<[f64; 3]> {
+        let start = *self.start.get_or_insert_with(Instant::now);
+        let _ = start;
+        let mut fresh = self.drain(step, t)?;
+        if self.config.pacing == Pacing::Lockstep && self.lockstep_budget == 0 {
+            let wait_from = Instant::now();
+            while !fresh && wait_from.elapsed().as_secs_f64() < self.config.watchdog_s {
+                std::thread::sleep(Duration::from_micros(50));
+                fresh = self.drain(step, t)?;
+            }
+        }
+        if fresh {
+            self.last_valid_sim_s = t;
+            self.last_valid_wall = Instant::now();
+        }
+        let silent_s = match self.config.pacing {
+            Pacing::Batch => t - self.last_valid_sim_s,
+            Pacing::Realtime | Pacing::Lockstep => self.last_valid_wall.elapsed().as_secs_f64(),
+        };
+        let silent = self.current.is_none() || (!fresh && silent_s >= self.config.watchdog_s);
+        if silent && !self.tripped && (self.current.is_some() || t >= self.config.watchdog_s) {
+            self.tripped = true;
+            tracing::warn!(
+                "watchdog: no valid command for {silent_s:.3} s at t = {t} s; valves neutral"
+            );
+            self.event(event::WATCHDOG_TRIPPED, step, t, silent_s);
+        } else if fresh && self.tripped {
+            self.tripped = false;
+            tracing::info!("watchdog cleared at t = {t} s");
+            self.event(event::WATCHDOG_CLEARED, step, t, 0.0);
+        }
+        self.lockstep_budget = self.lockstep_budget.saturating_sub(1);
+        match (&self.current, self.tripped) {
+            (Some(c), false) => Ok(c
+                .valves
+                .map(|v| if v.enabled == 1 { v.command } else { 0.0 })),
+            _ => Ok([0.0; 3]),
+        }
+    }
+
+    /// Publishes the state of step `step` when it is due.
+    pub fn publish_state(&mut self, mut msg: StateMsg) -> Result<()> {
+        if !msg.step.is_multiple_of(self.config.state_every.max(1)) {
+            return Ok(());
+        }
+        msg.layout_version = LAYOUT_VERSION;
+        msg.watchdog_tripped = u32::from(self.tripped);
+        msg.rejected_commands = self.rejected;
+        if let Some(c) = &self.current {
+            msg.command_sequence = c.sequence;
+            msg.command_sender_time_ns = c.sender_time_ns;
+        }
+        let sample = self
+            .state
+            .loan_uninit()
+            .map_err(|e| anyhow!("state loan failed: {e:?}"))?;
+        sample
+            .write_payload(msg)
+            .send()
+            .map_err(|e| anyhow!("state send failed: {e:?}"))
+            .context("publishing state")?;
+        Ok(())
+    }
+
+    /// Real-time pacing after step `step` has been computed: waits for its end
+    /// time and records how late the step finished.
+    pub fn pace(&mut self, step: u64) {
+        if self.config.pacing != Pacing::Realtime {
+            return;
+        }
+        let start = *self.start.get_or_insert_with(Instant::now);
+        let due = start + Duration::from_secs_f64((step + 1) as f64 * self.config.dt_s);
+        let now = Instant::now();
+        let begin = due - Duration::from_secs_f64(self.config.dt_s);
+        let late_us = now
+            .saturating_duration_since(begin)
+            .as_micros()
+            .min(u128::from(u32::MAX)) as u32;
+        self.latency.step_latency_us.push(late_us);
+        if now > due {
+            self.latency.overruns += 1;
+        } else {
+            // sleep most of the way, spin the rest
+            let left = due - now;
+            if left > Duration::from_micros(300) {
+                std::thread::sleep(left - Duration::from_micros(200));
+            }
+            while Instant::now() < due {
+                std::hint::spin_loop();
+            }
+        }
+    }
+
+    /// Commands rejected so far.
+    pub fn rejected(&self) -> u64 {
+        self.rejected
+    }
+
+    /// Reports a stop on error to the controller.
+    pub fn report_error(&self, step: u64, t: f64) {
+        self.event(event::ERROR, step, t, 0.0);
+    }
+}

@@ -1,0 +1,243 @@
+//! The twin's public iceoryx2 services for external control (hardware in the
+//! loop): the `#[repr(C)]` message layouts of `docs/ipc.md`, their service
+//! names, and command validation. Layout changes bump [`LAYOUT_VERSION`].
+
+pub mod control;
+
+use iceoryx2::prelude::*;
+
+/// Version of every message layout below; a message with another is rejected.
+pub const LAYOUT_VERSION: u32 = 1;
+
+/// Actuators in message order: main, knuckle, slew.
+pub const ACTUATOR_NAMES: [&str; 3] = ["main", "knuckle", "slew"];
+
+/// One valve's command.
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[repr(C)]
+pub struct ValveCommandMsg {
+    /// Valve command u_cmd in [−1, 1].
+    pub command: f64,
+    /// 1: valve enabled; 0: disabled (driven with 0, the thesis' uDcvEnable).
+    pub enabled: u32,
+    /// Zero.
+    pub reserved: u32,
+}
+
+/// Controller → twin, service `cranetwin/INSTANCE/commands`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[repr(C)]
+pub struct CommandMsg {
+    /// Must equal [`LAYOUT_VERSION`].
+    pub layout_version: u32,
+    /// Lockstep mode: mechanics steps to advance with this command (0 counts as 1).
+    pub steps: u32,
+    /// Sender's sequence number, increasing.
+    pub sequence: u64,
+    /// Sender's time stamp [ns], any epoch; echoed in the state.
+    pub sender_time_ns: u64,
+    /// Valves of main, knuckle, slew.
+    pub valves: [ValveCommandMsg; 3],
+}
+
+/// One actuator's state (a pair reports its first cylinder).
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[repr(C)]
+pub struct ActuatorStateMsg {
+    /// Command applied [-].
+    pub command: f64,
+    /// Spool opening [-].
+    pub opening: f64,
+    /// Chamber/line A pressure [Pa].
+    pub pressure_a_pa: f64,
+    /// Chamber/line B pressure [Pa].
+    pub pressure_b_pa: f64,
+    /// Flow into A [m³/s].
+    pub flow_a_m3_s: f64,
+    /// Flow out of B [m³/s].
+    pub flow_b_m3_s: f64,
+    /// Stroke [m] (slew: angle [rad]).
+    pub position: f64,
+    /// Stroke rate [m/s] (slew: rate [rad/s]).
+    pub velocity: f64,
+    /// Piston force [N] (slew: torque at the king [N·m]).
+    pub force: f64,
+}
+
+/// Twin → controller, service `cranetwin/INSTANCE/state`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[repr(C)]
+pub struct StateMsg {
+    /// [`LAYOUT_VERSION`].
+    pub layout_version: u32,
+    /// 1 while the watchdog holds the valves neutral.
+    pub watchdog_tripped: u32,
+    /// Mechanics step index.
+    pub step: u64,
+    /// Simulated time [s].
+    pub sim_time_s: f64,
+    /// Sequence number of the command in force (0: none yet).
+    pub command_sequence: u64,
+    /// Its sender time stamp [ns].
+    pub command_sender_time_ns: u64,
+    /// Commands rejected so far.
+    pub rejected_commands: u64,
+    /// main, knuckle, slew.
+    pub actuators: [ActuatorStateMsg; 3],
+    /// Boom angle θ1 [rad].
+    pub boom_angle_rad: f64,
+    /// Jib angle φ [rad].
+    pub jib_angle_rad: f64,
+    /// Slew angle [rad].
+    pub slew_angle_rad: f64,
+    /// Tool point in the world [m].
+    pub tool_point_m: [f64; 3],
+    /// Vessel heave [m].
+    pub vessel_heave_m: f64,
+    /// Vessel roll [rad].
+    pub vessel_roll_rad: f64,
+    /// Vessel pitch [rad].
+    pub vessel_pitch_rad: f64,
+}
+
+/// Event kinds.
+pub mod event {
+    /// No valid command within the watchdog time: valves neutral.
+    pub const WATCHDOG_TRIPPED: u32 = 1;
+    /// Valid commands again: control resumed.
+    pub const WATCHDOG_CLEARED: u32 = 2;
+    /// A command was rejected (value: the reason code, see docs/ipc.md).
+    pub const COMMAND_REJECTED: u32 = 3;
+    /// The run stopped on an error.
+    pub const ERROR: u32 = 4;
+}
+
+/// Twin → controller, service `cranetwin/INSTANCE/events`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[repr(C)]
+pub struct EventMsg {
+    /// [`LAYOUT_VERSION`].
+    pub layout_version: u32,
+    /// One of [`event`].
+    pub kind: u32,
+    /// Mechanics step index.
+    pub step: u64,
+    /// Simulated time [s].
+    pub sim_time_s: f64,
+    /// Kind-specific value (rejection reason code; trip: seconds since the last valid command).
+    pub value: f64,
+}
+
+/// Why a command was rejected; the code goes into [`EventMsg::value`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum Rejection {
+    /// Another layout version.
+    #[error("layout version {0} (expected {LAYOUT_VERSION})")]
+    LayoutVersion(u32),
+    /// NaN or infinite command.
+    #[error("non-finite command for `{0}`")]
+    NonFinite(&'static str),
+    /// Outside [−1, 1].
+    #[error("command for `{0}` outside [-1, 1]")]
+    OutOfRange(&'static str),
+    /// `enabled` not 0 or 1.
+    #[error("enable flag of `{0}` is neither 0 nor 1")]
+    BadEnable(&'static str),
+}
+
+impl Rejection {
+    /// The numeric code of docs/ipc.md.
+    pub fn code(&self) -> f64 {
+        match self {
+            Rejection::LayoutVersion(_) => 1.0,
+            Rejection::NonFinite(_) => 2.0,
+            Rejection::OutOfRange(_) => 3.0,
+            Rejection::BadEnable(_) => 4.0,
+        }
+    }
+}
+
+/// Checks a command before it may move anything.
+pub fn validate(cmd: &CommandMsg) -> Result<(), Rejection> {
+    if cmd.layout_version != LAYOUT_VERSION {
+        return Err(Rejection::LayoutVersion(cmd.layout_version));
+    }
+    for (v, name) in cmd.valves.iter().zip(ACTUATOR_NAMES) {
+        if !v.command.is_finite() {
+            return Err(Rejection::NonFinite(name));
+        }
+        if !(-1.0..=1.0).contains(&v.command) {
+            return Err(Rejection::OutOfRange(name));
+        }
+        if v.enabled > 1 {
+            return Err(Rejection::BadEnable(name));
+        }
+    }
+    Ok(())
+}
+
+/// A valid instance name: 1–32 of `A-Z a-z 0-9 _ -`.
+pub fn validate_instance(name: &str) -> Result<(), String> {
+    if name.is_empty()
+        || name.len() > 32
+        || !name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+    {
+        return Err(format!(
+            "instance name `{name}` must be 1 to 32 characters of A-Z, a-z, 0-9, `_` and `-`"
+        ));
+    }
+    Ok(())
+}
+
+/// The service name of `topic` (`commands`, `state`, `events`) for an instance.
+pub fn service_name(instance: &str, topic: &str) -> String {
+    format!("cranetwin/{instance}/{topic}")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ok_command() -> CommandMsg {
+        CommandMsg {
+            layout_version: LAYOUT_VERSION,
+            steps: 1,
+            sequence: 1,
+            sender_time_ns: 0,
+            valves: [ValveCommandMsg {
+                command: 0.5,
+                enabled: 1,
+                reserved: 0,
+            }; 3],
+        }
+    }
+
+    #[test]
+    fn garbage_is_rejected() {
+        assert_eq!(validate(&ok_command()), Ok(()));
+        let mut c = ok_command();
+        c.layout_version = 2;
+        assert_eq!(validate(&c), Err(Rejection::LayoutVersion(2)));
+        let mut c = ok_command();
+        c.valves[1].command = f64::NAN;
+        assert_eq!(validate(&c), Err(Rejection::NonFinite("knuckle")));
+        let mut c = ok_command();
+        c.valves[2].command = -1.5;
+        assert_eq!(validate(&c), Err(Rejection::OutOfRange("slew")));
+        let mut c = ok_command();
+        c.valves[0].enabled = 7;
+        assert_eq!(validate(&c), Err(Rejection::BadEnable("main")));
+    }
+
+    #[test]
+    fn layouts_are_stable() {
+        // docs/ipc.md documents these sizes; a change must bump LAYOUT_VERSION
+        assert_eq!(std::mem::size_of::<CommandMsg>(), 72);
+        assert_eq!(std::mem::size_of::<StateMsg>(), 48 + 3 * 72 + 9 * 8);
+        assert_eq!(std::mem::size_of::<EventMsg>(), 32);
+        assert!(validate_instance("rig-1_A").is_ok());
+        assert!(validate_instance("a/b").is_err() && validate_instance("").is_err());
+    }
+}

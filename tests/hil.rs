@@ -1,0 +1,219 @@
+//! Guarantees external control works across processes: the twin runs in its
+//! own process under `--control external --realtime`; this test is the
+//! controller. Commands take effect, the state arrives, garbage is rejected and
+//! never applied, the watchdog trips when the controller goes silent (as when
+//! it is killed), and the twin keeps running to the end.
+
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use cranetwin::ipc::{
+    CommandMsg, EventMsg, LAYOUT_VERSION, StateMsg, ValveCommandMsg, event, service_name,
+};
+use iceoryx2::prelude::*;
+
+#[test]
+fn an_external_controller_drives_the_twin_and_the_watchdog_catches_its_silence() {
+    let instance = format!("test{}", std::process::id());
+    let dir = tempfile::tempdir().expect("tmp");
+    let csv = dir.path().join("s.csv");
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/default.toml");
+
+    let node = NodeBuilder::new()
+        .config(&iceoryx2::config::Config::default())
+        .create::<ipc::Service>()
+        .expect("node");
+    let name = |t: &str| -> ServiceName {
+        service_name(&instance, t)
+            .as_str()
+            .try_into()
+            .expect("name")
+    };
+    let commands = node
+        .service_builder(&name("commands"))
+        .publish_subscribe::<CommandMsg>()
+        .subscriber_max_buffer_size(64)
+        .history_size(1)
+        .open_or_create()
+        .expect("commands service")
+        .publisher_builder()
+        .create()
+        .expect("publisher");
+    let state = node
+        .service_builder(&name("state"))
+        .publish_subscribe::<StateMsg>()
+        .history_size(1)
+        .subscriber_max_buffer_size(64)
+        .open_or_create()
+        .expect("state service")
+        .subscriber_builder()
+        .create()
+        .expect("subscriber");
+    let events = node
+        .service_builder(&name("events"))
+        .publish_subscribe::<EventMsg>()
+        .history_size(16)
+        .subscriber_max_buffer_size(64)
+        .open_or_create()
+        .expect("events service")
+        .subscriber_builder()
+        .create()
+        .expect("subscriber");
+
+    let twin = Command::new(env!("CARGO_BIN_EXE_cranetwin"))
+        .arg("run")
+        .arg(&scene)
+        .args([
+            "--control",
+            "external",
+            "--instance",
+            &instance,
+            "--realtime",
+            "--duration",
+            "4",
+        ])
+        .args(["--watchdog-ms", "100", "--state-every", "10", "--signals"])
+        .arg(&csv)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("twin starts");
+
+    let send = |seq: u64, main: f64| {
+        let valve = |command| ValveCommandMsg {
+            command,
+            enabled: 1,
+            reserved: 0,
+        };
+        let msg = CommandMsg {
+            layout_version: LAYOUT_VERSION,
+            steps: 1,
+            sequence: seq,
+            sender_time_ns: seq,
+            valves: [valve(main), valve(0.0), valve(0.0)],
+        };
+        commands
+            .loan_uninit()
+            .expect("loan")
+            .write_payload(msg)
+            .send()
+            .expect("send");
+    };
+    // wait for the twin's first state, then drive the main valve for 1.5 s, with one garbage message
+    let t0 = Instant::now();
+    let mut states = 0;
+    let mut first_state = None;
+    while first_state.is_none() && t0.elapsed() < Duration::from_secs(20) {
+        send(1, 1.0);
+        while let Some(s) = state.receive().expect("receive") {
+            first_state = Some(s.sim_time_s);
+            states += 1;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    assert!(first_state.is_some(), "the twin publishes its state");
+    let drive = Instant::now();
+    let mut seq = 1;
+    let mut saw_watchdog_ok = false;
+    let mut kinds_early = Vec::new();
+    while drive.elapsed() < Duration::from_millis(1500) {
+        seq += 1;
+        if seq == 20 {
+            // garbage: NaN and a wrong layout version must be rejected, never applied
+            let mut bad = CommandMsg {
+                layout_version: LAYOUT_VERSION,
+                steps: 1,
+                sequence: 999,
+                sender_time_ns: 0,
+                valves: [ValveCommandMsg {
+                    command: f64::NAN,
+                    enabled: 1,
+                    reserved: 0,
+                }; 3],
+            };
+            commands
+                .loan_uninit()
+                .expect("loan")
+                .write_payload(bad)
+                .send()
+                .expect("send");
+            bad.layout_version = 77;
+            bad.valves[0].command = -1.0;
+            commands
+                .loan_uninit()
+                .expect("loan")
+                .write_payload(bad)
+                .send()
+                .expect("send");
+        } else {
+            send(seq, 1.0);
+        }
+        while let Some(e) = events.receive().expect("events") {
+            kinds_early.push(e.kind);
+        }
+        while let Some(s) = state.receive().expect("receive") {
+            states += 1;
+            saw_watchdog_ok |= s.watchdog_tripped == 0 && s.actuators[0].command == 1.0;
+            assert!(
+                s.actuators[0].command.is_finite() && s.actuators[0].command >= 0.0,
+                "garbage never applied"
+            );
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    assert!(saw_watchdog_ok, "the command took effect");
+    // now the controller goes silent, as if killed; the twin must trip and keep
+    // running. Events are read while the twin lives (its samples go with it).
+    let mut kinds = kinds_early;
+    let mut twin = twin;
+    while twin.try_wait().expect("twin status").is_none() {
+        while let Some(e) = events.receive().expect("events") {
+            kinds.push(e.kind);
+        }
+        while state.receive().expect("receive").is_some() {
+            states += 1;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let out = twin.wait_with_output().expect("twin ends");
+    assert!(
+        out.status.success(),
+        "the twin kept running: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        kinds.contains(&event::COMMAND_REJECTED),
+        "rejections reported: {kinds:?}"
+    );
+    assert!(
+        kinds.contains(&event::WATCHDOG_TRIPPED),
+        "watchdog tripped: {kinds:?}"
+    );
+    assert!(states > 50, "state arrives ({states} messages)");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("step latency p50") && stderr.contains("2 commands rejected"),
+        "{stderr}"
+    );
+
+    let text = std::fs::read_to_string(&csv).expect("signals");
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().expect("number")).collect())
+        .collect();
+    let header: Vec<&str> = text.lines().next().expect("header").split(',').collect();
+    let (u, x) = (
+        header.iter().position(|h| *h == "main_u_cmd").expect("u"),
+        header.iter().position(|h| *h == "main_x").expect("x"),
+    );
+    let last = rows.last().expect("rows");
+    assert!((last[0] - 4.0).abs() < 1e-9, "ran to the end");
+    assert_eq!(last[u], 0.0, "neutral after the watchdog");
+    assert!(
+        rows.iter().any(|r| r[u] == 1.0),
+        "the external command was applied"
+    );
+    assert!(last[x] > 0.003, "the boom moved: {}", last[x]);
+}
