@@ -217,3 +217,134 @@ fn an_external_controller_drives_the_twin_and_the_watchdog_catches_its_silence()
     );
     assert!(last[x] > 0.003, "the boom moved: {}", last[x]);
 }
+
+/// Drives a lockstep twin with `n` commands of 10 steps each, waiting for the
+/// state of each before sending the next; returns the signals CSV.
+fn lockstep_run(tag: &str, n: u64) -> String {
+    let instance = format!("ls{}{tag}", std::process::id());
+    let dir = tempfile::tempdir().expect("tmp");
+    let csv = dir.path().join("s.csv");
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/default.toml");
+    let node = NodeBuilder::new()
+        .config(&iceoryx2::config::Config::default())
+        .create::<ipc::Service>()
+        .expect("node");
+    let name = |t: &str| -> ServiceName {
+        service_name(&instance, t)
+            .as_str()
+            .try_into()
+            .expect("name")
+    };
+    let commands = node
+        .service_builder(&name("commands"))
+        .publish_subscribe::<CommandMsg>()
+        .subscriber_max_buffer_size(64)
+        .history_size(1)
+        .open_or_create()
+        .expect("service")
+        .publisher_builder()
+        .create()
+        .expect("publisher");
+    let state = node
+        .service_builder(&name("state"))
+        .publish_subscribe::<StateMsg>()
+        .history_size(1)
+        .subscriber_max_buffer_size(64)
+        .open_or_create()
+        .expect("service")
+        .subscriber_builder()
+        .create()
+        .expect("subscriber");
+    let duration = format!("{}", n as f64 * 0.01);
+    let mut twin = Command::new(env!("CARGO_BIN_EXE_cranetwin"))
+        .arg("run")
+        .arg(&scene)
+        .args([
+            "--control",
+            "external",
+            "--instance",
+            &instance,
+            "--lockstep",
+            "--duration",
+            &duration,
+        ])
+        .args(["--watchdog-ms", "20000", "--state-every", "10", "--signals"])
+        .arg(&csv)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("twin starts");
+    for seq in 1..=n {
+        let u = if seq <= n / 2 { 1.0 } else { -0.5 };
+        let valve = |command| ValveCommandMsg {
+            command,
+            enabled: 1,
+            reserved: 0,
+        };
+        let msg = CommandMsg {
+            layout_version: LAYOUT_VERSION,
+            steps: 10,
+            sequence: seq,
+            sender_time_ns: 0,
+            valves: [valve(u), valve(0.5), valve(0.2)],
+        };
+        // the state of the first step of this command's batch says it was taken;
+        // resend (same sequence: no extra steps) until then, for the twin's start
+        let deadline = Instant::now() + Duration::from_secs(20);
+        let sent_at = Instant::now();
+        let mut last_send: Option<Instant> = None;
+        'wait: loop {
+            if last_send.is_none_or(|t| t.elapsed() > Duration::from_millis(50)) {
+                commands
+                    .loan_uninit()
+                    .expect("loan")
+                    .write_payload(msg)
+                    .send()
+                    .expect("send");
+                last_send = Some(Instant::now());
+            }
+            while let Some(s) = state.receive().expect("receive") {
+                if s.command_sequence == seq {
+                    if seq < 6 || seq % 50 == 0 {
+                        eprintln!("cmd {seq}: {:?} (step {})", sent_at.elapsed(), s.step);
+                    }
+                    break 'wait;
+                }
+            }
+            assert!(Instant::now() < deadline, "no state for command {seq}");
+            assert!(
+                twin.try_wait().expect("status").is_none() || seq == n,
+                "twin ended early"
+            );
+            std::thread::sleep(Duration::from_micros(100));
+        }
+    }
+    let status = twin.wait().expect("twin ends");
+    assert!(status.success());
+    std::fs::read_to_string(&csv).expect("signals")
+}
+
+#[test]
+fn lockstep_runs_are_deterministic() {
+    let a = lockstep_run("a", 150);
+    let b = lockstep_run("b", 150);
+    assert_eq!(
+        a.lines().count(),
+        152,
+        "t = 0 … 1.5 s every 10 ms, and the header"
+    );
+    assert!(a == b, "two lockstep runs with the same commands differ");
+    // the commands were applied: main at +1 then −0.5
+    let header: Vec<&str> = a.lines().next().expect("header").split(',').collect();
+    let u = header
+        .iter()
+        .position(|h| *h == "main_u_cmd")
+        .expect("column");
+    let values: Vec<f64> = a
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(u).expect("u").parse().expect("f64"))
+        .collect();
+    assert_eq!(values[10], 1.0);
+    assert_eq!(values[140], -0.5);
+}

@@ -80,6 +80,7 @@ pub struct ExternalControl {
     tripped: bool,
     rejected: u64,
     lockstep_budget: u64,
+    pending: std::collections::VecDeque<CommandMsg>,
     start: Option<Instant>,
     /// Real-time statistics.
     pub latency: LatencyStats,
@@ -142,6 +143,7 @@ impl ExternalControl {
             tripped: false,
             rejected: 0,
             lockstep_budget: 0,
+            pending: std::collections::VecDeque::new(),
             start: None,
             latency: LatencyStats::default(),
         })
@@ -172,9 +174,21 @@ impl ExternalControl {
             let cmd = *sample;
             match validate(&cmd) {
                 Ok(()) => {
-                    self.current = Some(cmd);
-                    self.lockstep_budget += u64::from(cmd.steps.max(1));
                     fresh = true;
+                    if self.config.pacing == Pacing::Lockstep {
+                        // commands queue up and each is in force for its own steps; a
+                        // repeated sequence number (a resend) only refreshes the watchdog
+                        let last = self
+                            .pending
+                            .back()
+                            .or(self.current.as_ref())
+                            .map(|c| c.sequence);
+                        if last != Some(cmd.sequence) {
+                            self.pending.push_back(cmd);
+                        }
+                    } else {
+                        self.current = Some(cmd);
+                    }
                 }
                 Err(why) => {
                     self.rejected += 1;
@@ -194,10 +208,18 @@ impl ExternalControl {
         let _ = start;
         let mut fresh = self.drain(step, t)?;
         if self.config.pacing == Pacing::Lockstep && self.lockstep_budget == 0 {
+            // the next queued command takes over when the last one's steps are done
             let wait_from = Instant::now();
-            while !fresh && wait_from.elapsed().as_secs_f64() < self.config.watchdog_s {
-                std::thread::sleep(Duration::from_micros(50));
-                fresh = self.drain(step, t)?;
+            while self.pending.is_empty()
+                && wait_from.elapsed().as_secs_f64() < self.config.watchdog_s
+            {
+                std::thread::sleep(Duration::from_micros(20));
+                fresh |= self.drain(step, t)?;
+            }
+            if let Some(next) = self.pending.pop_front() {
+                self.lockstep_budget = u64::from(next.steps.max(1));
+                self.current = Some(next);
+                fresh = true;
             }
         }
         if fresh {
@@ -226,6 +248,17 @@ impl ExternalControl {
                 .valves
                 .map(|v| if v.enabled == 1 { v.command } else { 0.0 })),
             _ => Ok([0.0; 3]),
+        }
+    }
+
+    /// The commands in force, without taking or waiting for new ones (the last
+    /// row of a run, which starts no step).
+    pub fn in_force(&self) -> [f64; 3] {
+        match (&self.current, self.tripped) {
+            (Some(c), false) => c
+                .valves
+                .map(|v| if v.enabled == 1 { v.command } else { 0.0 }),
+            _ => [0.0; 3],
         }
     }
 

@@ -333,11 +333,14 @@ pub fn run(
     next_frame += 1;
     loop {
         let t_now = state.time_s(model);
-        let external = match options
-            .external
-            .as_mut()
-            .map(|x| x.commands(state.step, t_now))
-        {
+        let last = state.step == last_step;
+        let external = match options.external.as_mut().map(|x| {
+            if last {
+                Ok(x.in_force())
+            } else {
+                x.commands(state.step, t_now)
+            }
+        }) {
             None => None,
             Some(Ok(c)) => Some(c),
             Some(Err(e)) => return Err(fail(signals, e, t_now, state.step)),
