@@ -6,10 +6,10 @@ CARGO ?= cargo
 # Debian packages the build, tests and demo need (checked with dpkg-query).
 # mesa-vulkan-drivers: lavapipe, the software Vulkan adapter for rendering without a GPU;
 # ffmpeg: the clip's MP4.
-APT_PACKAGES ?= pkg-config mesa-vulkan-drivers libvulkan1 ffmpeg
+APT_PACKAGES ?= pkg-config mesa-vulkan-drivers libvulkan1 ffmpeg python3 python3-pip
 OUT ?= out
 
-.PHONY: demo test lint bench deps
+.PHONY: demo test lint bench deps python-deps
 
 # The main job: run the default scene and write its outputs to $(OUT)/.
 demo: deps
@@ -20,7 +20,7 @@ demo: deps
 	@echo "demo outputs are in $(OUT)/: video $(OUT)/default.mp4, frames $(OUT)/frames/, signals $(OUT)/default.csv, plots $(OUT)/plots/"
 
 # The whole test suite, lints included.
-test: deps lint
+test: deps python-deps lint
 	$(CARGO) test --locked
 
 lint: deps
@@ -29,6 +29,12 @@ lint: deps
 
 bench: deps
 	$(CARGO) bench --locked
+
+# The Python client example's iceoryx2 package (same version as the crate).
+python-deps:
+	@python3 -c "import iceoryx2" 2>/dev/null || python3 -m pip install --quiet iceoryx2==0.10.0 \
+	  || python3 -m pip install --quiet --break-system-packages iceoryx2==0.10.0 \
+	  || { echo "cannot install the iceoryx2 Python package (python3 -m pip install iceoryx2==0.10.0)"; exit 1; }
 
 # Installs missing Debian packages (as root, or through sudo) and checks cargo.
 deps:

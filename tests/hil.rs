@@ -348,3 +348,77 @@ fn lockstep_runs_are_deterministic() {
     assert_eq!(values[10], 1.0);
     assert_eq!(values[140], -0.5);
 }
+
+#[test]
+fn the_python_client_drives_the_twin() {
+    // the thesis' Python workflow: examples/python/ramp_client.py with the iceoryx2
+    // package from PyPI (`make test` installs it)
+    let have = Command::new("python3")
+        .args(["-c", "import iceoryx2"])
+        .status();
+    assert!(
+        have.is_ok_and(|s| s.success()),
+        "python3 with the iceoryx2 package is needed: pip install iceoryx2==0.10.0 (make test installs it)"
+    );
+    let instance = format!("py{}", std::process::id());
+    let dir = tempfile::tempdir().expect("tmp");
+    let csv = dir.path().join("s.csv");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let twin = Command::new(env!("CARGO_BIN_EXE_cranetwin"))
+        .arg("run")
+        .arg(root.join("scenes/default.toml"))
+        .args([
+            "--control",
+            "external",
+            "--instance",
+            &instance,
+            "--realtime",
+            "--duration",
+            "5",
+        ])
+        .args(["--watchdog-ms", "200", "--signals"])
+        .arg(&csv)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("twin starts");
+    let client = Command::new("python3")
+        .arg(root.join("examples/python/ramp_client.py"))
+        .args([
+            "--instance",
+            &instance,
+            "--seconds",
+            "3.5",
+            "--time-scale",
+            "0.05",
+        ])
+        .output()
+        .expect("client runs");
+    let status = twin.wait_with_output().expect("twin ends").status;
+    assert!(
+        client.status.success(),
+        "client: {}",
+        String::from_utf8_lossy(&client.stderr)
+    );
+    assert!(status.success());
+    let printed = String::from_utf8_lossy(&client.stdout);
+    assert!(
+        printed.contains("x = "),
+        "the client read the state: {printed}"
+    );
+    let text = std::fs::read_to_string(&csv).expect("signals");
+    let header: Vec<&str> = text.lines().next().expect("header").split(',').collect();
+    let u = header
+        .iter()
+        .position(|h| *h == "main_u_cmd")
+        .expect("column");
+    let max_u = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(u).expect("u").parse::<f64>().expect("f64"))
+        .fold(f64::MIN, f64::max);
+    assert!(
+        (max_u - 0.6).abs() < 1e-9,
+        "the ramp's 0.6 plateau reached the valve: {max_u}"
+    );
+}

@@ -26,6 +26,7 @@ pub struct ValveCommandMsg {
 
 /// Controller → twin, service `cranetwin/INSTANCE/commands`.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[type_name("cranetwin.CommandMsg.v1")]
 #[repr(C)]
 pub struct CommandMsg {
     /// Must equal [`LAYOUT_VERSION`].
@@ -66,6 +67,7 @@ pub struct ActuatorStateMsg {
 
 /// Twin → controller, service `cranetwin/INSTANCE/state`.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[type_name("cranetwin.StateMsg.v1")]
 #[repr(C)]
 pub struct StateMsg {
     /// [`LAYOUT_VERSION`].
@@ -114,6 +116,7 @@ pub mod event {
 
 /// Twin → controller, service `cranetwin/INSTANCE/events`.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[type_name("cranetwin.EventMsg.v1")]
 #[repr(C)]
 pub struct EventMsg {
     /// [`LAYOUT_VERSION`].

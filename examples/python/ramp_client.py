@@ -1,0 +1,142 @@
+#!/usr/bin/env python3
+"""External controller for a running cranetwin, in Python (the thesis' Xbox/Python
+workflow): drives the main boom with a valve ramp over iceoryx2 and prints the state.
+
+    pip install iceoryx2==0.10.0
+    cranetwin run scenes/default.toml --control external --realtime --duration 60   # terminal 1
+    python3 examples/python/ramp_client.py --instance default --seconds 20          # terminal 2
+
+The ctypes layouts mirror docs/ipc.md (layout version 1).
+"""
+
+import argparse
+import ctypes
+import sys
+import time
+
+import iceoryx2 as iox2
+
+LAYOUT_VERSION = 1
+
+
+class ValveCommand(ctypes.Structure):
+    _fields_ = [("command", ctypes.c_double), ("enabled", ctypes.c_uint32), ("reserved", ctypes.c_uint32)]
+
+
+class CommandMsg(ctypes.Structure):
+    _fields_ = [
+        ("layout_version", ctypes.c_uint32),
+        ("steps", ctypes.c_uint32),
+        ("sequence", ctypes.c_uint64),
+        ("sender_time_ns", ctypes.c_uint64),
+        ("valves", ValveCommand * 3),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "cranetwin.CommandMsg.v1"
+
+
+class ActuatorState(ctypes.Structure):
+    _fields_ = [
+        (name, ctypes.c_double)
+        for name in (
+            "command", "opening", "pressure_a_pa", "pressure_b_pa", "flow_a_m3_s",
+            "flow_b_m3_s", "position", "velocity", "force",
+        )
+    ]
+
+
+class StateMsg(ctypes.Structure):
+    _fields_ = [
+        ("layout_version", ctypes.c_uint32),
+        ("watchdog_tripped", ctypes.c_uint32),
+        ("step", ctypes.c_uint64),
+        ("sim_time_s", ctypes.c_double),
+        ("command_sequence", ctypes.c_uint64),
+        ("command_sender_time_ns", ctypes.c_uint64),
+        ("rejected_commands", ctypes.c_uint64),
+        ("actuators", ActuatorState * 3),
+        ("boom_angle_rad", ctypes.c_double),
+        ("jib_angle_rad", ctypes.c_double),
+        ("slew_angle_rad", ctypes.c_double),
+        ("tool_point_m", ctypes.c_double * 3),
+        ("vessel_heave_m", ctypes.c_double),
+        ("vessel_roll_rad", ctypes.c_double),
+        ("vessel_pitch_rad", ctypes.c_double),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "cranetwin.StateMsg.v1"
+
+
+def ramp(t: float, scale: float) -> float:
+    """The thesis' ramp (listing B.15) with y0 = 0, y1 = 0.6, y3 = -0.5, times scaled."""
+    t0, t1, t2, t3, t4, t5 = (x * scale for x in (5, 15, 55, 65, 95, 105))
+    y0, y1, y3 = 0.0, 0.6, -0.5
+    if t < t0:
+        return y0
+    if t < t1:
+        return y0 + (y1 - y0) * (t - t0) / (t1 - t0)
+    if t < t2:
+        return y1
+    if t < t3:
+        return y1 + (y3 - y1) * (t - t2) / (t3 - t2)
+    if t < t4:
+        return y3
+    if t < t5:
+        return y3 + (y0 - y3) * (t - t4) / (t5 - t4)
+    return y0
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--instance", default="default")
+    parser.add_argument("--seconds", type=float, default=120.0, help="how long to drive [s]")
+    parser.add_argument("--time-scale", type=float, default=1.0, help="scale of the ramp's times")
+    args = parser.parse_args()
+
+    node = iox2.NodeBuilder.new().create(iox2.ServiceType.Ipc)
+
+    def service(topic: str, payload):
+        name = iox2.ServiceName.new(f"cranetwin/{args.instance}/{topic}")
+        builder = node.service_builder(name).publish_subscribe(payload)
+        return builder.subscriber_max_buffer_size(64).history_size(1).open_or_create()
+
+    publisher = service("commands", CommandMsg).publisher_builder().create()
+    subscriber = service("state", StateMsg).subscriber_builder().create()
+
+    start = time.monotonic()
+    sequence = 0
+    last_print = -1.0
+    while time.monotonic() - start < args.seconds:
+        sequence += 1
+        elapsed = time.monotonic() - start
+        valves = (ValveCommand * 3)(
+            ValveCommand(ramp(elapsed, args.time_scale), 1, 0), ValveCommand(0.0, 1, 0), ValveCommand(0.0, 1, 0)
+        )
+        msg = CommandMsg(LAYOUT_VERSION, 10, sequence, time.monotonic_ns(), valves)
+        sample = publisher.loan_uninit()
+        sample = sample.write_payload(msg)
+        sample.send()
+        while True:
+            received = subscriber.receive()
+            if received is None:
+                break
+            s = StateMsg.from_buffer_copy(received.payload().contents)
+            received.delete()  # give the sample back to the twin
+            if s.sim_time_s - last_print >= 1.0:
+                last_print = s.sim_time_s
+                m = s.actuators[0]
+                print(
+                    f"t = {s.sim_time_s:7.2f} s  u = {m.command:+.3f}  x = {m.position:.4f} m  "
+                    f"p_A = {m.pressure_a_pa / 1e5:6.1f} bar  watchdog {'TRIPPED' if s.watchdog_tripped else 'ok'}",
+                    flush=True,
+                )
+        time.sleep(0.01)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
