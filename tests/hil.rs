@@ -13,6 +13,19 @@ use cranetwin::ipc::{
 };
 use iceoryx2::prelude::*;
 
+/// Kills a child process when a failing test unwinds, so no twin outlives it.
+struct KillOnDrop(u32);
+
+impl Drop for KillOnDrop {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            let _ = Command::new("kill")
+                .args(["-9", &self.0.to_string()])
+                .status();
+        }
+    }
+}
+
 #[test]
 fn an_external_controller_drives_the_twin_and_the_watchdog_catches_its_silence() {
     let instance = format!("test{}", std::process::id());
@@ -79,6 +92,7 @@ fn an_external_controller_drives_the_twin_and_the_watchdog_catches_its_silence()
         .stderr(Stdio::piped())
         .spawn()
         .expect("twin starts");
+    let _guard = KillOnDrop(twin.id());
 
     let send = |seq: u64, main: f64| {
         let valve = |command| ValveCommandMsg {
@@ -274,6 +288,7 @@ fn lockstep_run(tag: &str, n: u64) -> String {
         .stderr(Stdio::null())
         .spawn()
         .expect("twin starts");
+    let _guard = KillOnDrop(twin.id());
     for seq in 1..=n {
         let u = if seq <= n / 2 { 1.0 } else { -0.5 };
         let valve = |command| ValveCommandMsg {
@@ -382,6 +397,7 @@ fn the_python_client_drives_the_twin() {
         .stderr(Stdio::null())
         .spawn()
         .expect("twin starts");
+    let _guard = KillOnDrop(twin.id());
     let client = Command::new("python3")
         .arg(root.join("examples/python/ramp_client.py"))
         .args([

@@ -204,18 +204,27 @@ impl ExternalControl {
     /// neutral while the watchdog is tripped. In lockstep mode it waits for the
     /// controller's next message (at most the watchdog time).
     pub fn commands(&mut self, step: u64, t: f64) -> Result<[f64; 3]> {
-        let start = *self.start.get_or_insert_with(Instant::now);
-        let _ = start;
         let mut fresh = self.drain(step, t)?;
         if self.config.pacing == Pacing::Lockstep && self.lockstep_budget == 0 {
-            // the next queued command takes over when the last one's steps are done
+            // wait for the controller, unless the watchdog has tripped: then the twin
+            // runs on with neutral valves until commands return
             let wait_from = Instant::now();
-            while self.pending.is_empty()
+            let mut polls = 0u32;
+            while !self.tripped
+                && self.pending.is_empty()
                 && wait_from.elapsed().as_secs_f64() < self.config.watchdog_s
             {
-                std::thread::sleep(Duration::from_micros(20));
+                // spin briefly (a fast controller answers within microseconds), then
+                // sleep in short naps so the controller gets the core on small machines
+                polls += 1;
+                if polls < 200 {
+                    std::hint::spin_loop();
+                } else {
+                    std::thread::sleep(Duration::from_micros(20));
+                }
                 fresh |= self.drain(step, t)?;
             }
+            // the next queued command takes over when the last one's steps are done
             if let Some(next) = self.pending.pop_front() {
                 self.lockstep_budget = u64::from(next.steps.max(1));
                 self.current = Some(next);
@@ -230,8 +239,7 @@ impl ExternalControl {
             Pacing::Batch => t - self.last_valid_sim_s,
             Pacing::Realtime | Pacing::Lockstep => self.last_valid_wall.elapsed().as_secs_f64(),
         };
-        let silent = self.current.is_none() || (!fresh && silent_s >= self.config.watchdog_s);
-        if silent && !self.tripped && (self.current.is_some() || t >= self.config.watchdog_s) {
+        if !fresh && silent_s >= self.config.watchdog_s && !self.tripped {
             self.tripped = true;
             tracing::warn!(
                 "watchdog: no valid command for {silent_s:.3} s at t = {t} s; valves neutral"

@@ -1,0 +1,124 @@
+//! External control across processes: command-to-state round-trip latency
+//! (median, p99) with the twin in lockstep (one step per command, state every
+//! step), and the real-time factor a lockstep controller reaches with 1 and 10
+//! steps per command.
+
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use cranetwin::ipc::{CommandMsg, LAYOUT_VERSION, StateMsg, ValveCommandMsg, service_name};
+use iceoryx2::prelude::*;
+
+fn run(steps_per_command: u32, commands: u64) -> Vec<Duration> {
+    let instance = format!("bench{}s{steps_per_command}", std::process::id());
+    let node = NodeBuilder::new()
+        .config(&iceoryx2::config::Config::default())
+        .create::<ipc::Service>()
+        .expect("node");
+    let name = |t: &str| -> ServiceName {
+        service_name(&instance, t)
+            .as_str()
+            .try_into()
+            .expect("name")
+    };
+    let publisher = node
+        .service_builder(&name("commands"))
+        .publish_subscribe::<CommandMsg>()
+        .subscriber_max_buffer_size(64)
+        .history_size(1)
+        .open_or_create()
+        .expect("service")
+        .publisher_builder()
+        .create()
+        .expect("publisher");
+    let state = node
+        .service_builder(&name("state"))
+        .publish_subscribe::<StateMsg>()
+        .history_size(1)
+        .subscriber_max_buffer_size(64)
+        .open_or_create()
+        .expect("service")
+        .subscriber_builder()
+        .create()
+        .expect("subscriber");
+    let duration = format!("{}", commands as f64 * f64::from(steps_per_command) * 1e-3);
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/default.toml");
+    let mut twin = Command::new(env!("CARGO_BIN_EXE_cranetwin"))
+        .arg("run")
+        .arg(scene)
+        .args([
+            "--control",
+            "external",
+            "--instance",
+            &instance,
+            "--lockstep",
+            "--duration",
+            &duration,
+        ])
+        .args([
+            "--watchdog-ms",
+            "20000",
+            "--state-every",
+            &steps_per_command.to_string(),
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("twin");
+    let mut rtt = Vec::new();
+    for seq in 1..=commands {
+        let msg = CommandMsg {
+            layout_version: LAYOUT_VERSION,
+            steps: steps_per_command,
+            sequence: seq,
+            sender_time_ns: 0,
+            valves: [ValveCommandMsg {
+                command: 0.5,
+                enabled: 1,
+                reserved: 0,
+            }; 3],
+        };
+        let t0 = Instant::now();
+        let mut last_send: Option<Instant> = None;
+        'wait: loop {
+            if last_send.is_none_or(|t| t.elapsed() > Duration::from_millis(50)) {
+                publisher
+                    .loan_uninit()
+                    .expect("loan")
+                    .write_payload(msg)
+                    .send()
+                    .expect("send");
+                last_send = Some(Instant::now());
+            }
+            while let Some(s) = state.receive().expect("receive") {
+                if s.command_sequence == seq {
+                    break 'wait;
+                }
+            }
+            std::hint::spin_loop();
+        }
+        if seq > 1 {
+            rtt.push(t0.elapsed());
+        }
+    }
+    let _ = twin.wait();
+    rtt
+}
+
+fn main() {
+    for steps in [1u32, 10] {
+        let mut rtt = run(steps, 3000);
+        rtt.sort();
+        let total: Duration = rtt.iter().sum();
+        let median = rtt[rtt.len() / 2];
+        let p99 = rtt[rtt.len() * 99 / 100];
+        let sim = rtt.len() as f64 * f64::from(steps) * 1e-3;
+        println!(
+            "lockstep, {steps:>2} step(s) per command: round trip median {:.1} µs, p99 {:.1} µs; real-time factor {:.1}×",
+            median.as_secs_f64() * 1e6,
+            p99.as_secs_f64() * 1e6,
+            sim / total.as_secs_f64()
+        );
+    }
+}
