@@ -67,8 +67,6 @@ pub struct Renderer {
     device: wgpu::Device,
     queue: wgpu::Queue,
     adapter_info: wgpu::AdapterInfo,
-    width: u32,
-    height: u32,
     meshes: Vec<MeshRange>,
     vertices: wgpu::Buffer,
     sea_vertices: wgpu::Buffer,
@@ -84,11 +82,105 @@ pub struct Renderer {
     sea_pipeline: wgpu::RenderPipeline,
     sky_pipeline: wgpu::RenderPipeline,
     shadow_view: wgpu::TextureView,
+    targets: Targets,
+    format: wgpu::TextureFormat,
+}
+
+/// The size-dependent render targets.
+struct Targets {
+    width: u32,
+    height: u32,
     msaa_view: wgpu::TextureView,
     depth_view: wgpu::TextureView,
     resolve: wgpu::Texture,
     readback: wgpu::Buffer,
     padded_row_bytes: u32,
+}
+
+impl Targets {
+    fn new(device: &wgpu::Device, width: u32, height: u32, format: wgpu::TextureFormat) -> Self {
+        let texture = |label, format, samples, usage| {
+            device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size: wgpu::Extent3d {
+                    width,
+                    height,
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: samples,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            })
+        };
+        let msaa_view = texture(
+            "msaa colour",
+            format,
+            MSAA,
+            wgpu::TextureUsages::RENDER_ATTACHMENT,
+        )
+        .create_view(&Default::default());
+        let depth_view = texture(
+            "depth",
+            DEPTH_FORMAT,
+            MSAA,
+            wgpu::TextureUsages::RENDER_ATTACHMENT,
+        )
+        .create_view(&Default::default());
+        let resolve = texture(
+            "resolved colour",
+            format,
+            1,
+            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        );
+        // bytes_per_row padded to 256 for the copy into the readback buffer
+        let padded_row_bytes = (width * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
+            * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let readback = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("readback"),
+            size: u64::from(padded_row_bytes) * u64::from(height),
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        Self {
+            width,
+            height,
+            msaa_view,
+            depth_view,
+            resolve,
+            readback,
+            padded_row_bytes,
+        }
+    }
+}
+
+/// Opens a Vulkan adapter and device (compatible with `surface` when given).
+pub fn open_device(
+    instance: &wgpu::Instance,
+    surface: Option<&wgpu::Surface<'_>>,
+) -> Result<(wgpu::Adapter, wgpu::Device, wgpu::Queue)> {
+    let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+        power_preference: wgpu::PowerPreference::HighPerformance,
+        force_fallback_adapter: false,
+        compatible_surface: surface,
+        apply_limit_buckets: false,
+    }))
+    .map_err(|e| {
+        anyhow!(
+            "no Vulkan adapter found ({e}); install a GPU driver or Mesa's lavapipe \
+             (Debian/Ubuntu: apt-get install mesa-vulkan-drivers), or run `make demo`, which installs it"
+        )
+    })?;
+    let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+        label: Some("cranetwin"),
+        required_features: wgpu::Features::empty(),
+        required_limits: wgpu::Limits::downlevel_defaults().using_resolution(adapter.limits()),
+        ..Default::default()
+    }))
+    .context("cannot open the GPU device")?;
+    Ok((adapter, device, queue))
 }
 
 /// Loads a `.glb` into vertices (base colour and metallic-roughness per vertex).
@@ -157,34 +249,36 @@ impl Renderer {
     /// `mesh_files` (mesh id = index). Fails with a clear message when no GPU
     /// or software (lavapipe) adapter is available.
     pub fn new(width: u32, height: u32, mesh_files: &[std::path::PathBuf]) -> Result<Self> {
-        if width == 0 || height == 0 || width > 8192 || height > 8192 {
-            bail!("frame size {width}×{height} must be within 1..=8192 on each side");
-        }
         let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
             backends: wgpu::Backends::VULKAN,
             ..wgpu::InstanceDescriptor::new_without_display_handle()
         });
-        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
-            power_preference: wgpu::PowerPreference::HighPerformance,
-            force_fallback_adapter: false,
-            compatible_surface: None,
-            apply_limit_buckets: false,
-        }))
-        .map_err(|e| {
-            anyhow!(
-                "no Vulkan adapter found ({e}); install a GPU driver or Mesa's lavapipe \
-                 (Debian/Ubuntu: apt-get install mesa-vulkan-drivers), or run `make demo`, which installs it"
-            )
-        })?;
-        let adapter_info = adapter.get_info();
-        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
-            label: Some("cranetwin"),
-            required_features: wgpu::Features::empty(),
-            required_limits: wgpu::Limits::downlevel_defaults().using_resolution(adapter.limits()),
-            ..Default::default()
-        }))
-        .context("cannot open the GPU device")?;
+        let (adapter, device, queue) = open_device(&instance, None)?;
+        Self::with_device(
+            device,
+            queue,
+            adapter.get_info(),
+            width,
+            height,
+            mesh_files,
+            COLOUR_FORMAT,
+        )
+    }
 
+    /// A renderer on an existing device drawing into targets of `format`
+    /// (a window's surface format, say).
+    pub fn with_device(
+        device: wgpu::Device,
+        queue: wgpu::Queue,
+        adapter_info: wgpu::AdapterInfo,
+        width: u32,
+        height: u32,
+        mesh_files: &[std::path::PathBuf],
+        format: wgpu::TextureFormat,
+    ) -> Result<Self> {
+        if width == 0 || height == 0 || width > 8192 || height > 8192 {
+            bail!("frame size {width}×{height} must be within 1..=8192 on each side");
+        }
         // meshes
         let mut all = Vec::new();
         let mut meshes = Vec::new();
@@ -237,43 +331,7 @@ impl Renderer {
             mapped_at_creation: false,
         });
 
-        // targets
-        let texture = |label, format, samples, usage| {
-            device.create_texture(&wgpu::TextureDescriptor {
-                label: Some(label),
-                size: wgpu::Extent3d {
-                    width,
-                    height,
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: samples,
-                dimension: wgpu::TextureDimension::D2,
-                format,
-                usage,
-                view_formats: &[],
-            })
-        };
-        let msaa_view = texture(
-            "msaa colour",
-            COLOUR_FORMAT,
-            MSAA,
-            wgpu::TextureUsages::RENDER_ATTACHMENT,
-        )
-        .create_view(&Default::default());
-        let depth_view = texture(
-            "depth",
-            DEPTH_FORMAT,
-            MSAA,
-            wgpu::TextureUsages::RENDER_ATTACHMENT,
-        )
-        .create_view(&Default::default());
-        let resolve = texture(
-            "resolved colour",
-            COLOUR_FORMAT,
-            1,
-            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-        );
+        let targets = Targets::new(&device, width, height, format);
         let shadow = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("shadow map"),
             size: wgpu::Extent3d {
@@ -298,16 +356,6 @@ impl Renderer {
             compare: Some(wgpu::CompareFunction::LessEqual),
             ..Default::default()
         });
-        // bytes_per_row padded to 256 for the copy into the readback buffer
-        let padded_row_bytes = (width * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
-            * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
-        let readback = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("readback"),
-            size: u64::from(padded_row_bytes) * u64::from(height),
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-
         // bind groups
         let vis = wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT;
         let globals_entry = wgpu::BindGroupLayoutEntry {
@@ -445,7 +493,7 @@ impl Renderer {
             })
         };
         let colour_target = [Some(wgpu::ColorTargetState {
-            format: COLOUR_FORMAT,
+            format,
             blend: None,
             write_mask: wgpu::ColorWrites::ALL,
         })];
@@ -525,8 +573,6 @@ impl Renderer {
             device,
             queue,
             adapter_info,
-            width,
-            height,
             meshes,
             vertices,
             sea_vertices,
@@ -542,11 +588,8 @@ impl Renderer {
             sea_pipeline,
             sky_pipeline,
             shadow_view,
-            msaa_view,
-            depth_view,
-            resolve,
-            readback,
-            padded_row_bytes,
+            targets,
+            format,
         })
     }
 
@@ -560,11 +603,11 @@ impl Renderer {
 
     /// Frame size in pixels.
     pub fn size(&self) -> (u32, u32) {
-        (self.width, self.height)
+        (self.targets.width, self.targets.height)
     }
 
     fn globals_for(&self, frame: &FrameDesc) -> Globals {
-        let aspect = self.width as f32 / self.height as f32;
+        let aspect = self.targets.width as f32 / self.targets.height as f32;
         let cam = &frame.camera;
         let view = glam::camera::rh::view::look_at_mat4(cam.eye_m, cam.target_m, Vec3::Z);
         let proj =
@@ -589,8 +632,15 @@ impl Renderer {
         }
     }
 
-    /// Renders a frame and returns its RGBA8 (sRGB) pixels, row by row, top first.
-    pub fn render(&mut self, frame: &FrameDesc) -> Result<Vec<u8>> {
+    /// Records the frame's passes into `enc`: the shadow map, then sky, sea and
+    /// meshes multisampled and resolved into `target` (of the renderer's format
+    /// and size). The window draws its HMI on top before presenting.
+    pub fn encode(
+        &mut self,
+        frame: &FrameDesc,
+        enc: &mut wgpu::CommandEncoder,
+        target: &wgpu::TextureView,
+    ) -> Result<()> {
         if frame.instances.len() > MAX_INSTANCES {
             bail!(
                 "{} instances exceed the renderer's {MAX_INSTANCES}",
@@ -625,7 +675,6 @@ impl Renderer {
             .filter_map(|(k, inst)| self.meshes.get(inst.mesh).map(|m| (*m, k as u32)))
             .collect();
 
-        let mut enc = self.device.create_command_encoder(&Default::default());
         {
             // shadow map from the sun
             let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -649,21 +698,20 @@ impl Renderer {
             }
         }
         {
-            // sky, sea and meshes, multisampled, resolved into the readback texture
-            let resolve_view = self.resolve.create_view(&Default::default());
+            // sky, sea and meshes, multisampled, resolved into the target
             let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("main"),
                 color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &self.msaa_view,
+                    view: &self.targets.msaa_view,
                     depth_slice: None,
-                    resolve_target: Some(&resolve_view),
+                    resolve_target: Some(target),
                     ops: wgpu::Operations {
                         load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
                         store: wgpu::StoreOp::Discard,
                     },
                 })],
                 depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &self.depth_view,
+                    view: &self.targets.depth_view,
                     depth_ops: Some(wgpu::Operations {
                         load: wgpu::LoadOp::Clear(1.0),
                         store: wgpu::StoreOp::Discard,
@@ -685,44 +733,71 @@ impl Renderer {
             pass.set_pipeline(&self.sky_pipeline);
             pass.draw(0..3, 0..1);
         }
+        Ok(())
+    }
+
+    /// Renders a frame offscreen and returns its RGBA8 (sRGB) pixels, row by
+    /// row, top first.
+    pub fn render(&mut self, frame: &FrameDesc) -> Result<Vec<u8>> {
+        let mut enc = self.device.create_command_encoder(&Default::default());
+        let resolve_view = self.targets.resolve.create_view(&Default::default());
+        self.encode(frame, &mut enc, &resolve_view)?;
+        let t = &self.targets;
         enc.copy_texture_to_buffer(
             wgpu::TexelCopyTextureInfo {
-                texture: &self.resolve,
+                texture: &t.resolve,
                 mip_level: 0,
                 origin: wgpu::Origin3d::ZERO,
                 aspect: wgpu::TextureAspect::All,
             },
             wgpu::TexelCopyBufferInfo {
-                buffer: &self.readback,
+                buffer: &t.readback,
                 layout: wgpu::TexelCopyBufferLayout {
                     offset: 0,
-                    bytes_per_row: Some(self.padded_row_bytes),
-                    rows_per_image: Some(self.height),
+                    bytes_per_row: Some(t.padded_row_bytes),
+                    rows_per_image: Some(t.height),
                 },
             },
             wgpu::Extent3d {
-                width: self.width,
-                height: self.height,
+                width: t.width,
+                height: t.height,
                 depth_or_array_layers: 1,
             },
         );
         self.queue.submit([enc.finish()]);
-        let slice = self.readback.slice(..);
+        let slice = t.readback.slice(..);
         slice.map_async(wgpu::MapMode::Read, |_| {});
         self.device
             .poll(wgpu::PollType::wait_indefinitely())
             .map_err(|e| anyhow!("GPU did not finish the frame: {e}"))?;
-        let mut pixels = Vec::with_capacity((self.width * self.height * 4) as usize);
+        let mut pixels = Vec::with_capacity((t.width * t.height * 4) as usize);
         {
             let data = slice
                 .get_mapped_range()
                 .map_err(|e| anyhow!("cannot read the frame back: {e}"))?;
-            for row in 0..self.height as usize {
-                let start = row * self.padded_row_bytes as usize;
-                pixels.extend_from_slice(&data[start..start + self.width as usize * 4]);
+            for row in 0..t.height as usize {
+                let start = row * t.padded_row_bytes as usize;
+                pixels.extend_from_slice(&data[start..start + t.width as usize * 4]);
             }
         }
-        self.readback.unmap();
+        t.readback.unmap();
         Ok(pixels)
+    }
+
+    /// Resizes the targets (a window's new size).
+    pub fn resize(&mut self, width: u32, height: u32) {
+        if (width, height) != (self.targets.width, self.targets.height) && width > 0 && height > 0 {
+            self.targets = Targets::new(&self.device, width, height, self.format);
+        }
+    }
+
+    /// The device (for a window's surface and its HMI renderer).
+    pub fn device(&self) -> &wgpu::Device {
+        &self.device
+    }
+
+    /// The queue.
+    pub fn queue(&self) -> &wgpu::Queue {
+        &self.queue
     }
 }
