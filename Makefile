@@ -6,7 +6,7 @@ CARGO ?= cargo
 # Debian packages the build, tests and demo need (checked with dpkg-query).
 # mesa-vulkan-drivers: lavapipe, the software Vulkan adapter for rendering without a GPU;
 # ffmpeg: the clip's MP4.
-APT_PACKAGES ?= pkg-config mesa-vulkan-drivers libvulkan1 ffmpeg python3 python3-pip
+APT_PACKAGES ?= pkg-config libudev-dev mesa-vulkan-drivers libvulkan1 ffmpeg python3 python3-pip xvfb xauth
 OUT ?= out
 
 .PHONY: demo test lint bench deps python-deps

@@ -33,6 +33,29 @@ enum Command {
         /// Scene file (TOML).
         scene: PathBuf,
     },
+    /// Open the interactive viewer: window, camera, HMI, keyboard and gamepad.
+    View {
+        /// Scene file (TOML), a crane scene.
+        scene: PathBuf,
+        /// Window size, e.g. 1600x900.
+        #[arg(long, value_name = "WxH", default_value = "1600x900")]
+        size: String,
+        /// Close after N frames (scripted runs).
+        #[arg(long, value_name = "N")]
+        frames: Option<u64>,
+        /// Screenshot file: written after the last scripted frame, and by the P key.
+        #[arg(long, value_name = "FILE.png")]
+        screenshot: Option<PathBuf>,
+        /// Set valve commands at start, e.g. main=0.8,slew=-0.5 (scripted input).
+        #[arg(long, value_name = "NAME=U,...")]
+        set: Option<String>,
+        /// Start running as fast as possible instead of real time.
+        #[arg(long)]
+        fast: bool,
+        /// Folder of the glTF assets (default: the repository's assets/).
+        #[arg(long, value_name = "DIR")]
+        assets: Option<PathBuf>,
+    },
     /// Run a scene headless and write its outputs.
     Run {
         /// Scene file (TOML).
@@ -101,6 +124,32 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Check { scene } => app::check(&scene).map(|s| print!("{s}")),
+        Command::View {
+            scene,
+            size,
+            frames,
+            screenshot,
+            set,
+            fast,
+            assets,
+        } => app::parse_size(&size)
+            .and_then(|size| {
+                Ok((
+                    size,
+                    app::viewer::parse_valves(set.as_deref().unwrap_or(""))?,
+                ))
+            })
+            .and_then(|(size, set_valves)| {
+                app::viewer::view(app::viewer::ViewRequest {
+                    scene,
+                    assets: assets.unwrap_or_else(app::default_assets_dir),
+                    size,
+                    exit_after_frames: frames,
+                    screenshot,
+                    set_valves,
+                    fast,
+                })
+            }),
         Command::Run {
             scene,
             duration,

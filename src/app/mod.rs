@@ -3,6 +3,7 @@
 
 pub mod clip;
 pub mod summary;
+pub mod viewer;
 
 use std::path::{Path, PathBuf};
 
