@@ -703,7 +703,7 @@ impl Viewer {
         };
         let raw = gpu.egui_state.take_egui_input(&gpu.window);
         let ctx = self.egui_ctx.clone();
-        let output = ctx.run_ui(raw, |ui| self.ui(ui));
+        let mut output = ctx.run_ui(raw, |ui| self.ui(ui));
         let Some(gpu) = self.gpu.as_mut() else {
             return Ok(());
         };
@@ -711,29 +711,36 @@ impl Viewer {
             .handle_platform_output(&gpu.window, output.platform_output);
         let jobs = ctx.tessellate(output.shapes, output.pixels_per_point);
 
+        let device = gpu.renderer.device().clone();
+        let queue = gpu.renderer.queue().clone();
+        // textures first: a frame that cannot be drawn still keeps egui's atlas current
+        let mut textures = std::mem::take(&mut output.textures_delta);
+        for (id, deltas) in &textures.set {
+            for delta in deltas {
+                gpu.egui_renderer
+                    .update_texture(&device, &queue, *id, delta);
+            }
+        }
+        let free = std::mem::take(&mut textures.free);
+        textures.clear();
         let frame = match gpu.surface.get_current_texture() {
             wgpu::CurrentSurfaceTexture::Success(f)
             | wgpu::CurrentSurfaceTexture::Suboptimal(f) => f,
             _ => {
+                for id in &free {
+                    gpu.egui_renderer.free_texture(id);
+                }
                 gpu.surface.configure(gpu.renderer.device(), &gpu.config);
                 return Ok(());
             }
         };
         let view = frame.texture.create_view(&Default::default());
-        let device = gpu.renderer.device().clone();
-        let queue = gpu.renderer.queue().clone();
         let mut enc = device.create_command_encoder(&Default::default());
         gpu.renderer.encode(&desc, &mut enc, &view)?;
         let screen = egui_wgpu::ScreenDescriptor {
             size_in_pixels: [gpu.config.width, gpu.config.height],
             pixels_per_point: output.pixels_per_point,
         };
-        for (id, deltas) in &output.textures_delta.set {
-            for delta in deltas {
-                gpu.egui_renderer
-                    .update_texture(&device, &queue, *id, delta);
-            }
-        }
         let extra = gpu
             .egui_renderer
             .update_buffers(&device, &queue, &mut enc, &jobs, &screen);
@@ -754,7 +761,7 @@ impl Viewer {
             gpu.egui_renderer
                 .render(&mut pass.forget_lifetime(), &jobs, &screen);
         }
-        for id in &output.textures_delta.free {
+        for id in &free {
             gpu.egui_renderer.free_texture(id);
         }
         self.frames += 1;

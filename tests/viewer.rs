@@ -1,0 +1,84 @@
+//! Guarantees the interactive viewer starts in a real window (under Xvfb,
+//! which `make test` installs), runs scripted frames with a valve command set
+//! from the command line, writes a screenshot and exits; the screenshot shows
+//! the crane scene and the HMI, not a blank window.
+
+use std::path::Path;
+use std::process::Command;
+
+#[test]
+fn the_viewer_runs_scripted_frames_under_xvfb_and_shows_crane_and_hmi() {
+    let have = Command::new("sh")
+        .args(["-c", "command -v xvfb-run"])
+        .output();
+    assert!(
+        have.is_ok_and(|o| o.status.success()),
+        "xvfb-run is needed for the viewer test (Debian: apt-get install xvfb xauth; make test installs it)"
+    );
+    let dir = tempfile::tempdir().expect("tmp");
+    let shot = dir.path().join("view.png");
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/default.toml");
+    let out = Command::new("xvfb-run")
+        .args(["-a", "-s", "-screen 0 1280x800x24"])
+        .arg(env!("CARGO_BIN_EXE_cranetwin"))
+        .arg("view")
+        .arg(&scene)
+        .args([
+            "--size",
+            "1280x800",
+            "--frames",
+            "25",
+            "--fast",
+            "--set",
+            "main=1.0,slew=0.8",
+            "--screenshot",
+        ])
+        .arg(&shot)
+        .output()
+        .expect("xvfb-run runs");
+    assert!(
+        out.status.success(),
+        "viewer failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let img = image::open(&shot).expect("screenshot written").to_rgb8();
+    assert_eq!((img.width(), img.height()), (1280, 800));
+    // the HMI: egui's dark side panel on the left, with light text on it
+    let panel: Vec<_> = (100..700)
+        .step_by(7)
+        .flat_map(|y| (2..250).step_by(7).map(move |x| (x, y)))
+        .collect();
+    let dark = panel
+        .iter()
+        .filter(|&&(x, y)| img.get_pixel(x, y).0.iter().all(|&c| c < 60))
+        .count();
+    let light = panel
+        .iter()
+        .filter(|&&(x, y)| img.get_pixel(x, y).0.iter().all(|&c| c > 140))
+        .count();
+    assert!(
+        dark * 10 > panel.len() * 6,
+        "a dark HMI panel on the left ({dark}/{})",
+        panel.len()
+    );
+    assert!(light > 5, "text on the HMI panel ({light})");
+    // the scene: sky at the top of the 3D view and the crane's yellow somewhere in it
+    let sky = img.get_pixel(900, 40).0;
+    assert!(
+        sky[2] > 150 && sky[2] >= sky[0],
+        "sky-coloured top of the 3D view: {sky:?}"
+    );
+    let yellow = img
+        .pixels()
+        .filter(|p| p.0[0] > 150 && p.0[1] > 100 && p.0[2] < 70 && p.0[0] > p.0[2] + 100)
+        .count();
+    assert!(
+        yellow > 200,
+        "the crane's yellow is on screen ({yellow} pixels)"
+    );
+    // and it is a picture, not a blank window
+    let mut colours: Vec<[u8; 3]> = img.pixels().step_by(37).map(|p| p.0).collect();
+    colours.sort_unstable();
+    colours.dedup();
+    assert!(colours.len() > 500, "{} distinct colours", colours.len());
+}
