@@ -84,6 +84,7 @@ fn main() {
         progress: &mut progress,
         frames: None,
         external: None,
+        replay: None,
     };
     cranetwin::sim::run(&model, &mut options)
         .map_err(|(_, e)| e)

@@ -52,6 +52,12 @@ enum Command {
         /// Start running as fast as possible instead of real time.
         #[arg(long)]
         fast: bool,
+        /// On exit, write the session's signals (since the last reset) as CSV.
+        #[arg(long, value_name = "FILE.csv")]
+        signals: Option<PathBuf>,
+        /// On exit, write the valve commands by step, for `cranetwin run --replay`.
+        #[arg(long, value_name = "FILE.csv")]
+        log_commands: Option<PathBuf>,
         /// Folder of the glTF assets (default: the repository's assets/).
         #[arg(long, value_name = "DIR")]
         assets: Option<PathBuf>,
@@ -108,6 +114,9 @@ enum Command {
         /// Real-time runs: write the per-step latency as CSV.
         #[arg(long, value_name = "FILE.csv")]
         latency: Option<PathBuf>,
+        /// Replay the valve commands a viewer session logged (`cranetwin view --log-commands`).
+        #[arg(long, value_name = "FILE.csv")]
+        replay: Option<PathBuf>,
     },
 }
 
@@ -132,6 +141,8 @@ fn main() -> ExitCode {
             set,
             fast,
             assets,
+            signals,
+            log_commands,
         } => app::parse_size(&size)
             .and_then(|size| {
                 Ok((
@@ -148,6 +159,8 @@ fn main() -> ExitCode {
                     screenshot,
                     set_valves,
                     fast,
+                    signals,
+                    log_commands,
                 })
             }),
         Command::Run {
@@ -168,6 +181,7 @@ fn main() -> ExitCode {
             watchdog_ms,
             state_every,
             latency,
+            replay,
         } => size
             .as_deref()
             .map(app::parse_size)
@@ -201,6 +215,7 @@ fn main() -> ExitCode {
                         }
                     }),
                     latency_csv: latency,
+                    replay,
                 })
             })
             .map(|outcome| {

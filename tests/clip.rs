@@ -102,6 +102,7 @@ fn frame_k_shows_t_equal_k_over_fps() {
             on_frame: &mut on_frame,
         }),
         external: None,
+        replay: None,
     };
     cranetwin::sim::run(&model, &mut options)
         .map_err(|(_, e)| e)

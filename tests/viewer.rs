@@ -82,3 +82,76 @@ fn the_viewer_runs_scripted_frames_under_xvfb_and_shows_crane_and_hmi() {
     colours.dedup();
     assert!(colours.len() > 500, "{} distinct colours", colours.len());
 }
+
+#[test]
+fn a_viewer_session_replayed_headless_gives_the_same_signals() {
+    let have = Command::new("sh")
+        .args(["-c", "command -v xvfb-run"])
+        .output();
+    assert!(
+        have.is_ok_and(|o| o.status.success()),
+        "xvfb-run is needed (make test installs it)"
+    );
+    let dir = tempfile::tempdir().expect("tmp");
+    let (viewer_csv, log, replay_csv) = (
+        dir.path().join("v.csv"),
+        dir.path().join("log.csv"),
+        dir.path().join("r.csv"),
+    );
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/default.toml");
+    let out = Command::new("xvfb-run")
+        .args(["-a", "-s", "-screen 0 800x600x24"])
+        .arg(env!("CARGO_BIN_EXE_cranetwin"))
+        .arg("view")
+        .arg(&scene)
+        .args([
+            "--size",
+            "800x600",
+            "--frames",
+            "12",
+            "--fast",
+            "--set",
+            "main=0.7,knuckle=-0.4,slew=1",
+        ])
+        .arg("--signals")
+        .arg(&viewer_csv)
+        .arg("--log-commands")
+        .arg(&log)
+        .output()
+        .expect("xvfb-run runs");
+    assert!(
+        out.status.success(),
+        "viewer failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let viewer = std::fs::read_to_string(&viewer_csv).expect("viewer signals");
+    let last_t: f64 = viewer
+        .lines()
+        .last()
+        .expect("rows")
+        .split(',')
+        .next()
+        .expect("t")
+        .parse()
+        .expect("t");
+    assert!(last_t > 1.0, "the session ran: t = {last_t}");
+    let out = Command::new(env!("CARGO_BIN_EXE_cranetwin"))
+        .arg("run")
+        .arg(&scene)
+        .arg("--replay")
+        .arg(&log)
+        .args(["--duration", &format!("{last_t}"), "--signals"])
+        .arg(&replay_csv)
+        .output()
+        .expect("runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let replay = std::fs::read_to_string(&replay_csv).expect("replay signals");
+    assert!(
+        viewer == replay,
+        "the viewer and the headless replay differ"
+    );
+}

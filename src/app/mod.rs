@@ -43,6 +43,8 @@ pub struct RunRequest {
     pub control: Option<crate::ipc::control::ControlConfig>,
     /// Real-time runs: where to write the per-step latency CSV.
     pub latency_csv: Option<PathBuf>,
+    /// Replay a viewer's command log (`step,main,knuckle,slew`) instead of the programs.
+    pub replay: Option<PathBuf>,
 }
 
 /// The repository's asset folder.
@@ -167,6 +169,17 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
             None => Ok(()),
         }
     };
+    let replay = match &req.replay {
+        None => None,
+        Some(path) => {
+            if !matches!(model.plant, Plant::Crane(_)) {
+                bail!("--replay needs a crane scene");
+            }
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("cannot read {}", path.display()))?;
+            Some(sim::crane::read_replay(&text).with_context(|| format!("{}", path.display()))?)
+        }
+    };
     let mut external = match &req.control {
         None => None,
         Some(c) => {
@@ -186,6 +199,7 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
             on_frame: &mut on_frame,
         }),
         external: external.as_mut(),
+        replay: replay.as_deref(),
     };
     let result = sim::run(&model, &mut options);
     if let Some(x) = &external {

@@ -42,6 +42,10 @@ pub struct ViewRequest {
     pub set_valves: Vec<(usize, f64)>,
     /// Start with the simulation running as fast as possible (scripted runs).
     pub fast: bool,
+    /// On exit, write the session's signals (since the last reset) as CSV.
+    pub signals: Option<PathBuf>,
+    /// On exit, write the session's valve commands by step, for `cranetwin run --replay`.
+    pub log_commands: Option<PathBuf>,
 }
 
 const ACTUATORS: [&str; 3] = ["main", "knuckle", "slew"];
@@ -84,6 +88,8 @@ struct Sim {
     last: Option<(ForcesMsg, [UnitInput; UNIT_COUNT])>,
     history: VecDeque<[f64; 10]>,
     warning: Option<String>,
+    signals: crate::sim::Signals,
+    command_log: Vec<(u64, [f64; 3])>,
 }
 
 /// The viewer application.
@@ -126,6 +132,8 @@ fn new_sim(model: &Model, crane: &CraneModel) -> Result<Sim> {
         last: None,
         history: VecDeque::new(),
         warning: None,
+        signals: crate::sim::Signals::new(crate::sim::crane::columns(model, crane)),
+        command_log: Vec::new(),
     })
 }
 
@@ -227,10 +235,24 @@ impl Viewer {
         let t = self.sim.state.time_s(&self.model);
         let cmds = self.commands(t);
         let started = Instant::now();
+        let step = self.sim.state.step;
+        if self.sim.command_log.last().is_none_or(|(_, c)| *c != cmds) {
+            self.sim.command_log.push((step, cmds));
+        }
         let (forces, inputs) = self
             .sim
             .state
             .exchange(&self.model, &self.crane, Some(cmds))?;
+        if step.is_multiple_of(self.model.solver.mechanics_steps_per_output) {
+            crate::sim::crane::record(
+                &self.model,
+                &self.sim.state,
+                t,
+                &forces,
+                &inputs,
+                &mut self.sim.signals,
+            );
+        }
         self.sim.state.advance(&self.model, &forces);
         self.step_cost_us = 0.9 * self.step_cost_us + 0.1 * started.elapsed().as_secs_f64() * 1e6;
         self.sim.previous = self.sim.current;
@@ -926,6 +948,18 @@ pub fn view(req: ViewRequest) -> Result<()> {
     event_loop
         .run_app(&mut viewer)
         .context("the window's event loop failed")?;
+    if let Some(path) = &viewer.req.signals {
+        crate::output::write_atomic(path, viewer.sim.signals.to_csv().as_bytes())?;
+        println!("wrote {}", path.display());
+    }
+    if let Some(path) = &viewer.req.log_commands {
+        let mut csv = String::from("step,main,knuckle,slew\n");
+        for (step, u) in &viewer.sim.command_log {
+            csv.push_str(&format!("{step},{},{},{}\n", u[0], u[1], u[2]));
+        }
+        crate::output::write_atomic(path, csv.as_bytes())?;
+        println!("wrote {}", path.display());
+    }
     match viewer.error.take() {
         Some(e) => Err(e),
         None => Ok(()),

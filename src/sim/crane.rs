@@ -159,7 +159,8 @@ pub const VESSEL_COLUMNS: [&str; 6] = [
     "tool_z_m",
 ];
 
-fn record(
+/// Appends the signal row of the current step (before it is advanced).
+pub fn record(
     model: &Model,
     state: &CraneState,
     t: f64,
@@ -334,6 +335,7 @@ pub fn run(
     loop {
         let t_now = state.time_s(model);
         let last = state.step == last_step;
+        let replayed = options.replay.map(|log| replay_at(log, state.step));
         let external = match options.external.as_mut().map(|x| {
             if last {
                 Ok(x.in_force())
@@ -345,7 +347,7 @@ pub fn run(
             Some(Ok(c)) => Some(c),
             Some(Err(e)) => return Err(fail(signals, e, t_now, state.step)),
         };
-        let (forces, inputs) = match state.exchange(model, crane, external) {
+        let (forces, inputs) = match state.exchange(model, crane, external.or(replayed)) {
             Ok(x) => x,
             Err(e) => {
                 let (t, k) = (state.time_s(model), state.step);
@@ -444,4 +446,50 @@ pub fn run_inline_steps(model: &Model, crane: &CraneModel, steps: u64) -> Result
         mechanics.step();
     }
     Ok(mechanics)
+}
+
+/// The commands in force at `step` in a replay log of `(first step, [main,
+/// knuckle, slew])` entries sorted by step (neutral before the first).
+pub fn replay_at(log: &[(u64, [f64; 3])], step: u64) -> [f64; 3] {
+    let i = log.partition_point(|(s, _)| *s <= step);
+    if i == 0 { [0.0; 3] } else { log[i - 1].1 }
+}
+
+/// Reads a command log written by the viewer: a header, then `step,main,knuckle,slew`
+/// rows sorted by step, each command finite and in [−1, 1].
+pub fn read_replay(text: &str) -> Result<Vec<(u64, [f64; 3])>> {
+    let mut out: Vec<(u64, [f64; 3])> = Vec::new();
+    for (n, line) in text.lines().enumerate().skip(1) {
+        let line = line.trim();
+        if line.is_empty() {
+            continue;
+        }
+        let f: Vec<&str> = line.split(',').collect();
+        let bad = || {
+            anyhow::anyhow!(
+                "line {}: expected step,main,knuckle,slew, got `{line}`",
+                n + 1
+            )
+        };
+        if f.len() != 4 {
+            return Err(bad());
+        }
+        let step: u64 = f[0].trim().parse().map_err(|_| bad())?;
+        let mut u = [0.0f64; 3];
+        for k in 0..3 {
+            u[k] = f[k + 1].trim().parse().map_err(|_| bad())?;
+            if !(u[k].is_finite() && (-1.0..=1.0).contains(&u[k])) {
+                return Err(anyhow::anyhow!(
+                    "line {}: command {} outside [-1, 1]",
+                    n + 1,
+                    u[k]
+                ));
+            }
+        }
+        if out.last().is_some_and(|(s, _)| *s > step) {
+            return Err(anyhow::anyhow!("line {}: steps must not decrease", n + 1));
+        }
+        out.push((step, u));
+    }
+    Ok(out)
 }

@@ -90,6 +90,8 @@ pub struct RunOptions<'a> {
     pub frames: Option<FrameHook<'a>>,
     /// External control over iceoryx2 (crane scenes); `None` follows the scene's programs.
     pub external: Option<&'a mut crate::ipc::control::ExternalControl>,
+    /// A recorded command log to replay (a viewer session), by step.
+    pub replay: Option<&'a [(u64, [f64; 3])]>,
 }
 
 /// Runs a model; on failure the signals recorded so far come with the error.
