@@ -58,6 +58,9 @@ enum Command {
         /// On exit, write the valve commands by step, for `cranetwin run --replay`.
         #[arg(long, value_name = "FILE.csv")]
         log_commands: Option<PathBuf>,
+        /// Record the session as an MP4 (30 frames per simulated second, the viewer's camera).
+        #[arg(long, value_name = "FILE.mp4")]
+        record: Option<PathBuf>,
         /// Folder of the glTF assets (default: the repository's assets/).
         #[arg(long, value_name = "DIR")]
         assets: Option<PathBuf>,
@@ -143,6 +146,7 @@ fn main() -> ExitCode {
             assets,
             signals,
             log_commands,
+            record,
         } => app::parse_size(&size)
             .and_then(|size| {
                 Ok((
@@ -161,6 +165,7 @@ fn main() -> ExitCode {
                     fast,
                     signals,
                     log_commands,
+                    record,
                 })
             }),
         Command::Run {

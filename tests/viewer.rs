@@ -1,7 +1,8 @@
 //! Guarantees the interactive viewer starts in a real window (under Xvfb,
 //! which `make test` installs), runs scripted frames with a valve command set
 //! from the command line, writes a screenshot and exits; the screenshot shows
-//! the crane scene and the HMI, not a blank window.
+//! the crane scene and the HMI, not a blank window; a session records to MP4
+//! and its logged commands replay headless to the same signals.
 
 use std::path::Path;
 use std::process::Command;
@@ -117,6 +118,8 @@ fn a_viewer_session_replayed_headless_gives_the_same_signals() {
         .arg(&viewer_csv)
         .arg("--log-commands")
         .arg(&log)
+        .arg("--record")
+        .arg(dir.path().join("session.mp4"))
         .output()
         .expect("xvfb-run runs");
     assert!(
@@ -124,6 +127,8 @@ fn a_viewer_session_replayed_headless_gives_the_same_signals() {
         "viewer failed: {}",
         String::from_utf8_lossy(&out.stderr)
     );
+    let mp4 = std::fs::read(dir.path().join("session.mp4")).expect("the session was recorded");
+    assert!(mp4.len() > 1000 && &mp4[4..8] == b"ftyp", "an MP4");
     let viewer = std::fs::read_to_string(&viewer_csv).expect("viewer signals");
     let last_t: f64 = viewer
         .lines()

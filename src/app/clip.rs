@@ -322,7 +322,20 @@ impl ClipSink {
 
     /// Renders one frame and queues it for encoding.
     pub fn frame(&mut self, model: &Model, index: u64, t_s: f64, poses: &CranePoses) -> Result<()> {
-        let desc = frame_desc(model, poses, t_s, &self.camera);
+        let camera = self.camera.clone();
+        self.frame_with_camera(model, index, t_s, poses, &camera)
+    }
+
+    /// Renders one frame seen from `camera` (the viewer's, when it records).
+    pub fn frame_with_camera(
+        &mut self,
+        model: &Model,
+        index: u64,
+        t_s: f64,
+        poses: &CranePoses,
+        camera: &CameraModel,
+    ) -> Result<()> {
+        let desc = frame_desc(model, poses, t_s, camera);
         let rgba = self.renderer.render(&desc)?;
         let tx = self
             .to_encoder

@@ -46,7 +46,12 @@ pub struct ViewRequest {
     pub signals: Option<PathBuf>,
     /// On exit, write the session's valve commands by step, for `cranetwin run --replay`.
     pub log_commands: Option<PathBuf>,
+    /// Record the session as an MP4 (frames at 30 per simulated second, without the HMI).
+    pub record: Option<PathBuf>,
 }
+
+/// Frames per simulated second of `--record`.
+const RECORD_FPS: u32 = 30;
 
 const ACTUATORS: [&str; 3] = ["main", "knuckle", "slew"];
 const PLOT_SECONDS: f64 = 30.0;
@@ -120,6 +125,8 @@ pub struct Viewer {
     gilrs: Option<gilrs::Gilrs>,
     screenshot_next: Option<PathBuf>,
     error: Option<anyhow::Error>,
+    recorder: Option<super::clip::ClipSink>,
+    next_record_frame: u64,
 }
 
 fn new_sim(model: &Model, crane: &CraneModel) -> Result<Sim> {
@@ -201,6 +208,8 @@ impl Viewer {
             gilrs,
             screenshot_next: None,
             error: None,
+            recorder: None,
+            next_record_frame: 0,
         })
     }
 
@@ -254,6 +263,28 @@ impl Viewer {
             );
         }
         self.sim.state.advance(&self.model, &forces);
+        // the recording samples simulated time, so its speed is the simulation's
+        if self.recorder.is_some() {
+            let t1 = self.sim.state.time_s(&self.model);
+            let dt = self.model.solver.mechanics_step_s;
+            let before = self.sim.current;
+            let now = self.sim.state.mechanics.poses();
+            while (self.next_record_frame as f64) / f64::from(RECORD_FPS) <= t1 + 1e-12 {
+                let tf = self.next_record_frame as f64 / f64::from(RECORD_FPS);
+                let alpha = ((tf - (t1 - dt)) / dt).clamp(0.0, 1.0);
+                let cam = self.camera();
+                if let Some(r) = self.recorder.as_mut() {
+                    r.frame_with_camera(
+                        &self.model,
+                        self.next_record_frame,
+                        tf,
+                        &before.interpolate(&now, alpha),
+                        &cam,
+                    )?;
+                }
+                self.next_record_frame += 1;
+            }
+        }
         self.step_cost_us = 0.9 * self.step_cost_us + 0.1 * started.elapsed().as_secs_f64() * 1e6;
         self.sim.previous = self.sim.current;
         self.sim.current = self.sim.state.mechanics.poses();
@@ -945,9 +976,31 @@ pub fn view(req: ViewRequest) -> Result<()> {
     let event_loop =
         EventLoop::new().context("cannot connect to a display (set DISPLAY, or use xvfb-run)")?;
     let mut viewer = Viewer::new(req)?;
+    if let Some(path) = viewer.req.record.clone() {
+        let cam = viewer.camera();
+        let (w, h) = viewer.req.size;
+        let clip = super::clip::ClipRequest {
+            frames_dir: None,
+            video: Some(path),
+            fps: RECORD_FPS,
+            width: w - w % 2,
+            height: h - h % 2,
+        };
+        viewer.recorder = Some(super::clip::ClipSink::start(
+            &cam,
+            &clip,
+            &viewer.req.assets,
+        )?);
+    }
     event_loop
         .run_app(&mut viewer)
         .context("the window's event loop failed")?;
+    if let Some(mut r) = viewer.recorder.take() {
+        r.finish()?;
+        if let Some(p) = &viewer.req.record {
+            println!("wrote {} ({} frames)", p.display(), r.frames);
+        }
+    }
     if let Some(path) = &viewer.req.signals {
         crate::output::write_atomic(path, viewer.sim.signals.to_csv().as_bytes())?;
         println!("wrote {}", path.display());
