@@ -7,41 +7,12 @@ use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use cranetwin::ipc::{CommandMsg, LAYOUT_VERSION, StateMsg, ValveCommandMsg, service_name};
-use iceoryx2::prelude::*;
+use cranetwin::ipc::ports::Controller;
+use cranetwin::ipc::{CommandMsg, LAYOUT_VERSION, ValveCommandMsg};
 
 fn run(steps_per_command: u32, commands: u64) -> Vec<Duration> {
     let instance = format!("bench{}s{steps_per_command}", std::process::id());
-    let node = NodeBuilder::new()
-        .config(&iceoryx2::config::Config::default())
-        .create::<ipc::Service>()
-        .expect("node");
-    let name = |t: &str| -> ServiceName {
-        service_name(&instance, t)
-            .as_str()
-            .try_into()
-            .expect("name")
-    };
-    let publisher = node
-        .service_builder(&name("commands"))
-        .publish_subscribe::<CommandMsg>()
-        .subscriber_max_buffer_size(64)
-        .history_size(1)
-        .open_or_create()
-        .expect("service")
-        .publisher_builder()
-        .create()
-        .expect("publisher");
-    let state = node
-        .service_builder(&name("state"))
-        .publish_subscribe::<StateMsg>()
-        .history_size(1)
-        .subscriber_max_buffer_size(64)
-        .open_or_create()
-        .expect("service")
-        .subscriber_builder()
-        .create()
-        .expect("subscriber");
+    let ctl = Controller::connect(&instance).expect("controller");
     let duration = format!("{}", commands as f64 * f64::from(steps_per_command) * 1e-3);
     let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/default.toml");
     let mut twin = Command::new(env!("CARGO_BIN_EXE_cranetwin"))
@@ -83,15 +54,10 @@ fn run(steps_per_command: u32, commands: u64) -> Vec<Duration> {
         let mut last_send: Option<Instant> = None;
         'wait: loop {
             if last_send.is_none_or(|t| t.elapsed() > Duration::from_millis(50)) {
-                publisher
-                    .loan_uninit()
-                    .expect("loan")
-                    .write_payload(msg)
-                    .send()
-                    .expect("send");
+                ctl.send(msg).expect("send");
                 last_send = Some(Instant::now());
             }
-            while let Some(s) = state.receive().expect("receive") {
+            while let Some(s) = ctl.state().expect("receive") {
                 if s.command_sequence == seq {
                     break 'wait;
                 }

@@ -9,8 +9,8 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Result, anyhow};
 use cranetwin::command::CommandProgram;
-use cranetwin::ipc::{CommandMsg, LAYOUT_VERSION, StateMsg, ValveCommandMsg, service_name};
-use iceoryx2::prelude::*;
+use cranetwin::ipc::ports::Controller;
+use cranetwin::ipc::{CommandMsg, LAYOUT_VERSION, ValveCommandMsg};
 
 fn main() -> Result<()> {
     let mut instance = "default".to_string();
@@ -33,36 +33,7 @@ fn main() -> Result<()> {
         }
     }
     cranetwin::ipc::validate_instance(&instance).map_err(|e| anyhow!(e))?;
-    let node = NodeBuilder::new()
-        .config(&iceoryx2::config::Config::default())
-        .create::<ipc::Service>()
-        .map_err(|e| anyhow!("{e:?}"))?;
-    let name = |t: &str| -> Result<ServiceName> {
-        service_name(&instance, t)
-            .as_str()
-            .try_into()
-            .map_err(|e| anyhow!("{e:?}"))
-    };
-    let commands = node
-        .service_builder(&name("commands")?)
-        .publish_subscribe::<CommandMsg>()
-        .subscriber_max_buffer_size(64)
-        .history_size(1)
-        .open_or_create()
-        .map_err(|e| anyhow!("{e:?}"))?
-        .publisher_builder()
-        .create()
-        .map_err(|e| anyhow!("{e:?}"))?;
-    let state = node
-        .service_builder(&name("state")?)
-        .publish_subscribe::<StateMsg>()
-        .history_size(1)
-        .subscriber_max_buffer_size(64)
-        .open_or_create()
-        .map_err(|e| anyhow!("{e:?}"))?
-        .subscriber_builder()
-        .create()
-        .map_err(|e| anyhow!("{e:?}"))?;
+    let ctl = Controller::connect(&instance)?;
     let t = |s: f64| s * time_scale;
     let ramp = CommandProgram::Ramp {
         y0: 0.0,
@@ -91,13 +62,8 @@ fn main() -> Result<()> {
             sender_time_ns: start.elapsed().as_nanos() as u64,
             valves: [valve(ramp.value_at(elapsed)), valve(0.0), valve(0.0)],
         };
-        commands
-            .loan_uninit()
-            .map_err(|e| anyhow!("{e:?}"))?
-            .write_payload(msg)
-            .send()
-            .map_err(|e| anyhow!("{e:?}"))?;
-        while let Some(s) = state.receive().map_err(|e| anyhow!("{e:?}"))? {
+        ctl.send(msg)?;
+        while let Some(s) = ctl.state()? {
             if s.sim_time_s - last_print >= 1.0 {
                 last_print = s.sim_time_s;
                 let m = &s.actuators[0];

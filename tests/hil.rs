@@ -8,10 +8,8 @@ use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use cranetwin::ipc::{
-    CommandMsg, EventMsg, LAYOUT_VERSION, StateMsg, ValveCommandMsg, event, service_name,
-};
-use iceoryx2::prelude::*;
+use cranetwin::ipc::ports::Controller;
+use cranetwin::ipc::{CommandMsg, LAYOUT_VERSION, ValveCommandMsg, event};
 
 /// Kills a child process when a failing test unwinds, so no twin outlives it.
 struct KillOnDrop(u32);
@@ -33,46 +31,7 @@ fn an_external_controller_drives_the_twin_and_the_watchdog_catches_its_silence()
     let csv = dir.path().join("s.csv");
     let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/default.toml");
 
-    let node = NodeBuilder::new()
-        .config(&iceoryx2::config::Config::default())
-        .create::<ipc::Service>()
-        .expect("node");
-    let name = |t: &str| -> ServiceName {
-        service_name(&instance, t)
-            .as_str()
-            .try_into()
-            .expect("name")
-    };
-    let commands = node
-        .service_builder(&name("commands"))
-        .publish_subscribe::<CommandMsg>()
-        .subscriber_max_buffer_size(64)
-        .history_size(1)
-        .open_or_create()
-        .expect("commands service")
-        .publisher_builder()
-        .create()
-        .expect("publisher");
-    let state = node
-        .service_builder(&name("state"))
-        .publish_subscribe::<StateMsg>()
-        .history_size(1)
-        .subscriber_max_buffer_size(64)
-        .open_or_create()
-        .expect("state service")
-        .subscriber_builder()
-        .create()
-        .expect("subscriber");
-    let events = node
-        .service_builder(&name("events"))
-        .publish_subscribe::<EventMsg>()
-        .history_size(16)
-        .subscriber_max_buffer_size(64)
-        .open_or_create()
-        .expect("events service")
-        .subscriber_builder()
-        .create()
-        .expect("subscriber");
+    let ctl = Controller::connect(&instance).expect("controller");
 
     let twin = Command::new(env!("CARGO_BIN_EXE_cranetwin"))
         .arg("run")
@@ -107,12 +66,7 @@ fn an_external_controller_drives_the_twin_and_the_watchdog_catches_its_silence()
             sender_time_ns: seq,
             valves: [valve(main), valve(0.0), valve(0.0)],
         };
-        commands
-            .loan_uninit()
-            .expect("loan")
-            .write_payload(msg)
-            .send()
-            .expect("send");
+        ctl.send(msg).expect("send");
     };
     // wait for the twin's first state, then drive the main valve for 1.5 s, with one garbage message
     let t0 = Instant::now();
@@ -120,7 +74,7 @@ fn an_external_controller_drives_the_twin_and_the_watchdog_catches_its_silence()
     let mut first_state = None;
     while first_state.is_none() && t0.elapsed() < Duration::from_secs(20) {
         send(1, 1.0);
-        while let Some(s) = state.receive().expect("receive") {
+        while let Some(s) = ctl.state().expect("receive") {
             first_state = Some(s.sim_time_s);
             states += 1;
         }
@@ -146,27 +100,17 @@ fn an_external_controller_drives_the_twin_and_the_watchdog_catches_its_silence()
                     reserved: 0,
                 }; 3],
             };
-            commands
-                .loan_uninit()
-                .expect("loan")
-                .write_payload(bad)
-                .send()
-                .expect("send");
+            ctl.send(bad).expect("send");
             bad.layout_version = 77;
             bad.valves[0].command = -1.0;
-            commands
-                .loan_uninit()
-                .expect("loan")
-                .write_payload(bad)
-                .send()
-                .expect("send");
+            ctl.send(bad).expect("send");
         } else {
             send(seq, 1.0);
         }
-        while let Some(e) = events.receive().expect("events") {
+        while let Some(e) = ctl.event().expect("events") {
             kinds_early.push(e.kind);
         }
-        while let Some(s) = state.receive().expect("receive") {
+        while let Some(s) = ctl.state().expect("receive") {
             states += 1;
             saw_watchdog_ok |= s.watchdog_tripped == 0 && s.actuators[0].command == 1.0;
             assert!(
@@ -182,10 +126,10 @@ fn an_external_controller_drives_the_twin_and_the_watchdog_catches_its_silence()
     let mut kinds = kinds_early;
     let mut twin = twin;
     while twin.try_wait().expect("twin status").is_none() {
-        while let Some(e) = events.receive().expect("events") {
+        while let Some(e) = ctl.event().expect("events") {
             kinds.push(e.kind);
         }
-        while state.receive().expect("receive").is_some() {
+        while ctl.state().expect("receive").is_some() {
             states += 1;
         }
         std::thread::sleep(Duration::from_millis(5));
@@ -239,36 +183,7 @@ fn lockstep_run(tag: &str, n: u64) -> String {
     let dir = tempfile::tempdir().expect("tmp");
     let csv = dir.path().join("s.csv");
     let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/default.toml");
-    let node = NodeBuilder::new()
-        .config(&iceoryx2::config::Config::default())
-        .create::<ipc::Service>()
-        .expect("node");
-    let name = |t: &str| -> ServiceName {
-        service_name(&instance, t)
-            .as_str()
-            .try_into()
-            .expect("name")
-    };
-    let commands = node
-        .service_builder(&name("commands"))
-        .publish_subscribe::<CommandMsg>()
-        .subscriber_max_buffer_size(64)
-        .history_size(1)
-        .open_or_create()
-        .expect("service")
-        .publisher_builder()
-        .create()
-        .expect("publisher");
-    let state = node
-        .service_builder(&name("state"))
-        .publish_subscribe::<StateMsg>()
-        .history_size(1)
-        .subscriber_max_buffer_size(64)
-        .open_or_create()
-        .expect("service")
-        .subscriber_builder()
-        .create()
-        .expect("subscriber");
+    let ctl = Controller::connect(&instance).expect("controller");
     let duration = format!("{}", n as f64 * 0.01);
     let mut twin = Command::new(env!("CARGO_BIN_EXE_cranetwin"))
         .arg("run")
@@ -306,23 +221,14 @@ fn lockstep_run(tag: &str, n: u64) -> String {
         // the state of the first step of this command's batch says it was taken;
         // resend (same sequence: no extra steps) until then, for the twin's start
         let deadline = Instant::now() + Duration::from_secs(20);
-        let sent_at = Instant::now();
         let mut last_send: Option<Instant> = None;
         'wait: loop {
             if last_send.is_none_or(|t| t.elapsed() > Duration::from_millis(50)) {
-                commands
-                    .loan_uninit()
-                    .expect("loan")
-                    .write_payload(msg)
-                    .send()
-                    .expect("send");
+                ctl.send(msg).expect("send");
                 last_send = Some(Instant::now());
             }
-            while let Some(s) = state.receive().expect("receive") {
+            while let Some(s) = ctl.state().expect("receive") {
                 if s.command_sequence == seq {
-                    if seq < 6 || seq % 50 == 0 {
-                        eprintln!("cmd {seq}: {:?} (step {})", sent_at.elapsed(), s.step);
-                    }
                     break 'wait;
                 }
             }

@@ -10,10 +10,7 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, Result, anyhow};
 use iceoryx2::prelude::*;
 
-use super::{
-    CommandMsg, EventMsg, LAYOUT_VERSION, StateMsg, event, service_name, validate,
-    validate_instance,
-};
+use super::{CommandMsg, EventMsg, LAYOUT_VERSION, StateMsg, event, validate};
 
 type Sub<T> = iceoryx2::port::subscriber::Subscriber<ipc::Service, T, ()>;
 type Pub<T> = iceoryx2::port::publisher::Publisher<ipc::Service, T, ()>;
@@ -89,45 +86,16 @@ pub struct ExternalControl {
 impl ExternalControl {
     /// Opens (or creates) the instance's services.
     pub fn open(config: ControlConfig) -> Result<Self> {
-        validate_instance(&config.instance).map_err(|e| anyhow!(e))?;
-        let ipc_config = iceoryx2::config::Config::default();
-        let node = NodeBuilder::new()
-            .config(&ipc_config)
-            .create::<ipc::Service>()
-            .map_err(|e| anyhow!("cannot create the iceoryx2 node: {e:?}"))?;
-        let name = |topic: &str| -> Result<ServiceName> {
-            service_name(&config.instance, topic)
-                .as_str()
-                .try_into()
-                .map_err(|e| anyhow!("bad service name: {e:?}"))
-        };
-        let commands = node
-            .service_builder(&name("commands")?)
-            .publish_subscribe::<CommandMsg>()
-            .subscriber_max_buffer_size(64)
-            .history_size(1)
-            .open_or_create()
-            .map_err(|e| anyhow!("cannot open the commands service: {e:?}"))?
+        let node = super::ports::node()?;
+        let commands = super::ports::open::<CommandMsg>(&node, &config.instance, "commands")?
             .subscriber_builder()
             .create()
             .map_err(|e| anyhow!("cannot subscribe to commands: {e:?}"))?;
-        let state = node
-            .service_builder(&name("state")?)
-            .publish_subscribe::<StateMsg>()
-            .history_size(1)
-            .subscriber_max_buffer_size(64)
-            .open_or_create()
-            .map_err(|e| anyhow!("cannot open the state service: {e:?}"))?
+        let state = super::ports::open::<StateMsg>(&node, &config.instance, "state")?
             .publisher_builder()
             .create()
             .map_err(|e| anyhow!("cannot publish state: {e:?}"))?;
-        let events = node
-            .service_builder(&name("events")?)
-            .publish_subscribe::<EventMsg>()
-            .history_size(16)
-            .subscriber_max_buffer_size(64)
-            .open_or_create()
-            .map_err(|e| anyhow!("cannot open the events service: {e:?}"))?
+        let events = super::ports::open::<EventMsg>(&node, &config.instance, "events")?
             .publisher_builder()
             .create()
             .map_err(|e| anyhow!("cannot publish events: {e:?}"))?;

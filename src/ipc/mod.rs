@@ -3,6 +3,7 @@
 //! names, and command validation. Layout changes bump [`LAYOUT_VERSION`].
 
 pub mod control;
+pub mod ports;
 
 use iceoryx2::prelude::*;
 
