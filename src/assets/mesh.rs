@@ -112,19 +112,10 @@ impl Primitive {
         radius: f64,
         segments: usize,
     ) {
-        let ring = |x: f64| -> Vec<V3> {
-            (0..segments)
-                .map(|k| {
-                    let a = std::f64::consts::TAU * k as f64 / segments as f64;
-                    [
-                        x,
-                        centre_yz[0] + radius * a.cos(),
-                        centre_yz[1] + radius * a.sin(),
-                    ]
-                })
-                .collect()
-        };
-        self.loft(&[ring(x0), ring(x1)]);
+        // ring (cos, sin) in the (y, z) plane: counter-clockwise seen from +x
+        self.cylinder(x0, x1, segments, |x, c, s| {
+            [x, centre_yz[0] + radius * c, centre_yz[1] + radius * s]
+        });
     }
 
     /// A capped cylinder along y (a pin or lug) centred at (x, z).
@@ -136,19 +127,10 @@ impl Primitive {
         radius: f64,
         segments: usize,
     ) {
-        let ring = |y: f64| -> Vec<V3> {
-            (0..segments)
-                .map(|k| {
-                    let a = std::f64::consts::TAU * k as f64 / segments as f64;
-                    [
-                        centre_xz[0] + radius * a.sin(),
-                        y,
-                        centre_xz[1] + radius * a.cos(),
-                    ]
-                })
-                .collect()
-        };
-        self.loft(&[ring(y0), ring(y1)]);
+        // ring (x = sin, z = cos): counter-clockwise seen from +y
+        self.cylinder(y0, y1, segments, |y, c, s| {
+            [centre_xz[0] + radius * s, y, centre_xz[1] + radius * c]
+        });
     }
 
     /// A capped cylinder along z centred at (x, y).
@@ -160,19 +142,23 @@ impl Primitive {
         radius: f64,
         segments: usize,
     ) {
-        let ring = |z: f64| -> Vec<V3> {
+        self.cylinder(z0, z1, segments, |z, c, s| {
+            [centre_xy[0] + radius * c, centre_xy[1] + radius * s, z]
+        });
+    }
+
+    /// A capped prism lofted between two rings; `point(t, cos a, sin a)` places a
+    /// ring vertex at axial position `t`.
+    fn cylinder(&mut self, t0: f64, t1: f64, segments: usize, point: impl Fn(f64, f64, f64) -> V3) {
+        let ring = |t: f64| -> Vec<V3> {
             (0..segments)
                 .map(|k| {
                     let a = std::f64::consts::TAU * k as f64 / segments as f64;
-                    [
-                        centre_xy[0] + radius * a.cos(),
-                        centre_xy[1] + radius * a.sin(),
-                        z,
-                    ]
+                    point(t, a.cos(), a.sin())
                 })
                 .collect()
         };
-        self.loft(&[ring(z0), ring(z1)]);
+        self.loft(&[ring(t0), ring(t1)]);
     }
 }
 
