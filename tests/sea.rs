@@ -195,3 +195,18 @@ fn same_seed_same_signals_and_the_crane_feels_the_deck() {
         "the boom's load varies: {moving} N vs {calm} N in still water"
     );
 }
+
+#[test]
+fn a_sea_without_ramp_in_starts_the_crane_on_the_moving_deck() {
+    // regression: the vessel must start at the sea's pose at t = 0, not at rest
+    // (a jump of the kinematic vessel at step 1 tore the joints apart)
+    let text = format!(
+        "{CRANE}[sea]\nkind = \"regular\"\nheight_m = 4.0\nperiod_s = 9.0\nphase_deg = 90.0\ndirection_deg = 60.0\nramp_s = 0.0\n"
+    );
+    let s = run_text(&text, 2.0);
+    assert_eq!(s.len(), 201, "ran to the end without diverging");
+    let roll = s.column("vessel_roll_deg").expect("column");
+    assert!(roll[0].abs() > 0.1, "the vessel is already rolled at t = 0: {}", roll[0]);
+    let x = s.column("main_x").expect("column");
+    assert!(x.iter().all(|x| x.abs() < 0.01), "the boom stays on its end stop");
+}

@@ -12,7 +12,8 @@ use rapier3d_f64::prelude::*;
 
 use crate::model::{AxialBodyModel, BodyModel, CraneModel, CylinderPairModel};
 
-type Pose = rapier3d_f64::math::Pose;
+/// A rigid transform (rapier's f64 pose).
+pub type Pose = rapier3d_f64::math::Pose;
 
 /// The vessel pose in still water: the vessel frame is the world frame.
 pub fn still_vessel_pose() -> Pose {

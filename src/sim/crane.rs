@@ -55,14 +55,9 @@ impl CraneState {
         let mechanics = Mechanics::new(
             crane,
             model.solver.mechanics_step_s,
-            crate::mechanics::still_vessel_pose(),
+            vessel_pose_at(model, 0.0),
         )?;
-        let config = TaskConfig {
-            hpu: model.hpu,
-            integrator: model.solver.integrator,
-            dt_s: model.solver.hydraulic_step_s,
-            substeps: model.solver.substeps,
-        };
+        let config = task_config(model);
         let link = HydraulicLink::start(config, units(model, crane))?;
         Ok(Self {
             step: 0,
@@ -84,51 +79,79 @@ impl CraneState {
         crane: &CraneModel,
         external: Option<[f64; 3]>,
     ) -> Result<(ForcesMsg, [UnitInput; UNIT_COUNT])> {
-        let t = self.time_s(model);
-        let cmd = |i: usize| model.actuators[i].command.at(t);
-        let (u_main, u_knuckle, u_slew) = match external {
-            Some([a, b, c]) => (a, b, c),
-            None => (
-                cmd(crane.main_actuator),
-                cmd(crane.knuckle_actuator),
-                cmd(crane.slew_actuator),
-            ),
-        };
-        let m = &self.mechanics;
-        let input = |command: f64, s: crate::mechanics::StrokeState| UnitInput {
-            command,
-            position: s.stroke_m,
-            velocity: s.rate_m_s,
-        };
-        let (slew_rad, slew_rate) = m.slew();
-        let inputs = [
-            input(u_main, m.stroke(Pair::Main, 0)),
-            input(u_main, m.stroke(Pair::Main, 1)),
-            input(u_knuckle, m.stroke(Pair::Knuckle, 0)),
-            input(u_knuckle, m.stroke(Pair::Knuckle, 1)),
-            UnitInput {
-                command: u_slew,
-                position: slew_rad,
-                velocity: slew_rate,
-            },
-        ];
+        let cmds = external.unwrap_or_else(|| program_commands(model, crane, self.time_s(model)));
+        let inputs = unit_inputs(&self.mechanics, cmds);
         let forces = self.link.exchange(self.step, &inputs)?;
         Ok((forces, inputs))
     }
 
     /// Applies the exchanged forces and advances the mechanics one step.
     pub fn advance(&mut self, model: &Model, forces: &ForcesMsg) {
-        let f = |i: usize| forces.units[i].mean_force;
-        self.mechanics.apply([f(0), f(1)], [f(2), f(3)], f(4));
-        // the vessel is kinematic: its pose at the end of the step is prescribed by the sea
-        if !model.sea.is_still() {
-            let t_next = (self.step + 1) as f64 * model.solver.mechanics_step_s;
-            let pose = crate::sea::SeaModel::vessel_pose(&model.sea.vessel_motion(t_next));
-            self.mechanics.set_vessel_pose(pose);
-        }
-        self.mechanics.step();
+        let f: [f64; UNIT_COUNT] = std::array::from_fn(|i| forces.units[i].mean_force);
+        step_mechanics(model, &mut self.mechanics, self.step, f);
         self.step += 1;
     }
+}
+
+/// The hydraulic task's settings from the model.
+fn task_config(model: &Model) -> TaskConfig {
+    TaskConfig {
+        hpu: model.hpu,
+        integrator: model.solver.integrator,
+        dt_s: model.solver.hydraulic_step_s,
+        substeps: model.solver.substeps,
+    }
+}
+
+/// The vessel's world pose at `t_s`, prescribed by the sea.
+fn vessel_pose_at(model: &Model, t_s: f64) -> crate::mechanics::Pose {
+    crate::sea::SeaModel::vessel_pose(&model.sea.vessel_motion(t_s))
+}
+
+/// The scene's command programs at `t_s`: main, knuckle, slew.
+fn program_commands(model: &Model, crane: &CraneModel, t_s: f64) -> [f64; 3] {
+    [
+        crane.main_actuator,
+        crane.knuckle_actuator,
+        crane.slew_actuator,
+    ]
+    .map(|i| model.actuators[i].command.at(t_s))
+}
+
+/// Each hydraulic unit's input: its valve command and the mechanism's
+/// stroke and rate (slew: angle and rate) at the start of the step.
+fn unit_inputs(m: &Mechanics, [u_main, u_knuckle, u_slew]: [f64; 3]) -> [UnitInput; UNIT_COUNT] {
+    let input = |command: f64, s: crate::mechanics::StrokeState| UnitInput {
+        command,
+        position: s.stroke_m,
+        velocity: s.rate_m_s,
+    };
+    let (slew_rad, slew_rate) = m.slew();
+    [
+        input(u_main, m.stroke(Pair::Main, 0)),
+        input(u_main, m.stroke(Pair::Main, 1)),
+        input(u_knuckle, m.stroke(Pair::Knuckle, 0)),
+        input(u_knuckle, m.stroke(Pair::Knuckle, 1)),
+        UnitInput {
+            command: u_slew,
+            position: slew_rad,
+            velocity: slew_rate,
+        },
+    ]
+}
+
+/// Applies the unit forces (main ×2, knuckle ×2, slew), moves the vessel to
+/// its pose at the end of the step and advances the mechanics one step.
+fn step_mechanics(model: &Model, mechanics: &mut Mechanics, step: u64, f: [f64; UNIT_COUNT]) {
+    mechanics.apply([f[0], f[1]], [f[2], f[3]], f[4]);
+    // the vessel is kinematic: its pose at the end of the step is prescribed by the sea
+    if !model.sea.is_still() {
+        mechanics.set_vessel_pose(vessel_pose_at(
+            model,
+            (step + 1) as f64 * model.solver.mechanics_step_s,
+        ));
+    }
+    mechanics.step();
 }
 
 /// Signal columns of a crane run.
@@ -402,48 +425,17 @@ pub fn run_inline_steps(model: &Model, crane: &CraneModel, steps: u64) -> Result
     let mut mechanics = Mechanics::new(
         crane,
         model.solver.mechanics_step_s,
-        crate::mechanics::still_vessel_pose(),
+        vessel_pose_at(model, 0.0),
     )?;
-    let config = TaskConfig {
-        hpu: model.hpu,
-        integrator: model.solver.integrator,
-        dt_s: model.solver.hydraulic_step_s,
-        substeps: model.solver.substeps,
-    };
+    let config = task_config(model);
     let mut units = units(model, crane);
     for step in 0..steps {
         let t = step as f64 * model.solver.mechanics_step_s;
-        let cmd = |i: usize| model.actuators[i].command.at(t);
-        let strokes = [
-            mechanics.stroke(Pair::Main, 0),
-            mechanics.stroke(Pair::Main, 1),
-            mechanics.stroke(Pair::Knuckle, 0),
-            mechanics.stroke(Pair::Knuckle, 1),
-        ];
-        let commands = [
-            crane.main_actuator,
-            crane.main_actuator,
-            crane.knuckle_actuator,
-            crane.knuckle_actuator,
-        ];
-        let mut f = [0.0; UNIT_COUNT];
-        for k in 0..4 {
-            let inp = UnitInput {
-                command: cmd(commands[k]),
-                position: strokes[k].stroke_m,
-                velocity: strokes[k].rate_m_s,
-            };
-            f[k] = task::advance_unit(&config, &mut units[k], &inp).mean_force;
-        }
-        let (a, w) = mechanics.slew();
-        let inp = UnitInput {
-            command: cmd(crane.slew_actuator),
-            position: a,
-            velocity: w,
-        };
-        f[4] = task::advance_unit(&config, &mut units[4], &inp).mean_force;
-        mechanics.apply([f[0], f[1]], [f[2], f[3]], f[4]);
-        mechanics.step();
+        let inputs = unit_inputs(&mechanics, program_commands(model, crane, t));
+        let f: [f64; UNIT_COUNT] = std::array::from_fn(|k| {
+            task::advance_unit(&config, &mut units[k], &inputs[k]).mean_force
+        });
+        step_mechanics(model, &mut mechanics, step, f);
     }
     Ok(mechanics)
 }
