@@ -206,7 +206,14 @@ fn a_sea_without_ramp_in_starts_the_crane_on_the_moving_deck() {
     let s = run_text(&text, 2.0);
     assert_eq!(s.len(), 201, "ran to the end without diverging");
     let roll = s.column("vessel_roll_deg").expect("column");
-    assert!(roll[0].abs() > 0.1, "the vessel is already rolled at t = 0: {}", roll[0]);
+    assert!(
+        roll[0].abs() > 0.1,
+        "the vessel is already rolled at t = 0: {}",
+        roll[0]
+    );
     let x = s.column("main_x").expect("column");
-    assert!(x.iter().all(|x| x.abs() < 0.01), "the boom stays on its end stop");
+    assert!(
+        x.iter().all(|x| x.abs() < 0.01),
+        "the boom stays on its end stop"
+    );
 }
