@@ -48,7 +48,7 @@ fn main() {
 
     // hydraulics + rapier in one thread
     let t0 = Instant::now();
-    crane::run_inline_steps(&model, crane_model, steps).expect("runs");
+    crane::run_inline_steps(&model, steps).expect("runs");
     report(
         "rapier + hydraulics inline (one thread)",
         sim_s,
@@ -85,6 +85,7 @@ fn main() {
         frames: None,
         external: None,
         replay: None,
+        state: Default::default(),
     };
     cranetwin::sim::run(&model, &mut options)
         .map_err(|(_, e)| e)

@@ -120,6 +120,15 @@ enum Command {
         /// Replay the valve commands a viewer session logged (`cranetwin view --log-commands`).
         #[arg(long, value_name = "FILE.csv")]
         replay: Option<PathBuf>,
+        /// Save the twin's state (rapier sets, hydraulic states, step) to FILE at `--at T`.
+        #[arg(long, value_name = "FILE", requires = "at")]
+        save_state: Option<PathBuf>,
+        /// Simulated time of `--save-state` [s], a whole number of output intervals.
+        #[arg(long, value_name = "T", requires = "save_state")]
+        at: Option<f64>,
+        /// Resume from a state saved from the same scene; `--duration` is then the end time.
+        #[arg(long, value_name = "FILE")]
+        from_state: Option<PathBuf>,
     },
 }
 
@@ -187,6 +196,9 @@ fn main() -> ExitCode {
             state_every,
             latency,
             replay,
+            save_state,
+            at,
+            from_state,
         } => size
             .as_deref()
             .map(app::parse_size)
@@ -221,6 +233,9 @@ fn main() -> ExitCode {
                     }),
                     latency_csv: latency,
                     replay,
+                    save_state,
+                    save_at_s: at,
+                    from_state,
                 })
             })
             .map(|outcome| {

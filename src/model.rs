@@ -86,6 +86,8 @@ pub struct Model {
     pub render: RenderModel,
     /// The sea and the vessel's response to it.
     pub sea: crate::sea::SeaModel,
+    /// The signal table: every recorded column, its unit, meaning and source.
+    pub signals: Vec<crate::sim::signals::SignalModel>,
 }
 
 impl Model {
@@ -170,12 +172,120 @@ pub struct CraneModel {
     pub initial_slew_rad: f64,
     /// Velocity solver iterations of rapier per step.
     pub solver_iterations: usize,
-    /// Index of the `main` actuator in [`Model::actuators`].
-    pub main_actuator: usize,
-    /// Index of the `knuckle` actuator.
-    pub knuckle_actuator: usize,
-    /// Index of the `slew` actuator.
-    pub slew_actuator: usize,
+    /// The drives in command order (the unit table): each names its actuator,
+    /// what it moves and how many hydraulic units act in parallel.
+    pub drives: Vec<DriveModel>,
+}
+
+impl CraneModel {
+    /// The drive moving `mechanism`.
+    pub fn drive(&self, mechanism: Mechanism) -> Option<&DriveModel> {
+        self.drives.iter().find(|d| d.mechanism == mechanism)
+    }
+
+    /// Every hydraulic unit in task order: (drive index, what it moves,
+    /// cylinder index within its pair).
+    pub fn units(&self) -> impl Iterator<Item = UnitModel> + '_ {
+        self.drives.iter().enumerate().flat_map(|(d, drive)| {
+            (0..drive.count as usize).map(move |index| UnitModel {
+                drive: d,
+                mechanism: drive.mechanism,
+                index,
+            })
+        })
+    }
+
+    /// Number of hydraulic units (cylinders and motors).
+    pub fn unit_count(&self) -> usize {
+        self.drives.iter().map(|d| d.count as usize).sum()
+    }
+
+    /// Index of the first unit of drive `d` in [`CraneModel::units`] (it reports for the drive).
+    pub fn first_unit(&self, d: usize) -> usize {
+        self.drives[..d].iter().map(|x| x.count as usize).sum()
+    }
+}
+
+/// Which cylinder pair.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Pair {
+    /// Main (luffing) cylinders, king → boom.
+    Main,
+    /// Knuckle cylinders, boom → jib.
+    Knuckle,
+}
+
+/// What a drive moves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Mechanism {
+    /// A set of parallel cylinders between two bodies (stroke in metres).
+    Cylinders(Pair),
+    /// The slew ring: a motor turning the king (angle in radians).
+    Slew,
+}
+
+impl Mechanism {
+    /// True for a rotary (motor) drive.
+    pub fn is_rotary(self) -> bool {
+        matches!(self, Mechanism::Slew)
+    }
+}
+
+/// One drive role of the crane: the name a scene gives its actuator, what it
+/// moves and how many identical units it has.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DriveRole {
+    /// Actuator name in scenes, signals, the IPC layout and the HMI.
+    pub name: &'static str,
+    /// What it moves.
+    pub mechanism: Mechanism,
+    /// Hydraulic units in parallel (cylinders of a pair, motors on the ring).
+    pub count: u32,
+}
+
+/// The crane's drives in command order: the one table every command vector,
+/// IPC valve array, HMI row and signal group follows. A new drive is a row here
+/// (plus its mechanism in `mechanics`).
+pub const CRANE_DRIVES: [DriveRole; 3] = [
+    DriveRole {
+        name: "main",
+        mechanism: Mechanism::Cylinders(Pair::Main),
+        count: 2,
+    },
+    DriveRole {
+        name: "knuckle",
+        mechanism: Mechanism::Cylinders(Pair::Knuckle),
+        count: 2,
+    },
+    DriveRole {
+        name: "slew",
+        mechanism: Mechanism::Slew,
+        count: 1,
+    },
+];
+
+/// A compiled drive: a role bound to its actuator.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DriveModel {
+    /// Actuator name.
+    pub name: String,
+    /// Index into [`Model::actuators`].
+    pub actuator: usize,
+    /// What it moves.
+    pub mechanism: Mechanism,
+    /// Hydraulic units in parallel (the actuator's `count`).
+    pub count: u32,
+}
+
+/// One hydraulic unit of the task: which drive, what it moves, which of the drive's units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UnitModel {
+    /// Index into [`CraneModel::drives`].
+    pub drive: usize,
+    /// What it moves.
+    pub mechanism: Mechanism,
+    /// Index within the drive (cylinder 0 on −y, 1 on +y).
+    pub index: usize,
 }
 
 /// How a camera moves.

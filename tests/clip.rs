@@ -103,6 +103,7 @@ fn frame_k_shows_t_equal_k_over_fps() {
         }),
         external: None,
         replay: None,
+        state: Default::default(),
     };
     cranetwin::sim::run(&model, &mut options)
         .map_err(|(_, e)| e)

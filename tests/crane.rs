@@ -10,7 +10,7 @@ use cranetwin::app::{RunRequest, run};
 use cranetwin::mechanics::{Mechanics, still_vessel_pose};
 use cranetwin::model::{CraneModel, Model, Plant};
 use cranetwin::sim::Signals;
-use cranetwin::sim::crane::CraneState;
+use cranetwin::sim::crane::{StepIo, Stepper};
 
 fn scene(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -218,15 +218,14 @@ points = [[1.0, 0.0], [2.0, 1.0], [29.0, 1.0], [30.0, 0.0]]
 #[test]
 fn loops_stay_closed_through_the_working_cycle() {
     let model: Model = cranetwin::scene::load(&scene("default.toml")).expect("valid");
-    let Plant::Crane(crane) = &model.plant else {
+    let Plant::Crane(_) = &model.plant else {
         panic!("crane")
     };
-    let mut state = CraneState::new(&model, crane).expect("starts");
+    let mut stepper = Stepper::new(std::sync::Arc::new(model.clone())).expect("starts");
     let mut worst: f64 = 0.0;
     for _ in 0..20_000 {
-        let (forces, _) = state.exchange(&model, crane, None).expect("exchange");
-        state.advance(&model, &forces);
-        worst = worst.max(state.mechanics.max_pin_error_m());
+        stepper.step(&mut StepIo::default()).expect("steps");
+        worst = worst.max(stepper.state().mechanics.max_pin_error_m());
     }
     assert!(worst < 1e-3, "a pin opened by {worst} m");
 }

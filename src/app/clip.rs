@@ -12,7 +12,7 @@ use std::thread::JoinHandle;
 use anyhow::{Context, Result, anyhow, bail};
 use glam::{Mat4, Quat, Vec3};
 
-use crate::assets::ASSET_NAMES;
+use crate::assets::{ASSET_NAMES, mesh_id};
 use crate::mechanics::CranePoses;
 use crate::model::{CameraKind, CameraModel, Model};
 use crate::render::{CameraDesc, FrameDesc, Instance, Renderer};
@@ -62,38 +62,33 @@ pub fn camera_at(cam: &CameraModel, t_s: f64, tool_point_m: Vec3) -> CameraDesc 
 
 /// The frame description of the crane on its vessel at `t_s`.
 pub fn frame_desc(model: &Model, poses: &CranePoses, t_s: f64, cam: &CameraModel) -> FrameDesc {
-    let mesh = |name: &str| ASSET_NAMES.iter().position(|n| *n == name).unwrap_or(0);
-    let mut instances = vec![
-        Instance {
-            mesh: mesh("vessel"),
-            world_from_mesh: pose_matrix(&poses.vessel),
-        },
-        Instance {
-            mesh: mesh("king"),
-            world_from_mesh: pose_matrix(&poses.king),
-        },
-        Instance {
-            mesh: mesh("boom"),
-            world_from_mesh: pose_matrix(&poses.boom),
-        },
-        Instance {
-            mesh: mesh("jib"),
-            world_from_mesh: pose_matrix(&poses.jib),
-        },
+    // mesh ids resolved at compile time: a name that is no asset fails the build
+    const VESSEL: usize = mesh_id("vessel");
+    const KING: usize = mesh_id("king");
+    const BOOM: usize = mesh_id("boom");
+    const JIB: usize = mesh_id("jib");
+    const CYLINDERS: [(usize, usize); 2] = [
+        (mesh_id("main_barrel"), mesh_id("main_rod")),
+        (mesh_id("knuckle_barrel"), mesh_id("knuckle_rod")),
     ];
-    for (pair, barrel, rod) in [
-        (&poses.main, "main_barrel", "main_rod"),
-        (&poses.knuckle, "knuckle_barrel", "knuckle_rod"),
-    ] {
-        for (b, r) in pair {
-            instances.push(Instance {
-                mesh: mesh(barrel),
-                world_from_mesh: pose_matrix(b),
-            });
-            instances.push(Instance {
-                mesh: mesh(rod),
-                world_from_mesh: pose_matrix(r),
-            });
+    let instance = |mesh: usize, pose: &rapier3d_f64::math::Pose| Instance {
+        mesh,
+        world_from_mesh: pose_matrix(pose),
+    };
+    let mut instances = vec![
+        instance(VESSEL, &poses.vessel),
+        instance(KING, &poses.king),
+        instance(BOOM, &poses.boom),
+        instance(JIB, &poses.jib),
+    ];
+    for ((pair, count), (barrel, rod)) in [&poses.main, &poses.knuckle]
+        .into_iter()
+        .zip(poses.cylinder_counts)
+        .zip(CYLINDERS)
+    {
+        for (b, r) in &pair[..count] {
+            instances.push(instance(barrel, b));
+            instances.push(instance(rod, r));
         }
     }
     let tool = poses.tool_point_m;

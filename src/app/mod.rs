@@ -45,6 +45,12 @@ pub struct RunRequest {
     pub latency_csv: Option<PathBuf>,
     /// Replay a viewer's command log (`step,main,knuckle,slew`) instead of the programs.
     pub replay: Option<PathBuf>,
+    /// Save the twin's state to this file at [`RunRequest::save_at_s`].
+    pub save_state: Option<PathBuf>,
+    /// Simulated time of the saved state [s] (a whole number of output intervals).
+    pub save_at_s: Option<f64>,
+    /// Start from a state file saved from the same scene.
+    pub from_state: Option<PathBuf>,
 }
 
 /// The repository's asset folder.
@@ -111,6 +117,9 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
             bail!("an output path is empty");
         }
     }
+    if let Some(path) = &req.signals {
+        output::probe_writable(path)?;
+    }
 
     let fps = req.fps.unwrap_or(model.render.fps);
     if !(1..=240).contains(&fps) {
@@ -169,16 +178,87 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
             None => Ok(()),
         }
     };
+    let crane = match &model.plant {
+        Plant::Crane(c) => Some(&**c),
+        Plant::Bench(_) => None,
+    };
+    let need_crane = |flag: &str| -> Result<&crate::model::CraneModel> {
+        crane.ok_or_else(|| {
+            anyhow::anyhow!(
+                "{flag} needs a crane scene; `{}` is a hydraulics bench",
+                req.scene.display()
+            )
+        })
+    };
     let replay = match &req.replay {
         None => None,
         Some(path) => {
-            if !matches!(model.plant, Plant::Crane(_)) {
-                bail!("--replay needs a crane scene");
-            }
-            let text = std::fs::read_to_string(path)
-                .with_context(|| format!("cannot read {}", path.display()))?;
-            Some(sim::crane::read_replay(&text).with_context(|| format!("{}", path.display()))?)
+            let crane = need_crane("--replay")?;
+            let text = output::read_text_limited(path, output::MAX_INPUT_BYTES)?;
+            Some(
+                sim::commands::ReplayLog::parse(
+                    &text,
+                    crane.drives.iter().map(|d| d.name.clone()).collect(),
+                )
+                .with_context(|| format!("{}", path.display()))?,
+            )
         }
+    };
+    let from_state = match &req.from_state {
+        None => None,
+        Some(path) => {
+            need_crane("--from-state")?;
+            let bytes = output::read_bytes_limited(path, output::MAX_STATE_BYTES)?;
+            Some(
+                sim::crane::Snapshot::from_bytes(&bytes, &model)
+                    .with_context(|| format!("{}", path.display()))?,
+            )
+        }
+    };
+    if let Some(snap) = &from_state
+        && snap.time_s(&model) >= duration_s
+    {
+        bail!(
+            "--duration {duration_s} s: a run from a state saved at t = {} s must end after it (--duration is the end time)",
+            snap.time_s(&model)
+        );
+    }
+    let save_at_step = match (&req.save_state, req.save_at_s) {
+        (None, None) => None,
+        (Some(_), None) | (None, Some(_)) => {
+            bail!("--save-state FILE and --at T go together")
+        }
+        (Some(_), Some(at)) => {
+            need_crane("--save-state")?;
+            let interval = model.solver.output_interval_s;
+            let rows = at / interval;
+            if !(at.is_finite() && at >= 0.0 && at <= duration_s)
+                || (rows - rows.round()).abs() > 1e-6
+            {
+                bail!(
+                    "--at {at}: the state is saved at a whole number of output intervals ({interval} s) within the run (0..={duration_s} s)"
+                );
+            }
+            let step = rows.round() as u64 * model.solver.mechanics_steps_per_output;
+            if from_state.as_ref().is_some_and(|s| s.step > step) {
+                bail!("--at {at} s lies before the state the run starts from");
+            }
+            Some(step)
+        }
+    };
+    if let Some(path) = &req.save_state {
+        output::probe_writable(path)?;
+    }
+    let mut on_save = |snap: &sim::crane::Snapshot| -> Result<()> {
+        if let Some(path) = &req.save_state {
+            output::write_atomic(path, &snap.to_bytes(&model)?)?;
+            eprintln!(
+                "saved the state at t = {} s to {}",
+                snap.time_s(&model),
+                path.display()
+            );
+        }
+        Ok(())
     };
     let mut external = match &req.control {
         None => None,
@@ -199,33 +279,33 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
             on_frame: &mut on_frame,
         }),
         external: external.as_mut(),
-        replay: replay.as_deref(),
+        replay: replay.as_ref(),
+        state: sim::crane::StateIo {
+            save_at_step,
+            on_save: Some(&mut on_save),
+            from: from_state.as_ref(),
+        },
     };
     let result = sim::run(&model, &mut options);
-    if let Some(x) = &external {
-        if let Err((_, e)) = &result {
-            x.report_error(0, 0.0);
-            tracing::debug!("reported the stop to the controller: {e}");
-        }
-        if req
+    if let Some(x) = &external
+        && req
             .control
             .as_ref()
             .is_some_and(|c| c.pacing == crate::ipc::control::Pacing::Realtime)
-        {
-            let [p50, p99, p999, max] = x.latency.percentiles_us();
-            eprintln!(
-                "real time: {} steps, step latency p50 {p50} µs, p99 {p99} µs, p99.9 {p999} µs, max {max} µs, {} overruns; {} commands rejected",
-                x.latency.step_latency_us.len(),
-                x.latency.overruns,
-                x.rejected()
-            );
-            if let Some(path) = &req.latency_csv {
-                let mut csv = String::from("step,latency_us\n");
-                for (k, v) in x.latency.step_latency_us.iter().enumerate() {
-                    csv.push_str(&format!("{k},{v}\n"));
-                }
-                output::write_atomic(path, csv.as_bytes())?;
+    {
+        let [p50, p99, p999, max] = x.latency.percentiles_us();
+        eprintln!(
+            "real time: {} steps, step latency p50 {p50} µs, p99 {p99} µs, p99.9 {p999} µs, max {max} µs, {} overruns; {} commands rejected",
+            x.latency.step_latency_us.len(),
+            x.latency.overruns,
+            x.rejected()
+        );
+        if let Some(path) = &req.latency_csv {
+            let mut csv = String::from("step,latency_us\n");
+            for (k, v) in x.latency.step_latency_us.iter().enumerate() {
+                csv.push_str(&format!("{k},{v}\n"));
             }
+            output::write_atomic(path, csv.as_bytes())?;
         }
     }
     bar.finish_and_clear();
@@ -299,7 +379,7 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
 fn plotted_actuators(model: &Model) -> Vec<(String, bool)> {
     let used: Vec<usize> = match &model.plant {
         Plant::Bench(b) => vec![b.actuator],
-        Plant::Crane(c) => vec![c.main_actuator, c.knuckle_actuator, c.slew_actuator],
+        Plant::Crane(c) => c.drives.iter().map(|d| d.actuator).collect(),
     };
     used.into_iter()
         .map(|i| {

@@ -3,12 +3,14 @@
 //! toggles, readouts, live plots, status), keyboard and gamepad (gilrs) input.
 //! The physics runs at its fixed step paced to the wall clock by an accumulator
 //! with a clamped frame delta; the picture interpolates between the last two
-//! physics states. Steps are the same `exchange`/`advance` as headless runs.
+//! physics states. Steps go through the same [`Stepper`] as headless runs (with
+//! its divergence checks); the operator's valves are the last command source.
+//! Reset and bookmarks restore a [`Snapshot`] of the state: no thread restarts.
 
 use std::collections::VecDeque;
 use std::path::PathBuf;
 use std::sync::Arc;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, anyhow};
 use winit::application::ApplicationHandler;
@@ -18,11 +20,13 @@ use winit::keyboard::{Key, NamedKey};
 use winit::window::{Window, WindowId};
 
 use super::clip::{asset_files, frame_desc};
-use crate::hydraulics::task::{ForcesMsg, UnitInput};
 use crate::mechanics::CranePoses;
-use crate::model::{CameraKind, CameraModel, CraneModel, Model, Plant};
+use crate::model::{CameraKind, CameraModel, Model};
 use crate::render::Renderer;
-use crate::sim::crane::{CraneState, UNIT_COUNT};
+use crate::sim::clock::FixedStepClock;
+use crate::sim::commands::{CommandSources, ReplayLog};
+use crate::sim::crane::{Snapshot, StepIo, Stepper};
+use crate::sim::signals::Observation;
 
 /// What `cranetwin view` was asked to do.
 #[derive(Debug, Clone, Default)]
@@ -53,7 +57,6 @@ pub struct ViewRequest {
 /// Frames per simulated second of `--record`.
 const RECORD_FPS: u32 = 30;
 
-const ACTUATORS: [&str; 3] = ["main", "knuckle", "slew"];
 const PLOT_SECONDS: f64 = 30.0;
 /// The longest wall time one frame may advance the simulation (a stall never makes it jump).
 const MAX_FRAME_DELTA_S: f64 = 0.1;
@@ -87,28 +90,30 @@ struct Gpu {
 }
 
 struct Sim {
-    state: CraneState,
+    stepper: Stepper,
+    /// The initial state (reset) and the operator's bookmark.
+    initial: Snapshot,
+    bookmark: Option<Snapshot>,
     previous: CranePoses,
     current: CranePoses,
-    last: Option<(ForcesMsg, [UnitInput; UNIT_COUNT])>,
+    last: Option<Observation>,
     history: VecDeque<[f64; 10]>,
     warning: Option<String>,
     signals: crate::sim::Signals,
-    command_log: Vec<(u64, [f64; 3])>,
+    command_log: ReplayLog,
 }
 
 /// The viewer application.
 pub struct Viewer {
     req: ViewRequest,
-    model: Model,
-    crane: CraneModel,
+    model: Arc<Model>,
     sim: Sim,
-    valves: [ValveHmi; 3],
-    key_valves: [f64; 3],
-    pad_valves: [f64; 3],
+    valves: Vec<ValveHmi>,
+    key_valves: Vec<f64>,
+    pad_valves: Vec<f64>,
     orbit: Orbit,
     presets: Vec<CameraModel>,
-    accumulator_s: f64,
+    clock: FixedStepClock,
     last_frame: Option<Instant>,
     paused: bool,
     single_step: bool,
@@ -126,41 +131,47 @@ pub struct Viewer {
     screenshot_next: Option<PathBuf>,
     error: Option<anyhow::Error>,
     recorder: Option<super::clip::ClipSink>,
-    next_record_frame: u64,
 }
 
-fn new_sim(model: &Model, crane: &CraneModel) -> Result<Sim> {
-    let state = CraneState::new(model, crane)?;
-    let poses = state.mechanics.poses();
+fn new_sim(model: &Arc<Model>) -> Result<Sim> {
+    let stepper = Stepper::new(Arc::clone(model))?;
+    let poses = stepper.state().mechanics.poses();
+    let initial = stepper.snapshot()?;
+    let command_log = ReplayLog::for_crane(stepper.crane());
     Ok(Sim {
-        state,
+        stepper,
+        initial,
+        bookmark: None,
         previous: poses,
         current: poses,
         last: None,
         history: VecDeque::new(),
         warning: None,
-        signals: crate::sim::Signals::new(crate::sim::crane::columns(model, crane)),
-        command_log: Vec::new(),
+        signals: crate::sim::Signals::for_table(&model.signals),
+        command_log,
     })
 }
 
 impl Viewer {
     /// Loads the scene and prepares the simulation (the window opens on resume).
     pub fn new(req: ViewRequest) -> Result<Self> {
-        let model = crate::scene::load(&req.scene)?;
-        let Plant::Crane(crane) = &model.plant else {
+        let model = Arc::new(crate::scene::load(&req.scene)?);
+        if !matches!(model.plant, crate::model::Plant::Crane(_)) {
             return Err(anyhow!(
                 "the viewer needs a crane scene; `{}` is a bench",
                 req.scene.display()
             ));
-        };
-        let crane = (**crane).clone();
-        let sim = new_sim(&model, &crane)?;
-        let mut valves = [ValveHmi {
-            command: 0.0,
-            enabled: true,
-            program: false,
-        }; 3];
+        }
+        let sim = new_sim(&model)?;
+        let drives = sim.stepper.crane().drives.len();
+        let mut valves = vec![
+            ValveHmi {
+                command: 0.0,
+                enabled: true,
+                program: false,
+            };
+            drives
+        ];
         for (i, u) in &req.set_valves {
             if let Some(v) = valves.get_mut(*i) {
                 v.command = u.clamp(-1.0, 1.0);
@@ -175,14 +186,14 @@ impl Viewer {
             }
         };
         let fast = req.fast;
+        let clock = FixedStepClock::new(model.solver.mechanics_step_s, MAX_FRAME_DELTA_S);
         Ok(Self {
             req,
             model,
-            crane,
             sim,
             valves,
-            key_valves: [0.0; 3],
-            pad_valves: [0.0; 3],
+            key_valves: vec![0.0; drives],
+            pad_valves: vec![0.0; drives],
             orbit: Orbit {
                 target: [-17.0, -6.0, 8.0],
                 distance: 70.0,
@@ -191,7 +202,7 @@ impl Viewer {
                 follow_tool: false,
             },
             presets,
-            accumulator_s: 0.0,
+            clock,
             last_frame: None,
             paused: false,
             single_step: false,
@@ -209,162 +220,147 @@ impl Viewer {
             screenshot_next: None,
             error: None,
             recorder: None,
-            next_record_frame: 0,
         })
     }
 
-    /// The command each valve gets now: the HMI slider, keyboard or gamepad
-    /// (whichever is non-zero, in that order of precedence: keys, pad, slider),
-    /// or the scene's program; disabled valves are neutral.
-    fn commands(&self, t: f64) -> [f64; 3] {
-        let idx = [
-            self.crane.main_actuator,
-            self.crane.knuckle_actuator,
-            self.crane.slew_actuator,
-        ];
-        let mut out = [0.0; 3];
-        for k in 0..3 {
-            let v = &self.valves[k];
-            out[k] = if !v.enabled {
-                0.0
-            } else if v.program {
-                self.model.actuators[idx[k]].command.at(t)
-            } else if self.key_valves[k] != 0.0 {
-                self.key_valves[k]
-            } else if self.pad_valves[k] != 0.0 {
-                self.pad_valves[k]
-            } else {
-                v.command
-            };
-        }
-        out
+    /// The operator's override of each drive: disabled valves are neutral, a
+    /// valve on "program" follows the scene (`None`), otherwise keys, pad or
+    /// slider (whichever is non-zero, in that order of precedence).
+    fn overrides(&self) -> Vec<Option<f64>> {
+        self.valves
+            .iter()
+            .zip(self.key_valves.iter().zip(&self.pad_valves))
+            .map(|(v, (&key, &pad))| {
+                if !v.enabled {
+                    Some(0.0)
+                } else if v.program {
+                    None
+                } else if key != 0.0 {
+                    Some(key)
+                } else if pad != 0.0 {
+                    Some(pad)
+                } else {
+                    Some(v.command)
+                }
+            })
+            .collect()
     }
 
-    fn step_once(&mut self) -> Result<()> {
-        let t = self.sim.state.time_s(&self.model);
-        let cmds = self.commands(t);
+    /// Takes `steps` steps through the stepper; stops (and pauses) at the first
+    /// error, divergence included, as a headless run stops.
+    fn take_steps(&mut self, steps: u64) -> Result<()> {
+        if steps == 0 {
+            return Ok(());
+        }
+        let overrides = self.overrides();
+        let cam = self.camera();
+        let model = Arc::clone(&self.model);
         let started = Instant::now();
-        let step = self.sim.state.step;
-        if self.sim.command_log.last().is_none_or(|(_, c)| *c != cmds) {
-            self.sim.command_log.push((step, cmds));
-        }
-        let (forces, inputs) = self
-            .sim
-            .state
-            .exchange(&self.model, &self.crane, Some(cmds))?;
-        if step.is_multiple_of(self.model.solver.mechanics_steps_per_output) {
-            crate::sim::crane::record(
-                &self.model,
-                &self.sim.state,
-                t,
-                &forces,
-                &inputs,
-                &mut self.sim.signals,
-            );
-        }
-        self.sim.state.advance(&self.model, &forces);
-        // the recording samples simulated time, so its speed is the simulation's
-        if self.recorder.is_some() {
-            let t1 = self.sim.state.time_s(&self.model);
-            let dt = self.model.solver.mechanics_step_s;
-            let before = self.sim.current;
-            let now = self.sim.state.mechanics.poses();
-            while (self.next_record_frame as f64) / f64::from(RECORD_FPS) <= t1 + 1e-12 {
-                let tf = self.next_record_frame as f64 / f64::from(RECORD_FPS);
-                let alpha = ((tf - (t1 - dt)) / dt).clamp(0.0, 1.0);
-                let cam = self.camera();
-                if let Some(r) = self.recorder.as_mut() {
-                    r.frame_with_camera(
-                        &self.model,
-                        self.next_record_frame,
-                        tf,
-                        &before.interpolate(&now, alpha),
-                        &cam,
-                    )?;
-                }
-                self.next_record_frame += 1;
+        let recorder = &mut self.recorder;
+        let mut on_frame = |k: u64, t: f64, poses: &CranePoses| -> Result<()> {
+            match recorder.as_mut() {
+                Some(r) => r.frame_with_camera(&model, k, t, poses, &cam),
+                None => Ok(()),
+            }
+        };
+        let mut hook = crate::sim::FrameHook {
+            fps: RECORD_FPS,
+            on_frame: &mut on_frame,
+        };
+        let sim = &mut self.sim;
+        for _ in 0..steps {
+            let step = sim.stepper.step_index();
+            let mut io = StepIo {
+                sources: CommandSources {
+                    overrides: Some(&overrides),
+                    ..CommandSources::default()
+                },
+                signals: Some(&mut sim.signals),
+                frames: Some(&mut hook),
+                last: false,
+                observe: true,
+            };
+            sim.stepper.step(&mut io)?;
+            sim.command_log.record(step, sim.stepper.last_commands());
+            sim.previous = sim.current;
+            sim.current = sim.stepper.state().mechanics.poses();
+            sim.last = sim.stepper.observation().copied();
+            if let Some(obs) = sim.last.filter(|_| step.is_multiple_of(10)) {
+                Self::push_history(sim, &obs);
             }
         }
-        self.step_cost_us = 0.9 * self.step_cost_us + 0.1 * started.elapsed().as_secs_f64() * 1e6;
-        self.sim.previous = self.sim.current;
-        self.sim.current = self.sim.state.mechanics.poses();
-        if !self.sim.state.mechanics.is_finite() {
-            return Err(anyhow!(
-                "non-finite mechanics state at t = {t} s; the simulation is paused"
-            ));
-        }
-        if self.sim.state.step.is_multiple_of(10) {
-            let u = |k: usize| &forces.units[k];
-            let m = &self.sim.state.mechanics;
-            self.sim.history.push_back([
-                t,
-                inputs[0].position,
-                inputs[2].position,
-                m.slew().0.to_degrees(),
-                u(0).pressure_a_pa / 1e5,
-                u(0).pressure_b_pa / 1e5,
-                u(2).pressure_a_pa / 1e5,
-                u(2).pressure_b_pa / 1e5,
-                u(0).flow_a_m3_s * 60_000.0,
-                u(2).flow_a_m3_s * 60_000.0,
-            ]);
-            while self
-                .sim
-                .history
-                .front()
-                .is_some_and(|h| h[0] < t - PLOT_SECONDS)
-            {
-                self.sim.history.pop_front();
-            }
-        }
-        // warnings the operator must see
-        let stroke_max = |i: usize| match &self.model.actuators[i].params {
-            crate::hydraulics::ActuatorParams::Cylinder(c) => c.stroke_m,
-            crate::hydraulics::ActuatorParams::Motor(_) => f64::INFINITY,
-        };
-        let supply = self.model.hpu.supply_pressure_pa;
-        self.sim.warning = if inputs[0].position >= stroke_max(self.crane.main_actuator) - 0.005 {
-            Some("main cylinders at their upper end stop".into())
-        } else if inputs[2].position >= stroke_max(self.crane.knuckle_actuator) - 0.005 {
-            Some("knuckle cylinders at their upper end stop".into())
-        } else if forces
-            .units
-            .iter()
-            .take(UNIT_COUNT)
-            .any(|u| u.pressure_a_pa.max(u.pressure_b_pa) > supply)
-        {
-            Some("a chamber is above the supply pressure (no relief valve in the model)".into())
-        } else {
-            None
-        };
-        self.sim.last = Some((forces, inputs));
+        let per_step_us = started.elapsed().as_secs_f64() * 1e6 / steps as f64;
+        self.step_cost_us = 0.9 * self.step_cost_us + 0.1 * per_step_us;
+        self.sim.warning = self.sim.last.as_ref().and_then(|o| self.warning(o));
         Ok(())
     }
 
-    /// Advances the simulation for the frame: the accumulator gets the clamped
-    /// wall delta × time scale and whole steps are taken.
-    fn advance(&mut self, wall_dt: f64) {
-        let dt = self.model.solver.mechanics_step_s;
-        let mut steps = 0u64;
-        if self.single_step {
-            steps = 1;
-            self.single_step = false;
-        } else if !self.paused {
-            if self.fast {
-                steps = 200;
-                self.accumulator_s = 0.0;
-            } else {
-                self.accumulator_s += wall_dt.min(MAX_FRAME_DELTA_S) * self.time_scale;
-                steps = (self.accumulator_s / dt).floor() as u64;
-                self.accumulator_s -= steps as f64 * dt;
+    fn push_history(sim: &mut Sim, obs: &Observation) {
+        let d = obs.drives();
+        let (main, knuckle) = (d[0], d[1]);
+        sim.history.push_back([
+            obs.t_s,
+            main.position,
+            knuckle.position,
+            obs.slew_angle_rad.to_degrees(),
+            main.sample.pressure_a_pa / 1e5,
+            main.sample.pressure_b_pa / 1e5,
+            knuckle.sample.pressure_a_pa / 1e5,
+            knuckle.sample.pressure_b_pa / 1e5,
+            main.sample.flow_a_m3_s * 60_000.0,
+            knuckle.sample.flow_a_m3_s * 60_000.0,
+        ]);
+        while sim
+            .history
+            .front()
+            .is_some_and(|h| h[0] < obs.t_s - PLOT_SECONDS)
+        {
+            sim.history.pop_front();
+        }
+    }
+
+    /// What the operator must see: end stops, pressure above supply.
+    fn warning(&self, obs: &Observation) -> Option<String> {
+        let crane = self.sim.stepper.crane();
+        let supply = self.model.hpu.supply_pressure_pa;
+        for (d, o) in crane.drives.iter().zip(obs.drives()) {
+            if let crate::hydraulics::ActuatorParams::Cylinder(c) =
+                &self.model.actuators[d.actuator].params
+                && o.position >= c.stroke_m - 0.005
+            {
+                return Some(format!("{} cylinders at their upper end stop", d.name));
             }
         }
-        for _ in 0..steps {
-            if let Err(e) = self.step_once() {
-                self.paused = true;
-                self.sim.warning = Some(format!("{e:#}"));
-                break;
-            }
+        obs.drives()
+            .iter()
+            .zip(&crane.drives)
+            .find(|(o, _)| o.sample.pressure_a_pa.max(o.sample.pressure_b_pa) > supply)
+            .map(|(_, d)| {
+                format!(
+                    "`{}` is above the supply pressure (no relief valve in the model)",
+                    d.name
+                )
+            })
+    }
+
+    /// Advances the simulation for the frame: the clock gets the clamped wall
+    /// delta × time scale and whole steps are taken.
+    fn advance(&mut self, wall_dt: f64) {
+        let steps = if self.single_step {
+            self.single_step = false;
+            1
+        } else if self.paused {
+            0
+        } else if self.fast {
+            self.clock.reset();
+            200
+        } else {
+            self.clock.advance(wall_dt, self.time_scale)
+        };
+        if let Err(e) = self.take_steps(steps) {
+            self.paused = true;
+            self.clock.reset();
+            self.sim.warning = Some(format!("{e:#}; the simulation is paused"));
         }
     }
 
@@ -437,9 +433,60 @@ impl Viewer {
         };
     }
 
+    /// Back to the initial state, without restarting anything; the session's
+    /// signals and command log start again.
     fn reset(&mut self) -> Result<()> {
-        self.sim = new_sim(&self.model, &self.crane)?;
-        self.accumulator_s = 0.0;
+        let initial = self.sim.initial.clone();
+        self.jump_to(&initial)?;
+        self.sim.signals.truncate(0);
+        self.sim.command_log = ReplayLog::for_crane(self.sim.stepper.crane());
+        Ok(())
+    }
+
+    /// Saves the state as the bookmark.
+    fn save_bookmark(&mut self) -> Result<()> {
+        self.sim.bookmark = Some(self.sim.stepper.snapshot()?);
+        Ok(())
+    }
+
+    /// Returns to the bookmark. The signals and command log are cut back to
+    /// it, so they stay one timeline that `run --replay` reproduces.
+    fn goto_bookmark(&mut self) -> Result<()> {
+        let Some(b) = self.sim.bookmark.clone() else {
+            return Err(anyhow!("no bookmark yet (B saves one)"));
+        };
+        self.jump_to(&b)?;
+        let per_row = self.model.solver.mechanics_steps_per_output;
+        self.sim.signals.truncate(b.step.div_ceil(per_row) as usize);
+        self.sim.command_log.truncate_from(b.step);
+        Ok(())
+    }
+
+    fn jump_to(&mut self, snap: &Snapshot) -> Result<()> {
+        self.sim.stepper.restore(snap)?;
+        if self.recorder.is_some() {
+            let model = Arc::clone(&self.model);
+            let cam = self.camera();
+            let recorder = &mut self.recorder;
+            let mut on_frame = |k: u64, t: f64, poses: &CranePoses| -> Result<()> {
+                match recorder.as_mut() {
+                    Some(r) => r.frame_with_camera(&model, k, t, poses, &cam),
+                    None => Ok(()),
+                }
+            };
+            let mut hook = crate::sim::FrameHook {
+                fps: RECORD_FPS,
+                on_frame: &mut on_frame,
+            };
+            self.sim.stepper.begin_frames(&mut hook)?;
+        }
+        let poses = self.sim.stepper.state().mechanics.poses();
+        self.sim.previous = poses;
+        self.sim.current = poses;
+        self.sim.last = None;
+        self.sim.history.clear();
+        self.sim.warning = None;
+        self.clock.reset();
         Ok(())
     }
 
@@ -472,6 +519,16 @@ impl Viewer {
                             self.sim.warning = Some(format!("{e:#}"));
                         }
                     }
+                    "b" => {
+                        if let Err(e) = self.save_bookmark() {
+                            self.sim.warning = Some(format!("{e:#}"));
+                        }
+                    }
+                    "g" => {
+                        if let Err(e) = self.goto_bookmark() {
+                            self.sim.warning = Some(format!("{e:#}"));
+                        }
+                    }
                     "f" => self.orbit.follow_tool = !self.orbit.follow_tool,
                     "h" => self.help = !self.help,
                     "p" => {
@@ -500,23 +557,26 @@ impl Viewer {
         // drain events: connects and disconnects (hot-plug) update the gamepad list
         while let Some(ev) = g.next_event() {
             if let gilrs::EventType::Disconnected = ev.event {
-                self.pad_valves = [0.0; 3];
+                self.pad_valves.fill(0.0);
             }
         }
         let dead = |v: f32| if v.abs() < 0.15 { 0.0 } else { f64::from(v) };
         if let Some((_, pad)) = g.gamepads().next() {
             // the thesis' layout: left stick main boom (y) and slew (x), right stick knuckle (y)
-            self.pad_valves = [
+            let axes = [
                 dead(pad.value(gilrs::Axis::LeftStickY)),
                 dead(pad.value(gilrs::Axis::RightStickY)),
                 dead(pad.value(gilrs::Axis::LeftStickX)),
             ];
+            for (v, a) in self.pad_valves.iter_mut().zip(axes) {
+                *v = a;
+            }
         }
     }
 
     fn ui(&mut self, root: &mut egui::Ui) {
         let ctx = root.ctx().clone();
-        let t = self.sim.state.time_s(&self.model);
+        let t = self.sim.stepper.time_s();
         egui::Panel::top("status").show(root, |ui| {
             ui.horizontal(|ui| {
                 let rtf = if self.paused { 0.0 } else { self.time_scale };
@@ -539,9 +599,10 @@ impl Viewer {
         egui::Panel::left("hmi").default_size(330.0).show(root, |ui| {
             ui.heading("Valves");
             let last = self.sim.last;
-            for k in 0..3 {
+            let drives = self.sim.stepper.crane().drives.clone();
+            for (k, drive) in drives.iter().enumerate() {
                 ui.separator();
-                ui.label(egui::RichText::new(ACTUATORS[k]).strong());
+                ui.label(egui::RichText::new(&drive.name).strong());
                 let v = &mut self.valves[k];
                 ui.horizontal(|ui| {
                     ui.add(egui::Slider::new(&mut v.command, -1.0..=1.0).text("u"));
@@ -554,10 +615,10 @@ impl Viewer {
                         v.command = 0.0;
                     }
                 });
-                if let Some((forces, inputs)) = &last {
-                    let unit = [0usize, 2, 4][k];
-                    let (f, i) = (&forces.units[unit], &inputs[unit]);
-                    let (pos, vel, force) = if k == 2 {
+                if let Some(obs) = &last {
+                    let i = &obs.drives()[k];
+                    let f = &i.sample;
+                    let (pos, vel, force) = if drive.mechanism.is_rotary() {
                         (
                             format!("{:.2}°", i.position.to_degrees()),
                             format!("{:.3}°/s", i.velocity.to_degrees()),
@@ -580,7 +641,7 @@ impl Viewer {
                 }
             }
             ui.separator();
-            let m = &self.sim.state.mechanics;
+            let m = &self.sim.stepper.state().mechanics;
             ui.label(format!(
                 "boom θ1 {:.2}°   jib φ {:.2}°   slew {:.2}°",
                 m.boom_angle_rad().to_degrees(),
@@ -597,6 +658,18 @@ impl Viewer {
                 }
                 if ui.button("reset").clicked()
                     && let Err(e) = self.reset()
+                {
+                    self.sim.warning = Some(format!("{e:#}"));
+                }
+                if ui.button("bookmark").clicked()
+                    && let Err(e) = self.save_bookmark()
+                {
+                    self.sim.warning = Some(format!("{e:#}"));
+                }
+                if ui
+                    .add_enabled(self.sim.bookmark.is_some(), egui::Button::new("go to bookmark"))
+                    .clicked()
+                    && let Err(e) = self.goto_bookmark()
                 {
                     self.sim.warning = Some(format!("{e:#}"));
                 }
@@ -646,7 +719,7 @@ impl Viewer {
             egui::Window::new("Keys").collapsible(false).show(&ctx, |ui| {
                 ui.label(
                     "Q / A   main boom valve + / −\nW / S   knuckle valve + / −\nE / D   slew valve + / −\n\
-                     Space   pause        N   single step      R   reset\n+ / −   time scale   X   as fast as possible\n\
+                     Space   pause        N   single step      R   reset\nB       bookmark     G   go to the bookmark\n+ / −   time scale   X   as fast as possible\n\
                      1–9     camera presets   F   follow the tool point\nP       screenshot       H / F1   this help\n\
                      Mouse: left drag orbit, right drag pan, wheel zoom\n\
                      Gamepad: left stick main (y) and slew (x), right stick knuckle (y)",
@@ -746,9 +819,9 @@ impl Viewer {
         self.frame_time_ms = 0.9 * self.frame_time_ms + 0.1 * wall_dt * 1e3;
         self.poll_gamepad();
         self.advance(wall_dt);
-        let alpha = (self.accumulator_s / self.model.solver.mechanics_step_s).clamp(0.0, 1.0);
+        let alpha = self.clock.alpha();
         let poses = self.sim.previous.interpolate(&self.sim.current, alpha);
-        let t = self.sim.state.time_s(&self.model);
+        let t = self.sim.stepper.time_s();
         let desc = frame_desc(&self.model, &poses, t, &self.camera());
 
         let Some(gpu) = self.gpu.as_mut() else {
@@ -884,16 +957,36 @@ impl Viewer {
         }
         self.screenshot_next = None;
         queue.present(frame);
+        let idle = self.idle();
         if last_frame {
             event_loop.exit();
-        } else {
+        } else if !idle && let Some(gpu) = self.gpu.as_ref() {
             gpu.window.request_redraw();
         }
         Ok(())
     }
 }
 
+impl Viewer {
+    /// Paused and not scripted: draw only when something happens, so a paused
+    /// viewer costs (almost) no CPU.
+    fn idle(&self) -> bool {
+        self.paused && !self.single_step && self.req.exit_after_frames.is_none()
+    }
+}
+
 impl ApplicationHandler for Viewer {
+    fn about_to_wait(&mut self, event_loop: &ActiveEventLoop) {
+        if self.idle() {
+            // look at the gamepad a few times a second; draw on events only
+            event_loop.set_control_flow(ControlFlow::WaitUntil(
+                Instant::now() + Duration::from_millis(100),
+            ));
+        } else {
+            event_loop.set_control_flow(ControlFlow::Poll);
+        }
+    }
+
     fn resumed(&mut self, event_loop: &ActiveEventLoop) {
         if self.gpu.is_none()
             && let Err(e) = self.init_gpu(event_loop)
@@ -913,6 +1006,12 @@ impl ApplicationHandler for Viewer {
             Some(g) => g.egui_state.on_window_event(&g.window, &event).consumed,
             None => false,
         };
+        // a paused viewer redraws on input (the HMI must answer)
+        if !matches!(event, WindowEvent::RedrawRequested)
+            && let Some(g) = &self.gpu
+        {
+            g.window.request_redraw();
+        }
         match event {
             WindowEvent::CloseRequested => event_loop.exit(),
             WindowEvent::Resized(size) => {
@@ -991,6 +1090,9 @@ pub fn view(req: ViewRequest) -> Result<()> {
             &clip,
             &viewer.req.assets,
         )?);
+        // frame sampling starts at the initial state
+        let initial = viewer.sim.initial.clone();
+        viewer.jump_to(&initial)?;
     }
     event_loop
         .run_app(&mut viewer)
@@ -1006,11 +1108,7 @@ pub fn view(req: ViewRequest) -> Result<()> {
         println!("wrote {}", path.display());
     }
     if let Some(path) = &viewer.req.log_commands {
-        let mut csv = String::from("step,main,knuckle,slew\n");
-        for (step, u) in &viewer.sim.command_log {
-            csv.push_str(&format!("{step},{},{},{}\n", u[0], u[1], u[2]));
-        }
-        crate::output::write_atomic(path, csv.as_bytes())?;
+        crate::output::write_atomic(path, viewer.sim.command_log.to_csv().as_bytes())?;
         println!("wrote {}", path.display());
     }
     match viewer.error.take() {
@@ -1026,10 +1124,17 @@ pub fn parse_valves(text: &str) -> Result<Vec<(usize, f64)>> {
         let (name, value) = item
             .split_once('=')
             .ok_or_else(|| anyhow!("--set `{item}` must look like main=0.5"))?;
-        let index = ACTUATORS
+        let names: Vec<&str> = crate::model::CRANE_DRIVES.iter().map(|d| d.name).collect();
+        let index = names
             .iter()
             .position(|a| *a == name.trim())
-            .ok_or_else(|| anyhow!("--set: no actuator `{name}` (main, knuckle, slew)"))?;
+            .ok_or_else(|| {
+                anyhow!(
+                    "--set: no actuator `{}` ({})",
+                    crate::output::escape(name.trim()),
+                    names.join(", ")
+                )
+            })?;
         let u: f64 = value
             .trim()
             .parse()

@@ -26,6 +26,27 @@ pub const ASSET_NAMES: [&str; 8] = [
     "knuckle_rod",
 ];
 
+/// The mesh id (index into [`ASSET_NAMES`]) of a named asset. Used in const
+/// context, a name that is not an asset fails the build instead of drawing
+/// a wrong or missing part.
+pub const fn mesh_id(name: &str) -> usize {
+    let mut i = 0;
+    while i < ASSET_NAMES.len() {
+        let (a, b) = (ASSET_NAMES[i].as_bytes(), name.as_bytes());
+        if a.len() == b.len() {
+            let mut k = 0;
+            while k < a.len() && a[k] == b[k] {
+                k += 1;
+            }
+            if k == a.len() {
+                return i;
+            }
+        }
+        i += 1;
+    }
+    panic!("no asset of that name in ASSET_NAMES")
+}
+
 const CRANE_YELLOW: Material = Material {
     name: "crane_yellow",
     base_colour: [0.82, 0.52, 0.02, 1.0],

@@ -1,18 +1,26 @@
-//! The hydraulic task: a named thread that owns every hydraulic unit's state
-//! and exchanges with the mechanics in lockstep over iceoryx2 publish-subscribe.
-//! Each mechanics step the sim publishes a [`KinematicsMsg`] (step index,
-//! per-unit command, stroke and rate); the task advances each unit by its
-//! substeps and publishes a [`ForcesMsg`] for the same step index. The results
-//! depend only on the messages, never on scheduling.
+//! The hydraulic task: a named thread that computes every hydraulic unit's
+//! step and exchanges with the mechanics in lockstep over iceoryx2
+//! publish-subscribe. Each mechanics step the sim publishes a [`KinematicsMsg`]
+//! (step index; per unit its command, stroke, rate and hydraulic state at the
+//! start of the step); the task advances each unit by its substeps and
+//! publishes a [`ForcesMsg`] for the same step index with the mean force and
+//! the state at the end of the step. The task keeps no state between steps, so
+//! the twin's state is one value on the sim's side (snapshots, reset) and the
+//! results depend only on the messages, never on scheduling.
+//!
+//! Waiting is bounded: a short spin, then yielding, then sleeping, checking the
+//! task's liveness throughout; a dead or silent task becomes an error naming
+//! the step, never a hang.
 
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
 
 use iceoryx2::prelude::*;
 
 use super::{
     ActuatorParams, ActuatorSample, ActuatorState, HpuParams, Integrator, actuator_rates,
-    advance_actuator,
+    advance_actuator, store_state,
 };
 
 /// Most hydraulic units one task serves.
@@ -28,6 +36,8 @@ pub struct UnitInput {
     pub position: f64,
     /// Stroke rate [m/s] (motor: king slew rate [rad/s]).
     pub velocity: f64,
+    /// Hydraulic state `[y, ẏ, p_A, p_B]` at the start of the step.
+    pub state: [f64; 4],
 }
 
 /// Sim → task: the mechanics state at the start of step `step`.
@@ -36,13 +46,21 @@ pub struct UnitInput {
 pub struct KinematicsMsg {
     /// Mechanics step index this message belongs to.
     pub step: u64,
-    /// 1 asks the task to stop.
-    pub shutdown: u32,
+    /// What the task is asked to do: [`OP_STEP`], [`OP_SHUTDOWN`] or [`OP_FAULT`].
+    pub op: u32,
     /// Units in use.
     pub unit_count: u32,
     /// Per-unit inputs.
     pub units: [UnitInput; MAX_UNITS],
 }
+
+/// [`KinematicsMsg::op`]: advance the units one mechanics step.
+pub const OP_STEP: u32 = 0;
+/// [`KinematicsMsg::op`]: end the task.
+pub const OP_SHUTDOWN: u32 = 1;
+/// [`KinematicsMsg::op`]: make the task fail (panic) mid-step, for tests of
+/// the link's failure handling.
+pub const OP_FAULT: u32 = 2;
 
 /// One unit's result for a mechanics step.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
@@ -62,6 +80,8 @@ pub struct UnitOutput {
     pub flow_b_m3_s: f64,
     /// Force at the start of the step [N or N·m].
     pub force: f64,
+    /// Hydraulic state `[y, ẏ, p_A, p_B]` at the end of the step.
+    pub state: [f64; 4],
 }
 
 impl UnitOutput {
@@ -90,15 +110,6 @@ pub struct ForcesMsg {
     pub unit_count: u32,
     /// Per-unit results.
     pub units: [UnitOutput; MAX_UNITS],
-}
-
-/// One hydraulic unit the task owns.
-#[derive(Debug, Clone, Copy)]
-pub struct Unit {
-    /// Its parameters.
-    pub params: ActuatorParams,
-    /// Its initial state.
-    pub state: ActuatorState,
 }
 
 /// Fixed settings of the task.
@@ -136,9 +147,26 @@ pub enum LinkError {
         status: u32,
     },
     /// The task thread ended.
-    #[error("the hydraulic task thread stopped unexpectedly")]
-    TaskGone,
+    #[error("the hydraulic task stopped during step {step}: {why}")]
+    TaskGone {
+        /// The step being exchanged.
+        step: u64,
+        /// Its panic message, or that it ended.
+        why: String,
+    },
+    /// The task did not answer in time.
+    #[error("the hydraulic task did not answer step {step} within {timeout_s} s")]
+    Timeout {
+        /// The step being exchanged.
+        step: u64,
+        /// The limit [s].
+        timeout_s: f64,
+    },
 }
+
+/// How long the sim waits for the task's answer to one step before giving up.
+/// A step takes microseconds; this only catches a task that is stuck.
+pub const ANSWER_TIMEOUT: Duration = Duration::from_secs(5);
 
 fn ipc<E: std::fmt::Debug>(what: &'static str) -> impl Fn(E) -> LinkError {
     move |e| LinkError::Ipc(format!("{what}: {e:?}"))
@@ -149,13 +177,25 @@ static LINK_COUNTER: AtomicU64 = AtomicU64::new(0);
 type Pub<T> = iceoryx2::port::publisher::Publisher<local_threadsafe::Service, T, ()>;
 type Sub<T> = iceoryx2::port::subscriber::Subscriber<local_threadsafe::Service, T, ()>;
 
-/// The sim's end of the lockstep link; owns the task thread.
+/// The sim's end of the lockstep link; owns the task thread (joined on drop).
 pub struct HydraulicLink {
     _node: Node<local_threadsafe::Service>,
     to_task: Pub<KinematicsMsg>,
     from_task: Sub<ForcesMsg>,
     thread: Option<JoinHandle<()>>,
     unit_count: usize,
+}
+
+/// The message of a finished thread's panic, or that it simply ended.
+fn end_reason(thread: Option<JoinHandle<()>>) -> String {
+    match thread.map(JoinHandle::join) {
+        Some(Err(payload)) => payload
+            .downcast_ref::<&str>()
+            .map(|s| (*s).to_string())
+            .or_else(|| payload.downcast_ref::<String>().cloned())
+            .map_or("it panicked".into(), |m| format!("it panicked: {m}")),
+        _ => "its thread ended".into(),
+    }
 }
 
 fn open_services(
@@ -191,20 +231,48 @@ type PortFactoryPs<T> = iceoryx2::service::port_factory::publish_subscribe::Port
     (),
 >;
 
-/// Waits for the next sample, spinning briefly then yielding the core.
-fn receive_blocking<T: std::fmt::Debug + Copy + ZeroCopySend>(
+/// Why a wait ended without a sample.
+enum WaitEnd {
+    /// `give_up` said so (the peer is gone).
+    GaveUp,
+    /// The deadline passed.
+    TimedOut,
+}
+
+/// Waits for the next sample: spins briefly (the answer to a step comes within
+/// microseconds), then yields the core, then sleeps in growing naps up to
+/// 1 ms, so a long wait (a paused viewer) costs no CPU. `give_up` is asked
+/// between tries; `timeout` bounds the whole wait.
+fn receive_waiting<T: std::fmt::Debug + Copy + ZeroCopySend>(
     sub: &Sub<T>,
-) -> Result<T, LinkError> {
-    let mut spins = 0u32;
+    timeout: Option<Duration>,
+    mut give_up: impl FnMut() -> bool,
+) -> Result<Result<T, WaitEnd>, LinkError> {
+    const SPINS: u32 = 2_000;
+    const YIELDS: u32 = 200;
+    let start = Instant::now();
+    let mut tries = 0u32;
+    let mut nap = Duration::from_micros(20);
     loop {
         if let Some(sample) = sub.receive().map_err(ipc("receive"))? {
-            return Ok(*sample);
+            return Ok(Ok(*sample));
         }
-        spins += 1;
-        if spins < 2000 {
+        tries = tries.saturating_add(1);
+        if tries < SPINS {
             std::hint::spin_loop();
-        } else {
+            continue;
+        }
+        if give_up() {
+            return Ok(Err(WaitEnd::GaveUp));
+        }
+        if timeout.is_some_and(|t| start.elapsed() > t) {
+            return Ok(Err(WaitEnd::TimedOut));
+        }
+        if tries < SPINS + YIELDS {
             std::thread::yield_now();
+        } else {
+            std::thread::sleep(nap);
+            nap = (nap * 2).min(Duration::from_millis(1));
         }
     }
 }
@@ -219,8 +287,9 @@ fn publish<T: std::fmt::Debug + Copy + ZeroCopySend>(
 }
 
 impl HydraulicLink {
-    /// Starts the task thread `hydraulics` with its units and connects to it.
-    pub fn start(config: TaskConfig, units: Vec<Unit>) -> Result<Self, LinkError> {
+    /// Starts the task thread `hydraulics` for units with these parameters
+    /// (in task order) and connects to it.
+    pub fn start(config: TaskConfig, units: Vec<ActuatorParams>) -> Result<Self, LinkError> {
         if units.len() > MAX_UNITS {
             return Err(LinkError::TooManyUnits(units.len()));
         }
@@ -273,18 +342,58 @@ impl HydraulicLink {
     /// One lockstep exchange: sends the state at the start of `step`, waits for
     /// the task's forces for that step.
     pub fn exchange(&mut self, step: u64, inputs: &[UnitInput]) -> Result<ForcesMsg, LinkError> {
+        self.exchange_op(step, inputs, OP_STEP)
+    }
+
+    /// Makes the task fail mid-step (it panics), as a dead PLC task would: the
+    /// exchange of `step` then returns [`LinkError::TaskGone`]. For tests.
+    #[doc(hidden)]
+    pub fn exchange_with_fault(
+        &mut self,
+        step: u64,
+        inputs: &[UnitInput],
+    ) -> Result<ForcesMsg, LinkError> {
+        self.exchange_op(step, inputs, OP_FAULT)
+    }
+
+    fn exchange_op(
+        &mut self,
+        step: u64,
+        inputs: &[UnitInput],
+        op: u32,
+    ) -> Result<ForcesMsg, LinkError> {
+        let gone = |thread: &mut Option<JoinHandle<()>>| LinkError::TaskGone {
+            step,
+            why: end_reason(thread.take()),
+        };
+        if self.thread.as_ref().is_none_or(|t| t.is_finished()) {
+            return Err(gone(&mut self.thread));
+        }
         let mut msg = KinematicsMsg {
             step,
-            shutdown: 0,
+            op,
             unit_count: self.unit_count as u32,
             units: [UnitInput::default(); MAX_UNITS],
         };
         msg.units[..inputs.len()].copy_from_slice(inputs);
         publish(&self.to_task, msg)?;
-        if self.thread.as_ref().is_none_or(|t| t.is_finished()) {
-            return Err(LinkError::TaskGone);
-        }
-        let answer = receive_blocking(&self.from_task)?;
+        let thread = &self.thread;
+        let answer = match receive_waiting(&self.from_task, Some(ANSWER_TIMEOUT), || {
+            thread.as_ref().is_none_or(|t| t.is_finished())
+        })? {
+            Ok(a) => a,
+            // the task may have answered just before it ended
+            Err(WaitEnd::GaveUp) => match self.from_task.receive().map_err(ipc("receive"))? {
+                Some(sample) => *sample,
+                None => return Err(gone(&mut self.thread)),
+            },
+            Err(WaitEnd::TimedOut) => {
+                return Err(LinkError::Timeout {
+                    step,
+                    timeout_s: ANSWER_TIMEOUT.as_secs_f64(),
+                });
+            }
+        };
         if answer.step != step || answer.status != 0 {
             return Err(LinkError::OutOfStep {
                 expected: step,
@@ -299,11 +408,14 @@ impl HydraulicLink {
 impl Drop for HydraulicLink {
     fn drop(&mut self) {
         let msg = KinematicsMsg {
-            shutdown: 1,
+            op: OP_SHUTDOWN,
             ..KinematicsMsg::default()
         };
-        if publish(&self.to_task, msg).is_ok()
-            && let Some(t) = self.thread.take()
+        // a task that already ended is joined too; one that cannot be told to
+        // stop is left detached rather than waited on forever
+        let told = publish(&self.to_task, msg).is_ok();
+        if let Some(t) = self.thread.take()
+            && (told || t.is_finished())
         {
             let _ = t.join();
         }
@@ -312,15 +424,22 @@ impl Drop for HydraulicLink {
 
 fn task_loop(
     config: TaskConfig,
-    mut units: Vec<Unit>,
+    units: Vec<ActuatorParams>,
     input: &Sub<KinematicsMsg>,
     output: &Pub<ForcesMsg>,
 ) -> Result<(), LinkError> {
-    let mut expected = None::<u64>;
     loop {
-        let msg = receive_blocking(input)?;
-        if msg.shutdown != 0 {
+        // the task waits as long as the sim needs (a paused viewer), sleeping
+        let Ok(msg) = receive_waiting(input, None, || false)? else {
             return Ok(());
+        };
+        match msg.op {
+            OP_STEP => {}
+            OP_FAULT => panic!(
+                "fault injected into the hydraulic task at step {}",
+                msg.step
+            ),
+            _ => return Ok(()),
         }
         let mut answer = ForcesMsg {
             step: msg.step,
@@ -328,38 +447,40 @@ fn task_loop(
             unit_count: units.len() as u32,
             units: [UnitOutput::default(); MAX_UNITS],
         };
-        if expected.is_some_and(|e| e != msg.step) || msg.unit_count as usize != units.len() {
+        if msg.unit_count as usize != units.len() {
             answer.status = 1;
             publish(output, answer)?;
             return Ok(());
         }
-        expected = Some(msg.step + 1);
-        for (unit, (inp, out)) in units
-            .iter_mut()
+        for (params, (inp, out)) in units
+            .iter()
             .zip(msg.units.iter().zip(answer.units.iter_mut()))
         {
-            *out = advance_unit(&config, unit, inp);
+            *out = advance_unit(&config, params, inp);
         }
         publish(output, answer)?;
     }
 }
 
-/// Advances one unit over a mechanics step: the start-of-step sample, then the
-/// substeps. Shared by the task thread and the in-thread reference path.
-pub fn advance_unit(config: &TaskConfig, unit: &mut Unit, input: &UnitInput) -> UnitOutput {
+/// Advances one unit over a mechanics step from the state in its input: the
+/// start-of-step sample, then the substeps. Shared by the task thread and the
+/// in-thread reference path.
+pub fn advance_unit(config: &TaskConfig, params: &ActuatorParams, input: &UnitInput) -> UnitOutput {
     let (_, sample) = actuator_rates(
-        &unit.params,
+        params,
         &config.hpu,
-        &unit.state.to_array(),
+        &input.state,
         input.command,
         input.position,
         input.velocity,
     );
+    let mut state = ActuatorState::at_rest(params, 0.0, 0.0);
+    store_state(&mut state, input.state);
     let mean_force = advance_actuator(
-        &unit.params,
+        params,
         &config.hpu,
         config.integrator,
-        &mut unit.state,
+        &mut state,
         input.command,
         input.position,
         input.velocity,
@@ -374,5 +495,6 @@ pub fn advance_unit(config: &TaskConfig, unit: &mut Unit, input: &UnitInput) -> 
         flow_a_m3_s: sample.flow_a_m3_s,
         flow_b_m3_s: sample.flow_b_m3_s,
         force: sample.force,
+        state: state.to_array(),
     }
 }

@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, Result, anyhow};
 use iceoryx2::prelude::*;
 
-use super::{CommandMsg, EventMsg, LAYOUT_VERSION, StateMsg, event, validate};
+use super::{CommandMsg, EventMsg, LAYOUT_VERSION, StateMsg, VALVES, event, validate};
 
 type Sub<T> = iceoryx2::port::subscriber::Subscriber<ipc::Service, T, ()>;
 type Pub<T> = iceoryx2::port::publisher::Publisher<ipc::Service, T, ()>;
@@ -171,7 +171,7 @@ impl ExternalControl {
     /// The valve commands for the step starting at `t` (main, knuckle, slew),
     /// neutral while the watchdog is tripped. In lockstep mode it waits for the
     /// controller's next message (at most the watchdog time).
-    pub fn commands(&mut self, step: u64, t: f64) -> Result<[f64; 3]> {
+    pub fn commands(&mut self, step: u64, t: f64) -> Result<[f64; VALVES]> {
         let mut fresh = self.drain(step, t)?;
         if self.config.pacing == Pacing::Lockstep && self.lockstep_budget == 0 {
             // wait for the controller, unless the watchdog has tripped: then the twin
@@ -223,18 +223,18 @@ impl ExternalControl {
             (Some(c), false) => Ok(c
                 .valves
                 .map(|v| if v.enabled == 1 { v.command } else { 0.0 })),
-            _ => Ok([0.0; 3]),
+            _ => Ok([0.0; VALVES]),
         }
     }
 
     /// The commands in force, without taking or waiting for new ones (the last
     /// row of a run, which starts no step).
-    pub fn in_force(&self) -> [f64; 3] {
+    pub fn in_force(&self) -> [f64; VALVES] {
         match (&self.current, self.tripped) {
             (Some(c), false) => c
                 .valves
                 .map(|v| if v.enabled == 1 { v.command } else { 0.0 }),
-            _ => [0.0; 3],
+            _ => [0.0; VALVES],
         }
     }
 

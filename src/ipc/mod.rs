@@ -10,8 +10,14 @@ use iceoryx2::prelude::*;
 /// Version of every message layout below; a message with another is rejected.
 pub const LAYOUT_VERSION: u32 = 1;
 
-/// Actuators in message order: main, knuckle, slew.
-pub const ACTUATOR_NAMES: [&str; 3] = ["main", "knuckle", "slew"];
+/// Valves in a command and actuators in a state message: the crane's drives,
+/// in the order of [`crate::model::CRANE_DRIVES`].
+pub const VALVES: usize = crate::model::CRANE_DRIVES.len();
+
+/// The name of valve `i` (its drive's name).
+pub fn valve_name(i: usize) -> &'static str {
+    crate::model::CRANE_DRIVES[i].name
+}
 
 /// One valve's command.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
@@ -39,7 +45,7 @@ pub struct CommandMsg {
     /// Sender's time stamp [ns], any epoch; echoed in the state.
     pub sender_time_ns: u64,
     /// Valves of main, knuckle, slew.
-    pub valves: [ValveCommandMsg; 3],
+    pub valves: [ValveCommandMsg; VALVES],
 }
 
 /// One actuator's state (a pair reports its first cylinder).
@@ -86,7 +92,7 @@ pub struct StateMsg {
     /// Commands rejected so far.
     pub rejected_commands: u64,
     /// main, knuckle, slew.
-    pub actuators: [ActuatorStateMsg; 3],
+    pub actuators: [ActuatorStateMsg; VALVES],
     /// Boom angle θ1 [rad].
     pub boom_angle_rad: f64,
     /// Jib angle φ [rad].
@@ -166,7 +172,8 @@ pub fn validate(cmd: &CommandMsg) -> Result<(), Rejection> {
     if cmd.layout_version != LAYOUT_VERSION {
         return Err(Rejection::LayoutVersion(cmd.layout_version));
     }
-    for (v, name) in cmd.valves.iter().zip(ACTUATOR_NAMES) {
+    for (i, v) in cmd.valves.iter().enumerate() {
+        let name = valve_name(i);
         if !v.command.is_finite() {
             return Err(Rejection::NonFinite(name));
         }
@@ -214,7 +221,7 @@ mod tests {
                 command: 0.5,
                 enabled: 1,
                 reserved: 0,
-            }; 3],
+            }; VALVES],
         }
     }
 

@@ -147,9 +147,16 @@ pub fn reference_crane() -> CraneModel {
         initial_knuckle_stroke_m: 0.0,
         initial_slew_rad: 0.0,
         solver_iterations: 4,
-        main_actuator: 0,
-        knuckle_actuator: 0,
-        slew_actuator: 0,
+        drives: crate::model::CRANE_DRIVES
+            .iter()
+            .enumerate()
+            .map(|(i, r)| crate::model::DriveModel {
+                name: r.name.to_string(),
+                actuator: i,
+                mechanism: r.mechanism,
+                count: r.count,
+            })
+            .collect(),
     };
     update_closed_lengths(&mut crane);
     crane

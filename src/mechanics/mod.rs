@@ -12,6 +12,9 @@ use rapier3d_f64::prelude::*;
 
 use crate::model::{AxialBodyModel, BodyModel, CraneModel, CylinderPairModel};
 
+/// Most cylinders one pair drive may have.
+pub const MAX_PAIR_CYLINDERS: usize = 4;
+
 /// A rigid transform (rapier's f64 pose).
 pub type Pose = rapier3d_f64::math::Pose;
 
@@ -20,14 +23,8 @@ pub fn still_vessel_pose() -> Pose {
     Pose::IDENTITY
 }
 
-/// Which cylinder pair.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Pair {
-    /// Main (luffing) cylinders, king → boom.
-    Main,
-    /// Knuckle cylinders, boom → jib.
-    Knuckle,
-}
+pub use crate::model::Pair;
+use crate::model::{Mechanism, UnitModel};
 
 /// Handles of one cylinder's bodies.
 #[derive(Debug, Clone, Copy)]
@@ -58,10 +55,12 @@ pub struct CranePoses {
     pub boom: Pose,
     /// Jib frame at the knuckle pin.
     pub jib: Pose,
-    /// Main cylinders: (barrel, rod) for the −y and +y side.
-    pub main: [(Pose, Pose); 2],
+    /// Main cylinders: (barrel, rod) from the −y to the +y side.
+    pub main: [(Pose, Pose); MAX_PAIR_CYLINDERS],
     /// Knuckle cylinders.
-    pub knuckle: [(Pose, Pose); 2],
+    pub knuckle: [(Pose, Pose); MAX_PAIR_CYLINDERS],
+    /// Cylinders in use per pair (main, knuckle).
+    pub cylinder_counts: [usize; 2],
     /// Tool point in the world [m].
     pub tool_point_m: DVec3,
 }
@@ -77,8 +76,9 @@ impl CranePoses {
     /// Poses a fraction `alpha` ∈ [0, 1] of the way from `self` to `next`
     /// (translations lerped, rotations slerped).
     pub fn interpolate(&self, next: &CranePoses, alpha: f64) -> CranePoses {
-        let pair = |a: &[(Pose, Pose); 2], b: &[(Pose, Pose); 2]| {
-            [0, 1].map(|i| {
+        let pair = |a: &[(Pose, Pose); MAX_PAIR_CYLINDERS],
+                    b: &[(Pose, Pose); MAX_PAIR_CYLINDERS]| {
+            std::array::from_fn(|i| {
                 (
                     lerp_pose(&a[i].0, &b[i].0, alpha),
                     lerp_pose(&a[i].1, &b[i].1, alpha),
@@ -92,6 +92,7 @@ impl CranePoses {
             jib: lerp_pose(&self.jib, &next.jib, alpha),
             main: pair(&self.main, &next.main),
             knuckle: pair(&self.knuckle, &next.knuckle),
+            cylinder_counts: self.cylinder_counts,
             tool_point_m: self.tool_point_m.lerp(next.tool_point_m, alpha),
         }
     }
@@ -104,8 +105,8 @@ pub struct Mechanics {
     king: RigidBodyHandle,
     boom: RigidBodyHandle,
     jib: RigidBodyHandle,
-    main: [CylinderBodies; 2],
-    knuckle: [CylinderBodies; 2],
+    main: Vec<CylinderBodies>,
+    knuckle: Vec<CylinderBodies>,
     main_closed_m: f64,
     knuckle_closed_m: f64,
     tool_point_x_m: f64,
@@ -236,10 +237,24 @@ impl Mechanics {
             ),
             (jib, crane.jib.mass_kg, DVec3::from_array(crane.jib.com_m)),
         ];
-        // cylinder pairs
+        // cylinder pairs, as many cylinders as the drive has units
+        let count = |p: Pair| {
+            crane
+                .drive(Mechanism::Cylinders(p))
+                .map_or(2, |d| d.count as usize)
+        };
+        let (main_count, knuckle_count) = (count(Pair::Main), count(Pair::Knuckle));
+        if !(1..=MAX_PAIR_CYLINDERS).contains(&main_count)
+            || !(1..=MAX_PAIR_CYLINDERS).contains(&knuckle_count)
+        {
+            return Err(anyhow!(
+                "a cylinder drive has 1 to {MAX_PAIR_CYLINDERS} cylinders (main {main_count}, knuckle {knuckle_count})"
+            ));
+        }
         let main = Self::cylinder_pair(
             &mut world,
             &mut pins,
+            main_count,
             &crane.main_cylinders,
             (king, king_pose),
             (boom, boom_pose),
@@ -247,6 +262,7 @@ impl Mechanics {
         let knuckle = Self::cylinder_pair(
             &mut world,
             &mut pins,
+            knuckle_count,
             &crane.knuckle_cylinders,
             (boom, boom_pose),
             (jib, jib_pose),
@@ -289,41 +305,56 @@ impl Mechanics {
     fn cylinder_pair(
         world: &mut PhysicsWorld,
         pins: &mut Vec<(RigidBodyHandle, DVec3, RigidBodyHandle, DVec3)>,
+        count: usize,
         pair: &CylinderPairModel,
         (parent, parent_pose): (RigidBodyHandle, Pose),
         (child, child_pose): (RigidBodyHandle, Pose),
-    ) -> [CylinderBodies; 2] {
-        [-1.0, 1.0].map(|side| {
-            let y = side * pair.lateral_offset_m;
-            let base_local = plane(pair.base_pin_m, y);
-            let rod_local = plane(pair.rod_pin_m, y);
-            let base_world = parent_pose.transform_point(base_local);
-            let rod_world = child_pose.transform_point(rod_local);
-            // the cylinder's frames: x along the axis; y stays the pin axis
-            let axis_in_parent = parent_pose.inverse_transform_vector(rod_world - base_world);
-            let angle = axis_in_parent.z.atan2(axis_in_parent.x);
-            let rotation = parent_pose.rotation * elevation(angle);
-            let barrel_pose = Pose::from_parts(base_world, rotation);
-            let rod_pose = Pose::from_parts(rod_world, rotation);
-            let barrel = world
-                .bodies
-                .insert(axial_body(&pair.barrel, barrel_pose, 1.0));
-            let rod = world.bodies.insert(axial_body(&pair.rod, rod_pose, -1.0));
-            world
-                .impulse_joints
-                .insert(parent, barrel, revolute_y(base_local, DVec3::ZERO), true);
-            world
-                .impulse_joints
-                .insert(child, rod, revolute_y(rod_local, DVec3::ZERO), true);
-            let slider = PrismaticJointBuilder::new(DVec3::X)
-                .local_anchor1(DVec3::ZERO)
-                .local_anchor2(DVec3::ZERO)
-                .contacts_enabled(false);
-            world.impulse_joints.insert(barrel, rod, slider, true);
-            pins.push((parent, base_local, barrel, DVec3::ZERO));
-            pins.push((child, rod_local, rod, DVec3::ZERO));
-            CylinderBodies { barrel, rod }
-        })
+    ) -> Vec<CylinderBodies> {
+        // one cylinder lies in the luffing plane; several spread evenly over ±offset
+        let side = |i: usize| {
+            if count == 1 {
+                0.0
+            } else {
+                -1.0 + 2.0 * i as f64 / (count - 1) as f64
+            }
+        };
+        (0..count)
+            .map(side)
+            .map(|side| {
+                let y = side * pair.lateral_offset_m;
+                let base_local = plane(pair.base_pin_m, y);
+                let rod_local = plane(pair.rod_pin_m, y);
+                let base_world = parent_pose.transform_point(base_local);
+                let rod_world = child_pose.transform_point(rod_local);
+                // the cylinder's frames: x along the axis; y stays the pin axis
+                let axis_in_parent = parent_pose.inverse_transform_vector(rod_world - base_world);
+                let angle = axis_in_parent.z.atan2(axis_in_parent.x);
+                let rotation = parent_pose.rotation * elevation(angle);
+                let barrel_pose = Pose::from_parts(base_world, rotation);
+                let rod_pose = Pose::from_parts(rod_world, rotation);
+                let barrel = world
+                    .bodies
+                    .insert(axial_body(&pair.barrel, barrel_pose, 1.0));
+                let rod = world.bodies.insert(axial_body(&pair.rod, rod_pose, -1.0));
+                world.impulse_joints.insert(
+                    parent,
+                    barrel,
+                    revolute_y(base_local, DVec3::ZERO),
+                    true,
+                );
+                world
+                    .impulse_joints
+                    .insert(child, rod, revolute_y(rod_local, DVec3::ZERO), true);
+                let slider = PrismaticJointBuilder::new(DVec3::X)
+                    .local_anchor1(DVec3::ZERO)
+                    .local_anchor2(DVec3::ZERO)
+                    .contacts_enabled(false);
+                world.impulse_joints.insert(barrel, rod, slider, true);
+                pins.push((parent, base_local, barrel, DVec3::ZERO));
+                pins.push((child, rod_local, rod, DVec3::ZERO));
+                CylinderBodies { barrel, rod }
+            })
+            .collect()
     }
 
     fn pose(&self, h: RigidBodyHandle) -> Pose {
@@ -390,30 +421,44 @@ impl Mechanics {
         x.z.atan2(x.x)
     }
 
-    /// Sets the forces for the next step: the piston force of each cylinder
-    /// (positive extending: pushes rod and barrel apart along the axis) and the
-    /// slew torque about the king's z axis [N, N·m].
-    pub fn apply(&mut self, main_n: [f64; 2], knuckle_n: [f64; 2], slew_n_m: f64) {
-        for (bodies, force) in self
-            .main
-            .iter()
-            .zip(main_n)
-            .chain(self.knuckle.iter().zip(knuckle_n))
-        {
+    /// Position and rate of what a hydraulic unit moves: a cylinder's stroke
+    /// [m, m/s] or the slew angle [rad, rad/s].
+    pub fn unit_kinematics(&self, unit: &UnitModel) -> (f64, f64) {
+        match unit.mechanism {
+            Mechanism::Cylinders(pair) => {
+                let s = self.stroke(pair, unit.index);
+                (s.stroke_m, s.rate_m_s)
+            }
+            Mechanism::Slew => self.slew(),
+        }
+    }
+
+    /// Sets the forces for the next step, one per hydraulic unit: a cylinder's
+    /// piston force (positive extending: pushes rod and barrel apart along the
+    /// axis) [N] or the slew torque about the king's z axis [N·m]. Units that
+    /// share a body add up.
+    pub fn apply(&mut self, units: impl Iterator<Item = UnitModel>, forces: &[f64]) {
+        for h in self.masses.iter().map(|m| m.0) {
+            let b = &mut self.world.bodies[h];
+            b.reset_forces(false);
+            b.reset_torques(false);
+        }
+        for (unit, &force) in units.zip(forces) {
+            let bodies = match unit.mechanism {
+                Mechanism::Cylinders(Pair::Main) => self.main[unit.index],
+                Mechanism::Cylinders(Pair::Knuckle) => self.knuckle[unit.index],
+                Mechanism::Slew => {
+                    let z = self.pose(self.king).rotation.mul_vec3(DVec3::Z);
+                    self.world.bodies[self.king].add_torque(z * force, false);
+                    continue;
+                }
+            };
             let base = self.world.bodies[bodies.barrel].position().translation;
             let tip = self.world.bodies[bodies.rod].position().translation;
             let axis = (tip - base).normalize();
-            let barrel = &mut self.world.bodies[bodies.barrel];
-            barrel.reset_forces(false);
-            barrel.add_force(-axis * force, false);
-            let rod = &mut self.world.bodies[bodies.rod];
-            rod.reset_forces(false);
-            rod.add_force(axis * force, false);
+            self.world.bodies[bodies.barrel].add_force(-axis * force, false);
+            self.world.bodies[bodies.rod].add_force(axis * force, false);
         }
-        let z = self.pose(self.king).rotation.mul_vec3(DVec3::Z);
-        let king = &mut self.world.bodies[self.king];
-        king.reset_torques(false);
-        king.add_torque(z * slew_n_m, false);
     }
 
     /// Advances one fixed mechanics step.
@@ -437,7 +482,13 @@ impl Mechanics {
 
     /// World poses of every body and the tool point.
     pub fn poses(&self) -> CranePoses {
-        let pair = |c: &[CylinderBodies; 2]| c.map(|b| (self.pose(b.barrel), self.pose(b.rod)));
+        let pair = |c: &[CylinderBodies]| {
+            std::array::from_fn(|i| {
+                c.get(i).map_or((Pose::IDENTITY, Pose::IDENTITY), |b| {
+                    (self.pose(b.barrel), self.pose(b.rod))
+                })
+            })
+        };
         let jib = self.pose(self.jib);
         CranePoses {
             vessel: self.pose(self.vessel),
@@ -446,6 +497,7 @@ impl Mechanics {
             jib,
             main: pair(&self.main),
             knuckle: pair(&self.knuckle),
+            cylinder_counts: [self.main.len(), self.knuckle.len()],
             tool_point_m: jib.transform_point(DVec3::new(self.tool_point_x_m, 0.0, 0.0)),
         }
     }
@@ -476,6 +528,49 @@ impl Mechanics {
                 (self.pose(*a).transform_point(*pa) - self.pose(*b).transform_point(*pb)).length()
             })
             .fold(0.0, f64::max)
+    }
+
+    /// The evolving part of the mechanics (rapier's sets, the unwrapped slew
+    /// angle) as bytes; [`Mechanics::restore`] on a crane built from the same
+    /// model brings it back exactly.
+    pub fn save(&self) -> Result<Vec<u8>> {
+        #[derive(serde::Serialize)]
+        struct Saved<'a> {
+            world: &'a PhysicsWorld,
+            slew_unwrapped_rad: f64,
+        }
+        postcard::to_allocvec(&Saved {
+            world: &self.world,
+            slew_unwrapped_rad: self.slew_unwrapped_rad,
+        })
+        .map_err(|e| anyhow!("cannot encode the mechanics state: {e}"))
+    }
+
+    /// Restores what [`Mechanics::save`] wrote (the crane must have been built
+    /// from the same model: the body handles are those of its construction).
+    pub fn restore(&mut self, bytes: &[u8]) -> Result<()> {
+        #[derive(serde::Deserialize)]
+        struct Saved {
+            world: PhysicsWorld,
+            slew_unwrapped_rad: f64,
+        }
+        let saved: Saved = postcard::from_bytes(bytes)
+            .map_err(|e| anyhow!("the mechanics state does not decode: {e}"))?;
+        let handles = self.masses.iter().map(|m| m.0).chain([self.vessel]);
+        for h in handles {
+            if saved.world.bodies.get(h).is_none() {
+                return Err(anyhow!(
+                    "the mechanics state is of another crane (a body is missing)"
+                ));
+            }
+        }
+        // the solver's settings are the model's, not the file's
+        let mut world = saved.world;
+        world.integration_parameters = self.world.integration_parameters;
+        world.gravity = self.world.gravity;
+        self.world = world;
+        self.slew_unwrapped_rad = saved.slew_unwrapped_rad;
+        Ok(())
     }
 
     /// True when every body's pose and velocity is finite.

@@ -9,8 +9,85 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 
-/// Writes `bytes` to `path` atomically (temporary file in the same folder, then rename).
+/// The most a text input (scene, replay log) may be; larger is refused before
+/// it is read.
+pub const MAX_INPUT_BYTES: u64 = 16 << 20;
+/// The most a state file may be.
+pub const MAX_STATE_BYTES: u64 = 256 << 20;
+
+/// True when `path` exists and is not a regular file or folder (a device such
+/// as `/dev/null`, a FIFO): such a target is written through, never replaced.
+pub fn is_special(path: &Path) -> bool {
+    std::fs::metadata(path).is_ok_and(|m| !m.is_file() && !m.is_dir())
+}
+
+/// Reads at most `limit` bytes of a file; a larger (or endless) one is an error.
+pub fn read_bytes_limited(path: &Path, limit: u64) -> Result<Vec<u8>> {
+    use std::io::Read;
+    let file =
+        std::fs::File::open(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let mut bytes = Vec::new();
+    file.take(limit + 1)
+        .read_to_end(&mut bytes)
+        .with_context(|| format!("cannot read {}", path.display()))?;
+    if bytes.len() as u64 > limit {
+        anyhow::bail!(
+            "{} is larger than the {} MiB this input may be",
+            path.display(),
+            limit >> 20
+        );
+    }
+    Ok(bytes)
+}
+
+/// Reads a UTF-8 text file of at most `limit` bytes.
+pub fn read_text_limited(path: &Path, limit: u64) -> Result<String> {
+    String::from_utf8(read_bytes_limited(path, limit)?)
+        .with_context(|| format!("{} is not UTF-8 text", path.display()))
+}
+
+/// Checks before a run that `path` can be written: its folder exists or can
+/// be made and takes a file (or `path` is a writable device or FIFO).
+pub fn probe_writable(path: &Path) -> Result<()> {
+    if path.as_os_str().is_empty() {
+        anyhow::bail!("an output path is empty");
+    }
+    if is_special(path) {
+        std::fs::OpenOptions::new()
+            .write(true)
+            .open(path)
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        return Ok(());
+    }
+    if path.is_dir() {
+        anyhow::bail!("{} is a folder, not a file", path.display());
+    }
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    std::fs::create_dir_all(dir)
+        .with_context(|| format!("cannot create folder {}", dir.display()))?;
+    tempfile::Builder::new()
+        .prefix(".cranetwin-probe-")
+        .tempfile_in(dir)
+        .with_context(|| format!("cannot write {}: its folder takes no files", path.display()))?;
+    Ok(())
+}
+
+/// Writes `bytes` to `path` atomically (temporary file in the same folder, then
+/// rename). A device or FIFO (`/dev/null`, `/dev/stdout`) is written through
+/// instead, so it stays what it is.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    if is_special(path) {
+        let mut f = std::fs::OpenOptions::new()
+            .write(true)
+            .open(path)
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        return f
+            .write_all(bytes)
+            .with_context(|| format!("cannot write {}", path.display()));
+    }
     let dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
@@ -51,4 +128,20 @@ pub fn write_png_rgb(path: &Path, width: u32, height: u32, rgb: &[u8]) -> Result
     image::ImageEncoder::write_image(encoder, rgb, width, height, image::ExtendedColorType::Rgb8)
         .with_context(|| format!("cannot encode {}", path.display()))?;
     write_atomic(path, &png)
+}
+
+/// Text from a file or the command line made safe to print: control
+/// characters (ESC, NUL, …) and bidirectional overrides are shown as escapes,
+/// so a name cannot clear the screen or reorder what the terminal shows.
+pub fn escape(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        let bidi = matches!(c, '\u{200e}' | '\u{200f}' | '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}');
+        if c.is_control() || bidi {
+            out.extend(c.escape_unicode());
+        } else {
+            out.push(c);
+        }
+    }
+    out
 }

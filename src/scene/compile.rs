@@ -15,9 +15,10 @@ use crate::hydraulics::{
 use crate::key_path;
 use crate::mechanics::geometry;
 use crate::model::{
-    ActuatorModel, BenchModel, BodyModel, CameraKind, CameraModel, CraneModel, Model, Plant,
-    RenderModel, SolverModel,
+    ActuatorModel, BenchModel, BodyModel, CRANE_DRIVES, CameraKind, CameraModel, CraneModel,
+    DriveModel, Mechanism, Model, Pair, Plant, RenderModel, SolverModel,
 };
+use crate::sim::signals;
 
 /// Mechanics steps above this are warned about (hydraulics-model.md).
 pub const MECHANICS_STEP_WARN_S: f64 = 2.0e-3;
@@ -200,17 +201,22 @@ pub fn compile(file: &SceneFile, loc: &Locator<'_>) -> Result<Model, Vec<Diagnos
     let mut actuators = Vec::with_capacity(file.actuators.len());
     if file.crane.is_some() {
         for name in file.actuators.keys() {
-            if !CRANE_ROLES.contains(&name.as_str()) {
+            if !CRANE_DRIVES.iter().any(|r| r.name == name.as_str()) {
+                let names: Vec<String> = CRANE_DRIVES
+                    .iter()
+                    .map(|r| format!("`{}`", r.name))
+                    .collect();
                 c.error(
                     key_path!["actuators", name.as_str()],
                     format!(
-                        "a crane scene's actuators are `main`, `knuckle` and `slew`, not `{name}`"
+                        "a crane scene's actuators are {}, not `{name}`",
+                        names.join(", ")
                     ),
                 );
             }
         }
         let absent = ActuatorSpec::default();
-        for name in CRANE_ROLES {
+        for name in CRANE_DRIVES.map(|r| r.name) {
             let spec = file.actuators.get(name).unwrap_or(&absent);
             if let Some(a) = actuator(&mut c, name, spec, crane_role(name)) {
                 actuators.push(a);
@@ -299,6 +305,16 @@ pub fn compile(file: &SceneFile, loc: &Locator<'_>) -> Result<Model, Vec<Diagnos
     c.diags.sort_by_key(|d| (d.line, d.column));
     match plant {
         Some(plant) if c.diags.is_empty() => Ok(Model {
+            signals: match &plant {
+                Plant::Bench(b) => signals::bench_table(&actuators[b.actuator].name),
+                Plant::Crane(crane) => signals::crane_table(
+                    &crane
+                        .drives
+                        .iter()
+                        .map(|d| (d.name.clone(), d.mechanism.is_rotary()))
+                        .collect::<Vec<_>>(),
+                ),
+            },
             name: file.scene.name.clone(),
             description: file.scene.description.clone(),
             duration_s,
@@ -337,28 +353,23 @@ struct RoleDefaults {
 }
 
 fn crane_role(name: &str) -> Option<RoleDefaults> {
-    match name {
-        "main" => Some(RoleDefaults {
+    let role = CRANE_DRIVES.iter().find(|r| r.name == name)?;
+    Some(match role.mechanism {
+        Mechanism::Cylinders(pair) => RoleDefaults {
             kind: ActuatorKindSpec::Cylinder,
-            geometry: Some(geometry::REFERENCE_MAIN_CYLINDER_M),
-            count: 2,
-        }),
-        "knuckle" => Some(RoleDefaults {
-            kind: ActuatorKindSpec::Cylinder,
-            geometry: Some(geometry::REFERENCE_KNUCKLE_CYLINDER_M),
-            count: 2,
-        }),
-        "slew" => Some(RoleDefaults {
+            geometry: Some(match pair {
+                Pair::Main => geometry::REFERENCE_MAIN_CYLINDER_M,
+                Pair::Knuckle => geometry::REFERENCE_KNUCKLE_CYLINDER_M,
+            }),
+            count: role.count,
+        },
+        Mechanism::Slew => RoleDefaults {
             kind: ActuatorKindSpec::Motor,
             geometry: None,
-            count: 1,
-        }),
-        _ => None,
-    }
+            count: role.count,
+        },
+    })
 }
-
-/// The crane scene's actuator roles, in signal order.
-pub const CRANE_ROLES: [&str; 3] = ["main", "knuckle", "slew"];
 
 fn actuator(
     c: &mut Checker<'_, '_>,
@@ -822,12 +833,23 @@ fn crane(
     );
     geometry::update_closed_lengths(&mut m);
 
-    let index = |name: &str| actuators.iter().position(|a| a.name == name);
-    let (Some(main), Some(knuckle), Some(slew)) = (index("main"), index("knuckle"), index("slew"))
-    else {
-        return None;
+    let mut drives = Vec::with_capacity(CRANE_DRIVES.len());
+    for role in CRANE_DRIVES {
+        let actuator = actuators.iter().position(|a| a.name == role.name)?;
+        drives.push(DriveModel {
+            name: role.name.to_string(),
+            actuator,
+            mechanism: role.mechanism,
+            count: actuators[actuator].count,
+        });
+    }
+    m.drives = drives;
+    let index_of = |p: Pair| {
+        m.drive(Mechanism::Cylinders(p))
+            .map(|d| d.actuator)
+            .unwrap_or_default()
     };
-    (m.main_actuator, m.knuckle_actuator, m.slew_actuator) = (main, knuckle, slew);
+    let (main, knuckle) = (index_of(Pair::Main), index_of(Pair::Knuckle));
     let stroke_of = |i: usize| match &actuators[i].params {
         ActuatorParams::Cylinder(cyl) => cyl.stroke_m,
         ActuatorParams::Motor(_) => 0.0,

@@ -2,9 +2,11 @@
 //! mass, `m·ẍ = F_piston − F_load`, integrated together with the hydraulics at
 //! the hydraulic step. No multibody is involved.
 
+use super::signals::{DriveObservation, Observation};
 use super::{RunOptions, Signals, SimError, check_finite};
 use crate::hydraulics::{
-    ActuatorParams, CylinderParams, CylinderState, cylinder, floor_pressures, integrate,
+    ActuatorParams, ActuatorSample, CylinderParams, CylinderState, cylinder, floor_pressures,
+    integrate,
 };
 use crate::model::{ActuatorModel, BenchModel, Model};
 
@@ -74,18 +76,6 @@ pub fn step(model: &Model, bench: &BenchModel, state: &mut BenchState) {
     state.step += 1;
 }
 
-/// Signal columns of a bench run.
-pub fn columns(model: &Model, bench: &BenchModel) -> Vec<String> {
-    let name = &model.actuators[bench.actuator].name;
-    std::iter::once("t".to_string())
-        .chain(
-            super::signals::ACTUATOR_COLUMNS
-                .iter()
-                .map(|c| format!("{name}_{c}")),
-        )
-        .collect()
-}
-
 fn record(model: &Model, bench: &BenchModel, state: &BenchState, signals: &mut Signals) {
     let actuator = &model.actuators[bench.actuator];
     let Some(cyl) = cylinder_of(actuator) else {
@@ -99,18 +89,25 @@ fn record(model: &Model, bench: &BenchModel, state: &BenchState, signals: &mut S
         state.stroke_m,
         state.velocity_m_s,
     );
-    signals.push_row(&[
-        t,
-        actuator.command.at(t),
-        out.opening,
-        state.cylinder.chamber_a_pressure_pa,
-        state.cylinder.chamber_b_pressure_pa,
-        out.flow_a_m3_s,
-        out.flow_b_m3_s,
-        state.stroke_m,
-        state.velocity_m_s,
-        out.piston_force_n,
-    ]);
+    let mut obs = Observation {
+        t_s: t,
+        drive_count: 1,
+        ..Observation::default()
+    };
+    obs.drives[0] = DriveObservation {
+        command: actuator.command.at(t),
+        sample: ActuatorSample {
+            opening: out.opening,
+            pressure_a_pa: state.cylinder.chamber_a_pressure_pa,
+            pressure_b_pa: state.cylinder.chamber_b_pressure_pa,
+            flow_a_m3_s: out.flow_a_m3_s,
+            flow_b_m3_s: out.flow_b_m3_s,
+            force: out.piston_force_n,
+        },
+        position: state.stroke_m,
+        velocity: state.velocity_m_s,
+    };
+    signals.push_observation(&model.signals, &obs);
 }
 
 /// Runs the bench for `rows` output intervals, recording a row at each one
@@ -122,7 +119,7 @@ pub fn run(
     options: &mut RunOptions<'_>,
 ) -> Result<Signals, (Signals, SimError)> {
     let mut state = BenchState::new(bench, &model.actuators[bench.actuator]);
-    let mut signals = Signals::new(columns(model, bench));
+    let mut signals = Signals::for_table(&model.signals);
     let rows = model.output_rows_for(options.duration_s);
     signals.reserve_rows(rows as usize + 1);
     record(model, bench, &state, &mut signals);

@@ -1,68 +1,60 @@
 //! The crane loop: a fixed mechanics step (rapier) in this thread, the
 //! hydraulics in their own task thread, exchanging in lockstep once per step.
 //! Time is `step · dt`; nothing here reads a clock.
+//!
+//! [`Stepper`] is the one path every crane run takes — headless runs, clips,
+//! the viewer, external control and replay: commands → exchange → checks →
+//! record → advance → frame sampling. The twin's evolving state is one value,
+//! [`CraneState`], which [`Snapshot`] saves and restores.
 
-use anyhow::Result;
+use std::sync::Arc;
 
-use super::signals::ACTUATOR_COLUMNS;
-use super::{RunOptions, Signals, SimError, check_finite};
-use crate::hydraulics::task::{ForcesMsg, HydraulicLink, TaskConfig, Unit, UnitInput};
-use crate::hydraulics::{ActuatorState, task};
-use crate::mechanics::{Mechanics, Pair};
-use crate::model::{CraneModel, Model};
+use anyhow::{Result, anyhow};
+
+use super::commands::{CommandSources, Commands, MAX_COMMANDS};
+use super::signals::{DriveObservation, MAX_DRIVES, Observation};
+use super::{FrameHook, RunOptions, Signals, SimError, check_finite};
+use crate::hydraulics::task::{self, ForcesMsg, HydraulicLink, MAX_UNITS, TaskConfig, UnitInput};
+use crate::hydraulics::{ActuatorParams, ActuatorState};
+use crate::mechanics::{CranePoses, Mechanics};
+use crate::model::{CraneModel, Model, UnitModel};
 
 /// A chamber pressure above this many times the supply means divergence.
 pub const DIVERGED_PRESSURE_FACTOR: f64 = 4.0;
 /// A pin separation above this means divergence [m].
 pub const DIVERGED_PIN_ERROR_M: f64 = 0.05;
 
-/// Hydraulic units in task order: two main cylinders, two knuckle cylinders, slew motor.
-pub const UNIT_COUNT: usize = 5;
-
-/// Everything of a crane run that changes while stepping.
+/// Everything of a crane run that changes while stepping: a value (the
+/// hydraulic task keeps nothing between steps).
 pub struct CraneState {
     /// Mechanics steps taken.
     pub step: u64,
     /// The rapier crane.
     pub mechanics: Mechanics,
-    link: HydraulicLink,
-}
-
-fn units(model: &Model, crane: &CraneModel) -> Vec<Unit> {
-    let unit = |i: usize| {
-        let a = &model.actuators[i];
-        Unit {
-            params: a.params,
-            state: ActuatorState::at_rest(
-                &a.params,
-                a.initial_pressure_a_pa,
-                a.initial_pressure_b_pa,
-            ),
-        }
-    };
-    vec![
-        unit(crane.main_actuator),
-        unit(crane.main_actuator),
-        unit(crane.knuckle_actuator),
-        unit(crane.knuckle_actuator),
-        unit(crane.slew_actuator),
-    ]
+    /// Each hydraulic unit's `[y, ẏ, p_A, p_B]`, in [`CraneModel::units`] order.
+    pub hydraulics: Vec<[f64; 4]>,
 }
 
 impl CraneState {
-    /// The parked (or scene-given) initial state, with the hydraulic task started.
+    /// The parked (or scene-given) initial state.
     pub fn new(model: &Model, crane: &CraneModel) -> Result<Self> {
         let mechanics = Mechanics::new(
             crane,
             model.solver.mechanics_step_s,
             vessel_pose_at(model, 0.0),
         )?;
-        let config = task_config(model);
-        let link = HydraulicLink::start(config, units(model, crane))?;
+        let hydraulics = crane
+            .units()
+            .map(|u| {
+                let a = &model.actuators[crane.drives[u.drive].actuator];
+                ActuatorState::at_rest(&a.params, a.initial_pressure_a_pa, a.initial_pressure_b_pa)
+                    .to_array()
+            })
+            .collect();
         Ok(Self {
             step: 0,
             mechanics,
-            link,
+            hydraulics,
         })
     }
 
@@ -70,27 +62,63 @@ impl CraneState {
     pub fn time_s(&self, model: &Model) -> f64 {
         self.step as f64 * model.solver.mechanics_step_s
     }
+}
 
-    /// The lockstep exchange for the current step: commands and kinematics out,
-    /// forces back.
-    pub fn exchange(
-        &mut self,
-        model: &Model,
-        crane: &CraneModel,
-        external: Option<[f64; 3]>,
-    ) -> Result<(ForcesMsg, [UnitInput; UNIT_COUNT])> {
-        let cmds = external.unwrap_or_else(|| program_commands(model, crane, self.time_s(model)));
-        let inputs = unit_inputs(&self.mechanics, cmds);
-        let forces = self.link.exchange(self.step, &inputs)?;
-        Ok((forces, inputs))
+/// Where the hydraulic units are computed.
+pub enum Hydraulics {
+    /// In the hydraulic task thread, in lockstep over iceoryx2 (the twin).
+    Task(HydraulicLink),
+    /// In this thread (benchmarks of the exchange's own cost).
+    Inline(TaskConfig, Vec<ActuatorParams>),
+}
+
+impl Hydraulics {
+    /// The hydraulic task thread for a crane's units.
+    pub fn task(model: &Model, crane: &CraneModel) -> Result<Self> {
+        Ok(Self::Task(HydraulicLink::start(
+            task_config(model),
+            unit_params(model, crane),
+        )?))
     }
 
-    /// Applies the exchanged forces and advances the mechanics one step.
-    pub fn advance(&mut self, model: &Model, forces: &ForcesMsg) {
-        let f: [f64; UNIT_COUNT] = std::array::from_fn(|i| forces.units[i].mean_force);
-        step_mechanics(model, &mut self.mechanics, self.step, f);
-        self.step += 1;
+    /// The units computed in the caller's thread.
+    pub fn inline(model: &Model, crane: &CraneModel) -> Self {
+        Self::Inline(task_config(model), unit_params(model, crane))
     }
+
+    fn exchange(&mut self, step: u64, inputs: &[UnitInput]) -> Result<ForcesMsg, task::LinkError> {
+        match self {
+            Self::Task(link) => link.exchange(step, inputs),
+            Self::Inline(config, params) => {
+                let mut f = ForcesMsg {
+                    step,
+                    unit_count: inputs.len() as u32,
+                    ..ForcesMsg::default()
+                };
+                for ((p, i), o) in params.iter().zip(inputs).zip(f.units.iter_mut()) {
+                    *o = task::advance_unit(config, p, i);
+                }
+                Ok(f)
+            }
+        }
+    }
+}
+
+fn crane_of(model: &Model) -> Result<Arc<CraneModel>> {
+    match &model.plant {
+        crate::model::Plant::Crane(c) => Ok(Arc::new((**c).clone())),
+        crate::model::Plant::Bench(_) => Err(anyhow!(
+            "scene `{}` is a hydraulics bench, not a crane",
+            crate::output::escape(&model.name)
+        )),
+    }
+}
+
+fn unit_params(model: &Model, crane: &CraneModel) -> Vec<ActuatorParams> {
+    crane
+        .units()
+        .map(|u| model.actuators[crane.drives[u.drive].actuator].params)
+        .collect()
 }
 
 /// The hydraulic task's settings from the model.
@@ -108,380 +136,639 @@ fn vessel_pose_at(model: &Model, t_s: f64) -> crate::mechanics::Pose {
     crate::sea::SeaModel::vessel_pose(&model.sea.vessel_motion(t_s))
 }
 
-/// The scene's command programs at `t_s`: main, knuckle, slew.
-fn program_commands(model: &Model, crane: &CraneModel, t_s: f64) -> [f64; 3] {
-    [
-        crane.main_actuator,
-        crane.knuckle_actuator,
-        crane.slew_actuator,
-    ]
-    .map(|i| model.actuators[i].command.at(t_s))
+/// What one step's exchange gave: the commands, the units' inputs and the
+/// task's answer. Held between exchange and advance.
+#[derive(Debug, Clone, Copy)]
+pub struct Exchanged {
+    /// Simulated time at the start of the step [s].
+    pub t_s: f64,
+    /// The command vector (drives in order).
+    pub commands: Commands,
+    /// Each unit's input.
+    pub inputs: [UnitInput; MAX_UNITS],
+    /// The task's answer.
+    pub forces: ForcesMsg,
 }
 
-/// Each hydraulic unit's input: its valve command and the mechanism's
-/// stroke and rate (slew: angle and rate) at the start of the step.
-fn unit_inputs(m: &Mechanics, [u_main, u_knuckle, u_slew]: [f64; 3]) -> [UnitInput; UNIT_COUNT] {
-    let input = |command: f64, s: crate::mechanics::StrokeState| UnitInput {
-        command,
-        position: s.stroke_m,
-        velocity: s.rate_m_s,
-    };
-    let (slew_rad, slew_rate) = m.slew();
-    [
-        input(u_main, m.stroke(Pair::Main, 0)),
-        input(u_main, m.stroke(Pair::Main, 1)),
-        input(u_knuckle, m.stroke(Pair::Knuckle, 0)),
-        input(u_knuckle, m.stroke(Pair::Knuckle, 1)),
-        UnitInput {
-            command: u_slew,
-            position: slew_rad,
-            velocity: slew_rate,
-        },
-    ]
+/// Frame sampling at t = k / fps, poses interpolated between physics states.
+struct FrameClock {
+    fps: u32,
+    next: u64,
+    previous: CranePoses,
 }
 
-/// Applies the unit forces (main ×2, knuckle ×2, slew), moves the vessel to
-/// its pose at the end of the step and advances the mechanics one step.
-fn step_mechanics(model: &Model, mechanics: &mut Mechanics, step: u64, f: [f64; UNIT_COUNT]) {
-    mechanics.apply([f[0], f[1]], [f[2], f[3]], f[4]);
-    // the vessel is kinematic: its pose at the end of the step is prescribed by the sea
-    if !model.sea.is_still() {
-        mechanics.set_vessel_pose(vessel_pose_at(
+fn frame_time(k: u64, fps: u32) -> f64 {
+    k as f64 / f64::from(fps)
+}
+
+/// What a step should do besides advancing (default: follow the scene's
+/// programs, record nothing).
+#[derive(Default)]
+pub struct StepIo<'a, 'f> {
+    /// The command sources.
+    pub sources: CommandSources<'a>,
+    /// Records a row here at every output interval.
+    pub signals: Option<&'a mut Signals>,
+    /// Frames sampled during the step.
+    pub frames: Option<&'a mut FrameHook<'f>>,
+    /// The final row of a run: exchange, check and record, but do not advance.
+    pub last: bool,
+    /// Keep this step's observation ([`Stepper::observation`]).
+    pub observe: bool,
+}
+
+/// The one crane stepper (module docs). It shares the immutable model.
+pub struct Stepper {
+    model: Arc<Model>,
+    crane: Arc<CraneModel>,
+    units: Vec<UnitModel>,
+    state: CraneState,
+    hydraulics: Hydraulics,
+    frames: Option<FrameClock>,
+    observation: Option<Observation>,
+    last_commands: Commands,
+    fault_next: bool,
+}
+
+impl Stepper {
+    /// A stepper at the initial state of a crane scene, its hydraulics in the task thread.
+    pub fn new(model: Arc<Model>) -> Result<Self> {
+        let crane = crane_of(&model)?;
+        let hydraulics = Hydraulics::task(&model, &crane)?;
+        Self::with_hydraulics(model, crane, hydraulics)
+    }
+
+    /// A stepper whose hydraulics run in the caller's thread (benchmarks).
+    pub fn inline(model: Arc<Model>) -> Result<Self> {
+        let crane = crane_of(&model)?;
+        let hydraulics = Hydraulics::inline(&model, &crane);
+        Self::with_hydraulics(model, crane, hydraulics)
+    }
+
+    fn with_hydraulics(
+        model: Arc<Model>,
+        crane: Arc<CraneModel>,
+        hydraulics: Hydraulics,
+    ) -> Result<Self> {
+        let units: Vec<UnitModel> = crane.units().collect();
+        if units.len() > MAX_UNITS || crane.drives.len() > MAX_DRIVES.min(MAX_COMMANDS) {
+            return Err(anyhow!(
+                "{} hydraulic units in {} drives exceed the limits ({MAX_UNITS} units, {MAX_DRIVES} drives)",
+                units.len(),
+                crane.drives.len()
+            ));
+        }
+        let state = CraneState::new(&model, &crane)?;
+        Ok(Self {
             model,
-            (step + 1) as f64 * model.solver.mechanics_step_s,
-        ));
+            crane,
+            units,
+            state,
+            hydraulics,
+            frames: None,
+            observation: None,
+            last_commands: [0.0; MAX_COMMANDS],
+            fault_next: false,
+        })
     }
-    mechanics.step();
+
+    /// The model it steps.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// The crane of the model.
+    pub fn crane(&self) -> &CraneModel {
+        &self.crane
+    }
+
+    /// The state (at the start of the next step).
+    pub fn state(&self) -> &CraneState {
+        &self.state
+    }
+
+    /// The step index of the next step.
+    pub fn step_index(&self) -> u64 {
+        self.state.step
+    }
+
+    /// Simulated time at the start of the next step [s].
+    pub fn time_s(&self) -> f64 {
+        self.state.time_s(&self.model)
+    }
+
+    /// The observation kept by the last step with [`StepIo::observe`].
+    pub fn observation(&self) -> Option<&Observation> {
+        self.observation.as_ref()
+    }
+
+    /// The commands of the last step.
+    pub fn last_commands(&self) -> &[f64] {
+        &self.last_commands[..self.crane.drives.len()]
+    }
+
+    /// Makes the hydraulic task fail during the next step (tests of the
+    /// link's failure handling).
+    #[doc(hidden)]
+    pub fn inject_task_fault(&mut self) {
+        self.fault_next = true;
+    }
+
+    /// The state as a value.
+    pub fn snapshot(&self) -> Result<Snapshot> {
+        Ok(Snapshot {
+            step: self.state.step,
+            hydraulics: self.state.hydraulics.clone(),
+            mechanics: self.state.mechanics.save()?,
+        })
+    }
+
+    /// Puts the twin back into a saved state (frame sampling restarts there).
+    pub fn restore(&mut self, snap: &Snapshot) -> Result<()> {
+        if snap.hydraulics.len() != self.units.len() {
+            return Err(anyhow!(
+                "the state has {} hydraulic units, the crane {}",
+                snap.hydraulics.len(),
+                self.units.len()
+            ));
+        }
+        self.state.mechanics.restore(&snap.mechanics)?;
+        self.state.hydraulics.clone_from(&snap.hydraulics);
+        self.state.step = snap.step;
+        self.frames = None;
+        self.observation = None;
+        Ok(())
+    }
+
+    /// Starts sampling frames at `fps` from the current time on; a frame that
+    /// falls exactly on it is delivered now.
+    pub fn begin_frames(&mut self, hook: &mut FrameHook<'_>) -> Result<(), SimError> {
+        let t = self.time_s();
+        let first = (t * f64::from(hook.fps) - 1e-9).ceil().max(0.0) as u64;
+        let poses = self.state.mechanics.poses();
+        let mut clock = FrameClock {
+            fps: hook.fps,
+            next: first,
+            previous: poses,
+        };
+        if frame_time(first, hook.fps) <= t + 1e-12 {
+            (hook.on_frame)(first, t, &poses).map_err(|e| self.error(e))?;
+            clock.next += 1;
+        }
+        self.frames = Some(clock);
+        Ok(())
+    }
+
+    fn error(&self, e: impl std::fmt::Display) -> SimError {
+        SimError::Setup {
+            time_s: self.time_s(),
+            step: self.state.step,
+            message: format!("{e:#}"),
+        }
+    }
+
+    /// One step: commands → exchange → checks → record → (external state) →
+    /// advance → frames.
+    pub fn step(&mut self, io: &mut StepIo<'_, '_>) -> Result<(), SimError> {
+        let model = Arc::clone(&self.model);
+        let t = self.time_s();
+        let step = self.state.step;
+        let commands = io
+            .sources
+            .commands(&model, &self.crane, step, t, io.last)
+            .map_err(|e| self.error(format!("{e:#}")))?;
+        let ex = self.exchange(commands)?;
+        self.check(&ex)?;
+        let record =
+            step.is_multiple_of(model.solver.mechanics_steps_per_output) && io.signals.is_some();
+        let external = io.sources.external.is_some();
+        if record || external || io.observe {
+            let obs = self.observe(&ex);
+            if record && let Some(s) = io.signals.as_deref_mut() {
+                s.push_observation(&model.signals, &obs);
+            }
+            if let Some(x) = io.sources.external.as_mut() {
+                x.publish_state(state_msg(step, &obs))
+                    .map_err(|e| self.error(format!("{e:#}")))?;
+            }
+            if io.observe {
+                self.observation = Some(obs);
+            }
+        }
+        self.last_commands = commands;
+        if io.last {
+            return Ok(());
+        }
+        self.advance(&ex);
+        if let Some(x) = io.sources.external.as_mut() {
+            x.pace(step);
+        }
+        if let (Some(hook), Some(_)) = (io.frames.as_mut(), self.frames.as_ref()) {
+            self.sample_frames(hook)?;
+        }
+        Ok(())
+    }
+
+    fn exchange(&mut self, commands: Commands) -> Result<Exchanged, SimError> {
+        let mut inputs = [UnitInput::default(); MAX_UNITS];
+        let m = &self.state.mechanics;
+        for ((i, unit), state) in inputs
+            .iter_mut()
+            .zip(&self.units)
+            .zip(&self.state.hydraulics)
+        {
+            let (position, velocity) = m.unit_kinematics(unit);
+            *i = UnitInput {
+                command: commands[unit.drive],
+                position,
+                velocity,
+                state: *state,
+            };
+        }
+        let n = self.units.len();
+        let step = self.state.step;
+        let answer = match (&mut self.hydraulics, std::mem::take(&mut self.fault_next)) {
+            (Hydraulics::Task(link), true) => link.exchange_with_fault(step, &inputs[..n]),
+            (h, _) => h.exchange(step, &inputs[..n]),
+        };
+        let forces = answer.map_err(|e| self.error(e))?;
+        if forces.step != step || forces.status != 0 {
+            return Err(self.error(task::LinkError::OutOfStep {
+                expected: step,
+                got: forces.step,
+                status: forces.status,
+            }));
+        }
+        Ok(Exchanged {
+            t_s: self.time_s(),
+            commands,
+            inputs,
+            forces,
+        })
+    }
+
+    /// Applies the exchanged forces and advances the mechanics and the
+    /// hydraulic state one step.
+    fn advance(&mut self, ex: &Exchanged) {
+        let n = self.units.len();
+        let f: [f64; MAX_UNITS] = std::array::from_fn(|i| ex.forces.units[i].mean_force);
+        let m = &mut self.state.mechanics;
+        m.apply(self.units.iter().copied(), &f[..n]);
+        // the vessel is kinematic: its pose at the end of the step is prescribed by the sea
+        if !self.model.sea.is_still() {
+            m.set_vessel_pose(vessel_pose_at(
+                &self.model,
+                (self.state.step + 1) as f64 * self.model.solver.mechanics_step_s,
+            ));
+        }
+        m.step();
+        for (s, o) in self.state.hydraulics.iter_mut().zip(&ex.forces.units) {
+            *s = o.state;
+        }
+        self.state.step += 1;
+    }
+
+    fn sample_frames(&mut self, hook: &mut FrameHook<'_>) -> Result<(), SimError> {
+        let dt = self.model.solver.mechanics_step_s;
+        let step = self.state.step;
+        let now = self.state.mechanics.poses();
+        let (t0, t1) = ((step - 1) as f64 * dt, step as f64 * dt);
+        let Some(clock) = self.frames.as_mut() else {
+            return Ok(());
+        };
+        let mut failed = None;
+        while frame_time(clock.next, clock.fps) <= t1 + 1e-12 {
+            let t = frame_time(clock.next, clock.fps);
+            let alpha = ((t - t0) / dt).clamp(0.0, 1.0);
+            if let Err(e) = (hook.on_frame)(clock.next, t, &clock.previous.interpolate(&now, alpha))
+            {
+                failed = Some((e, t));
+                break;
+            }
+            clock.next += 1;
+        }
+        clock.previous = now;
+        match failed {
+            None => Ok(()),
+            Some((e, t)) => Err(SimError::Setup {
+                time_s: t,
+                step,
+                message: format!("{e:#}"),
+            }),
+        }
+    }
+
+    /// The observation of the exchanged step (before it is advanced).
+    fn observe(&self, ex: &Exchanged) -> Observation {
+        let m = &self.state.mechanics;
+        let mut obs = Observation {
+            t_s: ex.t_s,
+            drive_count: self.crane.drives.len(),
+            boom_angle_rad: m.boom_angle_rad(),
+            jib_angle_rad: m.jib_angle_rad(),
+            slew_angle_rad: m.slew().0,
+            ..Observation::default()
+        };
+        // a drive reports its first unit
+        for (d, o) in obs.drives.iter_mut().take(obs.drive_count).enumerate() {
+            let u = self.crane.first_unit(d);
+            let i = &ex.inputs[u];
+            *o = DriveObservation {
+                command: i.command,
+                sample: ex.forces.units[u].sample(),
+                position: i.position,
+                velocity: i.velocity,
+            };
+        }
+        let motion = self.model.sea.vessel_motion(ex.t_s);
+        obs.vessel_heave_m = motion.heave_m;
+        obs.vessel_roll_rad = motion.roll_rad;
+        obs.vessel_pitch_rad = motion.pitch_rad;
+        obs.tool_point_m = m.poses().tool_point_m.to_array();
+        obs
+    }
+
+    /// Finiteness and divergence of the exchanged step.
+    fn check(&self, ex: &Exchanged) -> Result<(), SimError> {
+        let t = ex.t_s;
+        let step = self.state.step;
+        let n = self.units.len();
+        let name = |i: usize| self.crane.drives[self.units[i].drive].name.as_str();
+        for (i, u) in ex.forces.units[..n].iter().enumerate() {
+            check_finite(
+                t,
+                step,
+                name(i),
+                &[
+                    ("force", u.mean_force),
+                    ("chamber A pressure", u.pressure_a_pa),
+                    ("chamber B pressure", u.pressure_b_pa),
+                ],
+            )?;
+        }
+        // divergence: a state no real crane can be in (MuJoCo's mj_checkPos, as state not a crash)
+        let supply = self.model.hpu.supply_pressure_pa;
+        for (i, u) in ex.forces.units[..n].iter().enumerate() {
+            let p = u.pressure_a_pa.max(u.pressure_b_pa);
+            if p > DIVERGED_PRESSURE_FACTOR * supply {
+                return Err(SimError::Diverged {
+                    time_s: t,
+                    step,
+                    what: format!(
+                        "`{}` pressure {:.0} bar exceeds {DIVERGED_PRESSURE_FACTOR}× the supply pressure",
+                        name(i),
+                        p / 1e5
+                    ),
+                });
+            }
+        }
+        let m = &self.state.mechanics;
+        let pin_error = m.max_pin_error_m();
+        if pin_error > DIVERGED_PIN_ERROR_M {
+            return Err(SimError::Diverged {
+                time_s: t,
+                step,
+                what: format!(
+                    "a pin's halves are {pin_error:.3} m apart (the joints no longer hold)"
+                ),
+            });
+        }
+        if !m.is_finite() {
+            return Err(SimError::NonFinite {
+                time_s: t,
+                step,
+                actuator: "mechanics".into(),
+                quantity: "body pose or velocity".into(),
+                value: f64::NAN,
+            });
+        }
+        Ok(())
+    }
 }
 
-/// Signal columns of a crane run.
-pub fn columns(model: &Model, crane: &CraneModel) -> Vec<String> {
-    let mut c: Vec<String> = ["t", "boom_angle_deg", "jib_angle_deg", "slew_angle_deg"]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-    for i in [
-        crane.main_actuator,
-        crane.knuckle_actuator,
-        crane.slew_actuator,
-    ] {
-        let name = &model.actuators[i].name;
-        c.extend(ACTUATOR_COLUMNS.iter().map(|s| format!("{name}_{s}")));
-    }
-    c.extend(VESSEL_COLUMNS.iter().map(|s| s.to_string()));
-    c
-}
-
-/// Vessel motion and tool-point columns, after the actuators.
-pub const VESSEL_COLUMNS: [&str; 6] = [
-    "vessel_heave_m",
-    "vessel_roll_deg",
-    "vessel_pitch_deg",
-    "tool_x_m",
-    "tool_y_m",
-    "tool_z_m",
-];
-
-/// Appends the signal row of the current step (before it is advanced).
-pub fn record(
-    model: &Model,
-    state: &CraneState,
-    t: f64,
-    forces: &ForcesMsg,
-    inputs: &[UnitInput; UNIT_COUNT],
-    signals: &mut Signals,
-) {
-    let m = &state.mechanics;
-    let mut row = [0.0; 4 + 3 * 9 + 6];
-    row[0] = t;
-    row[1] = m.boom_angle_rad().to_degrees();
-    row[2] = m.jib_angle_rad().to_degrees();
-    row[3] = m.slew().0.to_degrees();
-    // a pair reports its first cylinder
-    for (k, unit) in [0usize, 2, 4].into_iter().enumerate() {
-        let s = forces.units[unit].sample();
-        let i = &inputs[unit];
-        row[4 + 9 * k..4 + 9 * (k + 1)].copy_from_slice(&[
-            i.command,
-            s.opening,
-            s.pressure_a_pa,
-            s.pressure_b_pa,
-            s.flow_a_m3_s,
-            s.flow_b_m3_s,
-            i.position,
-            i.velocity,
-            s.force,
-        ]);
-    }
-    let motion = model.sea.vessel_motion(t);
-    let tool = m.poses().tool_point_m;
-    row[31..37].copy_from_slice(&[
-        motion.heave_m,
-        motion.roll_rad.to_degrees(),
-        motion.pitch_rad.to_degrees(),
-        tool.x,
-        tool.y,
-        tool.z,
-    ]);
-    signals.push_row(&row);
-}
-
-/// The public state message of the current step.
-fn state_msg(
-    model: &Model,
-    state: &CraneState,
-    forces: &ForcesMsg,
-    inputs: &[UnitInput; UNIT_COUNT],
-) -> crate::ipc::StateMsg {
-    let m = &state.mechanics;
-    let t = state.time_s(model);
-    let actuator = |unit: usize| {
-        let s = forces.units[unit].sample();
-        let i = &inputs[unit];
-        crate::ipc::ActuatorStateMsg {
-            command: i.command,
+/// The public state message of an observed step.
+fn state_msg(step: u64, obs: &Observation) -> crate::ipc::StateMsg {
+    let mut msg = crate::ipc::StateMsg {
+        step,
+        sim_time_s: obs.t_s,
+        boom_angle_rad: obs.boom_angle_rad,
+        jib_angle_rad: obs.jib_angle_rad,
+        slew_angle_rad: obs.slew_angle_rad,
+        tool_point_m: obs.tool_point_m,
+        vessel_heave_m: obs.vessel_heave_m,
+        vessel_roll_rad: obs.vessel_roll_rad,
+        vessel_pitch_rad: obs.vessel_pitch_rad,
+        ..crate::ipc::StateMsg::default()
+    };
+    for (a, d) in msg.actuators.iter_mut().zip(obs.drives()) {
+        let s = &d.sample;
+        *a = crate::ipc::ActuatorStateMsg {
+            command: d.command,
             opening: s.opening,
             pressure_a_pa: s.pressure_a_pa,
             pressure_b_pa: s.pressure_b_pa,
             flow_a_m3_s: s.flow_a_m3_s,
             flow_b_m3_s: s.flow_b_m3_s,
-            position: i.position,
-            velocity: i.velocity,
+            position: d.position,
+            velocity: d.velocity,
             force: s.force,
+        };
+    }
+    msg
+}
+
+/// The twin's state as a value: everything that evolves (the sea and the
+/// command programs are functions of time).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Snapshot {
+    /// Step index (the state at the start of this step).
+    pub step: u64,
+    /// Hydraulic unit states.
+    pub hydraulics: Vec<[f64; 4]>,
+    /// The mechanics' bytes ([`Mechanics::save`]).
+    pub mechanics: Vec<u8>,
+}
+
+/// The first bytes of a state file.
+pub const SNAPSHOT_MAGIC: &[u8; 16] = b"cranetwin-state\n";
+/// The state file format's version; another is refused.
+pub const SNAPSHOT_VERSION: u32 = 1;
+
+/// A fingerprint of everything in a model that shapes its dynamics (not its
+/// name, cameras or duration): a state file is only valid for the same one.
+pub fn dynamics_fingerprint(model: &Model) -> u64 {
+    let text = format!(
+        "{:?}{:?}{:?}{:?}{:?}",
+        model.solver, model.hpu, model.actuators, model.plant, model.sea
+    );
+    // FNV-1a: stable across runs, platforms and Rust versions
+    text.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+    })
+}
+
+#[derive(serde::Serialize, serde::Deserialize)]
+struct SnapshotFile {
+    fingerprint: u64,
+    step: u64,
+    mechanics_step_s: f64,
+    hydraulics: Vec<[f64; 4]>,
+    mechanics: Vec<u8>,
+}
+
+impl Snapshot {
+    /// Simulated time of the state [s].
+    pub fn time_s(&self, model: &Model) -> f64 {
+        self.step as f64 * model.solver.mechanics_step_s
+    }
+
+    /// The state file: magic, format version, then the state with the model's
+    /// fingerprint.
+    pub fn to_bytes(&self, model: &Model) -> Result<Vec<u8>> {
+        let mut out = SNAPSHOT_MAGIC.to_vec();
+        out.extend_from_slice(&SNAPSHOT_VERSION.to_le_bytes());
+        let body = postcard::to_allocvec(&SnapshotFile {
+            fingerprint: dynamics_fingerprint(model),
+            step: self.step,
+            mechanics_step_s: model.solver.mechanics_step_s,
+            hydraulics: self.hydraulics.clone(),
+            mechanics: self.mechanics.clone(),
+        })
+        .map_err(|e| anyhow!("cannot encode the state: {e}"))?;
+        out.extend_from_slice(&body);
+        Ok(out)
+    }
+
+    /// Reads a state file for `model`; another format version or a state of
+    /// another scene is refused with what differs.
+    pub fn from_bytes(bytes: &[u8], model: &Model) -> Result<Self> {
+        let head = SNAPSHOT_MAGIC.len();
+        if bytes.len() < head + 4 || &bytes[..head] != SNAPSHOT_MAGIC {
+            return Err(anyhow!("not a cranetwin state file"));
         }
-    };
-    let motion = model.sea.vessel_motion(t);
-    let tool = m.poses().tool_point_m;
-    crate::ipc::StateMsg {
-        step: state.step,
-        sim_time_s: t,
-        actuators: [actuator(0), actuator(2), actuator(4)],
-        boom_angle_rad: m.boom_angle_rad(),
-        jib_angle_rad: m.jib_angle_rad(),
-        slew_angle_rad: m.slew().0,
-        tool_point_m: [tool.x, tool.y, tool.z],
-        vessel_heave_m: motion.heave_m,
-        vessel_roll_rad: motion.roll_rad,
-        vessel_pitch_rad: motion.pitch_rad,
-        ..crate::ipc::StateMsg::default()
+        let mut v = [0u8; 4];
+        v.copy_from_slice(&bytes[head..head + 4]);
+        let version = u32::from_le_bytes(v);
+        if version != SNAPSHOT_VERSION {
+            return Err(anyhow!(
+                "state file format version {version}; this cranetwin reads version {SNAPSHOT_VERSION}"
+            ));
+        }
+        let f: SnapshotFile = postcard::from_bytes(&bytes[head + 4..])
+            .map_err(|e| anyhow!("the state file is damaged: {e}"))?;
+        if f.fingerprint != dynamics_fingerprint(model)
+            || f.mechanics_step_s != model.solver.mechanics_step_s
+        {
+            return Err(anyhow!(
+                "the state was saved from another scene (or one whose crane, hydraulics, steps or sea differ); it can only resume the scene it came from"
+            ));
+        }
+        Ok(Self {
+            step: f.step,
+            hydraulics: f.hydraulics,
+            mechanics: f.mechanics,
+        })
     }
 }
 
-fn finite_check(model: &Model, state: &CraneState, forces: &ForcesMsg) -> Result<(), SimError> {
-    let t = state.time_s(model);
-    let names = ["main", "main", "knuckle", "knuckle", "slew"];
-    for (u, name) in forces.units[..UNIT_COUNT].iter().zip(names) {
-        check_finite(
-            t,
-            state.step,
-            name,
-            &[
-                ("force", u.mean_force),
-                ("chamber A pressure", u.pressure_a_pa),
-                ("chamber B pressure", u.pressure_b_pa),
-            ],
-        )?;
-    }
-    // divergence: a state no real crane can be in (MuJoCo's mj_checkPos, as state not a crash)
-    let supply = model.hpu.supply_pressure_pa;
-    for (u, name) in forces.units[..UNIT_COUNT].iter().zip(names) {
-        if u.pressure_a_pa.max(u.pressure_b_pa) > DIVERGED_PRESSURE_FACTOR * supply {
-            return Err(SimError::Diverged {
-                time_s: t,
-                step: state.step,
-                what: format!(
-                    "`{name}` pressure {:.0} bar exceeds {DIVERGED_PRESSURE_FACTOR}× the supply pressure",
-                    u.pressure_a_pa.max(u.pressure_b_pa) / 1e5
-                ),
-            });
-        }
-    }
-    let pin_error = state.mechanics.max_pin_error_m();
-    if pin_error > DIVERGED_PIN_ERROR_M {
-        return Err(SimError::Diverged {
-            time_s: t,
-            step: state.step,
-            what: format!("a pin's halves are {pin_error:.3} m apart (the joints no longer hold)"),
-        });
-    }
-    if !state.mechanics.is_finite() {
-        return Err(SimError::NonFinite {
-            time_s: t,
-            step: state.step,
-            actuator: "mechanics".into(),
-            quantity: "body pose or velocity".into(),
-            value: f64::NAN,
-        });
-    }
-    Ok(())
+/// Receives the state saved during a run.
+pub type SaveHook<'a> = &'a mut dyn FnMut(&Snapshot) -> Result<()>;
+
+/// When to save the state during a run, and from which state to start.
+#[derive(Default)]
+pub struct StateIo<'a> {
+    /// Save the state at the start of this step.
+    pub save_at_step: Option<u64>,
+    /// Called with the saved state.
+    pub on_save: Option<SaveHook<'a>>,
+    /// Start from this state instead of the initial one.
+    pub from: Option<&'a Snapshot>,
 }
 
-/// Runs the crane for `rows` output intervals, recording t = 0 and every interval.
-pub fn run(
-    model: &Model,
-    crane: &CraneModel,
-    options: &mut RunOptions<'_>,
-) -> Result<Signals, (Signals, SimError)> {
-    let mut signals = Signals::new(columns(model, crane));
-    let fail = |signals: Signals, e: anyhow::Error, t: f64, step: u64| {
-        (
-            signals,
-            SimError::Setup {
-                time_s: t,
-                step,
-                message: format!("{e:#}"),
-            },
-        )
+/// Runs the crane to `options.duration_s` (from the start, or from a saved
+/// state), recording a row at every output interval. On failure the signals
+/// recorded so far come with the error.
+pub fn run(model: &Model, options: &mut RunOptions<'_>) -> Result<Signals, (Signals, SimError)> {
+    let mut signals = Signals::for_table(&model.signals);
+    let setup = |e: anyhow::Error, step: u64| SimError::Setup {
+        time_s: step as f64 * model.solver.mechanics_step_s,
+        step,
+        message: format!("{e:#}"),
     };
-    let mut state = match CraneState::new(model, crane) {
+    let mut stepper = match Stepper::new(Arc::new(model.clone())) {
         Ok(s) => s,
-        Err(e) => return Err(fail(signals, e, 0.0, 0)),
+        Err(e) => return Err((signals, setup(e, 0))),
     };
+    if let Some(snap) = options.state.from
+        && let Err(e) = stepper.restore(snap)
+    {
+        return Err((signals, setup(e, 0)));
+    }
+    let first_step = stepper.step_index();
     let rows = model.output_rows_for(options.duration_s);
-    signals.reserve_rows(rows as usize + 1);
     let per_row = model.solver.mechanics_steps_per_output;
     let last_step = rows * per_row;
-    let dt = model.solver.mechanics_step_s;
-    // frames at t = k / fps for k = 0 ..= duration·fps, poses interpolated between steps
-    let mut next_frame = 0u64;
-    let frame_time = |k: u64, fps: u32| k as f64 / f64::from(fps);
-    let frame_count = options.frames.as_ref().map_or(0, |f| {
-        (options.duration_s * f64::from(f.fps) + 1e-9).floor() as u64 + 1
-    });
-    let mut prev_poses = options.frames.as_ref().map(|_| state.mechanics.poses());
-    if let (Some(hook), Some(p)) = (options.frames.as_mut(), prev_poses.as_ref())
-        && let Err(e) = (hook.on_frame)(0, 0.0, p)
-    {
-        return Err(fail(signals, e, 0.0, 0));
+    if last_step < first_step {
+        let e = anyhow!(
+            "the run ends at t = {} s, before the saved state's t = {} s",
+            options.duration_s,
+            stepper.time_s()
+        );
+        return Err((signals, setup(e, first_step)));
     }
-    next_frame += 1;
+    signals.reserve_rows(((last_step - first_step) / per_row) as usize + 1);
+    if let Some(hook) = options.frames.as_mut()
+        && let Err(e) = stepper.begin_frames(hook)
+    {
+        return Err((signals, e));
+    }
+    let span = (last_step - first_step).max(1) as f64;
     loop {
-        let t_now = state.time_s(model);
-        let last = state.step == last_step;
-        let replayed = options.replay.map(|log| replay_at(log, state.step));
-        let external = match options.external.as_mut().map(|x| {
-            if last {
-                Ok(x.in_force())
-            } else {
-                x.commands(state.step, t_now)
+        let step = stepper.step_index();
+        if options.state.save_at_step == Some(step)
+            && let Some(save) = options.state.on_save.as_mut()
+        {
+            let saved = stepper.snapshot().and_then(|s| save(&s));
+            if let Err(e) = saved {
+                return Err((signals, setup(e, step)));
             }
-        }) {
-            None => None,
-            Some(Ok(c)) => Some(c),
-            Some(Err(e)) => return Err(fail(signals, e, t_now, state.step)),
+        }
+        let last = step == last_step;
+        let mut io = StepIo {
+            sources: CommandSources {
+                replay: options.replay,
+                external: options.external.as_deref_mut(),
+                overrides: None,
+            },
+            signals: Some(&mut signals),
+            frames: options.frames.as_mut(),
+            last,
+            observe: false,
         };
-        let (forces, inputs) = match state.exchange(model, crane, external.or(replayed)) {
-            Ok(x) => x,
-            Err(e) => {
-                let (t, k) = (state.time_s(model), state.step);
-                return Err(fail(signals, e, t, k));
+        if let Err(e) = stepper.step(&mut io) {
+            if let Some(x) = options.external.as_deref() {
+                let (time_s, step) = e.place();
+                x.report_error(step, time_s);
             }
-        };
-        if let Err(e) = finite_check(model, &state, &forces) {
             return Err((signals, e));
         }
-        if state.step % per_row == 0 {
-            record(
-                model,
-                &state,
-                state.time_s(model),
-                &forces,
-                &inputs,
-                &mut signals,
-            );
-            (options.progress)(state.step as f64 / last_step.max(1) as f64);
+        if step.is_multiple_of(per_row) {
+            (options.progress)((step - first_step) as f64 / span);
         }
-        if let Some(x) = options.external.as_mut()
-            && let Err(e) = x.publish_state(state_msg(model, &state, &forces, &inputs))
-        {
-            return Err(fail(signals, e, t_now, state.step));
-        }
-        if state.step == last_step {
+        if last {
             return Ok(signals);
         }
-        state.advance(model, &forces);
-        if let Some(x) = options.external.as_mut() {
-            x.pace(state.step - 1);
-        }
-        if let (Some(hook), Some(before)) = (options.frames.as_mut(), prev_poses.as_mut()) {
-            let now = state.mechanics.poses();
-            let (t0, t1) = ((state.step - 1) as f64 * dt, state.step as f64 * dt);
-            while next_frame < frame_count && frame_time(next_frame, hook.fps) <= t1 + 1e-12 {
-                let t = frame_time(next_frame, hook.fps);
-                let alpha = ((t - t0) / dt).clamp(0.0, 1.0);
-                if let Err(e) = (hook.on_frame)(next_frame, t, &before.interpolate(&now, alpha)) {
-                    return Err(fail(signals, e, t, state.step));
-                }
-                next_frame += 1;
-            }
-            *before = now;
-        }
     }
 }
 
-/// A crane run without the task thread's lockstep, for the benchmark of the
-/// exchange's own cost: hydraulics advanced inline in this thread.
-pub fn run_inline_steps(model: &Model, crane: &CraneModel, steps: u64) -> Result<Mechanics> {
-    let mut mechanics = Mechanics::new(
-        crane,
-        model.solver.mechanics_step_s,
-        vessel_pose_at(model, 0.0),
-    )?;
-    let config = task_config(model);
-    let mut units = units(model, crane);
-    for step in 0..steps {
-        let t = step as f64 * model.solver.mechanics_step_s;
-        let inputs = unit_inputs(&mechanics, program_commands(model, crane, t));
-        let f: [f64; UNIT_COUNT] = std::array::from_fn(|k| {
-            task::advance_unit(&config, &mut units[k], &inputs[k]).mean_force
-        });
-        step_mechanics(model, &mut mechanics, step, f);
+/// A crane run of `steps` steps with the hydraulics computed in this thread,
+/// for the benchmark of the exchange's own cost; the same stepper as every run.
+pub fn run_inline_steps(model: &Model, steps: u64) -> Result<CranePoses> {
+    let mut stepper = Stepper::inline(Arc::new(model.clone()))?;
+    for _ in 0..steps {
+        stepper
+            .step(&mut StepIo::default())
+            .map_err(|e| anyhow!("{e}"))?;
     }
-    Ok(mechanics)
-}
-
-/// The commands in force at `step` in a replay log of `(first step, [main,
-/// knuckle, slew])` entries sorted by step (neutral before the first).
-pub fn replay_at(log: &[(u64, [f64; 3])], step: u64) -> [f64; 3] {
-    let i = log.partition_point(|(s, _)| *s <= step);
-    if i == 0 { [0.0; 3] } else { log[i - 1].1 }
-}
-
-/// Reads a command log written by the viewer: a header, then `step,main,knuckle,slew`
-/// rows sorted by step, each command finite and in [−1, 1].
-pub fn read_replay(text: &str) -> Result<Vec<(u64, [f64; 3])>> {
-    let mut out: Vec<(u64, [f64; 3])> = Vec::new();
-    for (n, line) in text.lines().enumerate().skip(1) {
-        let line = line.trim();
-        if line.is_empty() {
-            continue;
-        }
-        let f: Vec<&str> = line.split(',').collect();
-        let bad = || {
-            anyhow::anyhow!(
-                "line {}: expected step,main,knuckle,slew, got `{line}`",
-                n + 1
-            )
-        };
-        if f.len() != 4 {
-            return Err(bad());
-        }
-        let step: u64 = f[0].trim().parse().map_err(|_| bad())?;
-        let mut u = [0.0f64; 3];
-        for k in 0..3 {
-            u[k] = f[k + 1].trim().parse().map_err(|_| bad())?;
-            if !(u[k].is_finite() && (-1.0..=1.0).contains(&u[k])) {
-                return Err(anyhow::anyhow!(
-                    "line {}: command {} outside [-1, 1]",
-                    n + 1,
-                    u[k]
-                ));
-            }
-        }
-        if out.last().is_some_and(|(s, _)| *s > step) {
-            return Err(anyhow::anyhow!("line {}: steps must not decrease", n + 1));
-        }
-        out.push((step, u));
-    }
-    Ok(out)
+    Ok(stepper.state().mechanics.poses())
 }

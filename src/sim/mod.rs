@@ -2,6 +2,8 @@
 //! its signals; detects a non-finite state and stops with where and what.
 
 pub mod bench;
+pub mod clock;
+pub mod commands;
 pub mod crane;
 pub mod signals;
 
@@ -53,6 +55,17 @@ pub enum SimError {
     },
 }
 
+impl SimError {
+    /// Where the run stopped: (simulated time [s], step).
+    pub fn place(&self) -> (f64, u64) {
+        match self {
+            SimError::NonFinite { time_s, step, .. }
+            | SimError::Diverged { time_s, step, .. }
+            | SimError::Setup { time_s, step, .. } => (*time_s, *step),
+        }
+    }
+}
+
 /// Checks named quantities for finiteness.
 pub fn check_finite(
     time_s: f64,
@@ -91,13 +104,15 @@ pub struct RunOptions<'a> {
     /// External control over iceoryx2 (crane scenes); `None` follows the scene's programs.
     pub external: Option<&'a mut crate::ipc::control::ExternalControl>,
     /// A recorded command log to replay (a viewer session), by step.
-    pub replay: Option<&'a [(u64, [f64; 3])]>,
+    pub replay: Option<&'a commands::ReplayLog>,
+    /// Saving the state during the run, or starting from a saved one (crane scenes).
+    pub state: crane::StateIo<'a>,
 }
 
 /// Runs a model; on failure the signals recorded so far come with the error.
 pub fn run(model: &Model, options: &mut RunOptions<'_>) -> Result<Signals, (Signals, SimError)> {
     match &model.plant {
         Plant::Bench(bench) => bench::run(model, bench, options),
-        Plant::Crane(crane) => crane::run(model, crane, options),
+        Plant::Crane(_) => crane::run(model, options),
     }
 }
