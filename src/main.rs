@@ -49,6 +49,12 @@ enum Command {
         /// Set valve commands at start, e.g. main=0.8,slew=-0.5 (scripted input).
         #[arg(long, value_name = "NAME=U,...")]
         set: Option<String>,
+        /// Move sliders at given frames, e.g. "10:main=0.8;25:main=0,slew=-1" (scripted input).
+        #[arg(long, value_name = "FRAME:NAME=U,...;...")]
+        script: Option<String>,
+        /// Start paused: Space (or the run button) starts the simulation.
+        #[arg(long)]
+        paused: bool,
         /// Start running as fast as possible instead of real time.
         #[arg(long)]
         fast: bool,
@@ -151,6 +157,8 @@ fn main() -> ExitCode {
             frames,
             screenshot,
             set,
+            script,
+            paused,
             fast,
             assets,
             signals,
@@ -161,9 +169,10 @@ fn main() -> ExitCode {
                 Ok((
                     size,
                     app::viewer::parse_valves(set.as_deref().unwrap_or(""))?,
+                    app::viewer::parse_script(script.as_deref().unwrap_or(""))?,
                 ))
             })
-            .and_then(|(size, set_valves)| {
+            .and_then(|(size, set_valves, script)| {
                 app::viewer::view(app::viewer::ViewRequest {
                     scene,
                     assets: assets.unwrap_or_else(app::default_assets_dir),
@@ -171,6 +180,8 @@ fn main() -> ExitCode {
                     exit_after_frames: frames,
                     screenshot,
                     set_valves,
+                    script,
+                    paused,
                     fast,
                     signals,
                     log_commands,

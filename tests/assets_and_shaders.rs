@@ -70,7 +70,12 @@ fn assets_load_with_materials_and_pins_at_the_origin() {
 }
 
 #[test]
-fn every_wgsl_shader_validates() {
+fn every_wgsl_shader_validates_on_the_device_the_renderer_opens() {
+    // validated by the device itself, with the features, limits and downlevel
+    // capabilities the renderer really opens it with (lavapipe without a GPU)
+    let (_adapter, device, _queue) =
+        cranetwin::render::open_device(&cranetwin::render::headless_instance(), None)
+            .expect("the renderer's device opens");
     let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders"));
     let mut count = 0;
     for entry in std::fs::read_dir(dir).expect("shaders/") {
@@ -79,14 +84,17 @@ fn every_wgsl_shader_validates() {
             continue;
         }
         let source = std::fs::read_to_string(&path).expect("readable");
-        let module = naga::front::wgsl::parse_str(&source)
+        // naga's parser first, for a readable message on a syntax error
+        naga::front::wgsl::parse_str(&source)
             .unwrap_or_else(|e| panic!("{}: {}", path.display(), e.emit_to_string(&source)));
-        naga::valid::Validator::new(
-            naga::valid::ValidationFlags::all(),
-            naga::valid::Capabilities::all(),
-        )
-        .validate(&module)
-        .unwrap_or_else(|e| panic!("{}: {}", path.display(), e.emit_to_string(&source)));
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let _module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: path.file_name().and_then(|n| n.to_str()),
+            source: wgpu::ShaderSource::Wgsl(source.as_str().into()),
+        });
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            panic!("{}: {e}", path.display());
+        }
         count += 1;
     }
     assert!(count >= 1, "no shader found");

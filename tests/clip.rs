@@ -86,16 +86,22 @@ fn same_scene_same_bytes_and_signals_independent_of_rendering() {
 }
 
 #[test]
-fn frame_k_shows_t_equal_k_over_fps() {
-    let model = cranetwin::scene::load(&default_scene()).expect("valid");
+fn frame_k_shows_the_crane_as_it_is_at_t_equal_k_over_fps() {
+    // a moving deck (regular wave, no ramp) and a slewing king: the tool point
+    // moves every step, so a frame from the wrong time shows the wrong pose
+    let text = "[scene]\nname = \"frames\"\nduration_s = 0.3\n\
+        [solver]\noutput_interval_s = 0.001\n[crane]\n\
+        [actuators.slew.command]\nprogram = \"constant\"\nvalue = 1.0\n\
+        [sea]\nkind = \"regular\"\nheight_m = 4.0\nperiod_s = 9.0\ndirection_deg = 60.0\nramp_s = 0.0\n";
+    let model = cranetwin::scene::load_str(text, Path::new("frames.toml")).expect("valid");
     let mut seen = Vec::new();
-    let mut on_frame = |k: u64, t: f64, _p: &cranetwin::mechanics::CranePoses| {
-        seen.push((k, t));
+    let mut on_frame = |k: u64, t: f64, p: &cranetwin::mechanics::CranePoses| {
+        seen.push((k, t, p.tool_point_m.to_array()));
         Ok(())
     };
     let mut progress = |_f: f64| {};
     let mut options = RunOptions {
-        duration_s: 0.2,
+        duration_s: 0.3,
         progress: &mut progress,
         frames: Some(FrameHook {
             fps: 30,
@@ -105,15 +111,43 @@ fn frame_k_shows_t_equal_k_over_fps() {
         replay: None,
         state: Default::default(),
     };
-    cranetwin::sim::run(&model, &mut options)
+    let signals = cranetwin::sim::run(&model, &mut options)
         .map_err(|(_, e)| e)
         .expect("runs");
-
-    assert_eq!(seen.len(), 7, "t = 0 … 0.2 s at 30 fps: {seen:?}");
-    for (i, (k, t)) in seen.iter().enumerate() {
+    // the physics state every 1 ms step, from the signals
+    let tool: Vec<[f64; 3]> = (0..signals.len())
+        .map(|i| {
+            let r = signals.row(i);
+            let c = |n: &str| r[signals.column_index(n).expect("column")];
+            [c("tool_x_m"), c("tool_y_m"), c("tool_z_m")]
+        })
+        .collect();
+    assert_eq!(seen.len(), 10, "t = 0 … 0.3 s at 30 fps");
+    let mut moved = 0.0f64;
+    for (i, (k, t, p)) in seen.iter().enumerate() {
         assert_eq!(*k, i as u64);
         assert_eq!(*t, *k as f64 / 30.0);
+        // between the steps around t the frame is their linear interpolation
+        let s = t / 1e-3;
+        let i0 = (s.floor() as usize).min(tool.len() - 2);
+        let alpha = s - i0 as f64;
+        for d in 0..3 {
+            let want = tool[i0][d] + alpha * (tool[i0 + 1][d] - tool[i0][d]);
+            assert!(
+                (p[d] - want).abs() < 1e-9,
+                "frame {k} (t = {t}): tool {d} = {} vs the state at t {want}",
+                p[d]
+            );
+        }
+        moved = moved.max((p[2] - seen[0].2[2]).abs());
+        // one step earlier or later would be visibly different
+        let step_change = (tool[i0 + 1][2] - tool[i0][2]).abs();
+        assert!(
+            i == 0 || step_change > 1e-7,
+            "the tool point moves each step"
+        );
     }
+    assert!(moved > 1e-3, "the tool point moved {moved} m over the clip");
 }
 
 #[test]

@@ -49,8 +49,21 @@ fn spread(v: &[f64]) -> f64 {
     hi - lo
 }
 
-/// Full stroke within 5 mm, then no creep and no growing oscillation.
-fn reaches_full_stroke_and_holds(scene_file: &str, actuator: &str, stroke_m: f64, angle: &str) {
+/// Full stroke within 5 mm at the time an independent solution gives (within
+/// 0.5 %), then no creep and no growing oscillation.
+///
+/// The reference times come from a planar Lagrangian model of the same crane
+/// (king fixed, boom and jib as rigid links with the reference masses and
+/// inertias, cylinder masses neglected, the same hydraulics), integrated with
+/// RK4 at 10 µs: main 243.66 s, knuckle 101.78 s. The twin's rapier multibody
+/// with cylinder bodies must agree to 0.5 %.
+fn reaches_full_stroke_and_holds(
+    scene_file: &str,
+    actuator: &str,
+    stroke_m: f64,
+    angle: &str,
+    reference_s: f64,
+) {
     let s = run_scene(&scene(scene_file), None);
     let t = col(&s, "t");
     let x = col(&s, &format!("{actuator}_x"));
@@ -67,8 +80,8 @@ fn reaches_full_stroke_and_holds(scene_file: &str, actuator: &str, stroke_m: f64
         )
     };
     assert!(
-        t_full > 30.0 && t_full < 280.0,
-        "{actuator} full stroke at {t_full} s"
+        (t_full - reference_s).abs() / reference_s < 0.005,
+        "{actuator} full stroke at {t_full} s; the Lagrangian reference says {reference_s} s"
     );
     let n = t.len();
     let last = |v: &[f64], secs: f64| v[n - (secs / 0.01) as usize..].to_vec();
@@ -98,7 +111,13 @@ fn reaches_full_stroke_and_holds(scene_file: &str, actuator: &str, stroke_m: f64
 
 #[test]
 fn test2_main_boom_reaches_full_stroke_and_holds() {
-    reaches_full_stroke_and_holds("thesis_test2_main.toml", "main", 3.07, "boom_angle_deg");
+    reaches_full_stroke_and_holds(
+        "thesis_test2_main.toml",
+        "main",
+        3.07,
+        "boom_angle_deg",
+        243.66,
+    );
 }
 
 #[test]
@@ -108,6 +127,7 @@ fn test2_knuckle_jib_reaches_full_stroke_and_holds() {
         "knuckle",
         2.32,
         "jib_angle_deg",
+        101.78,
     );
 }
 

@@ -213,3 +213,122 @@ fn run_writes_signals_and_plots() {
         assert_eq!((img.width(), img.height()), (1200, 700));
     }
 }
+
+const CRANE_SCENE: &str = "[scene]\nname = \"c\"\nduration_s = 1.0\n[crane]\n";
+
+/// Asserts that `text` fails, that stderr names `key` at the line of `needle`
+/// (column given) and contains `message`.
+fn fails_at(text: &str, needle: &str, key: &str, message: &str) {
+    let err = run_fails(text);
+    let line = line_of(text, needle);
+    assert!(
+        err.contains(&format!("bad.toml:{line}:")),
+        "line {line} of `{needle}`: {err}"
+    );
+    assert!(err.contains(key), "key {key}: {err}");
+    assert!(err.contains(message), "message `{message}`: {err}");
+}
+
+#[test]
+fn crane_table_errors_are_located() {
+    fails_at(
+        &format!("{CRANE_SCENE}solver_iterations = 0\n"),
+        "solver_iterations = 0",
+        "crane.solver_iterations",
+        "1..=1000",
+    );
+    fails_at(
+        &format!("{CRANE_SCENE}initial_main_stroke_m = 9.0\n"),
+        "initial_main_stroke_m = 9.0",
+        "crane.initial_main_stroke_m",
+        "beyond the main stroke",
+    );
+    fails_at(
+        &format!("{CRANE_SCENE}tool_point_x_m = -3.0\n"),
+        "tool_point_x_m",
+        "crane.tool_point_x_m",
+        "> 0",
+    );
+    fails_at(
+        &format!("{CRANE_SCENE}[actuators.winch]\nkind = \"motor\"\n"),
+        "[actuators.winch]",
+        "actuators.winch",
+        "`main`, `knuckle`, `slew`",
+    );
+    fails_at(
+        &format!("{CRANE_SCENE}[actuators.slew]\nkind = \"cylinder\"\n"),
+        "kind = \"cylinder\"",
+        "actuators.slew.kind",
+        "motor",
+    );
+}
+
+#[test]
+fn camera_and_render_table_errors_are_located() {
+    fails_at(
+        &format!("{CRANE_SCENE}[render]\nfps = 0\n"),
+        "fps = 0",
+        "render.fps",
+        "1..=240",
+    );
+    fails_at(
+        &format!("{CRANE_SCENE}[render]\nwidth = 8\n"),
+        "width = 8",
+        "render.width",
+        "16..=8192",
+    );
+    fails_at(
+        &format!(
+            "{CRANE_SCENE}[cameras.wide]\nkind = \"orbit\"\ntarget_m = [0.0, 0.0, 5.0]\ndistance_m = -5.0\n"
+        ),
+        "distance_m = -5.0",
+        "distance_m",
+        "> 0",
+    );
+    fails_at(
+        &format!(
+            "{CRANE_SCENE}[cameras.fish]\nkind = \"fixed\"\neye_m = [50.0, 0.0, 5.0]\ntarget_m = [0.0, 0.0, 5.0]\nfov_deg = 175.0\n"
+        ),
+        "fov_deg = 175.0",
+        "fov_deg",
+        "below 170",
+    );
+}
+
+#[test]
+fn sea_table_errors_are_located() {
+    fails_at(
+        &format!("{CRANE_SCENE}[sea]\nkind = \"jonswap\"\nhs_m = 2.0\ntp_s = 8.0\ngamma = 20.0\n"),
+        "gamma = 20.0",
+        "sea.gamma",
+        "1..=10",
+    );
+    fails_at(
+        &format!(
+            "{CRANE_SCENE}[sea]\nkind = \"jonswap\"\nhs_m = 2.0\ntp_s = 8.0\ncomponents = 0\n"
+        ),
+        "components = 0",
+        "sea.components",
+        "1..=4096",
+    );
+    fails_at(
+        &format!("{CRANE_SCENE}[sea]\nkind = \"jonswap\"\ntp_s = 8.0\n"),
+        "[sea]",
+        "sea.hs_m",
+        "missing",
+    );
+    fails_at(
+        &format!(
+            "{CRANE_SCENE}[sea]\nkind = \"regular\"\nheight_m = 2.0\nperiod_s = 8.0\nhs_m = 2.0\n"
+        ),
+        "hs_m = 2.0",
+        "sea.hs_m",
+        "does not apply",
+    );
+    fails_at(
+        &format!("{CRANE_SCENE}[vessel]\nroll_period_s = 0.0\n"),
+        "roll_period_s = 0.0",
+        "vessel.roll_period_s",
+        "> 0",
+    );
+}

@@ -7,9 +7,7 @@
 use std::f64::consts::TAU;
 
 use cranetwin::app::{RunRequest, run};
-use cranetwin::sea::{
-    DofResponse, G, JONSWAP_BAND, JonswapParams, SeaModel, VesselResponse, WaveField,
-};
+use cranetwin::sea::{DofResponse, G, JonswapParams, SeaModel, VesselResponse, WaveField};
 use cranetwin::sim::Signals;
 
 fn run_text(text: &str, duration_s: f64) -> Signals {
@@ -51,7 +49,7 @@ fn welch(x: &[f64], dt: f64, n: usize) -> Vec<(f64, f64)> {
 }
 
 #[test]
-fn jonswap_record_has_the_target_hs_and_tp() {
+fn jonswap_record_has_the_target_tp_and_spectrum_shape() {
     let (hs, tp) = (2.0, 8.0);
     let field = WaveField::jonswap(&JonswapParams {
         hs_m: hs,
@@ -67,13 +65,6 @@ fn jonswap_record_has_the_target_hs_and_tp() {
     let x: Vec<f64> = (0..21_600)
         .map(|i| field.elevation_m(0.0, 0.0, i as f64 * dt))
         .collect();
-    let mean = x.iter().sum::<f64>() / x.len() as f64;
-    let m0 = x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / x.len() as f64;
-    let hs_record = 4.0 * m0.sqrt();
-    assert!(
-        (hs_record - hs).abs() / hs < 0.05,
-        "Hs from m0 {hs_record} vs {hs}"
-    );
     // Tp: the periodogram's peak, within one frequency bin of 1/Tp
     let n = 512;
     let psd = welch(&x, dt, n);
@@ -87,13 +78,53 @@ fn jonswap_record_has_the_target_hs_and_tp() {
         "peak at {f_peak} Hz vs {} Hz (bin {bin})",
         1.0 / tp
     );
-    // all the energy lies in the synthesised band
-    let wp = TAU / tp;
+    // the shape: how the record's energy spreads over bands around the peak
+    // equals the JONSWAP formula's (written out here, γ = 3.3), and differs
+    // from a Pierson–Moskowitz sea (γ = 1) by far more than the tolerance.
+    // (Hs itself is scaled exactly by construction, so it tests nothing.)
+    let fp = 1.0 / tp;
+    let bands = [(0.6, 0.9), (0.9, 1.1), (1.1, 1.5), (1.5, 3.0)];
+    let analytic = |gamma: f64| {
+        let s = |f: f64| {
+            let sigma = if f <= fp { 0.07 } else { 0.09 };
+            let r = (-(f - fp).powi(2) / (2.0 * sigma * sigma * fp * fp)).exp();
+            f.powi(-5) * (-1.25 * (fp / f).powi(4)).exp() * gamma.powf(r)
+        };
+        let integral = |a: f64, b: f64| {
+            let m = 2000;
+            (0..m)
+                .map(|k| s(a + (k as f64 + 0.5) * (b - a) / m as f64) * (b - a) / m as f64)
+                .sum::<f64>()
+        };
+        let total = integral(0.3 * fp, 5.0 * fp);
+        bands.map(|(a, b)| integral(a * fp, b * fp) / total)
+    };
+    let measured = {
+        let total: f64 = psd.iter().map(|p| p.1).sum();
+        bands.map(|(a, b)| {
+            psd.iter()
+                .filter(|(f, _)| *f >= a * fp && *f < b * fp)
+                .map(|p| p.1)
+                .sum::<f64>()
+                / total
+        })
+    };
+    let (jonswap, pm) = (analytic(3.3), analytic(1.0));
+    for k in 0..bands.len() {
+        let tol = 0.1 * jonswap[k] + 0.01;
+        assert!(
+            (measured[k] - jonswap[k]).abs() < tol,
+            "band {:?}: {:.3} of the energy, JONSWAP says {:.3}",
+            bands[k],
+            measured[k],
+            jonswap[k]
+        );
+    }
     assert!(
-        field
-            .components
-            .iter()
-            .all(|c| c.omega_rad_s >= JONSWAP_BAND.0 * wp && c.omega_rad_s <= JONSWAP_BAND.1 * wp)
+        (pm[1] - jonswap[1]).abs() > 3.0 * (0.1 * jonswap[1] + 0.01),
+        "the peak band separates γ = 3.3 from γ = 1: {} vs {}",
+        jonswap[1],
+        pm[1]
     );
 }
 
@@ -150,10 +181,17 @@ fn regular_wave_moves_the_vessel_with_the_rao_amplitude_and_phase() {
         let dp = (phase - ep + std::f64::consts::PI).rem_euclid(TAU) - std::f64::consts::PI;
         assert!(dp.abs() < 1e-3, "dof {d}: phase {phase} vs {ep}");
     }
-    // and the period is the wave's: a quarter period later heave has moved by the phase π/2
-    let m0 = sea.vessel_motion(100.0).heave_m;
-    let m1 = sea.vessel_motion(100.0 + t).heave_m;
-    assert!((m0 - m1).abs() < 1e-9);
+    // in the time domain too: heave at any instant, a quarter period apart
+    // included, is A cos(ωt − φ) of the independent response
+    let (ea, ep) = expected[0];
+    for time in [100.0, 100.0 + t / 4.0, 100.0 + t / 2.0, 137.3] {
+        let h = sea.vessel_motion(time).heave_m;
+        let want = ea * (w * time - ep).cos();
+        assert!(
+            (h - want).abs() < 2e-3 * ea,
+            "heave({time}) = {h}, the RAO says {want}"
+        );
+    }
 }
 
 const CRANE: &str = "[scene]\nname = \"s\"\nduration_s = 30.0\n[crane]\n";

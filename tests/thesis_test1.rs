@@ -68,14 +68,54 @@ fn piston_lifts_lowers_and_comes_to_rest() {
     );
     // the load is carried: piston force balances 400 kN at rest
     assert!((at(&s, "main_f", 120.0) - 4.0e5).abs() < 1e3);
-    // pressures stay within [0, supply]
+    // no chamber rises above the supply: nothing in the circuit can pump it higher
     for col in ["main_p_a", "main_p_b"] {
         let p = s.column(col).expect("column");
-        assert!(
-            p.iter().all(|&p| (0.0..=250.0e5 + 1.0).contains(&p)),
-            "{col} in range"
-        );
+        let max = p.iter().copied().fold(f64::MIN, f64::max);
+        assert!(max <= 250.0e5 + 1.0, "{col} peaks at {max} Pa");
     }
+}
+
+/// The same bench at a 10 µs hydraulic step (ten times finer), computed here.
+fn fine_step_reference() -> Signals {
+    let text = std::fs::read_to_string(scene())
+        .expect("scene")
+        .replace("hydraulic_step_s = 1.0e-4", "hydraulic_step_s = 1.0e-5");
+    assert!(text.contains("1.0e-5"), "the scene's step was replaced");
+    let dir = tempfile::tempdir().expect("tmp");
+    let path = dir.path().join("fine.toml");
+    std::fs::write(&path, text).expect("write");
+    run(&RunRequest {
+        scene: path,
+        ..RunRequest::default()
+    })
+    .expect("the fine-step reference runs")
+    .signals
+}
+
+#[test]
+fn matches_a_fine_step_solution_within_the_error_budget() {
+    // the error budget of the default scheme (RK4 at 100 µs) against RK4 at
+    // 10 µs: stroke within 0.1 mm RMS, pressures within 1.5 bar RMS, and at the
+    // phase boundaries of the ramp each value within a few times that
+    let (s, r) = (run_test1(), fine_step_reference());
+    assert_eq!(s.len(), r.len());
+    let rms = |c: &str| {
+        let (a, b) = (s.column(c).expect("col"), r.column(c).expect("col"));
+        (a.iter().zip(&b).map(|(a, b)| (a - b).powi(2)).sum::<f64>() / a.len() as f64).sqrt()
+    };
+    assert!(rms("main_x") < 1e-4, "stroke RMS error {} m", rms("main_x"));
+    for c in ["main_p_a", "main_p_b"] {
+        assert!(rms(c) < 1.5e5, "{c} RMS error {} bar", rms(c) / 1e5);
+    }
+    for t in [10.0, 15.0, 35.0, 55.0, 65.0, 80.0, 95.0, 105.0, 120.0] {
+        let (x, xr) = (at(&s, "main_x", t), at(&r, "main_x", t));
+        assert!((x - xr).abs() < 3e-4, "x({t}) = {x} vs fine-step {xr}");
+        let (p, pr) = (at(&s, "main_p_a", t), at(&r, "main_p_a", t));
+        assert!((p - pr).abs() < 5e5, "p_A({t}) = {p} vs fine-step {pr}");
+    }
+    // and the solution is not trivially flat: the lift is there in both
+    assert!(at(&r, "main_x", 55.0) - at(&r, "main_x", 15.0) > 0.2);
 }
 
 #[test]

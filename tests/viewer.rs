@@ -160,3 +160,72 @@ fn a_viewer_session_replayed_headless_gives_the_same_signals() {
         "the viewer and the headless replay differ"
     );
 }
+
+#[test]
+fn a_real_time_session_with_commands_changed_mid_way_replays_bit_for_bit() {
+    // real-time pacing: how many steps each frame takes depends on the wall
+    // clock; the operator moves the sliders at frames 8 and 20. Whatever the
+    // timing was, the logged session replays headless to the same bytes.
+    let dir = tempfile::tempdir().expect("tmp");
+    let (viewer_csv, log, replay_csv) = (
+        dir.path().join("v.csv"),
+        dir.path().join("log.csv"),
+        dir.path().join("r.csv"),
+    );
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/default.toml");
+    let out = Command::new("xvfb-run")
+        .args(["-a", "-s", "-screen 0 640x480x24"])
+        .arg(env!("CARGO_BIN_EXE_cranetwin"))
+        .arg("view")
+        .arg(&scene)
+        .args([
+            "--size",
+            "640x480",
+            "--frames",
+            "36",
+            "--script",
+            "8:main=0.8,slew=1;20:main=-0.5,knuckle=1,slew=0",
+        ])
+        .arg("--signals")
+        .arg(&viewer_csv)
+        .arg("--log-commands")
+        .arg(&log)
+        .output()
+        .expect("xvfb-run runs");
+    assert!(
+        out.status.success(),
+        "viewer failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let log_text = std::fs::read_to_string(&log).expect("log");
+    assert!(
+        log_text.lines().count() >= 3,
+        "the commands changed during the session: {log_text}"
+    );
+    let viewer = std::fs::read_to_string(&viewer_csv).expect("viewer signals");
+    let last_t: f64 = viewer
+        .lines()
+        .last()
+        .and_then(|l| l.split(',').next())
+        .and_then(|t| t.parse().ok())
+        .expect("a last row");
+    let out = Command::new(env!("CARGO_BIN_EXE_cranetwin"))
+        .arg("run")
+        .arg(&scene)
+        .arg("--replay")
+        .arg(&log)
+        .args(["--duration", &format!("{last_t}"), "--signals"])
+        .arg(&replay_csv)
+        .output()
+        .expect("runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let replay = std::fs::read_to_string(&replay_csv).expect("replay signals");
+    assert!(
+        viewer == replay,
+        "the viewer and the headless replay differ"
+    );
+}

@@ -44,8 +44,13 @@ pub struct ViewRequest {
     pub screenshot: Option<PathBuf>,
     /// Initial valve commands `(actuator index, u)` set from the command line.
     pub set_valves: Vec<(usize, f64)>,
+    /// Slider moves at given frames `(frame, [(actuator index, u)])`, as an
+    /// operator would make them (scripted sessions, tests).
+    pub script: Vec<(u64, Vec<(usize, f64)>)>,
     /// Start with the simulation running as fast as possible (scripted runs).
     pub fast: bool,
+    /// Start paused (look at the scene before it runs; Space runs it).
+    pub paused: bool,
     /// On exit, write the session's signals (since the last reset) as CSV.
     pub signals: Option<PathBuf>,
     /// On exit, write the session's valve commands by step, for `cranetwin run --replay`.
@@ -185,7 +190,7 @@ impl Viewer {
                 None
             }
         };
-        let fast = req.fast;
+        let (fast, paused) = (req.fast, req.paused);
         let clock = FixedStepClock::new(model.solver.mechanics_step_s, MAX_FRAME_DELTA_S);
         Ok(Self {
             req,
@@ -204,7 +209,7 @@ impl Viewer {
             presets,
             clock,
             last_frame: None,
-            paused: false,
+            paused,
             single_step: false,
             time_scale: 1.0,
             fast,
@@ -818,6 +823,14 @@ impl Viewer {
         self.last_frame = Some(now);
         self.frame_time_ms = 0.9 * self.frame_time_ms + 0.1 * wall_dt * 1e3;
         self.poll_gamepad();
+        let frame = self.frames;
+        for (_, moves) in self.req.script.iter().filter(|(f, _)| *f == frame) {
+            for &(i, u) in moves {
+                if let Some(v) = self.valves.get_mut(i) {
+                    v.command = u;
+                }
+            }
+        }
         self.advance(wall_dt);
         let alpha = self.clock.alpha();
         let poses = self.sim.previous.interpolate(&self.sim.current, alpha);
@@ -1115,6 +1128,28 @@ pub fn view(req: ViewRequest) -> Result<()> {
         Some(e) => Err(e),
         None => Ok(()),
     }
+}
+
+/// Parses `10:main=0.8;25:main=0,slew=-1` into slider moves by frame.
+pub fn parse_script(text: &str) -> Result<Vec<(u64, Vec<(usize, f64)>)>> {
+    let mut out = Vec::new();
+    for item in text.split(';').map(str::trim).filter(|s| !s.is_empty()) {
+        let (frame, valves) = item.split_once(':').ok_or_else(|| {
+            anyhow!(
+                "--script `{}` must look like 10:main=0.5",
+                crate::output::escape(item)
+            )
+        })?;
+        let frame: u64 = frame.trim().parse().map_err(|_| {
+            anyhow!(
+                "--script `{}`: `{}` is not a frame number",
+                crate::output::escape(item),
+                crate::output::escape(frame.trim())
+            )
+        })?;
+        out.push((frame, parse_valves(valves)?));
+    }
+    Ok(out)
 }
 
 /// Parses `main=0.8,slew=-0.5` into (actuator index, command) pairs.

@@ -157,6 +157,15 @@ impl Targets {
 }
 
 /// Opens a Vulkan adapter and device (compatible with `surface` when given).
+/// The Vulkan instance of offscreen rendering (no window system).
+pub fn headless_instance() -> wgpu::Instance {
+    wgpu::Instance::new(wgpu::InstanceDescriptor {
+        backends: wgpu::Backends::VULKAN,
+        ..wgpu::InstanceDescriptor::new_without_display_handle()
+    })
+}
+
+/// Opens the adapter and device every renderer uses (same features and limits).
 pub fn open_device(
     instance: &wgpu::Instance,
     surface: Option<&wgpu::Surface<'_>>,
@@ -249,11 +258,7 @@ impl Renderer {
     /// `mesh_files` (mesh id = index). Fails with a clear message when no GPU
     /// or software (lavapipe) adapter is available.
     pub fn new(width: u32, height: u32, mesh_files: &[std::path::PathBuf]) -> Result<Self> {
-        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
-            backends: wgpu::Backends::VULKAN,
-            ..wgpu::InstanceDescriptor::new_without_display_handle()
-        });
-        let (adapter, device, queue) = open_device(&instance, None)?;
+        let (adapter, device, queue) = open_device(&headless_instance(), None)?;
         Self::with_device(
             device,
             queue,

@@ -1,0 +1,185 @@
+//! Guarantees the twin's state is a value: a run saved at t and resumed gives
+//! the same bytes as the run straight through; a state file of another format
+//! version or another scene is refused; a hydraulic task that dies mid-step
+//! becomes a clean error naming the step, fast.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use cranetwin::app::{RunRequest, run};
+use cranetwin::sim::Signals;
+use cranetwin::sim::crane::{StepIo, Stepper};
+
+fn scene(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("scenes")
+        .join(name)
+}
+
+fn run_req(req: RunRequest) -> Signals {
+    match run(&req) {
+        Ok(o) => o.signals,
+        Err(e) => panic!("{e:#}"),
+    }
+}
+
+fn rows_csv(s: &Signals, from: usize) -> String {
+    let csv = s.to_csv();
+    csv.lines().skip(1 + from).collect::<Vec<_>>().join("\n")
+}
+
+fn saved_state(dir: &Path, scene_file: &str, at: f64, duration: f64) -> (PathBuf, Signals) {
+    let file = dir.join("state.bin");
+    let signals = run_req(RunRequest {
+        scene: scene(scene_file),
+        duration_s: Some(duration),
+        save_state: Some(file.clone()),
+        save_at_s: Some(at),
+        ..RunRequest::default()
+    });
+    (file, signals)
+}
+
+#[test]
+fn save_and_resume_gives_the_bytes_of_the_run_straight_through() {
+    // the default scene has a JONSWAP sea: the vessel moves, the crane works
+    let dir = tempfile::tempdir().expect("tmp");
+    let straight = run_req(RunRequest {
+        scene: scene("default.toml"),
+        duration_s: Some(6.0),
+        ..RunRequest::default()
+    });
+    let (file, with_save) = saved_state(dir.path(), "default.toml", 2.5, 6.0);
+    assert_eq!(
+        with_save.to_csv(),
+        straight.to_csv(),
+        "saving does not disturb the run"
+    );
+    let resumed = run_req(RunRequest {
+        scene: scene("default.toml"),
+        duration_s: Some(6.0),
+        from_state: Some(file),
+        ..RunRequest::default()
+    });
+    // signals start at the saved time and are the straight run's, byte for byte
+    assert_eq!(resumed.row(0)[0], 2.5);
+    assert_eq!(resumed.len(), straight.len() - 250);
+    assert_eq!(rows_csv(&resumed, 0), rows_csv(&straight, 250));
+    // the run really moves in that window: the comparison is not of constants
+    let x = straight.column("main_x").expect("main_x");
+    let roll = straight.column("vessel_roll_deg").expect("roll");
+    assert!(x[600] - x[250] > 1e-3 || roll[250] != roll[600]);
+}
+
+#[test]
+fn a_state_of_another_version_or_scene_is_refused() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let (file, _) = saved_state(dir.path(), "default.toml", 0.5, 1.0);
+    let resume = |scene_file: &str, state: &Path| {
+        run(&RunRequest {
+            scene: scene(scene_file),
+            duration_s: Some(2.0),
+            from_state: Some(state.to_path_buf()),
+            ..RunRequest::default()
+        })
+        .map(|_| ())
+        .map_err(|e| format!("{e:#}"))
+    };
+    assert!(resume("default.toml", &file).is_ok());
+    let other = resume("heavy_sea.toml", &file).expect_err("another scene");
+    assert!(other.contains("another scene"), "{other}");
+    // another format version
+    let mut bytes = std::fs::read(&file).expect("state");
+    bytes[16] = bytes[16].wrapping_add(1);
+    let v2 = dir.path().join("v2.bin");
+    std::fs::write(&v2, &bytes).expect("write");
+    let e = resume("default.toml", &v2).expect_err("another version");
+    assert!(e.contains("format version"), "{e}");
+    // damage and garbage
+    let bytes = std::fs::read(&file).expect("state");
+    let cut = dir.path().join("cut.bin");
+    std::fs::write(&cut, &bytes[..bytes.len() / 2]).expect("write");
+    let e = resume("default.toml", &cut).expect_err("truncated");
+    assert!(e.contains("damaged"), "{e}");
+    let junk = dir.path().join("junk.bin");
+    std::fs::write(&junk, b"hello").expect("write");
+    let e = resume("default.toml", &junk).expect_err("junk");
+    assert!(e.contains("not a cranetwin state file"), "{e}");
+    // a state to resume must lie before the end
+    let e = run(&RunRequest {
+        scene: scene("default.toml"),
+        duration_s: Some(0.5),
+        from_state: Some(file.clone()),
+        ..RunRequest::default()
+    })
+    .map(|_| ())
+    .expect_err("ends before the state");
+    assert!(format!("{e:#}").contains("must end after it"), "{e:#}");
+    // --at must be a whole number of output intervals inside the run
+    for at in [0.005, -1.0, 5.0, f64::NAN] {
+        let e = run(&RunRequest {
+            scene: scene("default.toml"),
+            duration_s: Some(1.0),
+            save_state: Some(dir.path().join("x.bin")),
+            save_at_s: Some(at),
+            ..RunRequest::default()
+        })
+        .map(|_| ())
+        .expect_err("bad --at");
+        assert!(format!("{e:#}").contains("--at"), "{e:#}");
+    }
+}
+
+#[test]
+fn the_viewer_way_restore_in_memory_repeats_the_steps_bit_for_bit() {
+    let model = Arc::new(cranetwin::scene::load(&scene("default.toml")).expect("valid"));
+    let mut stepper = Stepper::new(Arc::clone(&model)).expect("starts");
+    for _ in 0..700 {
+        stepper.step(&mut StepIo::default()).expect("steps");
+    }
+    let bookmark = stepper.snapshot().expect("snapshot");
+    let mut run_on = |stepper: &mut Stepper| {
+        let mut s = Signals::for_table(&model.signals);
+        for _ in 0..1500 {
+            stepper
+                .step(&mut StepIo {
+                    signals: Some(&mut s),
+                    ..StepIo::default()
+                })
+                .expect("steps");
+        }
+        s.to_csv()
+    };
+    let first = run_on(&mut stepper);
+    stepper.restore(&bookmark).expect("restores");
+    assert_eq!(stepper.step_index(), 700);
+    let again = run_on(&mut stepper);
+    assert_eq!(first, again);
+}
+
+#[test]
+fn a_hydraulic_task_that_dies_mid_step_is_a_clean_error_within_a_second() {
+    let model = Arc::new(cranetwin::scene::load(&scene("default.toml")).expect("valid"));
+    let mut stepper = Stepper::new(model).expect("starts");
+    for _ in 0..50 {
+        stepper.step(&mut StepIo::default()).expect("steps");
+    }
+    stepper.inject_task_fault();
+    let started = Instant::now();
+    let e = stepper
+        .step(&mut StepIo::default())
+        .expect_err("the task died");
+    let took = started.elapsed();
+    let text = e.to_string();
+    assert!(took < Duration::from_secs(1), "took {took:?}");
+    assert!(
+        text.contains("step 50") && text.contains("panicked"),
+        "the error names the step and the cause: {text}"
+    );
+    assert_eq!(e.place().1, 50);
+    // and it stays an error, not a hang, on the next try
+    let started = Instant::now();
+    assert!(stepper.step(&mut StepIo::default()).is_err());
+    assert!(started.elapsed() < Duration::from_secs(1));
+}
