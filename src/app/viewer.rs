@@ -46,7 +46,7 @@ pub struct ViewRequest {
     pub set_valves: Vec<(usize, f64)>,
     /// Slider moves at given frames `(frame, [(actuator index, u)])`, as an
     /// operator would make them (scripted sessions, tests).
-    pub script: Vec<(u64, Vec<(usize, f64)>)>,
+    pub script: Vec<ScriptStep>,
     /// Start with the simulation running as fast as possible (scripted runs).
     pub fast: bool,
     /// Start paused (look at the scene before it runs; Space runs it).
@@ -1130,8 +1130,11 @@ pub fn view(req: ViewRequest) -> Result<()> {
     }
 }
 
+/// Slider moves at one frame: `(frame, [(actuator index, u)])`.
+pub type ScriptStep = (u64, Vec<(usize, f64)>);
+
 /// Parses `10:main=0.8;25:main=0,slew=-1` into slider moves by frame.
-pub fn parse_script(text: &str) -> Result<Vec<(u64, Vec<(usize, f64)>)>> {
+pub fn parse_script(text: &str) -> Result<Vec<ScriptStep>> {
     let mut out = Vec::new();
     for item in text.split(';').map(str::trim).filter(|s| !s.is_empty()) {
         let (frame, valves) = item.split_once(':').ok_or_else(|| {

@@ -210,7 +210,10 @@ mod tests {
     use super::*;
 
     fn names() -> Vec<String> {
-        ["main", "knuckle", "slew"].map(String::from).to_vec()
+        crate::model::CRANE_DRIVES
+            .iter()
+            .map(|d| d.name.to_string())
+            .collect()
     }
 
     #[test]
