@@ -139,7 +139,7 @@ fn the_viewer_way_restore_in_memory_repeats_the_steps_bit_for_bit() {
         stepper.step(&mut StepIo::default()).expect("steps");
     }
     let bookmark = stepper.snapshot().expect("snapshot");
-    let mut run_on = |stepper: &mut Stepper| {
+    let run_on = |stepper: &mut Stepper| {
         let mut s = Signals::for_table(&model.signals);
         for _ in 0..1500 {
             stepper
