@@ -32,6 +32,9 @@ enum Command {
     Check {
         /// Scene file (TOML).
         scene: PathBuf,
+        /// Also list the signal table: every CSV column with its unit and meaning.
+        #[arg(long)]
+        signals: bool,
     },
     /// Open the interactive viewer: window, camera, HMI, keyboard and gamepad.
     View {
@@ -150,7 +153,7 @@ fn main() -> ExitCode {
         .init();
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Check { scene } => app::check(&scene).map(|s| print!("{s}")),
+        Command::Check { scene, signals } => app::check(&scene, signals).map(|s| print!("{s}")),
         Command::View {
             scene,
             size,

@@ -139,7 +139,7 @@ pub struct CylinderPairModel {
     pub rod: AxialBodyModel,
 }
 
-/// The multibody crane of `crane-reference.md` on its vessel.
+/// The multibody crane of `docs/crane.md` on its vessel.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CraneModel {
     /// Crane base frame origin in the vessel frame [m].

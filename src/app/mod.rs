@@ -89,10 +89,15 @@ pub struct RunOutcome {
     pub files: Vec<PathBuf>,
 }
 
-/// `cranetwin check`: validates a scene and describes it.
-pub fn check(scene: &Path) -> Result<String> {
+/// `cranetwin check`: validates a scene and describes it (with `signals`, its
+/// signal table too).
+pub fn check(scene: &Path, signals: bool) -> Result<String> {
     let model = crate::scene::load(scene)?;
-    Ok(summary::describe(&model))
+    let mut text = summary::describe(&model);
+    if signals {
+        text.push_str(&summary::signal_table(&model));
+    }
+    Ok(text)
 }
 
 /// `cranetwin run`: loads, validates, simulates and writes the outputs. A run

@@ -10,9 +10,9 @@ use crate::sim::Signals;
 pub fn describe(model: &Model) -> String {
     let mut s = String::new();
     let s_ = &model.solver;
-    let _ = writeln!(s, "scene `{}`: valid", model.name);
+    let _ = writeln!(s, "scene `{}`: valid", crate::output::escape(&model.name));
     if !model.description.is_empty() {
-        let _ = writeln!(s, "  {}", model.description.trim());
+        let _ = writeln!(s, "  {}", crate::output::escape(model.description.trim()));
     }
     let _ = writeln!(
         s,
@@ -79,6 +79,21 @@ pub fn describe(model: &Model) -> String {
             "  actuator `{}`: {kind}; command {:?}{enabled}",
             a.name, a.command.program
         );
+    }
+    s
+}
+
+/// The signal table: column, unit, meaning, one line each.
+pub fn signal_table(model: &Model) -> String {
+    let mut s = format!("  signals ({} columns):\n", model.signals.len());
+    let width = model
+        .signals
+        .iter()
+        .map(|x| x.name.len())
+        .max()
+        .unwrap_or(0);
+    for x in &model.signals {
+        let _ = writeln!(s, "    {:<width$}  [{}]  {}", x.name, x.unit, x.description);
     }
     s
 }

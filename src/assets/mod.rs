@@ -1,5 +1,5 @@
 //! The twin's 3D assets, generated procedurally from the reference crane's
-//! parameters (`crane-reference.md`) and written as glTF binaries with their
+//! parameters (`docs/crane.md`) and written as glTF binaries with their
 //! origins at the pins: `cargo run --bin make-assets` regenerates `assets/`.
 
 pub mod glb;

@@ -1,4 +1,4 @@
-//! Pure maths of the electro-hydraulic actuation (`hydraulics-model.md`): valves,
+//! Pure maths of the electro-hydraulic actuation (`docs/hydraulics.md`): valves,
 //! orifices, chambers, friction, end stops, cylinders and the slew motor, and the
 //! substepping of one actuator over a mechanics step with prescribed kinematics.
 //! No allocation, no I/O, no clocks.

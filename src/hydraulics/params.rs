@@ -1,5 +1,5 @@
 //! Parameter structs of the hydraulic model (constant while stepping), with the
-//! defaults of `hydraulics-model.md`. SI units everywhere except the valve
+//! defaults of `docs/hydraulics.md`. SI units everywhere except the valve
 //! coefficient, which keeps its catalogue unit (L/min/√bar).
 
 use std::f64::consts::PI;

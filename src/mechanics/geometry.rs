@@ -83,7 +83,7 @@ pub const REFERENCE_MAIN_CYLINDER_M: (f64, f64, f64) = (0.28, 0.18, 3.07);
 /// Bore, rod and stroke of the reference knuckle cylinders [m].
 pub const REFERENCE_KNUCKLE_CYLINDER_M: (f64, f64, f64) = (0.22, 0.14, 2.32);
 
-/// The reference crane of `crane-reference.md` (actuator indices left at 0).
+/// The reference crane of `docs/crane.md` (drives bound to actuators 0, 1, 2).
 pub fn reference_crane() -> CraneModel {
     let mut crane = CraneModel {
         base_in_vessel_m: [-25.0, -6.0, 6.0],

@@ -20,7 +20,7 @@ use crate::model::{
 };
 use crate::sim::signals;
 
-/// Mechanics steps above this are warned about (hydraulics-model.md).
+/// Mechanics steps above this are warned about (docs/hydraulics.md).
 pub const MECHANICS_STEP_WARN_S: f64 = 2.0e-3;
 
 /// Collects diagnostics while reading values.

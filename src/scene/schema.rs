@@ -236,7 +236,7 @@ pub struct CommandSpec {
     pub points: Option<Vec<[f64; 2]>>,
 }
 
-/// `[crane]`: overrides of the reference crane (`crane-reference.md`).
+/// `[crane]`: overrides of the reference crane (`docs/crane.md`).
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CraneSpec {

@@ -31,7 +31,7 @@ pub enum SimError {
         value: f64,
     },
     /// The state left the physically possible range: the step is too large
-    /// for the coupled system (hydraulics-model.md: 10–17 ms diverges).
+    /// for the coupled system (docs/hydraulics.md: 10–17 ms diverges).
     #[error(
         "diverged at t = {time_s} s (step {step}): {what}; the run was stopped (is the mechanics step too large?)"
     )]
