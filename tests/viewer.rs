@@ -129,36 +129,8 @@ fn a_viewer_session_replayed_headless_gives_the_same_signals() {
     );
     let mp4 = std::fs::read(dir.path().join("session.mp4")).expect("the session was recorded");
     assert!(mp4.len() > 1000 && &mp4[4..8] == b"ftyp", "an MP4");
-    let viewer = std::fs::read_to_string(&viewer_csv).expect("viewer signals");
-    let last_t: f64 = viewer
-        .lines()
-        .last()
-        .expect("rows")
-        .split(',')
-        .next()
-        .expect("t")
-        .parse()
-        .expect("t");
+    let last_t = assert_replays(&scene, &log, &viewer_csv, &replay_csv);
     assert!(last_t > 1.0, "the session ran: t = {last_t}");
-    let out = Command::new(env!("CARGO_BIN_EXE_cranetwin"))
-        .arg("run")
-        .arg(&scene)
-        .arg("--replay")
-        .arg(&log)
-        .args(["--duration", &format!("{last_t}"), "--signals"])
-        .arg(&replay_csv)
-        .output()
-        .expect("runs");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let replay = std::fs::read_to_string(&replay_csv).expect("replay signals");
-    assert!(
-        viewer == replay,
-        "the viewer and the headless replay differ"
-    );
 }
 
 #[test]
@@ -202,7 +174,13 @@ fn a_real_time_session_with_commands_changed_mid_way_replays_bit_for_bit() {
         log_text.lines().count() >= 3,
         "the commands changed during the session: {log_text}"
     );
-    let viewer = std::fs::read_to_string(&viewer_csv).expect("viewer signals");
+    assert_replays(&scene, &log, &viewer_csv, &replay_csv);
+}
+
+/// Replays a viewer's command log headless to the viewer's last signal row and
+/// asserts the same bytes; returns that row's time.
+fn assert_replays(scene: &Path, log: &Path, viewer_csv: &Path, replay_csv: &Path) -> f64 {
+    let viewer = std::fs::read_to_string(viewer_csv).expect("viewer signals");
     let last_t: f64 = viewer
         .lines()
         .last()
@@ -211,11 +189,11 @@ fn a_real_time_session_with_commands_changed_mid_way_replays_bit_for_bit() {
         .expect("a last row");
     let out = Command::new(env!("CARGO_BIN_EXE_cranetwin"))
         .arg("run")
-        .arg(&scene)
+        .arg(scene)
         .arg("--replay")
-        .arg(&log)
+        .arg(log)
         .args(["--duration", &format!("{last_t}"), "--signals"])
-        .arg(&replay_csv)
+        .arg(replay_csv)
         .output()
         .expect("runs");
     assert!(
@@ -223,9 +201,10 @@ fn a_real_time_session_with_commands_changed_mid_way_replays_bit_for_bit() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let replay = std::fs::read_to_string(&replay_csv).expect("replay signals");
+    let replay = std::fs::read_to_string(replay_csv).expect("replay signals");
     assert!(
         viewer == replay,
         "the viewer and the headless replay differ"
     );
+    last_t
 }

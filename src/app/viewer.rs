@@ -258,9 +258,22 @@ impl Viewer {
             return Ok(());
         }
         let overrides = self.overrides();
+        let started = Instant::now();
+        self.with_record_hook(|sim, hook| Self::run_steps(sim, hook, &overrides, steps))?;
+        let per_step_us = started.elapsed().as_secs_f64() * 1e6 / steps as f64;
+        self.step_cost_us = 0.9 * self.step_cost_us + 0.1 * per_step_us;
+        self.sim.warning = self.sim.last.as_ref().and_then(|o| self.warning(o));
+        Ok(())
+    }
+
+    /// Calls `f` with the simulation and the frame hook of `--record` (frames at
+    /// 30 per simulated second from the viewer's camera; none without `--record`).
+    fn with_record_hook<R>(
+        &mut self,
+        f: impl FnOnce(&mut Sim, &mut crate::sim::FrameHook<'_>) -> R,
+    ) -> R {
         let cam = self.camera();
         let model = Arc::clone(&self.model);
-        let started = Instant::now();
         let recorder = &mut self.recorder;
         let mut on_frame = |k: u64, t: f64, poses: &CranePoses| -> Result<()> {
             match recorder.as_mut() {
@@ -272,16 +285,24 @@ impl Viewer {
             fps: RECORD_FPS,
             on_frame: &mut on_frame,
         };
-        let sim = &mut self.sim;
+        f(&mut self.sim, &mut hook)
+    }
+
+    fn run_steps(
+        sim: &mut Sim,
+        hook: &mut crate::sim::FrameHook<'_>,
+        overrides: &[Option<f64>],
+        steps: u64,
+    ) -> Result<()> {
         for _ in 0..steps {
             let step = sim.stepper.step_index();
             let mut io = StepIo {
                 sources: CommandSources {
-                    overrides: Some(&overrides),
+                    overrides: Some(overrides),
                     ..CommandSources::default()
                 },
                 signals: Some(&mut sim.signals),
-                frames: Some(&mut hook),
+                frames: Some(&mut *hook),
                 last: false,
                 observe: true,
             };
@@ -294,9 +315,6 @@ impl Viewer {
                 Self::push_history(sim, &obs);
             }
         }
-        let per_step_us = started.elapsed().as_secs_f64() * 1e6 / steps as f64;
-        self.step_cost_us = 0.9 * self.step_cost_us + 0.1 * per_step_us;
-        self.sim.warning = self.sim.last.as_ref().and_then(|o| self.warning(o));
         Ok(())
     }
 
@@ -470,20 +488,7 @@ impl Viewer {
     fn jump_to(&mut self, snap: &Snapshot) -> Result<()> {
         self.sim.stepper.restore(snap)?;
         if self.recorder.is_some() {
-            let model = Arc::clone(&self.model);
-            let cam = self.camera();
-            let recorder = &mut self.recorder;
-            let mut on_frame = |k: u64, t: f64, poses: &CranePoses| -> Result<()> {
-                match recorder.as_mut() {
-                    Some(r) => r.frame_with_camera(&model, k, t, poses, &cam),
-                    None => Ok(()),
-                }
-            };
-            let mut hook = crate::sim::FrameHook {
-                fps: RECORD_FPS,
-                on_frame: &mut on_frame,
-            };
-            self.sim.stepper.begin_frames(&mut hook)?;
+            self.with_record_hook(|sim, hook| sim.stepper.begin_frames(hook))?;
         }
         let poses = self.sim.stepper.state().mechanics.poses();
         self.sim.previous = poses;
