@@ -120,6 +120,9 @@ enum Command {
         /// Watchdog: valves go neutral when no valid command arrives within this time [ms].
         #[arg(long, value_name = "MS", default_value_t = 100.0)]
         watchdog_ms: f64,
+        /// Lockstep: wait at most this long for the controller's first command [s].
+        #[arg(long, value_name = "S", default_value_t = 30.0)]
+        startup_timeout_s: f64,
         /// Publish the state every N mechanics steps.
         #[arg(long, value_name = "N", default_value_t = 10)]
         state_every: u64,
@@ -207,6 +210,7 @@ fn main() -> ExitCode {
             realtime,
             lockstep,
             watchdog_ms,
+            startup_timeout_s,
             state_every,
             latency,
             replay,
@@ -241,8 +245,9 @@ fn main() -> ExitCode {
                                 cranetwin::ipc::control::Pacing::Batch
                             },
                             watchdog_s: watchdog_ms / 1000.0,
-                            state_every: state_every.max(1),
+                            state_every,
                             dt_s: 1e-3,
+                            startup_timeout_s,
                         }
                     }),
                     latency_csv: latency,

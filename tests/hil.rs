@@ -177,13 +177,13 @@ fn an_external_controller_drives_the_twin_and_the_watchdog_catches_its_silence()
 }
 
 /// Drives a lockstep twin with `n` commands of 10 steps each, waiting for the
-/// state of each before sending the next; returns the signals CSV.
-fn lockstep_run(tag: &str, n: u64) -> String {
+/// state of each before sending the next; the controller starts `late` after
+/// the twin, with the twin's watchdog at `watchdog_ms`. Returns the signals CSV.
+fn lockstep_run(tag: &str, n: u64, late: Duration, watchdog_ms: &str) -> String {
     let instance = format!("ls{}{tag}", std::process::id());
     let dir = tempfile::tempdir().expect("tmp");
     let csv = dir.path().join("s.csv");
     let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/default.toml");
-    let ctl = Controller::connect(&instance).expect("controller");
     let duration = format!("{}", n as f64 * 0.01);
     let mut twin = Command::new(env!("CARGO_BIN_EXE_cranetwin"))
         .arg("run")
@@ -197,13 +197,21 @@ fn lockstep_run(tag: &str, n: u64) -> String {
             "--duration",
             &duration,
         ])
-        .args(["--watchdog-ms", "20000", "--state-every", "10", "--signals"])
+        .args([
+            "--watchdog-ms",
+            watchdog_ms,
+            "--state-every",
+            "10",
+            "--signals",
+        ])
         .arg(&csv)
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
         .expect("twin starts");
     let _guard = KillOnDrop(twin.id());
+    std::thread::sleep(late);
+    let ctl = Controller::connect(&instance).expect("controller");
     for seq in 1..=n {
         let u = if seq <= n / 2 { 1.0 } else { -0.5 };
         let valve = |command| ValveCommandMsg {
@@ -247,8 +255,8 @@ fn lockstep_run(tag: &str, n: u64) -> String {
 
 #[test]
 fn lockstep_runs_are_deterministic() {
-    let a = lockstep_run("a", 150);
-    let b = lockstep_run("b", 150);
+    let a = lockstep_run("a", 150, Duration::ZERO, "20000");
+    let b = lockstep_run("b", 150, Duration::ZERO, "20000");
     assert_eq!(
         a.lines().count(),
         152,
@@ -268,6 +276,58 @@ fn lockstep_runs_are_deterministic() {
         .collect();
     assert_eq!(values[10], 1.0);
     assert_eq!(values[140], -0.5);
+}
+
+#[test]
+fn a_lockstep_twin_waits_for_a_controller_that_starts_late() {
+    // the twin starts 2 s before its controller, with a 1 s watchdog: nothing
+    // advances before the first command, so the run equals one started together
+    let together = lockstep_run("t", 60, Duration::ZERO, "20000");
+    let late = lockstep_run("l", 60, Duration::from_secs(2), "1000");
+    assert!(
+        together == late,
+        "the controller's start-up time changed the results"
+    );
+}
+
+#[test]
+fn a_second_twin_on_a_live_instance_is_refused() {
+    let instance = format!("dup{}", std::process::id());
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/default.toml");
+    let twin = |extra: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_cranetwin"))
+            .arg("run")
+            .arg(&scene)
+            .args(["--control", "external", "--instance", &instance])
+            .args(extra)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("twin starts")
+    };
+    let mut first = twin(&["--realtime", "--duration", "20"]);
+    let _guard = KillOnDrop(first.id());
+    std::thread::sleep(Duration::from_millis(1500));
+    let started = Instant::now();
+    let second = twin(&["--duration", "1"]).wait_with_output().expect("ends");
+    assert!(!second.status.success(), "the second twin must not run");
+    let err = String::from_utf8_lossy(&second.stderr);
+    assert!(
+        err.contains("already running as instance"),
+        "a clear message: {err}"
+    );
+    assert!(started.elapsed() < Duration::from_secs(5));
+    // once the first is gone (killed: its lock goes with it) the instance is free
+    first.kill().expect("kill");
+    first.wait().expect("reaped");
+    let third = twin(&["--duration", "0.2"])
+        .wait_with_output()
+        .expect("ends");
+    assert!(
+        third.status.success(),
+        "{}",
+        String::from_utf8_lossy(&third.stderr)
+    );
 }
 
 #[test]

@@ -291,7 +291,7 @@ fn camera_and_render_table_errors_are_located() {
         ),
         "fov_deg = 175.0",
         "fov_deg",
-        "below 170",
+        "out of range: 1° to 170°",
     );
 }
 
@@ -301,7 +301,7 @@ fn sea_table_errors_are_located() {
         &format!("{CRANE_SCENE}[sea]\nkind = \"jonswap\"\nhs_m = 2.0\ntp_s = 8.0\ngamma = 20.0\n"),
         "gamma = 20.0",
         "sea.gamma",
-        "1..=10",
+        "out of range: 1 to 10",
     );
     fails_at(
         &format!(

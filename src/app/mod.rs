@@ -14,6 +14,9 @@ use crate::model::{Model, Plant};
 use crate::output;
 use crate::sim::{self, RunOptions, Signals};
 
+/// The longest run [s] (scene `duration_s` and `--duration`): 1e6 s, 11.6 days.
+pub const MAX_DURATION_S: f64 = 1.0e6;
+
 /// What `cranetwin run` was asked to do.
 #[derive(Debug, Clone, Default)]
 pub struct RunRequest {
@@ -106,8 +109,30 @@ pub fn check(scene: &Path, signals: bool) -> Result<String> {
 pub fn run(req: &RunRequest) -> Result<RunOutcome> {
     let model = crate::scene::load(&req.scene)?;
     let duration_s = req.duration_s.unwrap_or(model.duration_s);
-    if !(duration_s.is_finite() && duration_s > 0.0) {
-        bail!("--duration must be a finite number of seconds > 0, got {duration_s}");
+    if !(duration_s.is_finite() && duration_s > 0.0 && duration_s <= MAX_DURATION_S) {
+        bail!(
+            "--duration must be a finite number of seconds in (0, {MAX_DURATION_S}], got {duration_s}"
+        );
+    }
+    if let Some(c) = &req.control {
+        let ms = c.watchdog_s * 1e3;
+        if !(ms.is_finite() && (1.0..=60_000.0).contains(&ms)) {
+            bail!(
+                "--watchdog-ms {ms}: the watchdog must trip after 1 to 60000 ms of silence (a finite number)"
+            );
+        }
+        if !(1..=1_000_000).contains(&c.state_every) {
+            bail!(
+                "--state-every {}: must be 1 to 1000000 steps",
+                c.state_every
+            );
+        }
+        if !(c.startup_timeout_s.is_finite() && (0.001..=3600.0).contains(&c.startup_timeout_s)) {
+            bail!(
+                "--startup-timeout-s {}: must be 0.001 to 3600 s",
+                c.startup_timeout_s
+            );
+        }
     }
     let rows = model.output_rows_for(duration_s);
     if rows == 0 {
@@ -122,8 +147,15 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
             bail!("an output path is empty");
         }
     }
-    if let Some(path) = &req.signals {
+    // every output is checked before the run spends its time
+    for path in [&req.signals, &req.latency_csv, &req.video]
+        .into_iter()
+        .flatten()
+    {
         output::probe_writable(path)?;
+    }
+    for dir in [&req.plots, &req.frames].into_iter().flatten() {
+        output::probe_folder(dir)?;
     }
 
     let fps = req.fps.unwrap_or(model.render.fps);

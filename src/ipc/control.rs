@@ -39,6 +39,9 @@ pub struct ControlConfig {
     pub state_every: u64,
     /// Mechanics step [s].
     pub dt_s: f64,
+    /// Lockstep: how long the twin waits for the controller's first valid
+    /// command before it gives up [s]. Nothing advances before it.
+    pub startup_timeout_s: f64,
 }
 
 /// Step-time statistics of a real-time run.
@@ -67,6 +70,8 @@ impl LatencyStats {
 /// The twin's end of external control.
 pub struct ExternalControl {
     _node: Node<ipc::Service>,
+    /// Held while this twin serves the instance (one twin per instance).
+    _instance_lock: std::fs::File,
     commands: Sub<CommandMsg>,
     state: Pub<StateMsg>,
     events: Pub<EventMsg>,
@@ -84,8 +89,35 @@ pub struct ExternalControl {
 }
 
 impl ExternalControl {
-    /// Opens (or creates) the instance's services.
+    /// Opens (or creates) the instance's services. A second twin on an
+    /// instance another live twin serves is refused (a lock file the OS
+    /// releases when its holder dies, so a crashed twin leaves nothing stale).
     pub fn open(config: ControlConfig) -> Result<Self> {
+        super::validate_instance(&config.instance).map_err(|e| anyhow!(e))?;
+        let lock_path =
+            std::env::temp_dir().join(format!("cranetwin-instance-{}.lock", config.instance));
+        let lock = std::fs::OpenOptions::new()
+            .create(true)
+            .truncate(false)
+            .write(true)
+            .open(&lock_path)
+            .with_context(|| format!("cannot open the instance lock {}", lock_path.display()))?;
+        match lock.try_lock() {
+            Ok(()) => {}
+            Err(std::fs::TryLockError::WouldBlock) => {
+                return Err(anyhow!(
+                    "another twin is already running as instance `{}`; stop it or choose another --instance",
+                    config.instance
+                ));
+            }
+            Err(std::fs::TryLockError::Error(e)) => {
+                return Err(anyhow!(
+                    "cannot lock the instance `{}` ({}): {e}",
+                    config.instance,
+                    lock_path.display()
+                ));
+            }
+        }
         let node = super::ports::node()?;
         let commands = super::ports::open::<CommandMsg>(&node, &config.instance, "commands")?
             .subscriber_builder()
@@ -101,6 +133,7 @@ impl ExternalControl {
             .map_err(|e| anyhow!("cannot publish events: {e:?}"))?;
         Ok(Self {
             _node: node,
+            _instance_lock: lock,
             commands,
             state,
             events,
@@ -173,6 +206,29 @@ impl ExternalControl {
     /// controller's next message (at most the watchdog time).
     pub fn commands(&mut self, step: u64, t: f64) -> Result<[f64; VALVES]> {
         let mut fresh = self.drain(step, t)?;
+        if self.config.pacing == Pacing::Lockstep && self.current.is_none() {
+            // nothing advances before the controller's first valid command, so
+            // results never depend on when it started; the watchdog starts then
+            let wait_from = Instant::now();
+            let mut polls = 0u32;
+            while self.pending.is_empty() {
+                if wait_from.elapsed().as_secs_f64() > self.config.startup_timeout_s {
+                    return Err(anyhow!(
+                        "lockstep: no valid command from a controller on instance `{}` within {} s of the start (--startup-timeout-s)",
+                        self.config.instance,
+                        self.config.startup_timeout_s
+                    ));
+                }
+                polls += 1;
+                if polls < 200 {
+                    std::hint::spin_loop();
+                } else {
+                    std::thread::sleep(Duration::from_micros(200));
+                }
+                fresh |= self.drain(step, t)?;
+            }
+            self.last_valid_wall = Instant::now();
+        }
         if self.config.pacing == Pacing::Lockstep && self.lockstep_budget == 0 {
             // wait for the controller, unless the watchdog has tripped: then the twin
             // runs on with neutral valves until commands return

@@ -75,6 +75,48 @@ pub fn probe_writable(path: &Path) -> Result<()> {
     Ok(())
 }
 
+/// Checks before a run that `dir` is (or can be made) a folder that takes files.
+/// A folder made here for the check is removed again, so a failed run leaves none.
+pub fn probe_folder(dir: &Path) -> Result<()> {
+    if dir.as_os_str().is_empty() {
+        anyhow::bail!("an output folder path is empty");
+    }
+    if dir.exists() && !dir.is_dir() {
+        anyhow::bail!("{} is not a folder", dir.display());
+    }
+    // the nearest ancestor that exists: only folders below it are made (and unmade)
+    let mut keep = dir;
+    while !keep.exists() {
+        match keep.parent() {
+            Some(p) if !p.as_os_str().is_empty() => keep = p,
+            _ => break,
+        }
+    }
+    let keep = if keep.exists() {
+        Some(keep.to_path_buf())
+    } else {
+        None
+    };
+    let probe = std::fs::create_dir_all(dir)
+        .with_context(|| format!("cannot create folder {}", dir.display()))
+        .and_then(|()| {
+            tempfile::Builder::new()
+                .prefix(".cranetwin-probe-")
+                .tempfile_in(dir)
+                .map(drop)
+                .with_context(|| format!("cannot write into folder {}", dir.display()))
+        });
+    let mut d = Some(dir);
+    while let Some(p) = d {
+        if p.as_os_str().is_empty() || keep.as_deref() == Some(p) || std::fs::remove_dir(p).is_err()
+        {
+            break;
+        }
+        d = p.parent();
+    }
+    probe
+}
+
 /// Writes `bytes` to `path` atomically (temporary file in the same folder, then
 /// rename). A device or FIFO (`/dev/null`, `/dev/stdout`) is written through
 /// instead, so it stays what it is.

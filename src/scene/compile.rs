@@ -20,6 +20,9 @@ use crate::model::{
 };
 use crate::sim::signals;
 
+/// The most points a command table may have.
+pub const MAX_TABLE_POINTS: usize = 100_000;
+
 /// Mechanics steps above this are warned about (docs/hydraulics.md).
 pub const MECHANICS_STEP_WARN_S: f64 = 2.0e-3;
 
@@ -29,36 +32,221 @@ struct Checker<'l, 'a> {
     diags: Vec<Diagnostic>,
 }
 
+/// Practical bounds of every numeric scene key, by key name: (key, lowest,
+/// highest, why). A value outside is an error naming the range; a value inside
+/// still has to pass the key's own check (> 0, ≥ 0, finite). One table, so no
+/// key is forgotten: a key missing here is caught by `every_numeric_key_is_bounded`.
+pub const BOUNDS: &[(&str, f64, f64, &str)] = &[
+    (
+        "duration_s",
+        0.0,
+        1.0e6,
+        "at most 1e6 s (11.6 days) of simulated time",
+    ),
+    ("hydraulic_step_s", 1.0e-6, 1.0e-3, "1 µs to 1 ms"),
+    ("mechanics_step_s", 1.0e-5, 0.05, "10 µs to 50 ms"),
+    ("output_interval_s", 1.0e-4, 3600.0, "0.1 ms to 1 h"),
+    ("supply_pressure_pa", 1.0e5, 1.0e8, "1 to 1000 bar"),
+    ("tank_pressure_pa", 0.0, 5.0e6, "0 to 50 bar"),
+    ("mass_kg", 0.0, 1.0e7, "up to 10 000 t"),
+    ("load_force_n", -1.0e9, 1.0e9, "within ±1 GN"),
+    ("initial_stroke_m", 0.0, 20.0, "a stroke of at most 20 m"),
+    ("initial_velocity_m_s", -10.0, 10.0, "within ±10 m/s"),
+    ("bore_m", 0.005, 2.0, "5 mm to 2 m"),
+    ("rod_m", 0.002, 2.0, "2 mm to 2 m"),
+    ("stroke_m", 0.01, 20.0, "1 cm to 20 m"),
+    ("dead_volume_a_m3", 1.0e-6, 10.0, "1 cm³ to 10 m³"),
+    ("dead_volume_b_m3", 1.0e-6, 10.0, "1 cm³ to 10 m³"),
+    (
+        "bulk_modulus_pa",
+        1.0e7,
+        1.0e10,
+        "10 MPa (air-laden oil) to 10 GPa",
+    ),
+    (
+        "displacement_m3_per_rev",
+        1.0e-7,
+        1.0e-2,
+        "0.1 cm³ to 10 L per revolution",
+    ),
+    ("efficiency_hm", 0.0, 1.0, "(0, 1]"),
+    ("line_volume_m3", 1.0e-6, 10.0, "1 cm³ to 10 m³"),
+    ("gear_ratio", 1.0, 1.0e4, "1 to 10 000"),
+    (
+        "bearing_damping_n_m_s_per_rad",
+        0.0,
+        1.0e9,
+        "up to 1e9 N·m·s/rad",
+    ),
+    ("initial_pressure_a_pa", 0.0, 1.0e8, "0 to 1000 bar"),
+    ("initial_pressure_b_pa", 0.0, 1.0e8, "0 to 1000 bar"),
+    ("kv_lpm_per_sqrt_bar", 0.0, 1.0e4, "up to 10 000 L/min/√bar"),
+    ("crack_pressure_pa", 0.0, 1.0e7, "0 to 100 bar"),
+    (
+        "spool_bandwidth_rad_s",
+        0.1,
+        5.0e3,
+        "0.1 to 5000 rad/s (faster than the hydraulic step resolves)",
+    ),
+    ("spool_damping_ratio", 0.01, 10.0, "0.01 to 10"),
+    ("viscous_n_s_per_m", 0.0, 1.0e8, "up to 1e8 N·s/m"),
+    ("sign_smoothing_s_per_m", 1.0, 1.0e5, "1 to 1e5 s/m"),
+    ("coulomb_n", 0.0, 1.0e7, "up to 10 MN"),
+    ("static_n", 0.0, 1.0e7, "up to 10 MN"),
+    ("stribeck_velocity_m_s", 1.0e-5, 10.0, "10 µm/s to 10 m/s"),
+    ("stiffness_n_per_m", 0.0, 1.0e12, "up to 1e12 N/m"),
+    ("damping_n_s_per_m", 0.0, 1.0e10, "up to 1e10 N·s/m"),
+    ("value", -1.0, 1.0, "a valve command in [-1, 1]"),
+    ("before", -1.0, 1.0, "a valve command in [-1, 1]"),
+    ("after", -1.0, 1.0, "a valve command in [-1, 1]"),
+    ("y0", -1.0, 1.0, "a valve command in [-1, 1]"),
+    ("y1", -1.0, 1.0, "a valve command in [-1, 1]"),
+    ("y3", -1.0, 1.0, "a valve command in [-1, 1]"),
+    ("time_s", 0.0, 1.0e6, "0 to 1e6 s"),
+    ("times_s", 0.0, 1.0e6, "0 to 1e6 s"),
+    (
+        "points",
+        -1.0e6,
+        1.0e6,
+        "times 0 to 1e6 s, commands in [-1, 1]",
+    ),
+    (
+        "base_in_vessel_m",
+        -100.0,
+        100.0,
+        "on a 90 × 20 m vessel: within ±100 m",
+    ),
+    (
+        "main_pin_m",
+        -50.0,
+        50.0,
+        "within ±50 m of the slew bearing",
+    ),
+    ("knuckle_pin_x_m", 0.5, 100.0, "0.5 to 100 m along the boom"),
+    ("tool_point_x_m", 0.5, 100.0, "0.5 to 100 m along the jib"),
+    ("parked_boom_angle_deg", -180.0, 180.0, "within ±180°"),
+    ("parked_jib_angle_deg", -180.0, 180.0, "within ±180°"),
+    ("initial_main_stroke_m", 0.0, 20.0, "0 to 20 m"),
+    ("initial_knuckle_stroke_m", 0.0, 20.0, "0 to 20 m"),
+    ("initial_slew_deg", -3600.0, 3600.0, "within ±10 turns"),
+    ("com_m", -100.0, 100.0, "within ±100 m of the body's frame"),
+    ("inertia_kg_m2", 0.0, 1.0e9, "up to 1e9 kg·m²"),
+    ("base_pin_m", -50.0, 50.0, "within ±50 m"),
+    ("rod_pin_m", -50.0, 50.0, "within ±50 m"),
+    (
+        "lateral_offset_m",
+        0.0,
+        10.0,
+        "0 to 10 m from the luffing plane",
+    ),
+    ("sun_elevation_deg", -90.0, 90.0, "within ±90°"),
+    ("sun_azimuth_deg", -360.0, 360.0, "within ±360°"),
+    ("eye_m", -1.0e5, 1.0e5, "within 100 km"),
+    ("target_m", -1.0e5, 1.0e5, "within 100 km"),
+    ("distance_m", 0.0, 1.0e5, "up to 100 km"),
+    ("azimuth_deg", -3600.0, 3600.0, "within ±10 turns"),
+    (
+        "elevation_deg",
+        -89.0,
+        89.0,
+        "within ±89° (straight up or down has no defined view)",
+    ),
+    ("rate_deg_s", -360.0, 360.0, "within ±360°/s"),
+    ("offset_m", -1.0e4, 1.0e4, "within 10 km"),
+    ("fov_deg", 1.0, 170.0, "1° to 170°"),
+    ("height_m", 0.0, 30.0, "0 to 30 m"),
+    ("period_s", 1.0, 40.0, "1 to 40 s"),
+    ("phase_deg", -3600.0, 3600.0, "within ±10 turns"),
+    ("hs_m", 0.0, 20.0, "0 to 20 m"),
+    ("tp_s", 1.0, 40.0, "1 to 40 s"),
+    ("gamma", 1.0, 10.0, "1 to 10"),
+    ("spreading_s", 0.0, 100.0, "0 (long-crested) to 100"),
+    ("direction_deg", -3600.0, 3600.0, "within ±10 turns"),
+    ("ramp_s", 0.0, 3600.0, "0 to 1 h"),
+    ("heave_period_s", 1.0, 60.0, "1 to 60 s"),
+    ("roll_period_s", 1.0, 60.0, "1 to 60 s"),
+    ("pitch_period_s", 1.0, 60.0, "1 to 60 s"),
+    ("heave_damping", 0.001, 5.0, "0.001 to 5"),
+    ("roll_damping", 0.001, 5.0, "0.001 to 5"),
+    ("pitch_damping", 0.001, 5.0, "0.001 to 5"),
+];
+
+/// The bounds of the key a path ends in (its last key segment).
+pub fn bounds_of(path: &[Seg]) -> Option<(f64, f64, &'static str)> {
+    let key = path.iter().rev().find_map(|s| match s {
+        Seg::Key(k) => Some(k.as_str()),
+        Seg::Index(_) => None,
+    })?;
+    BOUNDS
+        .iter()
+        .find(|(k, ..)| *k == key)
+        .map(|&(_, lo, hi, why)| (lo, hi, why))
+}
+
 impl Checker<'_, '_> {
     fn error(&mut self, path: Vec<Seg>, message: impl Into<String>) {
         self.diags.push(self.loc.diagnostic(&path, message));
     }
 
-    /// A finite value > 0.
+    /// Checks `v` with `ok` and the key's bounds. A value that fails is
+    /// reported and replaced by a safe stand-in (the default when it is valid,
+    /// else the lowest bound), so nothing is ever built from an invalid value.
+    fn checked(
+        &mut self,
+        path: Vec<Seg>,
+        v: f64,
+        default: f64,
+        ok: fn(f64) -> bool,
+        what: &str,
+    ) -> f64 {
+        let bounds = bounds_of(&path);
+        let in_bounds = |x: f64| bounds.is_none_or(|(lo, hi, _)| (lo..=hi).contains(&x));
+        let stand_in = if ok(default) && in_bounds(default) {
+            default
+        } else {
+            bounds.map_or(1.0, |(lo, hi, _)| if ok(lo) { lo } else { hi })
+        };
+        if !ok(v) {
+            self.error(path, format!("must be {what}, got {v}"));
+            return stand_in;
+        }
+        if let Some((lo, hi, why)) = bounds
+            && !(lo..=hi).contains(&v)
+        {
+            self.error(path, format!("{v} is out of range: {why}"));
+            return stand_in;
+        }
+        v
+    }
+
+    /// A finite value > 0 within the key's bounds.
     fn positive(&mut self, path: Vec<Seg>, value: Option<f64>, default: f64) -> f64 {
         let v = value.unwrap_or(default);
-        if !(v.is_finite() && v > 0.0) {
-            self.error(path, format!("must be a finite number > 0, got {v}"));
-        }
-        v
+        self.checked(
+            path,
+            v,
+            default,
+            |v| v.is_finite() && v > 0.0,
+            "a finite number > 0",
+        )
     }
 
-    /// A finite value ≥ 0.
+    /// A finite value ≥ 0 within the key's bounds.
     fn non_negative(&mut self, path: Vec<Seg>, value: Option<f64>, default: f64) -> f64 {
         let v = value.unwrap_or(default);
-        if !(v.is_finite() && v >= 0.0) {
-            self.error(path, format!("must be a finite number ≥ 0, got {v}"));
-        }
-        v
+        self.checked(
+            path,
+            v,
+            default,
+            |v| v.is_finite() && v >= 0.0,
+            "a finite number ≥ 0",
+        )
     }
 
-    /// A finite value.
+    /// A finite value within the key's bounds.
     fn finite(&mut self, path: Vec<Seg>, value: Option<f64>, default: f64) -> f64 {
         let v = value.unwrap_or(default);
-        if !v.is_finite() {
-            self.error(path, format!("must be a finite number, got {v}"));
-        }
-        v
+        self.checked(path, v, default, f64::is_finite, "a finite number")
     }
 
     /// A required value.
@@ -69,13 +257,14 @@ impl Checker<'_, '_> {
         value
     }
 
-    /// A valve command in [−1, 1].
+    /// A valve command in [−1, 1] (0 stands in for an invalid one).
     fn command_value(&mut self, path: Vec<Seg>, value: f64) -> f64 {
         if !(value.is_finite() && (-1.0..=1.0).contains(&value)) {
             self.error(
                 path,
                 format!("valve command must be a finite number in [-1, 1], got {value}"),
             );
+            return 0.0;
         }
         value
     }
@@ -694,6 +883,13 @@ fn command(c: &mut Checker<'_, '_>, name: &str, s: &CommandSpec) -> ValveCommand
                 Some(p) if p.is_empty() => {
                     c.error(cp("points"), "points needs at least one [t_s, u] pair")
                 }
+                Some(p) if p.len() > MAX_TABLE_POINTS => c.error(
+                    cp("points"),
+                    format!(
+                        "{} points: a command table has at most {MAX_TABLE_POINTS} (use a replay log or external control for longer inputs)",
+                        p.len()
+                    ),
+                ),
                 Some(p) => {
                     for (i, &[t, u]) in p.iter().enumerate() {
                         let path = key_path!["actuators", name, "command", "points", i];
@@ -1202,9 +1398,10 @@ fn sea(c: &mut Checker<'_, '_>, file: &SceneFile) -> crate::sea::SeaModel {
             if !(1.0..=10.0).contains(&gamma) {
                 c.error(sp("gamma"), format!("gamma must be in 1..=10, got {gamma}"));
             }
-            let components = s.components.unwrap_or(128);
+            let mut components = s.components.unwrap_or(128);
             if !(1..=4096).contains(&components) {
                 c.error(sp("components"), "components must be in 1..=4096");
+                components = 128;
             }
             WaveField::jonswap(&JonswapParams {
                 hs_m: c.non_negative(sp("hs_m"), Some(hs), 0.0),

@@ -78,12 +78,37 @@ impl fmt::Display for Diagnostic {
 
 /// Reads and compiles a scene file.
 pub fn load(path: &Path) -> Result<Model, SceneError> {
-    let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
+    use std::io::Read;
+    let io = |source| SceneError::Io {
         path: path.to_path_buf(),
         source,
+    };
+    // read at most the limit: `check /dev/zero` or a huge file is refused, not swallowed
+    let file = std::fs::File::open(path).map_err(io)?;
+    let mut bytes = Vec::new();
+    file.take(MAX_SCENE_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(io)?;
+    if bytes.len() as u64 > MAX_SCENE_BYTES {
+        return Err(io(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!(
+                "larger than the {} MiB a scene file may be",
+                MAX_SCENE_BYTES >> 20
+            ),
+        )));
+    }
+    let text = String::from_utf8(bytes).map_err(|_| {
+        io(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            "not UTF-8 text",
+        ))
     })?;
     load_str(&text, path)
 }
+
+/// The largest scene file read.
+pub const MAX_SCENE_BYTES: u64 = 4 << 20;
 
 /// Compiles scene text; `path` is used for messages and to resolve relative files.
 pub fn load_str(text: &str, path: &Path) -> Result<Model, SceneError> {

@@ -5,6 +5,36 @@
 use indexmap::IndexMap;
 use serde::Deserialize;
 
+/// Fixed-length arrays read exactly: serde's arrays ignore extra items, so
+/// `[1, 2, 3, 4]` for a 3-vector would silently lose one. Too many items are
+/// refused as firmly as too few, at the array's place in the file.
+mod exact {
+    use serde::Deserialize;
+    use serde::de::{Deserializer, Error};
+
+    fn exact<E: Error, const N: usize>(v: Vec<f64>) -> Result<[f64; N], E> {
+        let n = v.len();
+        <[f64; N]>::try_from(v)
+            .map_err(|_| E::invalid_length(n, &format!("exactly {N} numbers").as_str()))
+    }
+
+    /// An optional array of exactly N numbers.
+    pub fn array<'de, D: Deserializer<'de>, const N: usize>(
+        d: D,
+    ) -> Result<Option<[f64; N]>, D::Error> {
+        Option::<Vec<f64>>::deserialize(d)?
+            .map(exact::<D::Error, N>)
+            .transpose()
+    }
+
+    /// An optional list of pairs, each exactly two numbers.
+    pub fn pairs<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Vec<[f64; 2]>>, D::Error> {
+        Option::<Vec<Vec<f64>>>::deserialize(d)?
+            .map(|v| v.into_iter().map(exact::<D::Error, 2>).collect())
+            .transpose()
+    }
+}
+
 /// A whole scene file.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -233,6 +263,7 @@ pub struct CommandSpec {
     /// ramp: t0…t5 [s].
     pub times_s: Option<Vec<f64>>,
     /// table: `[t_s, u]` points.
+    #[serde(default, deserialize_with = "exact::pairs")]
     pub points: Option<Vec<[f64; 2]>>,
 }
 
@@ -241,8 +272,10 @@ pub struct CommandSpec {
 #[serde(deny_unknown_fields)]
 pub struct CraneSpec {
     /// Crane base frame origin in the vessel frame [m].
+    #[serde(default, deserialize_with = "exact::array")]
     pub base_in_vessel_m: Option<[f64; 3]>,
     /// Main pin (s, z) in the king's luffing plane [m].
+    #[serde(default, deserialize_with = "exact::array")]
     pub main_pin_m: Option<[f64; 2]>,
     /// Knuckle pin on the boom's x axis [m].
     pub knuckle_pin_x_m: Option<f64>,
@@ -279,8 +312,10 @@ pub struct BodySpec {
     /// Mass [kg].
     pub mass_kg: Option<f64>,
     /// Centre of mass in the body frame [m].
+    #[serde(default, deserialize_with = "exact::array")]
     pub com_m: Option<[f64; 3]>,
     /// Principal inertia about the body frame's x, y, z [kg·m²].
+    #[serde(default, deserialize_with = "exact::array")]
     pub inertia_kg_m2: Option<[f64; 3]>,
 }
 
@@ -289,8 +324,10 @@ pub struct BodySpec {
 #[serde(deny_unknown_fields)]
 pub struct PairSpec {
     /// Base pin in the parent's plane coordinates [m].
+    #[serde(default, deserialize_with = "exact::array")]
     pub base_pin_m: Option<[f64; 2]>,
     /// Rod pin in the child's plane coordinates [m].
+    #[serde(default, deserialize_with = "exact::array")]
     pub rod_pin_m: Option<[f64; 2]>,
     /// Distance of each cylinder from the luffing plane [m].
     pub lateral_offset_m: Option<f64>,
@@ -333,8 +370,10 @@ pub struct CameraSpec {
     /// The kind.
     pub kind: CameraKindSpec,
     /// fixed: eye [m].
+    #[serde(default, deserialize_with = "exact::array")]
     pub eye_m: Option<[f64; 3]>,
     /// fixed, orbit: target [m].
+    #[serde(default, deserialize_with = "exact::array")]
     pub target_m: Option<[f64; 3]>,
     /// orbit: distance from the target [m].
     pub distance_m: Option<f64>,
@@ -345,6 +384,7 @@ pub struct CameraSpec {
     /// orbit: azimuth rate [deg/s].
     pub rate_deg_s: Option<f64>,
     /// follow: eye offset from the tool point [m].
+    #[serde(default, deserialize_with = "exact::array")]
     pub offset_m: Option<[f64; 3]>,
     /// Vertical field of view [deg], default 45.
     pub fov_deg: Option<f64>,
