@@ -86,6 +86,7 @@ fn main() {
         external: None,
         replay: None,
         state: Default::default(),
+        interrupt: None,
     };
     cranetwin::sim::run(&model, &mut options)
         .map_err(|(_, e)| e)

@@ -2,6 +2,8 @@
 
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use clap::{Parser, Subcommand};
 use cranetwin::app;
@@ -79,7 +81,7 @@ enum Command {
         /// Scene file (TOML).
         scene: PathBuf,
         /// Simulated duration [s] (default: the scene's `scene.duration_s`).
-        #[arg(long, value_name = "SECS")]
+        #[arg(long, value_name = "SECS", allow_negative_numbers = true)]
         duration: Option<f64>,
         /// Write the signals as CSV, one row per output interval.
         #[arg(long, value_name = "FILE.csv")]
@@ -118,10 +120,20 @@ enum Command {
         #[arg(long)]
         lockstep: bool,
         /// Watchdog: valves go neutral when no valid command arrives within this time [ms].
-        #[arg(long, value_name = "MS", default_value_t = 100.0)]
+        #[arg(
+            long,
+            value_name = "MS",
+            default_value_t = 100.0,
+            allow_negative_numbers = true
+        )]
         watchdog_ms: f64,
         /// Lockstep: wait at most this long for the controller's first command [s].
-        #[arg(long, value_name = "S", default_value_t = 30.0)]
+        #[arg(
+            long,
+            value_name = "S",
+            default_value_t = 30.0,
+            allow_negative_numbers = true
+        )]
         startup_timeout_s: f64,
         /// Publish the state every N mechanics steps.
         #[arg(long, value_name = "N", default_value_t = 10)]
@@ -136,13 +148,21 @@ enum Command {
         #[arg(long, value_name = "FILE", requires = "at")]
         save_state: Option<PathBuf>,
         /// Simulated time of `--save-state` [s], a whole number of output intervals.
-        #[arg(long, value_name = "T", requires = "save_state")]
+        #[arg(
+            long,
+            value_name = "T",
+            requires = "save_state",
+            allow_negative_numbers = true
+        )]
         at: Option<f64>,
         /// Resume from a state saved from the same scene; `--duration` is then the end time.
         #[arg(long, value_name = "FILE")]
         from_state: Option<PathBuf>,
     },
 }
+
+/// Exit status of a run stopped by SIGINT or SIGTERM (its outputs were kept).
+const EXIT_INTERRUPTED: u8 = 130;
 
 fn main() -> ExitCode {
     tracing_subscriber::fmt()
@@ -155,6 +175,20 @@ fn main() -> ExitCode {
         .without_time()
         .init();
     let cli = Cli::parse();
+    // SIGINT and SIGTERM stop a run at the next step boundary; it keeps what it
+    // computed and exits with EXIT_INTERRUPTED. A second signal ends at once.
+    let interrupt = Arc::new(AtomicBool::new(false));
+    {
+        let flag = Arc::clone(&interrupt);
+        if let Err(e) = ctrlc::set_handler(move || {
+            if flag.swap(true, Ordering::SeqCst) {
+                std::process::exit(i32::from(EXIT_INTERRUPTED));
+            }
+        }) {
+            tracing::warn!("no Ctrl-C handler: {e}");
+        }
+    }
+    let mut interrupted = false;
     let result = match cli.command {
         Command::Check { scene, signals } => app::check(&scene, signals).map(|s| print!("{s}")),
         Command::View {
@@ -255,6 +289,7 @@ fn main() -> ExitCode {
                     save_state,
                     save_at_s: at,
                     from_state,
+                    interrupt: Some(Arc::clone(&interrupt)),
                 })
             })
             .map(|outcome| {
@@ -262,12 +297,17 @@ fn main() -> ExitCode {
                     "{}",
                     app::summary::run_summary(&outcome.model, &outcome.signals)
                 );
+                if let Some(t) = outcome.interrupted_at_s {
+                    println!("  interrupted at t = {t} s: the results above cover 0 … {t} s");
+                    interrupted = true;
+                }
                 for f in &outcome.files {
                     println!("  wrote {}", f.display());
                 }
             }),
     };
     match result {
+        Ok(()) if interrupted => ExitCode::from(EXIT_INTERRUPTED),
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");

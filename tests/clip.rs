@@ -110,6 +110,7 @@ fn frame_k_shows_the_crane_as_it_is_at_t_equal_k_over_fps() {
         external: None,
         replay: None,
         state: Default::default(),
+        interrupt: None,
     };
     let signals = cranetwin::sim::run(&model, &mut options)
         .map_err(|(_, e)| e)

@@ -54,6 +54,9 @@ pub struct RunRequest {
     pub save_at_s: Option<f64>,
     /// Start from a state file saved from the same scene.
     pub from_state: Option<PathBuf>,
+    /// Set by a signal handler: the run stops at the next step boundary and
+    /// keeps what it computed.
+    pub interrupt: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
 }
 
 /// The repository's asset folder.
@@ -90,6 +93,8 @@ pub struct RunOutcome {
     pub signals: Signals,
     /// Files written.
     pub files: Vec<PathBuf>,
+    /// Set when a signal stopped the run: the simulated time it stopped at [s].
+    pub interrupted_at_s: Option<f64>,
 }
 
 /// `cranetwin check`: validates a scene and describes it (with `signals`, its
@@ -322,6 +327,7 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
             on_save: Some(&mut on_save),
             from: from_state.as_ref(),
         },
+        interrupt: req.interrupt.as_deref(),
     };
     let result = sim::run(&model, &mut options);
     if let Some(x) = &external
@@ -346,9 +352,18 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
         }
     }
     bar.finish_and_clear();
-    let (signals, failure) = match result {
+    let (signals, mut failure) = match result {
         Ok(s) => (s, None),
         Err((s, e)) => (s, Some(e)),
+    };
+    // an interrupted run keeps what it computed: the clip so far is finished,
+    // the signals and plots up to the interruption are written
+    let interrupted = match failure {
+        Some(sim::SimError::Interrupted { time_s, .. }) => {
+            failure = None;
+            Some(time_s)
+        }
+        _ => None,
     };
 
     let mut files = Vec::new();
@@ -410,6 +425,7 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
         model,
         signals,
         files,
+        interrupted_at_s: interrupted,
     })
 }
 

@@ -78,6 +78,42 @@ pub fn jib_angle_for_stroke(crane: &CraneModel, stroke_m: f64) -> Option<f64> {
     )
 }
 
+/// The smallest lever arm a cylinder may have about its joint [m]: below it
+/// the cylinder cannot move the joint (a pin on the joint axis has none).
+pub const MIN_LEVER_ARM_M: f64 = 0.05;
+
+/// Checks that a pair's mechanism works over its whole stroke: every stroke in
+/// [0, `stroke_m`] is reachable and the cylinder keeps a lever arm
+/// `|dL/dθ| ≥ MIN_LEVER_ARM_M` about its joint. Returns what fails, at which stroke.
+pub fn check_mechanism(
+    crane: &CraneModel,
+    pair: crate::model::Pair,
+    stroke_m: f64,
+) -> Result<(), String> {
+    use crate::model::Pair;
+    type AngleOf = fn(&CraneModel, f64) -> Option<f64>;
+    type LengthAt = fn(&CraneModel, f64) -> f64;
+    let (angle, length): (AngleOf, LengthAt) = match pair {
+        Pair::Main => (boom_angle_for_stroke, main_cylinder_length_m),
+        Pair::Knuckle => (jib_angle_for_stroke, knuckle_cylinder_length_m),
+    };
+    const SAMPLES: usize = 64;
+    for k in 0..=SAMPLES {
+        let x = stroke_m * k as f64 / SAMPLES as f64;
+        let Some(theta) = angle(crane, x) else {
+            return Err(format!("the pins cannot reach a stroke of {x:.3} m"));
+        };
+        let h = 1e-6;
+        let arm = ((length(crane, theta + h) - length(crane, theta - h)) / (2.0 * h)).abs();
+        if arm.is_nan() || arm < MIN_LEVER_ARM_M {
+            return Err(format!(
+                "at a stroke of {x:.3} m the cylinder's lever arm about its joint is {arm:.4} m (at least {MIN_LEVER_ARM_M} m is needed to move it)"
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Bore, rod and stroke of the reference main cylinders [m].
 pub const REFERENCE_MAIN_CYLINDER_M: (f64, f64, f64) = (0.28, 0.18, 3.07);
 /// Bore, rod and stroke of the reference knuckle cylinders [m].

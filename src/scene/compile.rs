@@ -20,6 +20,9 @@ use crate::model::{
 };
 use crate::sim::signals;
 
+/// The most hydraulic steps per mechanics step.
+pub const MAX_SUBSTEPS: u32 = 1000;
+
 /// The most points a command table may have.
 pub const MAX_TABLE_POINTS: usize = 100_000;
 
@@ -350,6 +353,17 @@ pub fn compile(file: &SceneFile, loc: &Locator<'_>) -> Result<Model, Vec<Diagnos
         Some(IntegratorSpec::Euler) => Integrator::Euler,
         Some(IntegratorSpec::Rk4) | None => Integrator::Rk4,
     };
+    if substeps > MAX_SUBSTEPS {
+        c.error(
+            key_path!["solver", "hydraulic_step_s"],
+            format!(
+                "{substeps} hydraulic steps per mechanics step; at most {MAX_SUBSTEPS} (a finer hydraulic step than the error budget needs only costs time)"
+            ),
+        );
+    }
+    if file.scene.name.trim().is_empty() {
+        c.error(key_path!["scene", "name"], "the scene needs a name");
+    }
     if file.crane.is_some() && mechanics_step_s > MECHANICS_STEP_WARN_S {
         tracing::warn!(
             "mechanics step {} ms is above 2 ms: the coupled crane is marginal at 4 ms and diverges at 10–17 ms",
@@ -471,11 +485,25 @@ pub fn compile(file: &SceneFile, loc: &Locator<'_>) -> Result<Model, Vec<Diagnos
                             Some(b.load_force_n),
                             0.0,
                         ),
-                        initial_stroke_m: c.finite(
-                            key_path!["bench", "initial_stroke_m"],
-                            b.initial_stroke_m,
-                            0.0,
-                        ),
+                        initial_stroke_m: {
+                            let x = c.non_negative(
+                                key_path!["bench", "initial_stroke_m"],
+                                b.initial_stroke_m,
+                                0.0,
+                            );
+                            if let ActuatorParams::Cylinder(cyl) = &actuators[i].params
+                                && x > cyl.stroke_m
+                            {
+                                c.error(
+                                    key_path!["bench", "initial_stroke_m"],
+                                    format!(
+                                        "{x} m is beyond the cylinder's stroke of {} m",
+                                        cyl.stroke_m
+                                    ),
+                                );
+                            }
+                            x
+                        },
                         initial_velocity_m_s: c.finite(
                             key_path!["bench", "initial_velocity_m_s"],
                             b.initial_velocity_m_s,
@@ -1069,6 +1097,14 @@ fn crane(
             format!("beyond the knuckle stroke of {} m", stroke_of(knuckle)),
         );
     }
+    for (pair, key, actuator) in [
+        (Pair::Main, "main_cylinders", main),
+        (Pair::Knuckle, "knuckle_cylinders", knuckle),
+    ] {
+        if let Err(why) = geometry::check_mechanism(&m, pair, stroke_of(actuator)) {
+            c.error(key_path!["crane", key], why);
+        }
+    }
     if geometry::boom_angle_for_stroke(&m, m.initial_main_stroke_m).is_none() {
         c.error(
             k("initial_main_stroke_m"),
@@ -1232,8 +1268,32 @@ fn render(c: &mut Checker<'_, '_>, file: &SceneFile) -> RenderModel {
             },
         };
         let fov = c.positive(p("fov_deg"), spec.fov_deg, 45.0);
-        if fov >= 170.0 {
-            c.error(p("fov_deg"), "fov_deg must be below 170");
+        // a view must be defined: an eye away from its target, not looking
+        // straight up or down (the up vector is world z)
+        let view = |d: [f64; 3]| {
+            let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+            if len < 0.1 {
+                Err("the eye is less than 0.1 m from what it looks at")
+            } else if d[2].abs() / len > 0.999 {
+                Err("it looks straight up or down, so its picture has no defined orientation")
+            } else {
+                Ok(())
+            }
+        };
+        let (view_key, check) = match kind {
+            CameraKind::Fixed { eye_m, target_m } => (
+                "eye_m",
+                view([
+                    eye_m[0] - target_m[0],
+                    eye_m[1] - target_m[1],
+                    eye_m[2] - target_m[2],
+                ]),
+            ),
+            CameraKind::Follow { offset_m } => ("offset_m", view(offset_m)),
+            CameraKind::Orbit { .. } => ("distance_m", Ok(())),
+        };
+        if let Err(why) = check {
+            c.error(p(view_key), format!("this camera has no view: {why}"));
         }
         cameras.push(CameraModel {
             name: name.clone(),
@@ -1415,4 +1475,39 @@ fn sea(c: &mut Checker<'_, '_>, file: &SceneFile) -> crate::sea::SeaModel {
         }
     };
     SeaModel::new(field, response, ramp_s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::BOUNDS;
+
+    #[test]
+    fn every_numeric_key_is_bounded() {
+        // every f64 key of the schema (scalars, arrays, lists) has a row in BOUNDS
+        let schema = include_str!("schema.rs");
+        let mut missing = Vec::new();
+        for line in schema.lines().map(str::trim) {
+            let Some(rest) = line.strip_prefix("pub ") else {
+                continue;
+            };
+            let Some((name, ty)) = rest.split_once(':') else {
+                continue;
+            };
+            if name.starts_with("fn ") {
+                continue;
+            }
+            if ty.contains("f64") && !BOUNDS.iter().any(|(k, ..)| *k == name.trim()) {
+                missing.push(name.trim().to_string());
+            }
+        }
+        assert!(missing.is_empty(), "keys without bounds: {missing:?}");
+    }
+
+    #[test]
+    fn every_bound_is_a_valid_range() {
+        for (k, lo, hi, why) in BOUNDS {
+            assert!(lo < hi && lo.is_finite() && hi.is_finite(), "{k}");
+            assert!(!why.is_empty(), "{k}");
+        }
+    }
 }

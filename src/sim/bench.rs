@@ -125,6 +125,16 @@ pub fn run(
     record(model, bench, &state, &mut signals);
     let per_row = model.solver.hydraulic_steps_per_output;
     for row in 1..=rows {
+        if options.interrupted() {
+            let t = state.step as f64 * model.solver.hydraulic_step_s;
+            return Err((
+                signals,
+                SimError::Interrupted {
+                    time_s: t,
+                    step: state.step,
+                },
+            ));
+        }
         for _ in 0..per_row {
             step(model, bench, &mut state);
         }
@@ -137,13 +147,43 @@ pub fn run(
             ("stroke", state.stroke_m),
             ("stroke rate", state.velocity_m_s),
         ];
-        if let Err(e) = check_finite(
-            t,
-            state.step,
-            &model.actuators[bench.actuator].name,
-            &quantities,
-        ) {
+        let name = &model.actuators[bench.actuator].name;
+        if let Err(e) = check_finite(t, state.step, name, &quantities) {
             return Err((signals, e));
+        }
+        // divergence, as on the crane: a pressure no circuit can reach, or the
+        // piston far outside its cylinder
+        let supply = model.hpu.supply_pressure_pa;
+        let p = state
+            .cylinder
+            .chamber_a_pressure_pa
+            .max(state.cylinder.chamber_b_pressure_pa);
+        let stroke =
+            cylinder_of(&model.actuators[bench.actuator]).map_or(f64::INFINITY, |c| c.stroke_m);
+        let what = if p > super::crane::DIVERGED_PRESSURE_FACTOR * supply {
+            Some(format!(
+                "`{name}` pressure {:.0} bar exceeds {}× the supply pressure",
+                p / 1e5,
+                super::crane::DIVERGED_PRESSURE_FACTOR
+            ))
+        } else if state.stroke_m < -0.1 * stroke || state.stroke_m > 1.1 * stroke {
+            Some(format!(
+                "`{name}` stroke {} m is far outside the cylinder's 0 … {stroke} m",
+                state.stroke_m
+            ))
+        } else {
+            None
+        };
+        if let Some(what) = what {
+            return Err((
+                signals,
+                SimError::Diverged {
+                    time_s: t,
+                    step: state.step,
+                    what,
+                    cause: "the end stops and the load cannot hold the piston: check the load force, mass and end-stop keys".into(),
+                },
+            ));
         }
         record(model, bench, &state, &mut signals);
         (options.progress)(row as f64 / rows as f64);

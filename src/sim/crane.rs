@@ -519,6 +519,7 @@ impl Stepper {
                         name(i),
                         p / 1e5
                     ),
+                    cause: pressure_cause(name(i), u.opening, self.model.solver.mechanics_step_s),
                 });
             }
         }
@@ -531,6 +532,7 @@ impl Stepper {
                 what: format!(
                     "a pin's halves are {pin_error:.3} m apart (the joints no longer hold)"
                 ),
+                cause: step_cause(self.model.solver.mechanics_step_s),
             });
         }
         if !m.is_finite() {
@@ -543,6 +545,29 @@ impl Stepper {
             });
         }
         Ok(())
+    }
+}
+
+/// The likely cause of a pressure beyond any circuit's, from the valve's state.
+pub fn pressure_cause(unit: &str, opening: f64, mechanics_step_s: f64) -> String {
+    if opening.abs() < 1e-3 {
+        format!(
+            "the `{unit}` valve is closed, so its oil is locked while the load moves the actuator; the model has no relief valve to open"
+        )
+    } else {
+        step_cause(mechanics_step_s)
+    }
+}
+
+/// The likely cause of a coupled-step divergence.
+pub fn step_cause(mechanics_step_s: f64) -> String {
+    if mechanics_step_s > crate::scene::compile::MECHANICS_STEP_WARN_S {
+        format!(
+            "the mechanics step of {} ms is too large for the coupled crane: 1 ms converges",
+            mechanics_step_s * 1e3
+        )
+    } else {
+        "is the mechanics step too large, or a parameter far from the crane's?".into()
     }
 }
 
@@ -734,6 +759,15 @@ pub fn run(model: &Model, options: &mut RunOptions<'_>) -> Result<Signals, (Sign
             }
         }
         let last = step == last_step;
+        if !last && options.interrupted() {
+            return Err((
+                signals,
+                SimError::Interrupted {
+                    time_s: stepper.time_s(),
+                    step,
+                },
+            ));
+        }
         let mut io = StepIo {
             sources: CommandSources {
                 replay: options.replay,

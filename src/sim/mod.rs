@@ -32,9 +32,7 @@ pub enum SimError {
     },
     /// The state left the physically possible range: the step is too large
     /// for the coupled system (docs/hydraulics.md: 10–17 ms diverges).
-    #[error(
-        "diverged at t = {time_s} s (step {step}): {what}; the run was stopped (is the mechanics step too large?)"
-    )]
+    #[error("diverged at t = {time_s} s (step {step}): {what}; the run was stopped ({cause})")]
     Diverged {
         /// Simulated time [s].
         time_s: f64,
@@ -42,6 +40,17 @@ pub enum SimError {
         step: u64,
         /// What left its range.
         what: String,
+        /// The likely cause, read from the state.
+        cause: String,
+    },
+    /// The user stopped the run (SIGINT, SIGTERM); the state up to the step
+    /// boundary is what an uninterrupted run computes.
+    #[error("interrupted at t = {time_s} s (step {step})")]
+    Interrupted {
+        /// Simulated time [s].
+        time_s: f64,
+        /// Step index.
+        step: u64,
     },
     /// The run could not start or its hydraulic link failed.
     #[error("at t = {time_s} s (step {step}): {message}")]
@@ -61,6 +70,7 @@ impl SimError {
         match self {
             SimError::NonFinite { time_s, step, .. }
             | SimError::Diverged { time_s, step, .. }
+            | SimError::Interrupted { time_s, step }
             | SimError::Setup { time_s, step, .. } => (*time_s, *step),
         }
     }
@@ -107,6 +117,16 @@ pub struct RunOptions<'a> {
     pub replay: Option<&'a commands::ReplayLog>,
     /// Saving the state during the run, or starting from a saved one (crane scenes).
     pub state: crane::StateIo<'a>,
+    /// When set (by a signal handler), the run stops at the next step boundary.
+    pub interrupt: Option<&'a std::sync::atomic::AtomicBool>,
+}
+
+impl RunOptions<'_> {
+    /// True once the run has been asked to stop.
+    pub fn interrupted(&self) -> bool {
+        self.interrupt
+            .is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed))
+    }
 }
 
 /// Runs a model; on failure the signals recorded so far come with the error.

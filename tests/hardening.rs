@@ -1,0 +1,390 @@
+//! Guarantees the twin refuses bad input clearly and fast, keeps what it
+//! computed when stopped, and never clobbers a file: one test per case an
+//! adversarial user tried (each must end within seconds with a clear message,
+//! no panic, no hang and no absurd allocation).
+
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+const BIN: &str = env!("CARGO_BIN_EXE_cranetwin");
+
+fn scene(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenes")
+        .join(name)
+}
+
+/// Runs the binary with `args`; kills it after `limit`. Returns (exit code,
+/// stdout + stderr, wall time).
+fn run_bin(args: &[&str], limit: Duration) -> (Option<i32>, String, Duration) {
+    let started = Instant::now();
+    let mut child = Command::new(BIN)
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("starts");
+    loop {
+        if let Some(status) = child.try_wait().expect("status") {
+            let mut out = String::new();
+            if let Some(mut o) = child.stdout.take() {
+                o.read_to_string(&mut out).expect("stdout");
+            }
+            if let Some(mut e) = child.stderr.take() {
+                e.read_to_string(&mut out).expect("stderr");
+            }
+            return (status.code(), out, started.elapsed());
+        }
+        if started.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!(
+                "`cranetwin {}` still running after {limit:?}",
+                args.join(" ")
+            );
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// Writes a scene and checks that `check` and `run` both refuse it within a
+/// second with `message` in the output.
+fn refused(text: &str, message: &str) {
+    let dir = tempfile::tempdir().expect("tmp");
+    let path = dir.path().join("bad.toml");
+    std::fs::write(&path, text).expect("write");
+    let p = path.to_str().expect("utf8");
+    for cmd in [vec!["check", p], vec!["run", p, "--duration", "1"]] {
+        let (code, out, took) = run_bin(&cmd, Duration::from_secs(10));
+        assert_eq!(code, Some(1), "`{}` must fail: {out}", cmd.join(" "));
+        assert!(out.contains(message), "`{message}` in: {out}");
+        assert!(!out.contains("panicked"), "{out}");
+        assert!(took < Duration::from_secs(3), "took {took:?}: {out}");
+    }
+}
+
+const CRANE: &str = "[scene]\nname = \"h\"\nduration_s = 5.0\n[crane]\n";
+
+fn jonswap(extra: &str) -> String {
+    format!("{CRANE}[sea]\nkind = \"jonswap\"\nhs_m = 2.0\ntp_s = 8.0\n{extra}")
+}
+
+#[test]
+fn sea_values_that_hung_or_exhausted_memory_are_refused() {
+    for v in ["nan", "inf", "1e300", "1e12"] {
+        refused(&jonswap(&format!("spreading_s = {v}\n")), "sea.spreading_s");
+    }
+    for v in ["1000000000", "100000000", "10000000"] {
+        refused(&jonswap(&format!("components = {v}\n")), "sea.components");
+    }
+    for (k, v) in [("tp_s", "1e300"), ("hs_m", "1e300")] {
+        let text = format!("{CRANE}[sea]\nkind = \"jonswap\"\nhs_m = 2.0\ntp_s = 8.0\n")
+            .replace(&format!("{k} = "), &format!("{k} = {v}\n#"));
+        refused(&text, &format!("sea.{k}"));
+    }
+    refused(
+        &format!("{CRANE}[vessel]\nroll_period_s = 1e300\n"),
+        "vessel.roll_period_s",
+    );
+}
+
+#[test]
+fn durations_beyond_memory_and_time_are_refused() {
+    refused(
+        "[scene]\nname = \"h\"\nduration_s = 1e12\n[crane]\n",
+        "scene.duration_s",
+    );
+    for d in ["1e300", "1e12", "nan", "-5", "0"] {
+        let (code, out, took) = run_bin(
+            &[
+                "run",
+                scene("default.toml").to_str().expect("utf8"),
+                "--duration",
+                d,
+            ],
+            Duration::from_secs(10),
+        );
+        assert_eq!(code, Some(1), "--duration {d}: {out}");
+        assert!(out.contains("--duration"), "{out}");
+        assert!(took < Duration::from_secs(3));
+    }
+}
+
+#[test]
+fn watchdog_times_that_never_or_always_trip_are_refused() {
+    for ms in ["nan", "inf", "1e20", "-5", "0"] {
+        let (code, out, _) = run_bin(
+            &[
+                "run",
+                scene("default.toml").to_str().expect("utf8"),
+                "--control",
+                "external",
+                "--instance",
+                &format!("wd{}", std::process::id()),
+                "--watchdog-ms",
+                ms,
+                "--duration",
+                "1",
+            ],
+            Duration::from_secs(10),
+        );
+        assert_eq!(code, Some(1), "--watchdog-ms {ms}: {out}");
+        assert!(out.contains("--watchdog-ms"), "{out}");
+    }
+}
+
+#[test]
+fn physically_absurd_values_are_refused_with_their_range() {
+    let bench = std::fs::read_to_string(scene("thesis_test1.toml")).expect("scene");
+    for (from, to, key) in [
+        (
+            "initial_pressure_b_pa = 0.0",
+            "initial_pressure_b_pa = 1e300",
+            "initial_pressure_b_pa",
+        ),
+        (
+            "initial_stroke_m = 0.0",
+            "initial_stroke_m = -1.0",
+            "bench.initial_stroke_m",
+        ),
+        (
+            "initial_stroke_m = 0.0",
+            "initial_stroke_m = 1e300",
+            "bench.initial_stroke_m",
+        ),
+        (
+            "initial_stroke_m = 0.0",
+            "initial_stroke_m = 5.0",
+            "beyond the cylinder's stroke",
+        ),
+        ("bore_m = 0.28", "bore_m = 1e300", "actuators.main.bore_m"),
+        (
+            "hydraulic_step_s = 1.0e-4",
+            "hydraulic_step_s = 1.0e-9",
+            "solver.hydraulic_step_s",
+        ),
+    ] {
+        assert!(bench.contains(from), "{from}");
+        refused(&bench.replace(from, to), key);
+    }
+    refused(
+        &format!("{CRANE}[actuators.main]\nbulk_modulus_pa = 1e300\n"),
+        "out of range",
+    );
+    refused(
+        &format!("{CRANE}[actuators.main.friction]\nstatic_n = 1e300\n"),
+        "actuators.main.friction.static_n",
+    );
+    refused(
+        &format!("{CRANE}knuckle_pin_x_m = 1e300\n"),
+        "crane.knuckle_pin_x_m",
+    );
+}
+
+#[test]
+fn impossible_geometry_is_refused_before_it_runs() {
+    // a rod pin on the joint: no lever arm
+    refused(
+        &format!("{CRANE}[crane.main_cylinders]\nbase_pin_m = [0.0, 6.640126]\n"),
+        "lever arm",
+    );
+    // a base pin 100 m away
+    refused(
+        &format!("{CRANE}[crane.knuckle_cylinders]\nbase_pin_m = [100.0, 0.2]\n"),
+        "crane.knuckle_cylinders.base_pin_m",
+    );
+}
+
+#[test]
+fn cameras_without_a_view_are_refused() {
+    for (cam, key) in [
+        (
+            "kind = \"fixed\"\neye_m = [0.0, 0.0, 5.0]\ntarget_m = [0.0, 0.0, 5.0]\n",
+            "no view",
+        ),
+        (
+            "kind = \"fixed\"\neye_m = [0.0, 0.0, 50.0]\ntarget_m = [0.0, 0.0, 5.0]\n",
+            "straight up or down",
+        ),
+        (
+            "kind = \"fixed\"\neye_m = [1e30, 0.0, 5.0]\ntarget_m = [0.0, 0.0, 5.0]\n",
+            "cameras.c.eye_m",
+        ),
+        ("kind = \"follow\"\noffset_m = [0.0, 0.0, 0.0]\n", "no view"),
+        (
+            "kind = \"orbit\"\ntarget_m = [0.0, 0.0, 5.0]\nelevation_deg = 90.0\n",
+            "cameras.c.elevation_deg",
+        ),
+    ] {
+        refused(&format!("{CRANE}[cameras.c]\n{cam}"), key);
+    }
+}
+
+#[test]
+fn fixed_length_arrays_refuse_extra_items() {
+    refused(
+        &format!("{CRANE}base_in_vessel_m = [-25.0, -6.0, 6.0, 9.0]\n"),
+        "exactly 3 numbers",
+    );
+    refused(
+        &format!("{CRANE}[crane.boom]\ncom_m = [8.0, 0.1, 0.8, 1.0, 2.0]\n"),
+        "exactly 3 numbers",
+    );
+    refused(
+        &format!(
+            "{CRANE}[actuators.main.command]\nprogram = \"table\"\npoints = [[0.0, 0.0, 1.0]]\n"
+        ),
+        "exactly 2 numbers",
+    );
+}
+
+#[test]
+fn huge_inputs_are_refused_without_reading_them_whole() {
+    // a 1e6-point command table (28 MB)
+    let mut text = format!("{CRANE}[actuators.main.command]\nprogram = \"table\"\npoints = [");
+    for i in 0..1_000_000 {
+        text.push_str(&format!("[{i}.0, 0.5],"));
+    }
+    text.push_str("]\n");
+    refused(&text, "larger than");
+    // an endless file
+    let (code, out, took) = run_bin(&["check", "/dev/zero"], Duration::from_secs(10));
+    assert_eq!(code, Some(1), "{out}");
+    assert!(
+        out.contains("larger than") && took < Duration::from_secs(3),
+        "{out}"
+    );
+    // a long table below the file limit
+    let mut text = format!("{CRANE}[actuators.main.command]\nprogram = \"table\"\npoints = [");
+    for i in 0..150_000 {
+        text.push_str(&format!("[{i},0],"));
+    }
+    text.push_str("]\n");
+    refused(&text, "at most 100000");
+}
+
+#[test]
+fn names_are_escaped_and_an_empty_one_is_refused() {
+    refused(
+        "[scene]\nname = \"\"\nduration_s = 1.0\n[crane]\n",
+        "the scene needs a name",
+    );
+    let dir = tempfile::tempdir().expect("tmp");
+    let path = dir.path().join("s.toml");
+    std::fs::write(
+        &path,
+        "[scene]\nname = \"a\\u001b[2Jb\\u202ec\"\nduration_s = 1.0\n[crane]\n",
+    )
+    .expect("write");
+    let (code, out, _) = run_bin(
+        &["check", path.to_str().expect("utf8")],
+        Duration::from_secs(10),
+    );
+    assert_eq!(code, Some(0), "{out}");
+    assert!(
+        !out.contains('\u{1b}') && !out.contains('\u{202e}'),
+        "raw control text: {out:?}"
+    );
+    assert!(
+        out.contains("\\u{1b}") && out.contains("\\u{202e}"),
+        "{out}"
+    );
+}
+
+#[test]
+fn unwritable_outputs_are_found_before_the_run_and_devices_stay_devices() {
+    use std::os::unix::fs::FileTypeExt;
+    let default = scene("default.toml");
+    let d = default.to_str().expect("utf8");
+    // a 600 s run whose output cannot be written fails at once
+    let (code, out, took) = run_bin(
+        &["run", d, "--duration", "600", "--signals", "/proc/x.csv"],
+        Duration::from_secs(10),
+    );
+    assert_eq!(code, Some(1), "{out}");
+    assert!(
+        out.contains("/proc") && took < Duration::from_secs(3),
+        "{out}"
+    );
+    // a device is written through, not replaced by a regular file
+    for dev in ["/dev/null"] {
+        let (code, out, _) = run_bin(
+            &["run", d, "--duration", "0.2", "--signals", dev],
+            Duration::from_secs(30),
+        );
+        assert_eq!(code, Some(0), "{out}");
+        let meta = std::fs::metadata(dev).expect("device");
+        assert!(
+            meta.file_type().is_char_device(),
+            "{dev} is still a character device"
+        );
+    }
+}
+
+#[test]
+fn sigint_keeps_the_signals_and_the_clip_up_to_the_interruption() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let (csv, mp4) = (dir.path().join("s.csv"), dir.path().join("c.mp4"));
+    let mut child = Command::new(BIN)
+        .arg("run")
+        .arg(scene("default.toml"))
+        .args([
+            "--duration",
+            "600",
+            "--fps",
+            "5",
+            "--size",
+            "160x96",
+            "--signals",
+        ])
+        .arg(&csv)
+        .arg("--video")
+        .arg(&mp4)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("starts");
+    std::thread::sleep(Duration::from_secs(3));
+    let _ = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status();
+    let started = Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().expect("status") {
+            break s;
+        }
+        assert!(started.elapsed() < Duration::from_secs(10), "did not stop");
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let mut out = String::new();
+    child
+        .stdout
+        .take()
+        .expect("stdout")
+        .read_to_string(&mut out)
+        .expect("read");
+    assert_eq!(status.code(), Some(130), "a distinct status: {out}");
+    assert!(out.contains("interrupted at t ="), "{out}");
+    let text = std::fs::read_to_string(&csv).expect("the signals were kept");
+    let rows = text.lines().count() - 1;
+    let last_t: f64 = text
+        .lines()
+        .last()
+        .and_then(|l| l.split(',').next())
+        .and_then(|t| t.parse().ok())
+        .expect("t");
+    assert!(
+        rows > 10 && last_t > 0.1 && last_t < 600.0,
+        "{rows} rows to {last_t} s"
+    );
+    let video = std::fs::read(&mp4).expect("the clip so far was finished");
+    assert!(video.len() > 500 && &video[4..8] == b"ftyp");
+    let leftovers: Vec<_> = std::fs::read_dir(dir.path())
+        .expect("dir")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".part"))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+}
