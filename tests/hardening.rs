@@ -309,12 +309,19 @@ fn unwritable_outputs_are_found_before_the_run_and_devices_stay_devices() {
         "{out}"
     );
     // a device is written through, not replaced by a regular file
-    for dev in ["/dev/null"] {
-        let (code, out, _) = run_bin(
-            &["run", d, "--duration", "0.2", "--signals", dev],
-            Duration::from_secs(30),
-        );
-        assert_eq!(code, Some(0), "{out}");
+    let (code, out, _) = run_bin(
+        &["run", d, "--duration", "0.2", "--signals", "/dev/null"],
+        Duration::from_secs(30),
+    );
+    assert_eq!(code, Some(0), "{out}");
+    // a full device: a clear write error, and it too stays a device
+    let (code, out, _) = run_bin(
+        &["run", d, "--duration", "0.2", "--signals", "/dev/full"],
+        Duration::from_secs(30),
+    );
+    assert_eq!(code, Some(1), "{out}");
+    assert!(out.contains("cannot write /dev/full"), "{out}");
+    for dev in ["/dev/null", "/dev/full"] {
         let meta = std::fs::metadata(dev).expect("device");
         assert!(
             meta.file_type().is_char_device(),
