@@ -87,6 +87,8 @@ fn main() {
         replay: None,
         state: Default::default(),
         interrupt: None,
+        sink: None,
+        stream_only: false,
     };
     cranetwin::sim::run(&model, &mut options)
         .map_err(|(_, e)| e)

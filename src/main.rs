@@ -290,6 +290,8 @@ fn main() -> ExitCode {
                     save_at_s: at,
                     from_state,
                     interrupt: Some(Arc::clone(&interrupt)),
+                    // the CLI streams its signals: memory stays flat with run length
+                    stream_only: true,
                 })
             })
             .map(|outcome| {

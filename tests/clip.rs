@@ -111,6 +111,8 @@ fn frame_k_shows_the_crane_as_it_is_at_t_equal_k_over_fps() {
         replay: None,
         state: Default::default(),
         interrupt: None,
+        sink: None,
+        stream_only: false,
     };
     let signals = cranetwin::sim::run(&model, &mut options)
         .map_err(|(_, e)| e)

@@ -57,6 +57,9 @@ pub struct RunRequest {
     /// Set by a signal handler: the run stops at the next step boundary and
     /// keeps what it computed.
     pub interrupt: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
+    /// Keep no signal rows in memory (they stream to `signals`): memory stays
+    /// flat with run length. Plots need the rows, so `plots` keeps them.
+    pub stream_only: bool,
 }
 
 /// The repository's asset folder.
@@ -328,6 +331,11 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
             from: from_state.as_ref(),
         },
         interrupt: req.interrupt.as_deref(),
+        sink: match &req.signals {
+            Some(path) => Some(Box::new(output::StreamFile::create(path)?)),
+            None => None,
+        },
+        stream_only: req.stream_only && req.plots.is_none(),
     };
     let result = sim::run(&model, &mut options);
     if let Some(x) = &external
@@ -352,9 +360,15 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
         }
     }
     bar.finish_and_clear();
-    let (signals, mut failure) = match result {
+    let (mut signals, mut failure) = match result {
         Ok(s) => (s, None),
         Err((s, e)) => (s, Some(e)),
+    };
+    // the signals streamed so far go into place, whatever stopped the run
+    let (stream, stream_error) = signals.take_stream();
+    let streamed = match stream {
+        Some(s) => s.finish().map(|()| true),
+        None => Ok(false),
     };
     // an interrupted run keeps what it computed: the clip so far is finished,
     // the signals and plots up to the interruption are written
@@ -383,15 +397,17 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
             }
         }
     }
-    if let Some(path) = &req.signals {
-        output::write_atomic(path, signals.to_csv().as_bytes())?;
+    if let Some(e) = stream_error {
+        bail!("{e}");
+    }
+    if streamed? && let Some(path) = &req.signals {
         files.push(path.clone());
     }
     if let Some(failure) = failure {
         let kept = if req.signals.is_some() {
             format!(
                 "; the signals up to the stop were written ({} rows)",
-                signals.len()
+                signals.recorded()
             )
         } else {
             String::new()

@@ -98,53 +98,49 @@ pub fn signal_table(model: &Model) -> String {
     s
 }
 
-/// Per-actuator summary of a run's signals.
+/// Per-actuator summary of a run's signals, from the statistics kept while
+/// recording (so a run that streamed its rows without keeping them has one too).
 pub fn run_summary(model: &Model, signals: &Signals) -> String {
     let mut s = String::new();
-    let rows = signals.len();
-    let t_end = if rows > 0 {
-        signals.row(rows - 1)[0]
-    } else {
-        0.0
-    };
+    let rows = signals.recorded();
+    let t_end = signals
+        .stats("t")
+        .filter(|_| rows > 0)
+        .map_or(0.0, |t| t.last);
     let _ = writeln!(
         s,
         "ran `{}` to t = {} s ({} signal rows)",
-        model.name, t_end, rows
+        crate::output::escape(&model.name),
+        t_end,
+        rows
     );
     for a in &model.actuators {
-        let col = |c: &str| {
-            signals
-                .column(&format!("{}_{c}", a.name))
-                .unwrap_or_default()
+        let stat = |c: &str| signals.stats(&format!("{}_{c}", a.name)).copied();
+        let (Some(x), Some(v), Some(pa), Some(pb), Some(f)) =
+            (stat("x"), stat("v"), stat("p_a"), stat("p_b"), stat("f"))
+        else {
+            continue;
         };
-        let (x, v, pa, pb, f) = (col("x"), col("v"), col("p_a"), col("p_b"), col("f"));
-        if x.is_empty() {
+        if rows == 0 {
             continue;
         }
-        let max = |v: &[f64]| v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let min = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
-        let last = |v: &[f64]| v.last().copied().unwrap_or(f64::NAN);
         match &a.params {
-            ActuatorParams::Cylinder(c) => {
-                let t = signals.column("t").unwrap_or_default();
-                let full = t
-                    .iter()
-                    .zip(&x)
-                    .find(|(_, x)| **x >= c.stroke_m - 0.005)
-                    .map_or("never".to_string(), |(t, _)| format!("at t = {t:.2} s"));
+            ActuatorParams::Cylinder(_) => {
+                let full = x
+                    .first_t_at_watch
+                    .map_or("never".to_string(), |t| format!("at t = {t:.2} s"));
                 let _ = writeln!(
                     s,
                     "  {}: stroke {:.4}..{:.4} m, final {:.4} m at {:.2e} m/s; p_A max {:.1} bar, p_B max {:.1} bar; force {:.1}..{:.1} kN; within 5 mm of full stroke: {full}",
                     a.name,
-                    min(&x),
-                    max(&x),
-                    last(&x),
-                    last(&v),
-                    max(&pa) / 1e5,
-                    max(&pb) / 1e5,
-                    min(&f) / 1e3,
-                    max(&f) / 1e3
+                    x.min,
+                    x.max,
+                    x.last,
+                    v.last,
+                    pa.max / 1e5,
+                    pb.max / 1e5,
+                    f.min / 1e3,
+                    f.max / 1e3
                 );
             }
             ActuatorParams::Motor(_) => {
@@ -152,11 +148,11 @@ pub fn run_summary(model: &Model, signals: &Signals) -> String {
                     s,
                     "  {}: slew {:.2}..{:.2} deg, final {:.2} deg; p_A max {:.1} bar, p_B max {:.1} bar",
                     a.name,
-                    min(&x).to_degrees(),
-                    max(&x).to_degrees(),
-                    last(&x).to_degrees(),
-                    max(&pa) / 1e5,
-                    max(&pb) / 1e5
+                    x.min.to_degrees(),
+                    x.max.to_degrees(),
+                    x.last.to_degrees(),
+                    pa.max / 1e5,
+                    pb.max / 1e5
                 );
             }
         }

@@ -174,8 +174,22 @@ pub fn advance_actuator(
     force_sum / f64::from(substeps.max(1)) - friction_n
 }
 
-/// Applies the 0 Pa floor to the pressure entries of `[y, ẏ, p_A, p_B]`.
+/// Below this magnitude the spool's position [-] and rate [1/s] are set to
+/// exactly 0 after each hydraulic step. At neutral the spool decays as
+/// e^(−ζω_n·t) (−24/s by default) and would reach subnormal floats after about
+/// 30 s, which are up to 100× slower to compute with; 1e-30 is far below
+/// anything physical (an opening of 1e-30 meters ~1e-34 m³/s) and far above
+/// the subnormal range (2.2e-308), and flushing is deterministic.
+pub const SPOOL_FLUSH: f64 = 1.0e-30;
+
+/// After each hydraulic step: the 0 Pa floor on the pressures of
+/// `[y, ẏ, p_A, p_B]`, and a decayed spool flushed to exactly 0 ([`SPOOL_FLUSH`]).
 pub fn floor_pressures(mut a: [f64; 4]) -> [f64; 4] {
+    for v in &mut a[..2] {
+        if v.abs() < SPOOL_FLUSH {
+            *v = 0.0;
+        }
+    }
     a[2] = a[2].max(0.0);
     a[3] = a[3].max(0.0);
     a

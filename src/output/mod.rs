@@ -158,6 +158,80 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     Ok(())
 }
 
+/// A file written as a run goes: to a temporary file beside its target,
+/// renamed into place by [`crate::sim::signals::RowSink::finish`] (a device or
+/// FIFO is written directly). Dropped unfinished, the temporary file goes.
+#[derive(Debug)]
+pub struct StreamFile {
+    path: std::path::PathBuf,
+    writer: std::io::BufWriter<std::fs::File>,
+    temp: Option<tempfile::TempPath>,
+}
+
+impl StreamFile {
+    /// Starts the file for `path`.
+    pub fn create(path: &Path) -> Result<Self> {
+        if is_special(path) {
+            let f = std::fs::OpenOptions::new()
+                .write(true)
+                .open(path)
+                .with_context(|| format!("cannot write {}", path.display()))?;
+            return Ok(Self {
+                path: path.to_path_buf(),
+                writer: std::io::BufWriter::with_capacity(1 << 16, f),
+                temp: None,
+            });
+        }
+        let dir = match path.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p,
+            _ => Path::new("."),
+        };
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("cannot create folder {}", dir.display()))?;
+        let tmp = tempfile::Builder::new()
+            .prefix(".cranetwin-")
+            .suffix(".part")
+            .tempfile_in(dir)
+            .with_context(|| format!("cannot create a temporary file in {}", dir.display()))?;
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            tmp.as_file()
+                .set_permissions(std::fs::Permissions::from_mode(0o644))
+                .with_context(|| format!("cannot set permissions of {}", path.display()))?;
+        }
+        let (file, temp) = tmp.into_parts();
+        Ok(Self {
+            path: path.to_path_buf(),
+            writer: std::io::BufWriter::with_capacity(1 << 16, file),
+            temp: Some(temp),
+        })
+    }
+}
+
+impl crate::sim::signals::RowSink for StreamFile {
+    fn write_line(&mut self, line: &str) -> Result<()> {
+        self.writer
+            .write_all(line.as_bytes())
+            .with_context(|| format!("cannot write {}", self.path.display()))
+    }
+
+    fn finish(self: Box<Self>) -> Result<()> {
+        let Self { path, writer, temp } = *self;
+        let file = writer
+            .into_inner()
+            .map_err(|e| anyhow::anyhow!("cannot write {}: {}", path.display(), e.error()))?;
+        if let Some(temp) = temp {
+            file.sync_data()
+                .with_context(|| format!("cannot write {}", path.display()))?;
+            temp.persist(&path)
+                .map_err(|e| e.error)
+                .with_context(|| format!("cannot move the finished file to {}", path.display()))?;
+        }
+        Ok(())
+    }
+}
+
 /// Encodes an RGB8 buffer as PNG and writes it atomically.
 pub fn write_png_rgb(path: &Path, width: u32, height: u32, rgb: &[u8]) -> Result<()> {
     let mut png = Vec::new();

@@ -522,15 +522,27 @@ pub fn compile(file: &SceneFile, loc: &Locator<'_>) -> Result<Model, Vec<Diagnos
     c.diags.sort_by_key(|d| (d.line, d.column));
     match plant {
         Some(plant) if c.diags.is_empty() => Ok(Model {
-            signals: match &plant {
-                Plant::Bench(b) => signals::bench_table(&actuators[b.actuator].name),
-                Plant::Crane(crane) => signals::crane_table(
-                    &crane
-                        .drives
-                        .iter()
-                        .map(|d| (d.name.clone(), d.mechanism.is_rotary()))
-                        .collect::<Vec<_>>(),
-                ),
+            signals: {
+                let columns = |a: &ActuatorModel, rotary: bool| signals::DriveColumns {
+                    name: a.name.clone(),
+                    rotary,
+                    stroke_m: match &a.params {
+                        ActuatorParams::Cylinder(c) => Some(c.stroke_m),
+                        ActuatorParams::Motor(_) => None,
+                    },
+                };
+                match &plant {
+                    Plant::Bench(b) => {
+                        signals::bench_table(&columns(&actuators[b.actuator], false))
+                    }
+                    Plant::Crane(crane) => signals::crane_table(
+                        &crane
+                            .drives
+                            .iter()
+                            .map(|d| columns(&actuators[d.actuator], d.mechanism.is_rotary()))
+                            .collect::<Vec<_>>(),
+                    ),
+                }
             },
             name: file.scene.name.clone(),
             description: file.scene.description.clone(),

@@ -119,9 +119,11 @@ pub fn run(
     options: &mut RunOptions<'_>,
 ) -> Result<Signals, (Signals, SimError)> {
     let mut state = BenchState::new(bench, &model.actuators[bench.actuator]);
-    let mut signals = Signals::for_table(&model.signals);
+    let mut signals = options.new_signals(model)?;
     let rows = model.output_rows_for(options.duration_s);
-    signals.reserve_rows(rows as usize + 1);
+    if !options.stream_only {
+        signals.reserve_rows(rows as usize + 1);
+    }
     record(model, bench, &state, &mut signals);
     let per_row = model.solver.hydraulic_steps_per_output;
     for row in 1..=rows {

@@ -714,7 +714,7 @@ pub struct StateIo<'a> {
 /// state), recording a row at every output interval. On failure the signals
 /// recorded so far come with the error.
 pub fn run(model: &Model, options: &mut RunOptions<'_>) -> Result<Signals, (Signals, SimError)> {
-    let mut signals = Signals::for_table(&model.signals);
+    let mut signals = options.new_signals(model)?;
     let setup = |e: anyhow::Error, step: u64| SimError::Setup {
         time_s: step as f64 * model.solver.mechanics_step_s,
         step,
@@ -741,7 +741,9 @@ pub fn run(model: &Model, options: &mut RunOptions<'_>) -> Result<Signals, (Sign
         );
         return Err((signals, setup(e, first_step)));
     }
-    signals.reserve_rows(((last_step - first_step) / per_row) as usize + 1);
+    if !options.stream_only {
+        signals.reserve_rows(((last_step - first_step) / per_row) as usize + 1);
+    }
     if let Some(hook) = options.frames.as_mut()
         && let Err(e) = stepper.begin_frames(hook)
     {

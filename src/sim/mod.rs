@@ -119,9 +119,32 @@ pub struct RunOptions<'a> {
     pub state: crane::StateIo<'a>,
     /// When set (by a signal handler), the run stops at the next step boundary.
     pub interrupt: Option<&'a std::sync::atomic::AtomicBool>,
+    /// Stream the signal rows here as the run goes (a CSV file).
+    pub sink: Option<Box<dyn signals::RowSink + Send>>,
+    /// Keep no rows in memory (statistics and the stream only): flat memory.
+    pub stream_only: bool,
 }
 
 impl RunOptions<'_> {
+    /// The run's signal table, streaming and keeping rows as asked.
+    pub fn new_signals(&mut self, model: &Model) -> Result<Signals, (Signals, SimError)> {
+        let mut signals = Signals::for_table(&model.signals);
+        if self.stream_only {
+            signals.drop_rows();
+        }
+        if let Some(sink) = self.sink.take()
+            && let Err(e) = signals.stream_to(sink)
+        {
+            let e = SimError::Setup {
+                time_s: 0.0,
+                step: 0,
+                message: format!("{e:#}"),
+            };
+            return Err((signals, e));
+        }
+        Ok(signals)
+    }
+
     /// True once the run has been asked to stop.
     pub fn interrupted(&self) -> bool {
         self.interrupt

@@ -1,14 +1,118 @@
 //! The recorded signals of a run: named columns sampled at the output interval,
 //! stored row-major. The simulation owns one table and appends to it.
 
-/// A table of signals; column 0 is `t`.
-#[derive(Debug, Clone, Default, PartialEq)]
+use std::fmt::Write as _;
+
+use crate::hydraulics::ActuatorSample;
+
+/// Appends one number in the CSV's form: Rust's shortest round-trip digits,
+/// so equal bits give equal text and the text reads back to the same bits;
+/// plain decimals in 1e-5 ≤ |v| < 1e16, exponent form outside (a tiny value
+/// printed as a plain decimal would be hundreds of zeros).
+pub fn write_number(out: &mut String, v: f64) {
+    let a = v.abs();
+    if a != 0.0 && a.is_finite() && !(1e-5..1e16).contains(&a) {
+        let _ = write!(out, "{v:e}");
+    } else {
+        let _ = write!(out, "{v}");
+    }
+}
+
+/// Appends a row as a CSV line.
+pub fn push_row_csv(out: &mut String, row: &[f64]) {
+    for (j, v) in row.iter().enumerate() {
+        if j > 0 {
+            out.push(',');
+        }
+        write_number(out, *v);
+    }
+    out.push('\n');
+}
+
+/// What a run saw of one column, whether or not its rows are kept.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ColumnStats {
+    /// Smallest value.
+    pub min: f64,
+    /// Largest value.
+    pub max: f64,
+    /// Last value.
+    pub last: f64,
+    /// The threshold watched for ([`SignalModel::watch_at_least`]).
+    pub watch: Option<f64>,
+    /// The time (column 0) the column first reached `watch`.
+    pub first_t_at_watch: Option<f64>,
+}
+
+impl ColumnStats {
+    fn new(watch: Option<f64>) -> Self {
+        Self {
+            min: f64::INFINITY,
+            max: f64::NEG_INFINITY,
+            last: f64::NAN,
+            watch,
+            first_t_at_watch: None,
+        }
+    }
+
+    fn add(&mut self, t: f64, v: f64) {
+        self.min = self.min.min(v);
+        self.max = self.max.max(v);
+        self.last = v;
+        if self.first_t_at_watch.is_none() && self.watch.is_some_and(|w| v >= w) {
+            self.first_t_at_watch = Some(t);
+        }
+    }
+}
+
+/// Where rows go as they are recorded: a CSV file written as the run goes.
+pub trait RowSink: std::fmt::Debug {
+    /// Takes one CSV line (with its newline).
+    fn write_line(&mut self, line: &str) -> anyhow::Result<()>;
+    /// Completes the output (flushed and in place under its final name).
+    fn finish(self: Box<Self>) -> anyhow::Result<()>;
+}
+
+/// A table of signals; column 0 is `t`. Rows are kept in memory (the default)
+/// and/or streamed to a [`RowSink`] as they come; per-column statistics are
+/// kept either way, so a long run can stream without holding its rows.
+#[derive(Debug, Default)]
 pub struct Signals {
     columns: Vec<String>,
     values: Vec<f64>,
+    stats: Vec<ColumnStats>,
+    recorded: usize,
+    drop_rows: bool,
+    stream: Option<Box<Stream>>,
 }
 
-use crate::hydraulics::ActuatorSample;
+/// A stream of rows with its line buffer and first error.
+#[derive(Debug)]
+struct Stream {
+    sink: Box<dyn RowSink + Send>,
+    error: Option<String>,
+    line: String,
+}
+
+impl Clone for Signals {
+    /// The recorded table (a stream stays with the original).
+    fn clone(&self) -> Self {
+        Self {
+            columns: self.columns.clone(),
+            values: self.values.clone(),
+            stats: self.stats.clone(),
+            recorded: self.recorded,
+            drop_rows: self.drop_rows,
+            stream: None,
+        }
+    }
+}
+
+impl PartialEq for Signals {
+    fn eq(&self, other: &Self) -> bool {
+        self.columns == other.columns && self.values == other.values
+    }
+}
 
 /// One quantity of a drive (an actuator's first unit reports for the drive).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -110,6 +214,9 @@ pub struct SignalModel {
     pub description: String,
     /// How it is read.
     pub source: SignalSource,
+    /// The run summary reports when this column first reaches this value
+    /// (cylinder strokes: 5 mm short of full stroke).
+    pub watch_at_least: Option<f64>,
 }
 
 /// The most drives an observation holds.
@@ -203,33 +310,53 @@ fn signal(
         unit,
         description: description.into(),
         source,
+        watch_at_least: None,
     }
 }
 
-/// The columns of drive `d` named `name`.
-fn drive_signals(d: usize, name: &str, rotary: bool) -> impl Iterator<Item = SignalModel> + '_ {
+/// The summary's "full stroke": within this of the stroke [m].
+pub const FULL_STROKE_TOLERANCE_M: f64 = 0.005;
+
+/// One drive's identity in a signal table.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DriveColumns {
+    /// Actuator name (the column prefix).
+    pub name: String,
+    /// A motor (angles) rather than a cylinder (strokes).
+    pub rotary: bool,
+    /// A cylinder's stroke [m], for the summary's full-stroke time.
+    pub stroke_m: Option<f64>,
+}
+
+/// The columns of drive `d`.
+fn drive_signals(d: usize, drive: &DriveColumns) -> impl Iterator<Item = SignalModel> + '_ {
     DRIVE_COLUMNS
         .iter()
         .map(move |(suffix, q, lin, rot, what)| {
-            signal(
+            let name = &drive.name;
+            let mut s = signal(
                 format!("{name}_{suffix}"),
-                if rotary { rot } else { lin },
+                if drive.rotary { rot } else { lin },
                 format!("`{name}` {what}"),
                 SignalSource::Drive(d, *q),
-            )
+            );
+            if *q == Quantity::Position {
+                s.watch_at_least = drive.stroke_m.map(|x| x - FULL_STROKE_TOLERANCE_M);
+            }
+            s
         })
 }
 
 /// The signal table of a bench: time and its one actuator.
-pub fn bench_table(name: &str) -> Vec<SignalModel> {
+pub fn bench_table(drive: &DriveColumns) -> Vec<SignalModel> {
     std::iter::once(signal("t", "s", "simulated time", SignalSource::Time))
-        .chain(drive_signals(0, name, false))
+        .chain(drive_signals(0, drive))
         .collect()
 }
 
 /// The signal table of a crane: time, joint angles, each drive (command order),
 /// vessel motion and the tool point.
-pub fn crane_table(drives: &[(String, bool)]) -> Vec<SignalModel> {
+pub fn crane_table(drives: &[DriveColumns]) -> Vec<SignalModel> {
     let mut t = vec![
         signal("t", "s", "simulated time", SignalSource::Time),
         signal(
@@ -251,8 +378,8 @@ pub fn crane_table(drives: &[(String, bool)]) -> Vec<SignalModel> {
             SignalSource::SlewAngleDeg,
         ),
     ];
-    for (d, (name, rotary)) in drives.iter().enumerate() {
-        t.extend(drive_signals(d, name, *rotary));
+    for (d, drive) in drives.iter().enumerate() {
+        t.extend(drive_signals(d, drive));
     }
     t.extend([
         signal(
@@ -298,20 +425,89 @@ pub fn crane_table(drives: &[(String, bool)]) -> Vec<SignalModel> {
 impl Signals {
     /// An empty table with the columns of a signal table.
     pub fn for_table(table: &[SignalModel]) -> Self {
-        Self::new(table.iter().map(|s| s.name.clone()).collect())
+        let mut s = Self::new(table.iter().map(|s| s.name.clone()).collect());
+        s.stats = table
+            .iter()
+            .map(|x| ColumnStats::new(x.watch_at_least))
+            .collect();
+        s
     }
 
     /// Appends the row the signal table reads from an observation.
     pub fn push_observation(&mut self, table: &[SignalModel], obs: &Observation) {
         debug_assert_eq!(table.len(), self.columns.len());
+        let start = self.values.len();
         self.values.extend(table.iter().map(|s| obs.read(s.source)));
+        self.took_row(start);
+    }
+
+    /// Statistics and stream for the row at `values[start..]`; dropped after
+    /// when rows are not kept.
+    fn took_row(&mut self, start: usize) {
+        let row = &self.values[start..];
+        let t = row.first().copied().unwrap_or(0.0);
+        for (st, v) in self.stats.iter_mut().zip(row) {
+            st.add(t, *v);
+        }
+        self.recorded += 1;
+        if let Some(s) = self.stream.as_mut()
+            && s.error.is_none()
+        {
+            s.line.clear();
+            push_row_csv(&mut s.line, row);
+            if let Err(e) = s.sink.write_line(&s.line) {
+                s.error = Some(format!("{e:#}"));
+            }
+        }
+        if self.drop_rows {
+            self.values.truncate(start);
+        }
+    }
+
+    /// Streams every row from now on (the header first) to `sink`.
+    pub fn stream_to(&mut self, mut sink: Box<dyn RowSink + Send>) -> anyhow::Result<()> {
+        let mut header = self.columns.join(",");
+        header.push('\n');
+        sink.write_line(&header)?;
+        self.stream = Some(Box::new(Stream {
+            sink,
+            error: None,
+            line: String::new(),
+        }));
+        Ok(())
+    }
+
+    /// Keeps no rows in memory from now on (statistics and the stream go on):
+    /// memory stays flat however long the run.
+    pub fn drop_rows(&mut self) {
+        self.drop_rows = true;
+    }
+
+    /// Takes the stream back (to finish it), with the first write error, if any.
+    pub fn take_stream(&mut self) -> (Option<Box<dyn RowSink + Send>>, Option<String>) {
+        match self.stream.take() {
+            Some(s) => (Some(s.sink), s.error),
+            None => (None, None),
+        }
+    }
+
+    /// Rows recorded (kept or not).
+    pub fn recorded(&self) -> usize {
+        self.recorded
+    }
+
+    /// The statistics of a named column.
+    pub fn stats(&self, name: &str) -> Option<&ColumnStats> {
+        self.column_index(name).and_then(|j| self.stats.get(j))
     }
 
     /// An empty table with these columns.
     pub fn new(columns: Vec<String>) -> Self {
+        let stats = vec![ColumnStats::new(None); columns.len()];
         Self {
             columns,
-            values: Vec::new(),
+            stats,
+            ..Self::default()
         }
     }
 
@@ -328,12 +524,15 @@ impl Signals {
     /// Appends one row; it must have one value per column.
     pub fn push_row(&mut self, row: &[f64]) {
         debug_assert_eq!(row.len(), self.columns.len());
+        let start = self.values.len();
         self.values.extend_from_slice(row);
+        self.took_row(start);
     }
 
-    /// Keeps the first `rows` rows.
+    /// Keeps the first `rows` rows (in memory; statistics are not rewound).
     pub fn truncate(&mut self, rows: usize) {
         self.values.truncate(rows * self.columns.len());
+        self.recorded = self.recorded.min(rows);
     }
 
     /// Number of rows.
@@ -366,20 +565,13 @@ impl Signals {
         Some((0..self.len()).map(|i| self.row(i)[j]).collect())
     }
 
-    /// The CSV text: a header line, then one line per row. Numbers use Rust's
-    /// shortest round-trip formatting, so equal bits give equal text.
+    /// The CSV text: a header line, then one line per row ([`write_number`]).
     pub fn to_csv(&self) -> String {
         let mut out = String::with_capacity(self.values.len() * 12 + 256);
         out.push_str(&self.columns.join(","));
         out.push('\n');
         for i in 0..self.len() {
-            for (j, v) in self.row(i).iter().enumerate() {
-                if j > 0 {
-                    out.push(',');
-                }
-                out.push_str(&format!("{v}"));
-            }
-            out.push('\n');
+            push_row_csv(&mut out, self.row(i));
         }
         out
     }
