@@ -127,6 +127,12 @@ enum Command {
             allow_negative_numbers = true
         )]
         watchdog_ms: f64,
+        /// Real time: SCHED_FIFO at this priority (1–99) for the sim and hydraulic threads.
+        #[arg(long, value_name = "N", requires = "realtime")]
+        rt_priority: Option<u8>,
+        /// Real time: pin the sim thread to this CPU.
+        #[arg(long, value_name = "CPU", requires = "realtime")]
+        pin_cpu: Option<usize>,
         /// Lockstep: wait at most this long for the controller's first command [s].
         #[arg(
             long,
@@ -245,6 +251,8 @@ fn main() -> ExitCode {
             lockstep,
             watchdog_ms,
             startup_timeout_s,
+            rt_priority,
+            pin_cpu,
             state_every,
             latency,
             replay,
@@ -282,6 +290,8 @@ fn main() -> ExitCode {
                             state_every,
                             dt_s: 1e-3,
                             startup_timeout_s,
+                            rt_priority,
+                            pin_cpu,
                         }
                     }),
                     latency_csv: latency,

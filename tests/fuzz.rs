@@ -43,7 +43,8 @@ fn replace_nth_number(text: &str, k: usize, with: &str) -> String {
         let prev = if i == 0 { b' ' } else { bytes[i - 1] };
         if (c.is_ascii_digit() || c == b'-') && matches!(prev, b' ' | b'[' | b',' | b'=') {
             let mut j = i + 1;
-            while j < bytes.len() && (bytes[j].is_ascii_alphanumeric() || b".-+".contains(&bytes[j]))
+            while j < bytes.len()
+                && (bytes[j].is_ascii_alphanumeric() || b".-+".contains(&bytes[j]))
             {
                 j += 1;
             }

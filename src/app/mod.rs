@@ -345,8 +345,13 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
             .is_some_and(|c| c.pacing == crate::ipc::control::Pacing::Realtime)
     {
         let [p50, p99, p999, max] = x.latency.percentiles_us();
+        let setup = if x.realtime_setup.is_empty() {
+            "normal scheduling, not pinned".to_string()
+        } else {
+            x.realtime_setup.join(", ")
+        };
         eprintln!(
-            "real time: {} steps, step latency p50 {p50} µs, p99 {p99} µs, p99.9 {p999} µs, max {max} µs, {} overruns; {} commands rejected",
+            "real time ({setup}): {} steps, step latency p50 {p50} µs, p99 {p99} µs, p99.9 {p999} µs, max {max} µs, {} overruns; {} commands rejected",
             x.latency.step_latency_us.len(),
             x.latency.overruns,
             x.rejected()

@@ -8,9 +8,10 @@
 //! the twin's state is one value on the sim's side (snapshots, reset) and the
 //! results depend only on the messages, never on scheduling.
 //!
-//! Waiting is bounded: a short spin, then yielding, then sleeping, checking the
-//! task's liveness throughout; a dead or silent task becomes an error naming
-//! the step, never a hang.
+//! Waiting is bounded: a spin of a few tens of microseconds, then the thread
+//! parks until the peer that publishes to it unparks it; the task's liveness is
+//! checked between parks, so a dead or silent task becomes an error naming the
+//! step, never a hang, and a waiting thread costs no CPU.
 
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::thread::JoinHandle;
@@ -184,6 +185,10 @@ pub struct HydraulicLink {
     from_task: Sub<ForcesMsg>,
     thread: Option<JoinHandle<()>>,
     unit_count: usize,
+    /// Woken by the task when it has answered: the thread exchanging.
+    sim_wake: Wake,
+    /// How long the sim spins for an answer before parking.
+    sim_spin: Duration,
 }
 
 /// The message of a finished thread's panic, or that it simply ended.
@@ -239,40 +244,99 @@ enum WaitEnd {
     TimedOut,
 }
 
-/// Waits for the next sample: spins briefly (the answer to a step comes within
-/// microseconds), then yields the core, then sleeps in growing naps up to
-/// 1 ms, so a long wait (a paused viewer) costs no CPU. `give_up` is asked
-/// between tries; `timeout` bounds the whole wait.
+/// Waits for the next sample: spins for at most `spin` (an answer that comes
+/// within microseconds is taken without a context switch), then parks the
+/// thread until its peer unparks it after publishing ([`Wake`]), so a long wait
+/// (a paused viewer, a second run on the same cores) costs no CPU. `give_up`
+/// is asked between parks; `timeout` bounds the whole wait.
 fn receive_waiting<T: std::fmt::Debug + Copy + ZeroCopySend>(
     sub: &Sub<T>,
+    spin: Duration,
     timeout: Option<Duration>,
     mut give_up: impl FnMut() -> bool,
 ) -> Result<Result<T, WaitEnd>, LinkError> {
-    const SPINS: u32 = 2_000;
-    const YIELDS: u32 = 200;
     let start = Instant::now();
     let mut tries = 0u32;
-    let mut nap = Duration::from_micros(20);
     loop {
         if let Some(sample) = sub.receive().map_err(ipc("receive"))? {
             return Ok(Ok(*sample));
         }
-        tries = tries.saturating_add(1);
-        if tries < SPINS {
+        tries = tries.wrapping_add(1);
+        // read the clock only every few tries: it costs more than a spin
+        if !tries.is_multiple_of(16) || start.elapsed() < spin {
             std::hint::spin_loop();
             continue;
         }
         if give_up() {
             return Ok(Err(WaitEnd::GaveUp));
         }
-        if timeout.is_some_and(|t| start.elapsed() > t) {
-            return Ok(Err(WaitEnd::TimedOut));
+        let left = match timeout {
+            Some(t) => match t.checked_sub(start.elapsed()) {
+                Some(left) => left,
+                None => return Ok(Err(WaitEnd::TimedOut)),
+            },
+            None => PARK_AT_MOST,
+        };
+        std::thread::park_timeout(left.min(PARK_AT_MOST));
+    }
+}
+
+/// The longest one park lasts before the waiter looks again (liveness checks).
+const PARK_AT_MOST: Duration = Duration::from_millis(10);
+/// How long the sim spins for the task's answer before parking: the task
+/// computes a step in about 10 µs.
+const SIM_SPIN: Duration = Duration::from_micros(30);
+/// How long the task spins for the next step before parking: the mechanics
+/// step takes about 25 µs.
+const TASK_SPIN: Duration = Duration::from_micros(40);
+
+/// The CPU the calling thread runs on now (Linux), read from procfs.
+fn current_cpu() -> Option<usize> {
+    let stat = std::fs::read_to_string("/proc/thread-self/stat").ok()?;
+    // fields after the command name (which may hold spaces): field 39 is the CPU
+    let rest = &stat[stat.rfind(')')? + 1..];
+    rest.split_whitespace().nth(36)?.parse().ok()
+}
+
+/// Pins the calling thread to `cpu`; false when not possible.
+fn pin_current(cpu: usize) -> bool {
+    core_affinity::get_core_ids()
+        .unwrap_or_default()
+        .into_iter()
+        .find(|c| c.id == cpu)
+        .is_some_and(core_affinity::set_for_current)
+}
+
+/// How the two threads of a link share the machine.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Placement {
+    /// Anywhere: each waits spinning briefly, then parks (the viewer, real time).
+    Free,
+    /// Both on the CPU the sim runs on when the link starts, handing the core
+    /// to each other with no spinning. Lockstep never runs the two at once, so
+    /// one core is all a run needs, and runs side by side do not slow each
+    /// other (headless and batch runs).
+    SharedCore,
+}
+
+/// The thread to wake after publishing to it.
+#[derive(Clone, Default)]
+struct Wake(std::sync::Arc<std::sync::Mutex<Option<std::thread::Thread>>>);
+
+impl Wake {
+    fn set(&self, t: std::thread::Thread) {
+        if let Ok(mut w) = self.0.lock()
+            && w.as_ref().is_none_or(|old| old.id() != t.id())
+        {
+            *w = Some(t);
         }
-        if tries < SPINS + YIELDS {
-            std::thread::yield_now();
-        } else {
-            std::thread::sleep(nap);
-            nap = (nap * 2).min(Duration::from_millis(1));
+    }
+
+    fn wake(&self) {
+        if let Ok(w) = self.0.lock()
+            && let Some(t) = w.as_ref()
+        {
+            t.unpark();
         }
     }
 }
@@ -288,8 +352,17 @@ fn publish<T: std::fmt::Debug + Copy + ZeroCopySend>(
 
 impl HydraulicLink {
     /// Starts the task thread `hydraulics` for units with these parameters
-    /// (in task order) and connects to it.
+    /// (in task order) and connects to it, the threads placed freely.
     pub fn start(config: TaskConfig, units: Vec<ActuatorParams>) -> Result<Self, LinkError> {
+        Self::start_placed(config, units, Placement::Free)
+    }
+
+    /// [`HydraulicLink::start`] with a placement of the two threads.
+    pub fn start_placed(
+        config: TaskConfig,
+        units: Vec<ActuatorParams>,
+        placement: Placement,
+    ) -> Result<Self, LinkError> {
         if units.len() > MAX_UNITS {
             return Err(LinkError::TooManyUnits(units.len()));
         }
@@ -321,11 +394,32 @@ impl HydraulicLink {
             .create()
             .map_err(ipc("task publisher"))?;
         let unit_count = units.len();
+        let sim_wake = Wake::default();
+        let task_sim_wake = sim_wake.clone();
+        // sharing a core: both threads pinned to the sim's CPU, no spinning
+        let shared = match placement {
+            Placement::SharedCore => current_cpu().filter(|&cpu| pin_current(cpu)),
+            Placement::Free => None,
+        };
+        let (sim_spin, task_spin) = match shared {
+            Some(_) => (Duration::ZERO, Duration::ZERO),
+            None => (SIM_SPIN, TASK_SPIN),
+        };
         let thread = std::thread::Builder::new()
             .name("hydraulics".into())
             .spawn(move || {
                 let _node = task_node;
-                if let Err(e) = task_loop(config, units, &task_in, &task_out) {
+                if let Some(cpu) = shared {
+                    pin_current(cpu);
+                }
+                if let Err(e) = task_loop(
+                    config,
+                    units,
+                    &task_in,
+                    &task_out,
+                    &task_sim_wake,
+                    task_spin,
+                ) {
                     tracing::error!("{e}");
                 }
             })
@@ -336,6 +430,8 @@ impl HydraulicLink {
             from_task,
             thread: Some(thread),
             unit_count,
+            sim_wake,
+            sim_spin,
         })
     }
 
@@ -354,6 +450,12 @@ impl HydraulicLink {
         inputs: &[UnitInput],
     ) -> Result<ForcesMsg, LinkError> {
         self.exchange_op(step, inputs, OP_FAULT)
+    }
+
+    fn wake_task(&self) {
+        if let Some(t) = &self.thread {
+            t.thread().unpark();
+        }
     }
 
     fn exchange_op(
@@ -376,24 +478,27 @@ impl HydraulicLink {
             units: [UnitInput::default(); MAX_UNITS],
         };
         msg.units[..inputs.len()].copy_from_slice(inputs);
+        self.sim_wake.set(std::thread::current());
         publish(&self.to_task, msg)?;
+        self.wake_task();
         let thread = &self.thread;
-        let answer = match receive_waiting(&self.from_task, Some(ANSWER_TIMEOUT), || {
-            thread.as_ref().is_none_or(|t| t.is_finished())
-        })? {
-            Ok(a) => a,
-            // the task may have answered just before it ended
-            Err(WaitEnd::GaveUp) => match self.from_task.receive().map_err(ipc("receive"))? {
-                Some(sample) => *sample,
-                None => return Err(gone(&mut self.thread)),
-            },
-            Err(WaitEnd::TimedOut) => {
-                return Err(LinkError::Timeout {
-                    step,
-                    timeout_s: ANSWER_TIMEOUT.as_secs_f64(),
-                });
-            }
-        };
+        let answer =
+            match receive_waiting(&self.from_task, self.sim_spin, Some(ANSWER_TIMEOUT), || {
+                thread.as_ref().is_none_or(|t| t.is_finished())
+            })? {
+                Ok(a) => a,
+                // the task may have answered just before it ended
+                Err(WaitEnd::GaveUp) => match self.from_task.receive().map_err(ipc("receive"))? {
+                    Some(sample) => *sample,
+                    None => return Err(gone(&mut self.thread)),
+                },
+                Err(WaitEnd::TimedOut) => {
+                    return Err(LinkError::Timeout {
+                        step,
+                        timeout_s: ANSWER_TIMEOUT.as_secs_f64(),
+                    });
+                }
+            };
         if answer.step != step || answer.status != 0 {
             return Err(LinkError::OutOfStep {
                 expected: step,
@@ -414,6 +519,7 @@ impl Drop for HydraulicLink {
         // a task that already ended is joined too; one that cannot be told to
         // stop is left detached rather than waited on forever
         let told = publish(&self.to_task, msg).is_ok();
+        self.wake_task();
         if let Some(t) = self.thread.take()
             && (told || t.is_finished())
         {
@@ -427,10 +533,17 @@ fn task_loop(
     units: Vec<ActuatorParams>,
     input: &Sub<KinematicsMsg>,
     output: &Pub<ForcesMsg>,
+    sim: &Wake,
+    spin: Duration,
 ) -> Result<(), LinkError> {
+    let publish = |answer: ForcesMsg| {
+        let sent = publish(output, answer);
+        sim.wake();
+        sent
+    };
     loop {
-        // the task waits as long as the sim needs (a paused viewer), sleeping
-        let Ok(msg) = receive_waiting(input, None, || false)? else {
+        // the task waits as long as the sim needs (a paused viewer), parked
+        let Ok(msg) = receive_waiting(input, spin, None, || false)? else {
             return Ok(());
         };
         match msg.op {
@@ -449,7 +562,7 @@ fn task_loop(
         };
         if msg.unit_count as usize != units.len() {
             answer.status = 1;
-            publish(output, answer)?;
+            publish(answer)?;
             return Ok(());
         }
         for (params, (inp, out)) in units
@@ -458,7 +571,7 @@ fn task_loop(
         {
             *out = advance_unit(&config, params, inp);
         }
-        publish(output, answer)?;
+        publish(answer)?;
     }
 }
 

@@ -42,6 +42,12 @@ pub struct ControlConfig {
     /// Lockstep: how long the twin waits for the controller's first valid
     /// command before it gives up [s]. Nothing advances before it.
     pub startup_timeout_s: f64,
+    /// Real time: run the sim and hydraulic threads under SCHED_FIFO at this
+    /// priority (1–99); needs CAP_SYS_NICE or an rtprio limit.
+    pub rt_priority: Option<u8>,
+    /// Real time: pin the sim thread to this CPU (the hydraulic task keeps the
+    /// others, so the two never wait for one core).
+    pub pin_cpu: Option<usize>,
 }
 
 /// Step-time statistics of a real-time run.
@@ -67,6 +73,48 @@ impl LatencyStats {
     }
 }
 
+/// Puts the calling thread under SCHED_FIFO at `priority`; says what it got.
+fn set_fifo(priority: u8) -> String {
+    use thread_priority::{
+        RealtimeThreadSchedulePolicy, ThreadPriority, ThreadPriorityValue, ThreadSchedulePolicy,
+        set_thread_priority_and_policy, thread_native_id,
+    };
+    let value = match ThreadPriorityValue::try_from(priority.clamp(1, 99)) {
+        Ok(v) => v,
+        Err(e) => return format!("normal scheduling (priority {priority}: {e})"),
+    };
+    match set_thread_priority_and_policy(
+        thread_native_id(),
+        ThreadPriority::Crossplatform(value),
+        ThreadSchedulePolicy::Realtime(RealtimeThreadSchedulePolicy::Fifo),
+    ) {
+        Ok(()) => format!("SCHED_FIFO priority {priority}"),
+        Err(e) => {
+            tracing::warn!(
+                "real time: SCHED_FIFO {priority} was refused ({e:?}); running with normal scheduling (needs CAP_SYS_NICE or `ulimit -r`)"
+            );
+            format!("normal scheduling (SCHED_FIFO refused: {e:?})")
+        }
+    }
+}
+
+/// Pins the calling thread to CPU `cpu`; says what it got.
+fn pin_to(cpu: usize) -> String {
+    let ids = core_affinity::get_core_ids().unwrap_or_default();
+    match ids.iter().find(|c| c.id == cpu) {
+        Some(id) if core_affinity::set_for_current(*id) => {
+            format!("sim thread pinned to CPU {cpu}")
+        }
+        _ => {
+            tracing::warn!(
+                "real time: cannot pin to CPU {cpu} ({} CPUs usable); not pinned",
+                ids.len()
+            );
+            format!("not pinned (CPU {cpu} unavailable)")
+        }
+    }
+}
+
 /// The twin's end of external control.
 pub struct ExternalControl {
     _node: Node<ipc::Service>,
@@ -86,6 +134,8 @@ pub struct ExternalControl {
     start: Option<Instant>,
     /// Real-time statistics.
     pub latency: LatencyStats,
+    /// What the real-time set-up got (scheduling class, pinning), for the report.
+    pub realtime_setup: Vec<String>,
 }
 
 impl ExternalControl {
@@ -118,6 +168,13 @@ impl ExternalControl {
                 ));
             }
         }
+        let mut realtime_setup = Vec::new();
+        if config.pacing == Pacing::Realtime
+            && let Some(p) = config.rt_priority
+        {
+            // set before the hydraulic task is spawned: it inherits the class
+            realtime_setup.push(set_fifo(p));
+        }
         let node = super::ports::node()?;
         let commands = super::ports::open::<CommandMsg>(&node, &config.instance, "commands")?
             .subscriber_builder()
@@ -147,6 +204,7 @@ impl ExternalControl {
             pending: std::collections::VecDeque::new(),
             start: None,
             latency: LatencyStats::default(),
+            realtime_setup,
         })
     }
 
@@ -324,6 +382,12 @@ impl ExternalControl {
         if self.config.pacing != Pacing::Realtime {
             return;
         }
+        if self.start.is_none()
+            && let Some(cpu) = self.config.pin_cpu
+        {
+            // pinned after the hydraulic task started, so it keeps the other CPUs
+            self.realtime_setup.push(pin_to(cpu));
+        }
         let start = *self.start.get_or_insert_with(Instant::now);
         let due = start + Duration::from_secs_f64((step + 1) as f64 * self.config.dt_s);
         let now = Instant::now();
@@ -345,6 +409,11 @@ impl ExternalControl {
                 std::hint::spin_loop();
             }
         }
+    }
+
+    /// True when the run is paced to the wall clock.
+    pub fn is_realtime(&self) -> bool {
+        self.config.pacing == Pacing::Realtime
     }
 
     /// Commands rejected so far.

@@ -74,10 +74,11 @@ pub enum Hydraulics {
 
 impl Hydraulics {
     /// The hydraulic task thread for a crane's units.
-    pub fn task(model: &Model, crane: &CraneModel) -> Result<Self> {
-        Ok(Self::Task(HydraulicLink::start(
+    pub fn task(model: &Model, crane: &CraneModel, placement: task::Placement) -> Result<Self> {
+        Ok(Self::Task(HydraulicLink::start_placed(
             task_config(model),
             unit_params(model, crane),
+            placement,
         )?))
     }
 
@@ -191,10 +192,16 @@ pub struct Stepper {
 }
 
 impl Stepper {
-    /// A stepper at the initial state of a crane scene, its hydraulics in the task thread.
+    /// A stepper at the initial state of a crane scene, its hydraulics in the
+    /// task thread, the two threads placed freely (the viewer, real time).
     pub fn new(model: Arc<Model>) -> Result<Self> {
+        Self::placed(model, task::Placement::Free)
+    }
+
+    /// [`Stepper::new`] with the placement of the sim and task threads.
+    pub fn placed(model: Arc<Model>, placement: task::Placement) -> Result<Self> {
         let crane = crane_of(&model)?;
-        let hydraulics = Hydraulics::task(&model, &crane)?;
+        let hydraulics = Hydraulics::task(&model, &crane, placement)?;
         Self::with_hydraulics(model, crane, hydraulics)
     }
 
@@ -720,7 +727,13 @@ pub fn run(model: &Model, options: &mut RunOptions<'_>) -> Result<Signals, (Sign
         step,
         message: format!("{e:#}"),
     };
-    let mut stepper = match Stepper::new(Arc::new(model.clone())) {
+    // headless and batch runs hand one core back and forth between the sim and
+    // the task; with an external controller in real time the threads float
+    let placement = match options.external.as_deref() {
+        Some(x) if x.is_realtime() => task::Placement::Free,
+        _ => task::Placement::SharedCore,
+    };
+    let mut stepper = match Stepper::placed(Arc::new(model.clone()), placement) {
         Ok(s) => s,
         Err(e) => return Err((signals, setup(e, 0))),
     };
