@@ -1,13 +1,20 @@
-//! Real-time factor of the default crane scene headless, and where the time
-//! goes: rapier alone, hydraulics inline, and the full lockstep over iceoryx2.
+//! Real-time factor of crane scenes headless, and where the time goes:
+//! mechanics (rapier), hydraulics (the units' substeps) and the lockstep
+//! exchange, for the default scene (with its sea) and a Test #2 scene; then
+//! whether long runs keep their speed and whether runs side by side do.
+//!
+//! `cargo bench --bench crane`; `CRANETWIN_BENCH_LONG=1` makes the long run
+//! 3600 s instead of 600 s.
 
 use std::path::Path;
+use std::sync::Arc;
 use std::time::Instant;
 
-use cranetwin::hydraulics::task::{HydraulicLink, TaskConfig, UnitInput};
-use cranetwin::mechanics::{Mechanics, still_vessel_pose};
+use cranetwin::hydraulics::task::{HydraulicLink, Placement, TaskConfig, UnitInput};
+use cranetwin::mechanics::Mechanics;
 use cranetwin::model::{Model, Plant};
-use cranetwin::sim::{RunOptions, crane};
+use cranetwin::sim::crane::{StepIo, Stepper};
+use cranetwin::sim::RunOptions;
 
 fn load(scene: &str) -> Model {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(scene);
@@ -17,66 +24,12 @@ fn load(scene: &str) -> Model {
     }
 }
 
-fn report(what: &str, sim_s: f64, wall_s: f64) {
-    println!(
-        "{what:<44} {:>9.2} µs/step  real-time factor {:>7.1}×",
-        wall_s / (sim_s / 1e-3) * 1e6,
-        sim_s / wall_s
-    );
+fn per_step_us(wall_s: f64, steps: u64) -> f64 {
+    wall_s / steps as f64 * 1e6
 }
 
-fn main() {
-    let model = load("scenes/default.toml");
-    let Plant::Crane(crane_model) = &model.plant else {
-        panic!("default scene is a crane scene")
-    };
-    let sim_s = 20.0;
-    let steps = (sim_s / model.solver.mechanics_step_s) as u64;
-
-    // rapier alone, no forces (the crane rests on its end stops only through joints)
-    let mut m = Mechanics::new(
-        crane_model,
-        model.solver.mechanics_step_s,
-        still_vessel_pose(),
-    )
-    .expect("builds");
-    let t0 = Instant::now();
-    for _ in 0..steps {
-        m.step();
-    }
-    report("rapier step alone", sim_s, t0.elapsed().as_secs_f64());
-
-    // hydraulics + rapier in one thread
-    let t0 = Instant::now();
-    crane::run_inline_steps(&model, steps).expect("runs");
-    report(
-        "rapier + hydraulics inline (one thread)",
-        sim_s,
-        t0.elapsed().as_secs_f64(),
-    );
-
-    // the lockstep round trip alone
-    let config = TaskConfig {
-        hpu: model.hpu,
-        integrator: model.solver.integrator,
-        dt_s: model.solver.hydraulic_step_s,
-        substeps: 0,
-    };
-    let mut link = HydraulicLink::start(config, Vec::new()).expect("link");
-    let n = 200_000u64;
-    let t0 = Instant::now();
-    for k in 0..n {
-        link.exchange(k, &[] as &[UnitInput]).expect("exchange");
-    }
-    let rt = t0.elapsed().as_secs_f64() / n as f64;
-    println!(
-        "{:<44} {:>9.2} µs",
-        "lockstep round trip (empty task)",
-        rt * 1e6
-    );
-    drop(link);
-
-    // the product path: task thread over iceoryx2, signals recorded
+/// The product path: `sim::run` with signals recorded (in memory).
+fn full_run_s(model: &Model, sim_s: f64) -> f64 {
     let t0 = Instant::now();
     let mut progress = |_f: f64| {};
     let mut options = RunOptions {
@@ -88,14 +41,183 @@ fn main() {
         state: Default::default(),
         interrupt: None,
         sink: None,
-        stream_only: false,
+        stream_only: true,
     };
-    cranetwin::sim::run(&model, &mut options)
+    cranetwin::sim::run(model, &mut options)
         .map_err(|(_, e)| e)
         .expect("runs");
-    report(
-        "full run: lockstep task thread + signals",
-        sim_s,
-        t0.elapsed().as_secs_f64(),
+    t0.elapsed().as_secs_f64()
+}
+
+fn split(scene: &str, sim_s: f64) {
+    let model = load(scene);
+    let Plant::Crane(crane_model) = &model.plant else {
+        panic!("{scene} is a crane scene")
+    };
+    let dt = model.solver.mechanics_step_s;
+    let steps = (sim_s / dt) as u64;
+    println!("\n{scene}: {sim_s} s simulated, {steps} steps of {} ms", dt * 1e3);
+
+    // mechanics: the crane's rapier steps along the run's own trajectory
+    // (forces and vessel motion from an inline run), timed alone
+    let model_arc = Arc::new(model.clone());
+    let mut stepper = Stepper::inline(Arc::clone(&model_arc)).expect("inline stepper");
+    let t0 = Instant::now();
+    for _ in 0..steps {
+        stepper.step(&mut StepIo::default()).expect("steps");
+    }
+    let inline_s = t0.elapsed().as_secs_f64();
+
+    let mut m = Mechanics::new(crane_model, dt, stepper.state().mechanics.poses().vessel)
+        .expect("builds");
+    let t0 = Instant::now();
+    for _ in 0..steps {
+        m.step();
+    }
+    let mech_s = t0.elapsed().as_secs_f64();
+
+    // the lockstep round trip alone (an empty task), both placements
+    let config = TaskConfig {
+        hpu: model.hpu,
+        integrator: model.solver.integrator,
+        dt_s: model.solver.hydraulic_step_s,
+        substeps: 0,
+    };
+    let round_trip = |placement| {
+        let mut link = HydraulicLink::start_placed(config, Vec::new(), placement).expect("link");
+        let n = 100_000u64;
+        let t0 = Instant::now();
+        for k in 0..n {
+            link.exchange(k, &[] as &[UnitInput]).expect("exchange");
+        }
+        t0.elapsed().as_secs_f64() / n as f64 * 1e6
+    };
+    let rt_shared = round_trip(Placement::SharedCore);
+    let rt_free = round_trip(Placement::Free);
+
+    let full_s = full_run_s(&model, sim_s);
+    let full_us = per_step_us(full_s, steps);
+    let inline_us = per_step_us(inline_s, steps);
+    let mech_us = per_step_us(mech_s, steps);
+    println!(
+        "  full run (task thread in lockstep, signals): {full_us:7.2} µs/step  real-time factor {:6.1}×",
+        sim_s / full_s
+    );
+    println!("    mechanics (rapier step)                  {mech_us:7.2} µs");
+    println!(
+        "    hydraulics (inline run − rapier)         {:7.2} µs",
+        inline_us - mech_us
+    );
+    println!(
+        "    exchange and recording (full − inline)   {:7.2} µs  (empty round trip: {rt_shared:.2} µs one core, {rt_free:.2} µs two cores)",
+        full_us - inline_us
+    );
+}
+
+/// The alternative formulation measured: king, boom and jib as a rapier
+/// reduced-coordinate multibody chain (3 DOF, Featherstone), with no cylinder
+/// bodies (they would be force elements), driven by joint torques. Returns µs per step.
+fn multibody_chain_us(steps: u64) -> f64 {
+    use rapier3d_f64::glamx::{DQuat, DVec3};
+    use rapier3d_f64::prelude::*;
+    let mut world = PhysicsWorld::new();
+    world.gravity = DVec3::new(0.0, 0.0, -9.81);
+    world.integration_parameters.dt = 1e-3;
+    world.integration_parameters.num_solver_iterations = 4;
+    let vessel = world
+        .bodies
+        .insert(RigidBodyBuilder::kinematic_position_based().build());
+    let body = |at: DVec3, rot: f64, m: f64, com: DVec3, i: DVec3| {
+        RigidBodyBuilder::dynamic()
+            .translation(at)
+            .rotation(DQuat::from_rotation_y(rot).to_scaled_axis())
+            .additional_mass_properties(MassProperties::new(com, m, i))
+            .can_sleep(false)
+            .build()
+    };
+    let king = world.bodies.insert(body(
+        DVec3::new(-25.0, -6.0, 6.0),
+        0.0,
+        9548.9,
+        DVec3::new(0.0, 0.0, 1.0),
+        DVec3::new(15537.6, 14993.2, 7026.7),
+    ));
+    let boom = world.bodies.insert(body(
+        DVec3::new(-25.0, -6.0, 12.64),
+        0.26,
+        12778.2,
+        DVec3::new(8.04, 0.1, 0.86),
+        DVec3::new(7114.7, 438927.0, 437213.6),
+    ));
+    let jib = world.bodies.insert(body(
+        DVec3::new(-7.7, -6.0, 8.0),
+        0.0,
+        5344.6,
+        DVec3::new(4.3, 0.09, 1.33),
+        DVec3::new(1911.4, 38034.9, 37329.2),
+    ));
+    let pin = |a1: DVec3, axis: DVec3| {
+        RevoluteJointBuilder::new(axis)
+            .local_anchor1(a1)
+            .local_anchor2(DVec3::ZERO)
+            .contacts_enabled(false)
+    };
+    for (a, b, j) in [
+        (vessel, king, pin(DVec3::new(-25.0, -6.0, 6.0), DVec3::Z)),
+        (king, boom, pin(DVec3::new(0.0, 0.0, 6.64), DVec3::Y)),
+        (boom, jib, pin(DVec3::new(17.94, 0.0, 0.0), DVec3::Y)),
+    ] {
+        world
+            .multibody_joints
+            .insert(a, b, j, true)
+            .expect("a chain");
+    }
+    let t0 = Instant::now();
+    for k in 0..steps {
+        for h in [king, boom, jib] {
+            let b = &mut world.bodies[h];
+            b.reset_torques(false);
+            b.add_torque(DVec3::new(0.0, 1e5 * ((k % 7) as f64 - 3.0), 0.0), false);
+        }
+        world.step();
+    }
+    t0.elapsed().as_secs_f64() / steps as f64 * 1e6
+}
+
+fn main() {
+    println!(
+        "alternative measured: rapier multibody chain king–boom–jib (3 DOF, no cylinder bodies): {:.2} µs/step",
+        multibody_chain_us(20_000)
+    );
+    split("scenes/default.toml", 20.0);
+    split("scenes/thesis_test2_main.toml", 20.0);
+
+    // long runs: the real-time factor must not fall with run length
+    let model = load("scenes/default.toml");
+    let long = if std::env::var_os("CRANETWIN_BENCH_LONG").is_some() {
+        3600.0
+    } else {
+        600.0
+    };
+    let short_rtf = 60.0 / full_run_s(&model, 60.0);
+    let long_rtf = long / full_run_s(&model, long);
+    println!(
+        "\nlong run: 60 s at {short_rtf:.1}×, {long} s at {long_rtf:.1}× ({:.0} % of the 60 s speed)",
+        100.0 * long_rtf / short_rtf
+    );
+
+    // two runs side by side, each in its own thread: each keeps its solo speed?
+    let solo = full_run_s(&model, 30.0);
+    let pair: Vec<f64> = std::thread::scope(|s| {
+        let a = s.spawn(|| full_run_s(&model, 30.0));
+        let b = s.spawn(|| full_run_s(&model, 30.0));
+        vec![a.join().expect("a"), b.join().expect("b")]
+    });
+    println!(
+        "side by side: solo {solo:.2} s, two at once {:.2} s and {:.2} s ({:.0} % and {:.0} % of solo speed)",
+        pair[0],
+        pair[1],
+        100.0 * solo / pair[0],
+        100.0 * solo / pair[1]
     );
 }

@@ -809,15 +809,3 @@ pub fn run(model: &Model, options: &mut RunOptions<'_>) -> Result<Signals, (Sign
         }
     }
 }
-
-/// A crane run of `steps` steps with the hydraulics computed in this thread,
-/// for the benchmark of the exchange's own cost; the same stepper as every run.
-pub fn run_inline_steps(model: &Model, steps: u64) -> Result<CranePoses> {
-    let mut stepper = Stepper::inline(Arc::new(model.clone()))?;
-    for _ in 0..steps {
-        stepper
-            .step(&mut StepIo::default())
-            .map_err(|e| anyhow!("{e}"))?;
-    }
-    Ok(stepper.state().mechanics.poses())
-}
