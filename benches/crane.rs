@@ -13,8 +13,8 @@ use std::time::Instant;
 use cranetwin::hydraulics::task::{HydraulicLink, Placement, TaskConfig, UnitInput};
 use cranetwin::mechanics::Mechanics;
 use cranetwin::model::{Model, Plant};
-use cranetwin::sim::crane::{StepIo, Stepper};
 use cranetwin::sim::RunOptions;
+use cranetwin::sim::crane::{StepIo, Stepper};
 
 fn load(scene: &str) -> Model {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(scene);
@@ -56,7 +56,10 @@ fn split(scene: &str, sim_s: f64) {
     };
     let dt = model.solver.mechanics_step_s;
     let steps = (sim_s / dt) as u64;
-    println!("\n{scene}: {sim_s} s simulated, {steps} steps of {} ms", dt * 1e3);
+    println!(
+        "\n{scene}: {sim_s} s simulated, {steps} steps of {} ms",
+        dt * 1e3
+    );
 
     // mechanics: the crane's rapier steps along the run's own trajectory
     // (forces and vessel motion from an inline run), timed alone
@@ -68,8 +71,8 @@ fn split(scene: &str, sim_s: f64) {
     }
     let inline_s = t0.elapsed().as_secs_f64();
 
-    let mut m = Mechanics::new(crane_model, dt, stepper.state().mechanics.poses().vessel)
-        .expect("builds");
+    let mut m =
+        Mechanics::new(crane_model, dt, stepper.state().mechanics.poses().vessel).expect("builds");
     let t0 = Instant::now();
     for _ in 0..steps {
         m.step();

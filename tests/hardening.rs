@@ -332,6 +332,15 @@ fn unwritable_outputs_are_found_before_the_run_and_devices_stay_devices() {
 
 #[test]
 fn sigint_keeps_the_signals_and_the_clip_up_to_the_interruption() {
+    interrupted_run_keeps_its_outputs("-INT");
+}
+
+#[test]
+fn sigterm_keeps_the_signals_and_the_clip_up_to_the_interruption() {
+    interrupted_run_keeps_its_outputs("-TERM");
+}
+
+fn interrupted_run_keeps_its_outputs(signal: &str) {
     let dir = tempfile::tempdir().expect("tmp");
     let (csv, mp4) = (dir.path().join("s.csv"), dir.path().join("c.mp4"));
     let mut child = Command::new(BIN)
@@ -355,7 +364,7 @@ fn sigint_keeps_the_signals_and_the_clip_up_to_the_interruption() {
         .expect("starts");
     std::thread::sleep(Duration::from_secs(3));
     let _ = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
+        .args([signal, &child.id().to_string()])
         .status();
     let started = Instant::now();
     let status = loop {

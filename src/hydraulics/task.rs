@@ -189,6 +189,8 @@ pub struct HydraulicLink {
     sim_wake: Wake,
     /// How long the sim spins for an answer before parking.
     sim_spin: Duration,
+    /// The CPU both threads are pinned to (shared-core placement).
+    cpu: Option<usize>,
 }
 
 /// The message of a finished thread's panic, or that it simply ended.
@@ -300,11 +302,53 @@ fn current_cpu() -> Option<usize> {
 
 /// Pins the calling thread to `cpu`; false when not possible.
 fn pin_current(cpu: usize) -> bool {
-    core_affinity::get_core_ids()
-        .unwrap_or_default()
-        .into_iter()
-        .find(|c| c.id == cpu)
-        .is_some_and(core_affinity::set_for_current)
+    core_affinity::set_for_current(core_affinity::CoreId { id: cpu })
+}
+
+/// Links of this process pinned per CPU (`SharedCore`), so runs in threads of
+/// one process (sweeps, tests) spread over the CPUs rather than share one.
+static PINNED: std::sync::Mutex<Vec<usize>> = std::sync::Mutex::new(Vec::new());
+
+/// Chooses the CPU for a shared-core link: the calling thread's own, unless
+/// another link of this process already uses it and a less used one exists.
+/// Counted until [`release_cpu`].
+fn claim_cpu() -> Option<usize> {
+    // the CPUs the process may use, read once before anything of ours is
+    // pinned (a pinned thread's own set is just its CPU, and threads inherit it)
+    static CPUS: std::sync::OnceLock<Vec<usize>> = std::sync::OnceLock::new();
+    let ids = CPUS.get_or_init(|| {
+        core_affinity::get_core_ids()
+            .unwrap_or_default()
+            .into_iter()
+            .map(|c| c.id)
+            .collect()
+    });
+    let here = current_cpu().filter(|c| ids.contains(c))?;
+    let mut pinned = PINNED.lock().ok()?;
+    let max = ids.iter().copied().max()?;
+    if pinned.len() <= max {
+        pinned.resize(max + 1, 0);
+    }
+    let least = ids
+        .iter()
+        .copied()
+        .min_by_key(|&c| (pinned[c], c != here))?;
+    let cpu = if pinned[here] <= pinned[least] {
+        here
+    } else {
+        least
+    };
+    pinned[cpu] += 1;
+    Some(cpu)
+}
+
+/// Gives back a CPU claimed by [`claim_cpu`].
+fn release_cpu(cpu: usize) {
+    if let Ok(mut pinned) = PINNED.lock()
+        && let Some(n) = pinned.get_mut(cpu)
+    {
+        *n = n.saturating_sub(1);
+    }
 }
 
 /// How the two threads of a link share the machine.
@@ -398,7 +442,13 @@ impl HydraulicLink {
         let task_sim_wake = sim_wake.clone();
         // sharing a core: both threads pinned to the sim's CPU, no spinning
         let shared = match placement {
-            Placement::SharedCore => current_cpu().filter(|&cpu| pin_current(cpu)),
+            Placement::SharedCore => claim_cpu().filter(|&cpu| {
+                let pinned = pin_current(cpu);
+                if !pinned {
+                    release_cpu(cpu);
+                }
+                pinned
+            }),
             Placement::Free => None,
         };
         let (sim_spin, task_spin) = match shared {
@@ -432,6 +482,7 @@ impl HydraulicLink {
             unit_count,
             sim_wake,
             sim_spin,
+            cpu: shared,
         })
     }
 
@@ -524,6 +575,9 @@ impl Drop for HydraulicLink {
             && (told || t.is_finished())
         {
             let _ = t.join();
+        }
+        if let Some(cpu) = self.cpu.take() {
+            release_cpu(cpu);
         }
     }
 }
