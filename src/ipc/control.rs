@@ -73,6 +73,11 @@ impl LatencyStats {
     }
 }
 
+/// How long a lockstep twin spins for its controller's next command before it
+/// sleeps between looks: longer than a controller's usual turnaround, short
+/// enough that a slow controller does not cost a core.
+const LOCKSTEP_SPIN: Duration = Duration::from_micros(300);
+
 /// Puts the calling thread under SCHED_FIFO at `priority`; says what it got.
 fn set_fifo(priority: u8) -> String {
     use thread_priority::{
@@ -291,15 +296,15 @@ impl ExternalControl {
             // wait for the controller, unless the watchdog has tripped: then the twin
             // runs on with neutral valves until commands return
             let wait_from = Instant::now();
-            let mut polls = 0u32;
+
             while !self.tripped
                 && self.pending.is_empty()
                 && wait_from.elapsed().as_secs_f64() < self.config.watchdog_s
             {
-                // spin briefly (a fast controller answers within microseconds), then
-                // sleep in short naps so the controller gets the core on small machines
-                polls += 1;
-                if polls < 200 {
+                // spin for a while (a fast controller answers within a step's
+                // time; a sleep costs ~50 µs of timer slack), then sleep in short
+                // naps so the controller gets the core on small machines
+                if wait_from.elapsed() < LOCKSTEP_SPIN {
                     std::hint::spin_loop();
                 } else {
                     std::thread::sleep(Duration::from_micros(20));
