@@ -124,6 +124,14 @@ pub fn run_summary(model: &Model, signals: &Signals) -> String {
         if rows == 0 {
             continue;
         }
+        let relief = match (stat("q_relief_a"), stat("q_relief_b")) {
+            (Some(ra), Some(rb)) => format!(
+                "; relief peak {:.1} L/min (A), {:.1} L/min (B)",
+                ra.max.max(0.0) * 60_000.0,
+                rb.max.max(0.0) * 60_000.0
+            ),
+            _ => String::new(),
+        };
         match &a.params {
             ActuatorParams::Cylinder(_) => {
                 let full = x
@@ -131,7 +139,7 @@ pub fn run_summary(model: &Model, signals: &Signals) -> String {
                     .map_or("never".to_string(), |t| format!("at t = {t:.2} s"));
                 let _ = writeln!(
                     s,
-                    "  {}: stroke {:.4}..{:.4} m, final {:.4} m at {:.2e} m/s; p_A max {:.1} bar, p_B max {:.1} bar; force {:.1}..{:.1} kN; within 5 mm of full stroke: {full}",
+                    "  {}: stroke {:.4}..{:.4} m, final {:.4} m at {:.2e} m/s; p_A max {:.1} bar, p_B max {:.1} bar; force {:.1}..{:.1} kN; within 5 mm of full stroke: {full}{relief}",
                     a.name,
                     x.min,
                     x.max,
@@ -146,7 +154,7 @@ pub fn run_summary(model: &Model, signals: &Signals) -> String {
             ActuatorParams::Motor(_) => {
                 let _ = writeln!(
                     s,
-                    "  {}: slew {:.2}..{:.2} deg, final {:.2} deg; p_A max {:.1} bar, p_B max {:.1} bar",
+                    "  {}: slew {:.2}..{:.2} deg, final {:.2} deg; p_A max {:.1} bar, p_B max {:.1} bar{relief}",
                     a.name,
                     x.min.to_degrees(),
                     x.max.to_degrees(),

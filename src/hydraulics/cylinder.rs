@@ -124,6 +124,7 @@ pub fn cylinder_rates(
     (
         chamber_rates(
             cyl,
+            hpu.tank_pressure_pa,
             state,
             command,
             x_m,
@@ -135,8 +136,10 @@ pub fn cylinder_rates(
     )
 }
 
+#[allow(clippy::too_many_arguments)] // reason: one chamber balance, all scalars
 fn chamber_rates(
     cyl: &CylinderParams,
+    tank_pressure_pa: f64,
     state: &CylinderState,
     command: f64,
     x_m: f64,
@@ -148,12 +151,22 @@ fn chamber_rates(
     let area_b = cyl.annulus_area_m2();
     let volume_a = cyl.dead_volume_a_m3 + area_a * x_m;
     let volume_b = cyl.dead_volume_b_m3 + area_b * (cyl.stroke_m - x_m);
-    [
+    let mut rates = [
         state.spool.velocity_per_s,
         spool_acceleration(&cyl.valve, &state.spool, command),
         cyl.bulk_modulus_pa / volume_a * (flow_a_m3_s - area_a * v_m_s),
         cyl.bulk_modulus_pa / volume_b * (area_b * v_m_s - flow_b_m3_s),
-    ]
+    ];
+    // port reliefs and check valves: their flow leaves (or refills) the chamber
+    if let Some(l) = &cyl.valve.limits {
+        let (out_a, out_b) = (
+            l.outflow_m3_s(tank_pressure_pa, state.chamber_a_pressure_pa),
+            l.outflow_m3_s(tank_pressure_pa, state.chamber_b_pressure_pa),
+        );
+        rates[2] -= cyl.bulk_modulus_pa / volume_a * out_a;
+        rates[3] -= cyl.bulk_modulus_pa / volume_b * out_b;
+    }
+    rates
 }
 
 /// The rates of `[y, ẏ, p_A, p_B]` and the piston force *without* friction,
@@ -180,7 +193,7 @@ pub fn cylinder_rates_frictionless(
         - s.chamber_b_pressure_pa * cyl.annulus_area_m2();
     let (upper, lower) = end_stop_forces_n(&cyl.end_stop, cyl.stroke_m, x_m, v_m_s);
     (
-        chamber_rates(cyl, &s, command, x_m, v_m_s, q_a, q_b),
+        chamber_rates(cyl, hpu.tank_pressure_pa, &s, command, x_m, v_m_s, q_a, q_b),
         hydraulic - upper + lower,
     )
 }
@@ -188,6 +201,7 @@ pub fn cylinder_rates_frictionless(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::hydraulics::PortLimits;
 
     fn main_cylinder() -> CylinderParams {
         CylinderParams::with_geometry(0.28, 0.18, 3.07)
@@ -195,6 +209,61 @@ mod tests {
 
     fn close(a: f64, b: f64, tol: f64) -> bool {
         (a - b).abs() <= tol * b.abs().max(1e-30)
+    }
+
+    /// Chamber A's pressure after `seconds` with the valve closed and the rod
+    /// moving at `v` (RK4 at 10 µs on the pressure alone).
+    fn closed_valve_pressure(cyl: &CylinderParams, p0: f64, v: f64, seconds: f64) -> f64 {
+        let hpu = HpuParams::default();
+        let mut s = CylinderState {
+            chamber_a_pressure_pa: p0,
+            chamber_b_pressure_pa: 50.0e5,
+            ..CylinderState::default()
+        };
+        let dt = 1.0e-5;
+        let x = 1.0;
+        for _ in 0..(seconds / dt) as usize {
+            let rate = |p: f64| {
+                let st = CylinderState {
+                    chamber_a_pressure_pa: p,
+                    ..s
+                };
+                cylinder_rates(cyl, &hpu, &st, 0.0, x, v).0[2]
+            };
+            let p = s.chamber_a_pressure_pa;
+            let k1 = rate(p);
+            let k2 = rate(p + 0.5 * dt * k1);
+            let k3 = rate(p + 0.5 * dt * k2);
+            let k4 = rate(p + dt * k3);
+            s.chamber_a_pressure_pa = p + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+        }
+        s.chamber_a_pressure_pa
+    }
+
+    #[test]
+    fn a_relief_holds_a_locked_chamber_at_its_override_pressure() {
+        // a closed valve and the rod pushed in at 5 mm/s: A's oil can only leave
+        // through the relief, so p settles where k·(p − p_set) = A·|v|
+        let mut cyl = main_cylinder();
+        let limits = PortLimits::operations();
+        cyl.valve.limits = Some(limits);
+        let v: f64 = -0.005;
+        let expected = limits.relief_pressure_pa
+            + cyl.piston_area_m2() * v.abs() / limits.relief_gain_m3_s_per_pa;
+        let p = closed_valve_pressure(&cyl, 200.0e5, v, 4.0);
+        assert!(close(p, expected, 1e-3), "{p} Pa vs {expected} Pa");
+        assert!(
+            p < 1.1 * limits.relief_pressure_pa,
+            "within the 10 % override"
+        );
+        // the thesis' circuit (no relief) just keeps compressing
+        let p_none = closed_valve_pressure(&main_cylinder(), 200.0e5, v, 4.0);
+        assert!(p_none > 1.3 * limits.relief_pressure_pa, "{p_none}");
+        // and the other way: pulled out, the check valve refills from tank
+        let expected = HpuParams::default().tank_pressure_pa
+            - cyl.piston_area_m2() * 0.005 / limits.check_gain_m3_s_per_pa;
+        let p = closed_valve_pressure(&cyl, 1.0e5, 0.005, 0.5);
+        assert!(close(p, expected, 1e-3), "{p} Pa vs {expected} Pa");
     }
 
     #[test]

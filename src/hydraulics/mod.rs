@@ -14,7 +14,7 @@ pub use cylinder::{CylinderOutputs, CylinderState};
 pub use integrate::Integrator;
 pub use motor::{MotorOutputs, MotorState};
 pub use params::{
-    CylinderParams, EndStopParams, FrictionParams, HpuParams, MotorParams, ValveParams,
+    CylinderParams, EndStopParams, FrictionParams, HpuParams, MotorParams, PortLimits, ValveParams,
 };
 pub use valve::SpoolState;
 
@@ -77,6 +77,10 @@ pub struct ActuatorSample {
     pub flow_b_m3_s: f64,
     /// Piston force [N] (motor: net torque at the king [N·m]).
     pub force: f64,
+    /// Net flow out of chamber/line A through its relief and check valves [m³/s].
+    pub relief_a_m3_s: f64,
+    /// The same for chamber/line B [m³/s].
+    pub relief_b_m3_s: f64,
 }
 
 /// Right-hand side of one actuator: rates of `[y, ẏ, p_A, p_B]` and the sample.
@@ -88,10 +92,18 @@ pub fn actuator_rates(
     position: f64,
     velocity: f64,
 ) -> ([f64; 4], ActuatorSample) {
+    let relief = |limits: &Option<PortLimits>| match limits {
+        Some(l) => (
+            l.outflow_m3_s(hpu.tank_pressure_pa, state[2]),
+            l.outflow_m3_s(hpu.tank_pressure_pa, state[3]),
+        ),
+        None => (0.0, 0.0),
+    };
     match params {
         ActuatorParams::Cylinder(c) => {
             let s = CylinderState::from_array(*state);
             let (r, o) = cylinder::cylinder_rates(c, hpu, &s, command, position, velocity);
+            let (relief_a_m3_s, relief_b_m3_s) = relief(&c.valve.limits);
             (
                 r,
                 ActuatorSample {
@@ -101,6 +113,8 @@ pub fn actuator_rates(
                     flow_a_m3_s: o.flow_a_m3_s,
                     flow_b_m3_s: o.flow_b_m3_s,
                     force: o.piston_force_n,
+                    relief_a_m3_s,
+                    relief_b_m3_s,
                 },
             )
         }
@@ -116,6 +130,8 @@ pub fn actuator_rates(
                     flow_a_m3_s: o.flow_a_m3_s,
                     flow_b_m3_s: o.flow_b_m3_s,
                     force: o.king_torque_n_m,
+                    relief_a_m3_s: relief(&m.valve.limits).0,
+                    relief_b_m3_s: relief(&m.valve.limits).1,
                 },
             )
         }

@@ -89,12 +89,17 @@ pub fn motor_rates(
     let out = motor_outputs(motor, hpu, state, king_rate_rad_s);
     let motor_flow_m3_s = motor.displacement_m3_per_rad() * king_rate_rad_s * motor.gear_ratio;
     let stiffness = motor.bulk_modulus_pa / motor.line_volume_m3;
-    let rates = [
+    let mut rates = [
         state.spool.velocity_per_s,
         spool_acceleration(&motor.valve, &state.spool, command),
         stiffness * (out.flow_a_m3_s - motor_flow_m3_s),
         stiffness * (motor_flow_m3_s - out.flow_b_m3_s),
     ];
+    // port reliefs and check valves on the lines
+    if let Some(l) = &motor.valve.limits {
+        rates[2] -= stiffness * l.outflow_m3_s(hpu.tank_pressure_pa, state.line_a_pressure_pa);
+        rates[3] -= stiffness * l.outflow_m3_s(hpu.tank_pressure_pa, state.line_b_pressure_pa);
+    }
     (rates, out)
 }
 

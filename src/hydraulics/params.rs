@@ -38,6 +38,47 @@ pub struct ValveParams {
     pub spool_bandwidth_rad_s: f64,
     /// Spool damping ratio [-].
     pub spool_damping_ratio: f64,
+    /// Port relief and anti-cavitation valves on both chambers (lines);
+    /// `None`: the thesis' circuit without them.
+    pub limits: Option<PortLimits>,
+}
+
+/// Port relief valves to tank and anti-cavitation check valves from tank on
+/// each chamber (docs/hydraulics.md): the outflow of a chamber at pressure p is
+/// `k_relief·max(0, p − p_relief) − k_check·max(0, p_tank − p)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PortLimits {
+    /// Relief set pressure [Pa].
+    pub relief_pressure_pa: f64,
+    /// Relief override gain [m³/s per Pa above the set pressure].
+    pub relief_gain_m3_s_per_pa: f64,
+    /// Check-valve gain [m³/s per Pa below tank pressure].
+    pub check_gain_m3_s_per_pa: f64,
+}
+
+impl PortLimits {
+    /// Limits that pass `relief_lpm` at 10 % over `relief_pressure_pa` and
+    /// refill `check_lpm` at 1 bar below tank.
+    pub fn new(relief_pressure_pa: f64, relief_lpm: f64, check_lpm: f64) -> Self {
+        Self {
+            relief_pressure_pa,
+            relief_gain_m3_s_per_pa: relief_lpm / 60_000.0 / (0.1 * relief_pressure_pa),
+            check_gain_m3_s_per_pa: check_lpm / 60_000.0 / 1.0e5,
+        }
+    }
+
+    /// The defaults of an operations crane: 280 bar (supply + 30), 100 L/min
+    /// at 10 % override, refill 100 L/min at 1 bar.
+    pub fn operations() -> Self {
+        Self::new(280.0e5, 100.0, 100.0)
+    }
+
+    /// Net flow out of a chamber at `p` through its relief (out) and check
+    /// valve (in) [m³/s].
+    pub fn outflow_m3_s(&self, tank_pressure_pa: f64, p: f64) -> f64 {
+        self.relief_gain_m3_s_per_pa * (p - self.relief_pressure_pa).max(0.0)
+            - self.check_gain_m3_s_per_pa * (tank_pressure_pa - p).max(0.0)
+    }
 }
 
 impl Default for ValveParams {
@@ -48,6 +89,7 @@ impl Default for ValveParams {
             crack_pressure_pa: 0.0,
             spool_bandwidth_rad_s: 30.0,
             spool_damping_ratio: 0.8,
+            limits: None,
         }
     }
 }

@@ -81,6 +81,10 @@ pub struct UnitOutput {
     pub flow_b_m3_s: f64,
     /// Force at the start of the step [N or N·m].
     pub force: f64,
+    /// Net relief/check-valve outflow of A at the start of the step [m³/s].
+    pub relief_a_m3_s: f64,
+    /// The same for B [m³/s].
+    pub relief_b_m3_s: f64,
     /// Hydraulic state `[y, ẏ, p_A, p_B]` at the end of the step.
     pub state: [f64; 4],
 }
@@ -95,6 +99,8 @@ impl UnitOutput {
             flow_a_m3_s: self.flow_a_m3_s,
             flow_b_m3_s: self.flow_b_m3_s,
             force: self.force,
+            relief_a_m3_s: self.relief_a_m3_s,
+            relief_b_m3_s: self.relief_b_m3_s,
         }
     }
 }
@@ -662,6 +668,8 @@ pub fn advance_unit(config: &TaskConfig, params: &ActuatorParams, input: &UnitIn
         flow_a_m3_s: sample.flow_a_m3_s,
         flow_b_m3_s: sample.flow_b_m3_s,
         force: sample.force,
+        relief_a_m3_s: sample.relief_a_m3_s,
+        relief_b_m3_s: sample.relief_b_m3_s,
         state: state.to_array(),
     }
 }

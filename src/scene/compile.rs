@@ -10,7 +10,7 @@ use super::{Diagnostic, Locator, Seg};
 use crate::command::{CommandProgram, ValveCommand};
 use crate::hydraulics::{
     ActuatorParams, CylinderParams, EndStopParams, FrictionParams, HpuParams, Integrator,
-    MotorParams, ValveParams,
+    MotorParams, PortLimits, ValveParams,
 };
 use crate::key_path;
 use crate::mechanics::geometry;
@@ -85,6 +85,9 @@ pub const BOUNDS: &[(&str, f64, f64, &str)] = &[
     ("initial_pressure_b_pa", 0.0, 1.0e8, "0 to 1000 bar"),
     ("kv_lpm_per_sqrt_bar", 0.0, 1.0e4, "up to 10 000 L/min/√bar"),
     ("crack_pressure_pa", 0.0, 1.0e7, "0 to 100 bar"),
+    ("relief_pressure_pa", 1.0e5, 1.0e8, "1 to 1000 bar"),
+    ("relief_flow_lpm", 0.1, 1.0e5, "0.1 to 100 000 L/min"),
+    ("check_flow_lpm", 0.1, 1.0e5, "0.1 to 100 000 L/min"),
     (
         "spool_bandwidth_rad_s",
         0.1,
@@ -530,6 +533,10 @@ pub fn compile(file: &SceneFile, loc: &Locator<'_>) -> Result<Model, Vec<Diagnos
                         ActuatorParams::Cylinder(c) => Some(c.stroke_m),
                         ActuatorParams::Motor(_) => None,
                     },
+                    relief: match &a.params {
+                        ActuatorParams::Cylinder(c) => c.valve.limits.is_some(),
+                        ActuatorParams::Motor(m) => m.valve.limits.is_some(),
+                    },
                 };
                 match &plant {
                     Plant::Bench(b) => {
@@ -815,6 +822,19 @@ fn valve(c: &mut Checker<'_, '_>, name: &str, a: &ActuatorSpec) -> ValveParams {
             v.spool_damping_ratio,
             d.spool_damping_ratio,
         ),
+        limits: a.relief.as_ref().map(|r| {
+            let rp = |key: &str| key_path!["actuators", name, "relief", key];
+            let ops = PortLimits::operations();
+            PortLimits::new(
+                c.positive(
+                    rp("relief_pressure_pa"),
+                    r.relief_pressure_pa,
+                    ops.relief_pressure_pa,
+                ),
+                c.positive(rp("relief_flow_lpm"), r.relief_flow_lpm, 100.0),
+                c.positive(rp("check_flow_lpm"), r.check_flow_lpm, 100.0),
+            )
+        }),
     }
 }
 

@@ -174,6 +174,9 @@ pub struct ActuatorSpec {
     /// `[actuators.NAME.valve]`.
     #[serde(default)]
     pub valve: ValveSpec,
+    /// `[actuators.NAME.relief]`: port relief and anti-cavitation valves on
+    /// both chambers (absent: none, as in the thesis).
+    pub relief: Option<ReliefSpec>,
     /// `[actuators.NAME.friction]`.
     #[serde(default)]
     pub friction: FrictionSpec,
@@ -448,4 +451,16 @@ pub struct VesselSpec {
     pub pitch_period_s: Option<f64>,
     /// Pitch damping ratio [-].
     pub pitch_damping: Option<f64>,
+}
+
+/// `[actuators.NAME.relief]`.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReliefSpec {
+    /// Relief set pressure [Pa] (default 280 bar).
+    pub relief_pressure_pa: Option<f64>,
+    /// Relief flow at 10 % over the set pressure [L/min] (default 100).
+    pub relief_flow_lpm: Option<f64>,
+    /// Check-valve refill at 1 bar below tank [L/min] (default 100).
+    pub check_flow_lpm: Option<f64>,
 }

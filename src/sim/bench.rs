@@ -103,6 +103,7 @@ fn record(model: &Model, bench: &BenchModel, state: &BenchState, signals: &mut S
             flow_a_m3_s: out.flow_a_m3_s,
             flow_b_m3_s: out.flow_b_m3_s,
             force: out.piston_force_n,
+            ..ActuatorSample::default()
         },
         position: state.stroke_m,
         velocity: state.velocity_m_s,

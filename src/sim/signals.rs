@@ -135,6 +135,10 @@ pub enum Quantity {
     Velocity,
     /// Piston force [N] (motor: torque at the king [N·m]).
     Force,
+    /// Net outflow of A through its relief and check valves [m³/s].
+    ReliefA,
+    /// The same for B [m³/s].
+    ReliefB,
 }
 
 /// The per-drive columns in order: suffix, quantity, unit (linear, rotary), meaning.
@@ -248,6 +252,8 @@ impl DriveObservation {
             Quantity::Position => self.position,
             Quantity::Velocity => self.velocity,
             Quantity::Force => self.sample.force,
+            Quantity::ReliefA => self.sample.relief_a_m3_s,
+            Quantity::ReliefB => self.sample.relief_b_m3_s,
         }
     }
 }
@@ -326,10 +332,42 @@ pub struct DriveColumns {
     pub rotary: bool,
     /// A cylinder's stroke [m], for the summary's full-stroke time.
     pub stroke_m: Option<f64>,
+    /// It has port relief and check valves (two more columns).
+    pub relief: bool,
 }
+
+/// The relief columns of a drive with port limits: suffix, quantity, meaning.
+pub const RELIEF_COLUMNS: [(&str, Quantity, &str); 2] = [
+    (
+        "q_relief_a",
+        Quantity::ReliefA,
+        "flow out of A through its relief (negative: refill through its check valve)",
+    ),
+    (
+        "q_relief_b",
+        Quantity::ReliefB,
+        "flow out of B through its relief (negative: refill through its check valve)",
+    ),
+];
 
 /// The columns of drive `d`.
 fn drive_signals(d: usize, drive: &DriveColumns) -> impl Iterator<Item = SignalModel> + '_ {
+    let relief = RELIEF_COLUMNS
+        .iter()
+        .take(if drive.relief {
+            RELIEF_COLUMNS.len()
+        } else {
+            0
+        })
+        .map(move |(suffix, q, what)| {
+            let name = &drive.name;
+            signal(
+                format!("{name}_{suffix}"),
+                "m3/s",
+                format!("`{name}` {what}"),
+                SignalSource::Drive(d, *q),
+            )
+        });
     DRIVE_COLUMNS
         .iter()
         .map(move |(suffix, q, lin, rot, what)| {
@@ -345,6 +383,7 @@ fn drive_signals(d: usize, drive: &DriveColumns) -> impl Iterator<Item = SignalM
             }
             s
         })
+        .chain(relief)
 }
 
 /// The signal table of a bench: time and its one actuator.

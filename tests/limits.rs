@@ -1,0 +1,82 @@
+//! Guarantees the port relief and anti-cavitation valves do what a circuit's
+//! do: with them no chamber rises above its set pressure plus the 10 %
+//! override (the default cycle's slew lines went to 561 bar without), the
+//! heavy sea that diverged at t = 62 s runs its ten minutes, and scenes
+//! without them (the thesis') have none of their columns.
+
+use std::path::{Path, PathBuf};
+
+use cranetwin::app::{RunRequest, run};
+use cranetwin::sim::Signals;
+
+fn scene(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenes")
+        .join(name)
+}
+
+fn run_text(text: &str, duration_s: f64) -> Result<Signals, String> {
+    let dir = tempfile::tempdir().expect("tmp");
+    let path = dir.path().join("scene.toml");
+    std::fs::write(&path, text).expect("write");
+    run(&RunRequest {
+        scene: path,
+        duration_s: Some(duration_s),
+        ..RunRequest::default()
+    })
+    .map(|o| o.signals)
+    .map_err(|e| format!("{e:#}"))
+}
+
+fn peak_bar(s: &Signals) -> f64 {
+    s.columns()
+        .iter()
+        .filter(|c| c.ends_with("_p_a") || c.ends_with("_p_b"))
+        .filter_map(|c| s.stats(c))
+        .map(|st| st.max / 1e5)
+        .fold(f64::MIN, f64::max)
+}
+
+/// A scene's text without its relief tables (the thesis' bare circuit).
+fn without_reliefs(text: &str) -> String {
+    text.lines()
+        .filter(|l| !l.ends_with(".relief]"))
+        .map(|l| format!("{l}\n"))
+        .collect()
+}
+
+#[test]
+fn reliefs_cap_every_chamber_at_the_set_pressure_plus_override() {
+    let text = std::fs::read_to_string(scene("default.toml")).expect("scene");
+    assert_eq!(
+        text.matches(".relief]").count(),
+        3,
+        "the default cycle has reliefs"
+    );
+    let with = run_text(&text, 60.0).expect("runs");
+    let without = run_text(&without_reliefs(&text), 60.0).expect("runs");
+    let (p_with, p_without) = (peak_bar(&with), peak_bar(&without));
+    assert!(
+        p_without > 400.0,
+        "without reliefs the slew lines overshoot: {p_without} bar"
+    );
+    assert!(p_with <= 280.0 * 1.1, "with reliefs: {p_with} bar");
+    assert!(p_with > 280.0, "the reliefs did open: {p_with} bar");
+    // the relief flow is a signal, and it flowed
+    let q = with.stats("slew_q_relief_b").expect("relief column");
+    assert!(q.max > 1e-5, "slew B relieved {} m³/s", q.max);
+    // and scenes without reliefs have no relief columns
+    assert!(without.column_index("slew_q_relief_a").is_none());
+}
+
+#[test]
+fn the_heavy_sea_that_diverged_runs_ten_minutes_within_the_reliefs() {
+    let text = std::fs::read_to_string(scene("heavy_sea.toml")).expect("scene");
+    assert!(text.contains("[actuators.slew.relief]"));
+    let s = run_text(&text, 600.0).expect("runs without diverging");
+    assert!(s.stats("t").expect("t").last >= 600.0 - 1e-9);
+    assert!(peak_bar(&s) <= 280.0 * 1.1, "{} bar", peak_bar(&s));
+    // the same sea without reliefs still diverges (the case this fixes)
+    let e = run_text(&without_reliefs(&text), 120.0).expect_err("diverges without reliefs");
+    assert!(e.contains("diverged") && e.contains("slew"), "{e}");
+}
