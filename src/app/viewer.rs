@@ -354,15 +354,33 @@ impl Viewer {
                 return Some(format!("{} cylinders at their upper end stop", d.name));
             }
         }
+        // a relief valve blowing says the circuit is at its limit (honest
+        // saturation); without reliefs, a chamber above the supply is unphysical
+        if let Some((o, d)) = obs
+            .drives()
+            .iter()
+            .zip(&crane.drives)
+            .find(|(o, _)| o.sample.relief_a_m3_s.max(o.sample.relief_b_m3_s) > 1e-6)
+        {
+            return Some(format!(
+                "`{}` relief valve open ({:.1} L/min)",
+                d.name,
+                o.sample.relief_a_m3_s.max(o.sample.relief_b_m3_s) * 60_000.0
+            ));
+        }
         obs.drives()
             .iter()
             .zip(&crane.drives)
             .find(|(o, _)| o.sample.pressure_a_pa.max(o.sample.pressure_b_pa) > supply)
             .map(|(_, d)| {
-                format!(
-                    "`{}` is above the supply pressure (no relief valve in the model)",
-                    d.name
-                )
+                if self.model.actuators[d.actuator].params.limits().is_some() {
+                    format!("`{}` is above the supply pressure", d.name)
+                } else {
+                    format!(
+                        "`{}` is above the supply pressure (it has no relief valve)",
+                        d.name
+                    )
+                }
             })
     }
 

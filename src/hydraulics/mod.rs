@@ -27,6 +27,16 @@ pub enum ActuatorParams {
     Motor(MotorParams),
 }
 
+impl ActuatorParams {
+    /// Its port relief and anti-cavitation valves, if it has them.
+    pub fn limits(&self) -> Option<&PortLimits> {
+        match self {
+            ActuatorParams::Cylinder(c) => c.valve.limits.as_ref(),
+            ActuatorParams::Motor(m) => m.valve.limits.as_ref(),
+        }
+    }
+}
+
 /// Integrated state of one actuator.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum ActuatorState {

@@ -533,10 +533,7 @@ pub fn compile(file: &SceneFile, loc: &Locator<'_>) -> Result<Model, Vec<Diagnos
                         ActuatorParams::Cylinder(c) => Some(c.stroke_m),
                         ActuatorParams::Motor(_) => None,
                     },
-                    relief: match &a.params {
-                        ActuatorParams::Cylinder(c) => c.valve.limits.is_some(),
-                        ActuatorParams::Motor(m) => m.valve.limits.is_some(),
-                    },
+                    relief: a.params.limits().is_some(),
                 };
                 match &plant {
                     Plant::Bench(b) => {
