@@ -121,41 +121,10 @@ pub fn probe_folder(dir: &Path) -> Result<()> {
 /// rename). A device or FIFO (`/dev/null`, `/dev/stdout`) is written through
 /// instead, so it stays what it is.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    if is_special(path) {
-        let mut f = std::fs::OpenOptions::new()
-            .write(true)
-            .open(path)
-            .with_context(|| format!("cannot write {}", path.display()))?;
-        return f
-            .write_all(bytes)
-            .with_context(|| format!("cannot write {}", path.display()));
-    }
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    std::fs::create_dir_all(dir)
-        .with_context(|| format!("cannot create folder {}", dir.display()))?;
-    let mut tmp = tempfile::Builder::new()
-        .prefix(".cranetwin-")
-        .suffix(".part")
-        .tempfile_in(dir)
-        .with_context(|| format!("cannot create a temporary file in {}", dir.display()))?;
-    // a finished file gets ordinary permissions (the temporary one is private)
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        tmp.as_file()
-            .set_permissions(std::fs::Permissions::from_mode(0o644))
-            .with_context(|| format!("cannot set permissions of {}", path.display()))?;
-    }
-    tmp.write_all(bytes)
-        .and_then(|()| tmp.as_file().sync_data())
-        .with_context(|| format!("cannot write {}", path.display()))?;
-    tmp.persist(path)
-        .map_err(|e| e.error)
-        .with_context(|| format!("cannot move the finished file to {}", path.display()))?;
-    Ok(())
+    use crate::sim::signals::RowSink;
+    let mut file = StreamFile::create(path)?;
+    file.write_bytes(bytes)?;
+    Box::new(file).finish()
 }
 
 /// A file written as a run goes: to a temporary file beside its target,
@@ -193,6 +162,7 @@ impl StreamFile {
             .suffix(".part")
             .tempfile_in(dir)
             .with_context(|| format!("cannot create a temporary file in {}", dir.display()))?;
+        // a finished file gets ordinary permissions (the temporary one is private)
         #[cfg(unix)]
         {
             use std::os::unix::fs::PermissionsExt;
@@ -209,11 +179,18 @@ impl StreamFile {
     }
 }
 
+impl StreamFile {
+    /// Appends bytes.
+    pub fn write_bytes(&mut self, bytes: &[u8]) -> Result<()> {
+        self.writer
+            .write_all(bytes)
+            .with_context(|| format!("cannot write {}", self.path.display()))
+    }
+}
+
 impl crate::sim::signals::RowSink for StreamFile {
     fn write_line(&mut self, line: &str) -> Result<()> {
-        self.writer
-            .write_all(line.as_bytes())
-            .with_context(|| format!("cannot write {}", self.path.display()))
+        self.write_bytes(line.as_bytes())
     }
 
     fn finish(self: Box<Self>) -> Result<()> {
