@@ -185,24 +185,27 @@ impl CraneModel {
 
     /// Every hydraulic unit in task order: (drive index, what it moves,
     /// cylinder index within its pair).
+    ///
+    /// One unit per drive: a drive's identical cylinders (a pair, symmetric
+    /// about the luffing plane, each with its own valve fed the same command)
+    /// behave identically, so one unit computes one of them, at the pair's mean
+    /// stroke and rate, and its force is applied to each cylinder.
     pub fn units(&self) -> impl Iterator<Item = UnitModel> + '_ {
-        self.drives.iter().enumerate().flat_map(|(d, drive)| {
-            (0..drive.count as usize).map(move |index| UnitModel {
-                drive: d,
-                mechanism: drive.mechanism,
-                index,
-            })
+        self.drives.iter().enumerate().map(|(d, drive)| UnitModel {
+            drive: d,
+            mechanism: drive.mechanism,
+            count: drive.count as usize,
         })
     }
 
-    /// Number of hydraulic units (cylinders and motors).
+    /// Number of hydraulic units (one per drive).
     pub fn unit_count(&self) -> usize {
-        self.drives.iter().map(|d| d.count as usize).sum()
+        self.drives.len()
     }
 
-    /// Index of the first unit of drive `d` in [`CraneModel::units`] (it reports for the drive).
+    /// Index of drive `d`'s unit in [`CraneModel::units`].
     pub fn first_unit(&self, d: usize) -> usize {
-        self.drives[..d].iter().map(|x| x.count as usize).sum()
+        d
     }
 }
 
@@ -284,8 +287,8 @@ pub struct UnitModel {
     pub drive: usize,
     /// What it moves.
     pub mechanism: Mechanism,
-    /// Index within the drive (cylinder 0 on −y, 1 on +y).
-    pub index: usize,
+    /// Identical cylinders it drives (its force acts on each); 1 for a motor.
+    pub count: usize,
 }
 
 /// How a camera moves.

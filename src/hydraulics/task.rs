@@ -608,10 +608,12 @@ fn task_loop(
         };
         match msg.op {
             OP_STEP => {}
-            OP_FAULT => panic!(
+            // unwinds like a panic, without the panic hook's report (a test of
+            // the link's failure handling, not of Rust's backtraces)
+            OP_FAULT => std::panic::resume_unwind(Box::new(format!(
                 "fault injected into the hydraulic task at step {}",
                 msg.step
-            ),
+            ))),
             _ => return Ok(()),
         }
         let mut answer = ForcesMsg {

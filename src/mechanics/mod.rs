@@ -423,13 +423,26 @@ impl Mechanics {
 
     /// Position and rate of what a hydraulic unit moves: a cylinder's stroke
     /// [m, m/s] or the slew angle [rad, rad/s].
+    /// A unit driving several cylinders sees their mean stroke and rate
+    /// (they differ only by the joints' tolerance).
     pub fn unit_kinematics(&self, unit: &UnitModel) -> (f64, f64) {
         match unit.mechanism {
             Mechanism::Cylinders(pair) => {
-                let s = self.stroke(pair, unit.index);
-                (s.stroke_m, s.rate_m_s)
+                let n = self.pair(pair).len();
+                let (x, v) = (0..n).fold((0.0, 0.0), |(x, v), i| {
+                    let s = self.stroke(pair, i);
+                    (x + s.stroke_m, v + s.rate_m_s)
+                });
+                (x / n as f64, v / n as f64)
             }
             Mechanism::Slew => self.slew(),
+        }
+    }
+
+    fn pair(&self, pair: Pair) -> &[CylinderBodies] {
+        match pair {
+            Pair::Main => &self.main,
+            Pair::Knuckle => &self.knuckle,
         }
     }
 
@@ -444,20 +457,22 @@ impl Mechanics {
             b.reset_torques(false);
         }
         for (unit, &force) in units.zip(forces) {
-            let bodies = match unit.mechanism {
-                Mechanism::Cylinders(Pair::Main) => self.main[unit.index],
-                Mechanism::Cylinders(Pair::Knuckle) => self.knuckle[unit.index],
+            let pair = match unit.mechanism {
+                Mechanism::Cylinders(pair) => pair,
                 Mechanism::Slew => {
                     let z = self.pose(self.king).rotation.mul_vec3(DVec3::Z);
                     self.world.bodies[self.king].add_torque(z * force, false);
                     continue;
                 }
             };
-            let base = self.world.bodies[bodies.barrel].position().translation;
-            let tip = self.world.bodies[bodies.rod].position().translation;
-            let axis = (tip - base).normalize();
-            self.world.bodies[bodies.barrel].add_force(-axis * force, false);
-            self.world.bodies[bodies.rod].add_force(axis * force, false);
+            for i in 0..self.pair(pair).len() {
+                let bodies = self.pair(pair)[i];
+                let base = self.world.bodies[bodies.barrel].position().translation;
+                let tip = self.world.bodies[bodies.rod].position().translation;
+                let axis = (tip - base).normalize();
+                self.world.bodies[bodies.barrel].add_force(-axis * force, false);
+                self.world.bodies[bodies.rod].add_force(axis * force, false);
+            }
         }
     }
 
