@@ -11,7 +11,6 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use cranetwin::hydraulics::task::{HydraulicLink, Placement, TaskConfig, UnitInput};
-use cranetwin::mechanics::Mechanics;
 use cranetwin::model::{Model, Plant};
 use cranetwin::sim::RunOptions;
 use cranetwin::sim::crane::{StepIo, Stepper};
@@ -71,20 +70,38 @@ fn split(scene: &str, sim_s: f64) {
     }
     let inline_s = t0.elapsed().as_secs_f64();
 
-    let mut m =
-        Mechanics::new(crane_model, dt, stepper.state().mechanics.poses().vessel).expect("builds");
-    let t0 = Instant::now();
-    for _ in 0..steps {
-        m.step();
-    }
-    let mech_s = t0.elapsed().as_secs_f64();
-
-    // the lockstep round trip alone (an empty task), both placements
+    // hydraulics alone: every unit's step from typical inputs (valve half open,
+    // moving at 1 cm/s, 100/50 bar), as the task computes it
     let config = TaskConfig {
         hpu: model.hpu,
         integrator: model.solver.integrator,
         dt_s: model.solver.hydraulic_step_s,
+        substeps: model.solver.substeps,
+    };
+    let params: Vec<_> = crane_model
+        .units()
+        .map(|u| model.actuators[crane_model.drives[u.drive].actuator].params)
+        .collect();
+    let input = UnitInput {
+        command: 0.5,
+        position: 0.5,
+        velocity: 0.01,
+        state: [0.5, 0.0, 100.0e5, 50.0e5],
+    };
+    let t0 = Instant::now();
+    let mut sink = 0.0;
+    for _ in 0..steps {
+        for p in &params {
+            sink += cranetwin::hydraulics::task::advance_unit(&config, p, &input).mean_force;
+        }
+    }
+    let hyd_s = t0.elapsed().as_secs_f64();
+    assert!(sink.is_finite());
+
+    // the lockstep round trip alone (an empty task), both placements
+    let config = TaskConfig {
         substeps: 0,
+        ..config
     };
     let round_trip = |placement| {
         let mut link = HydraulicLink::start_placed(config, Vec::new(), placement).expect("link");
@@ -101,18 +118,21 @@ fn split(scene: &str, sim_s: f64) {
     let full_s = full_run_s(&model, sim_s);
     let full_us = per_step_us(full_s, steps);
     let inline_us = per_step_us(inline_s, steps);
-    let mech_us = per_step_us(mech_s, steps);
+    let hyd_us = per_step_us(hyd_s, steps);
     println!(
         "  full run (task thread in lockstep, signals): {full_us:7.2} µs/step  real-time factor {:6.1}×",
         sim_s / full_s
     );
-    println!("    mechanics (rapier step)                  {mech_us:7.2} µs");
     println!(
-        "    hydraulics (inline run − rapier)         {:7.2} µs",
-        inline_us - mech_us
+        "    mechanics and the rest of a step (inline run − hydraulics) {:7.2} µs",
+        inline_us - hyd_us
     );
     println!(
-        "    exchange and recording (full − inline)   {:7.2} µs  (empty round trip: {rt_shared:.2} µs one core, {rt_free:.2} µs two cores)",
+        "    hydraulics alone ({} units)                               {hyd_us:7.2} µs",
+        params.len()
+    );
+    println!(
+        "    exchange and recording (full − inline run)                {:7.2} µs  (empty round trip: {rt_shared:.2} µs one core, {rt_free:.2} µs two cores)",
         full_us - inline_us
     );
 }
