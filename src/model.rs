@@ -197,16 +197,6 @@ impl CraneModel {
             count: drive.count as usize,
         })
     }
-
-    /// Number of hydraulic units (one per drive).
-    pub fn unit_count(&self) -> usize {
-        self.drives.len()
-    }
-
-    /// Index of drive `d`'s unit in [`CraneModel::units`].
-    pub fn first_unit(&self, d: usize) -> usize {
-        d
-    }
 }
 
 /// Which cylinder pair.

@@ -4,43 +4,25 @@
 //! the crane scene and the HMI, not a blank window; a session records to MP4
 //! and its logged commands replay headless to the same signals.
 
-use std::path::Path;
+use std::ffi::OsStr;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 #[test]
 fn the_viewer_runs_scripted_frames_under_xvfb_and_shows_crane_and_hmi() {
-    let have = Command::new("sh")
-        .args(["-c", "command -v xvfb-run"])
-        .output();
-    assert!(
-        have.is_ok_and(|o| o.status.success()),
-        "xvfb-run is needed for the viewer test (Debian: apt-get install xvfb xauth; make test installs it)"
-    );
     let dir = tempfile::tempdir().expect("tmp");
     let shot = dir.path().join("view.png");
-    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/default.toml");
-    let out = Command::new("xvfb-run")
-        .args(["-a", "-s", "-screen 0 1280x800x24"])
-        .arg(env!("CARGO_BIN_EXE_cranetwin"))
-        .arg("view")
-        .arg(&scene)
-        .args([
-            "--size",
-            "1280x800",
-            "--frames",
-            "25",
-            "--fast",
-            "--set",
-            "main=1.0,slew=0.8",
-            "--screenshot",
-        ])
-        .arg(&shot)
-        .output()
-        .expect("xvfb-run runs");
-    assert!(
-        out.status.success(),
-        "viewer failed: {}",
-        String::from_utf8_lossy(&out.stderr)
+    view_under_xvfb(
+        "1280x800",
+        &[
+            "--frames".as_ref(),
+            "25".as_ref(),
+            "--fast".as_ref(),
+            "--set".as_ref(),
+            "main=1.0,slew=0.8".as_ref(),
+            "--screenshot".as_ref(),
+            shot.as_os_str(),
+        ],
     );
     let img = image::open(&shot).expect("screenshot written").to_rgb8();
     assert_eq!((img.width(), img.height()), (1280, 800));
@@ -86,46 +68,28 @@ fn the_viewer_runs_scripted_frames_under_xvfb_and_shows_crane_and_hmi() {
 
 #[test]
 fn a_viewer_session_replayed_headless_gives_the_same_signals() {
-    let have = Command::new("sh")
-        .args(["-c", "command -v xvfb-run"])
-        .output();
-    assert!(
-        have.is_ok_and(|o| o.status.success()),
-        "xvfb-run is needed (make test installs it)"
-    );
     let dir = tempfile::tempdir().expect("tmp");
     let (viewer_csv, log, replay_csv) = (
         dir.path().join("v.csv"),
         dir.path().join("log.csv"),
         dir.path().join("r.csv"),
     );
-    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/default.toml");
-    let out = Command::new("xvfb-run")
-        .args(["-a", "-s", "-screen 0 800x600x24"])
-        .arg(env!("CARGO_BIN_EXE_cranetwin"))
-        .arg("view")
-        .arg(&scene)
-        .args([
-            "--size",
-            "800x600",
-            "--frames",
-            "12",
-            "--fast",
-            "--set",
-            "main=0.7,knuckle=-0.4,slew=1",
-        ])
-        .arg("--signals")
-        .arg(&viewer_csv)
-        .arg("--log-commands")
-        .arg(&log)
-        .arg("--record")
-        .arg(dir.path().join("session.mp4"))
-        .output()
-        .expect("xvfb-run runs");
-    assert!(
-        out.status.success(),
-        "viewer failed: {}",
-        String::from_utf8_lossy(&out.stderr)
+    let video = dir.path().join("session.mp4");
+    let scene = view_under_xvfb(
+        "800x600",
+        &[
+            "--frames".as_ref(),
+            "12".as_ref(),
+            "--fast".as_ref(),
+            "--set".as_ref(),
+            "main=0.7,knuckle=-0.4,slew=1".as_ref(),
+            "--signals".as_ref(),
+            viewer_csv.as_os_str(),
+            "--log-commands".as_ref(),
+            log.as_os_str(),
+            "--record".as_ref(),
+            video.as_os_str(),
+        ],
     );
     let mp4 = std::fs::read(dir.path().join("session.mp4")).expect("the session was recorded");
     assert!(mp4.len() > 1000 && &mp4[4..8] == b"ftyp", "an MP4");
@@ -144,30 +108,18 @@ fn a_real_time_session_with_commands_changed_mid_way_replays_bit_for_bit() {
         dir.path().join("log.csv"),
         dir.path().join("r.csv"),
     );
-    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/default.toml");
-    let out = Command::new("xvfb-run")
-        .args(["-a", "-s", "-screen 0 640x480x24"])
-        .arg(env!("CARGO_BIN_EXE_cranetwin"))
-        .arg("view")
-        .arg(&scene)
-        .args([
-            "--size",
-            "640x480",
-            "--frames",
-            "36",
-            "--script",
-            "8:main=0.8,slew=1;20:main=-0.5,knuckle=1,slew=0",
-        ])
-        .arg("--signals")
-        .arg(&viewer_csv)
-        .arg("--log-commands")
-        .arg(&log)
-        .output()
-        .expect("xvfb-run runs");
-    assert!(
-        out.status.success(),
-        "viewer failed: {}",
-        String::from_utf8_lossy(&out.stderr)
+    let scene = view_under_xvfb(
+        "640x480",
+        &[
+            "--frames".as_ref(),
+            "36".as_ref(),
+            "--script".as_ref(),
+            "8:main=0.8,slew=1;20:main=-0.5,knuckle=1,slew=0".as_ref(),
+            "--signals".as_ref(),
+            viewer_csv.as_os_str(),
+            "--log-commands".as_ref(),
+            log.as_os_str(),
+        ],
     );
     let log_text = std::fs::read_to_string(&log).expect("log");
     assert!(
@@ -175,6 +127,34 @@ fn a_real_time_session_with_commands_changed_mid_way_replays_bit_for_bit() {
         "the commands changed during the session: {log_text}"
     );
     assert_replays(&scene, &log, &viewer_csv, &replay_csv);
+}
+
+/// Runs `cranetwin view` on the default scene in an Xvfb screen of `size`
+/// (also the window size) with `args`; asserts it succeeded; returns the scene.
+fn view_under_xvfb(size: &str, args: &[&OsStr]) -> PathBuf {
+    let have = Command::new("sh")
+        .args(["-c", "command -v xvfb-run"])
+        .output();
+    assert!(
+        have.is_ok_and(|o| o.status.success()),
+        "xvfb-run is needed for the viewer tests (Debian: apt-get install xvfb xauth; make test installs it)"
+    );
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/default.toml");
+    let out = Command::new("xvfb-run")
+        .args(["-a", "-s", &format!("-screen 0 {size}x24")])
+        .arg(env!("CARGO_BIN_EXE_cranetwin"))
+        .arg("view")
+        .arg(&scene)
+        .args(["--size", size])
+        .args(args)
+        .output()
+        .expect("xvfb-run runs");
+    assert!(
+        out.status.success(),
+        "viewer failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    scene
 }
 
 /// Replays a viewer's command log headless to the viewer's last signal row and

@@ -239,11 +239,6 @@ impl Stepper {
         })
     }
 
-    /// The model it steps.
-    pub fn model(&self) -> &Model {
-        &self.model
-    }
-
     /// The crane of the model.
     pub fn crane(&self) -> &CraneModel {
         &self.crane
@@ -476,9 +471,8 @@ impl Stepper {
             slew_angle_rad: m.slew().0,
             ..Observation::default()
         };
-        // a drive reports its first unit
-        for (d, o) in obs.drives.iter_mut().take(obs.drive_count).enumerate() {
-            let u = self.crane.first_unit(d);
+        // one unit per drive, in drive order (CraneModel::units)
+        for (u, o) in obs.drives.iter_mut().take(obs.drive_count).enumerate() {
             let i = &ex.inputs[u];
             *o = DriveObservation {
                 command: i.command,
