@@ -108,7 +108,8 @@ fn split(scene: &str, sim_s: f64) {
         let n = 100_000u64;
         let t0 = Instant::now();
         for k in 0..n {
-            link.exchange(k, &[] as &[UnitInput]).expect("exchange");
+            link.exchange(k, &[] as &[UnitInput], 0.0)
+                .expect("exchange");
         }
         t0.elapsed().as_secs_f64() / n as f64 * 1e6
     };

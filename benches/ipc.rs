@@ -48,7 +48,7 @@ fn run(steps_per_command: u32, commands: u64) -> Vec<Duration> {
                 command: 0.5,
                 enabled: 1,
                 reserved: 0,
-            }; 3],
+            }; 4],
         };
         let t0 = Instant::now();
         let mut last_send: Option<Instant> = None;

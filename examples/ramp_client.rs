@@ -60,7 +60,12 @@ fn main() -> Result<()> {
             steps: 10,
             sequence,
             sender_time_ns: start.elapsed().as_nanos() as u64,
-            valves: [valve(ramp.value_at(elapsed)), valve(0.0), valve(0.0)],
+            valves: [
+                valve(ramp.value_at(elapsed)),
+                valve(0.0),
+                valve(0.0),
+                valve(0.0),
+            ],
         };
         ctl.send(msg)?;
         while let Some(s) = ctl.state()? {

@@ -175,7 +175,105 @@ pub struct CraneModel {
     /// The drives in command order (the unit table): each names its actuator,
     /// what it moves and how many hydraulic units act in parallel.
     pub drives: Vec<DriveModel>,
+    /// The crane vessel's main deck, a collider when the crane has a load.
+    pub deck: DeckModel,
+    /// Hoist winch, rope, hook and payload (`[winch]`); `None`: a crane without them.
+    pub load: Option<LoadModel>,
+    /// A supply vessel's deck (`[supply_vessel]`); its motion is the sea's.
+    pub supply_deck: Option<DeckModel>,
 }
+
+/// A vessel's deck as a box (the hull down to 1 m below the deck), in the
+/// vessel's own frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DeckModel {
+    /// Length along the vessel's x [m].
+    pub length_m: f64,
+    /// Beam along y [m].
+    pub beam_m: f64,
+    /// Deck height above the vessel frame's waterline origin [m].
+    pub height_m: f64,
+    /// Coulomb friction coefficient of the deck against a payload [-].
+    pub friction: f64,
+}
+
+/// The hoist winch's drum and end stops (its motor and valve are the
+/// `winch` actuator's; the motor's gear ratio is motor/drum speed and its
+/// bearing damping the drum's viscous friction).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WinchModel {
+    /// Drum radius to the rope's centre [m].
+    pub drum_radius_m: f64,
+    /// Drum, gear and motor inertia at the drum [kg·m²].
+    pub drum_inertia_kg_m2: f64,
+    /// Unstretched rope length at t = 0 [m].
+    pub initial_rope_length_m: f64,
+    /// Shortest rope (end stop when hauling in) [m].
+    pub min_rope_length_m: f64,
+    /// Longest rope (end stop when paying out) [m].
+    pub max_rope_length_m: f64,
+}
+
+/// The hoist rope from the sheave at the tool point to the hook.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RopeModel {
+    /// Axial stiffness EA [N].
+    pub axial_stiffness_n: f64,
+    /// Damping ratio of the rope's stretch mode [-].
+    pub damping_ratio: f64,
+}
+
+/// A payload slung rigidly under the hook (a box, CoM at its centre).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PayloadModel {
+    /// Length, width, height (x, y, z in the hook frame) [m].
+    pub size_m: [f64; 3],
+    /// Mass [kg].
+    pub mass_kg: f64,
+    /// Hook to the payload's top face [m].
+    pub sling_length_m: f64,
+}
+
+/// Where the hook starts.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LoadStart {
+    /// At rest on the rope under the tool point, the rope stretched by the weight.
+    Hanging,
+    /// Under the tool point with the payload's (or hook's) bottom this high
+    /// above the crane vessel's deck (0: resting on it), the rope this much
+    /// longer than the sheave-to-hook distance (slack).
+    UnderToolPoint {
+        /// Bottom above the deck [m].
+        clearance_m: f64,
+        /// Rope length beyond the sheave-to-hook distance [m].
+        slack_m: f64,
+    },
+}
+
+/// Winch, rope, hook block and optional payload: one free body on a rope.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoadModel {
+    /// The drum.
+    pub winch: WinchModel,
+    /// The rope.
+    pub rope: RopeModel,
+    /// Hook block mass [kg] (a sphere of 0.3 m radius for contacts).
+    pub hook_mass_kg: f64,
+    /// The payload, if any.
+    pub payload: Option<PayloadModel>,
+    /// Initial placement.
+    pub start: LoadStart,
+}
+
+impl LoadModel {
+    /// Hook plus payload [kg].
+    pub fn total_mass_kg(&self) -> f64 {
+        self.hook_mass_kg + self.payload.map_or(0.0, |p| p.mass_kg)
+    }
+}
+
+/// Radius of the hook block's contact sphere [m].
+pub const HOOK_RADIUS_M: f64 = 0.3;
 
 impl CraneModel {
     /// The drive moving `mechanism`.
@@ -215,12 +313,15 @@ pub enum Mechanism {
     Cylinders(Pair),
     /// The slew ring: a motor turning the king (angle in radians).
     Slew,
+    /// The hoist winch: a motor turning the drum (drum angle in radians,
+    /// positive hauling in).
+    Winch,
 }
 
 impl Mechanism {
     /// True for a rotary (motor) drive.
     pub fn is_rotary(self) -> bool {
-        matches!(self, Mechanism::Slew)
+        matches!(self, Mechanism::Slew | Mechanism::Winch)
     }
 }
 
@@ -234,26 +335,38 @@ pub struct DriveRole {
     pub mechanism: Mechanism,
     /// Hydraulic units in parallel (cylinders of a pair, motors on the ring).
     pub count: u32,
+    /// Present only when the scene has the drive's table (`[winch]`); the
+    /// others are always there.
+    pub optional: bool,
 }
 
 /// The crane's drives in command order: the one table every command vector,
 /// IPC valve array, HMI row and signal group follows. A new drive is a row here
 /// (plus its mechanism in `mechanics`).
-pub const CRANE_DRIVES: [DriveRole; 3] = [
+pub const CRANE_DRIVES: [DriveRole; 4] = [
     DriveRole {
         name: "main",
         mechanism: Mechanism::Cylinders(Pair::Main),
         count: 2,
+        optional: false,
     },
     DriveRole {
         name: "knuckle",
         mechanism: Mechanism::Cylinders(Pair::Knuckle),
         count: 2,
+        optional: false,
     },
     DriveRole {
         name: "slew",
         mechanism: Mechanism::Slew,
         count: 1,
+        optional: false,
+    },
+    DriveRole {
+        name: "winch",
+        mechanism: Mechanism::Winch,
+        count: 1,
+        optional: true,
     },
 ];
 

@@ -178,7 +178,7 @@ fn potential_energy_j(crane: &CraneModel, main_m: f64, knuckle_m: f64) -> f64 {
     let mut c = crane.clone();
     c.initial_main_stroke_m = main_m;
     c.initial_knuckle_stroke_m = knuckle_m;
-    Mechanics::new(&c, 1e-3, still_vessel_pose())
+    Mechanics::new(&c, 1e-3, still_vessel_pose(), None)
         .expect("builds")
         .potential_energy_j()
 }

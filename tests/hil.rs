@@ -64,7 +64,7 @@ fn an_external_controller_drives_the_twin_and_the_watchdog_catches_its_silence()
             steps: 1,
             sequence: seq,
             sender_time_ns: seq,
-            valves: [valve(main), valve(0.0), valve(0.0)],
+            valves: [valve(main), valve(0.0), valve(0.0), valve(0.0)],
         };
         ctl.send(msg).expect("send");
     };
@@ -98,7 +98,7 @@ fn an_external_controller_drives_the_twin_and_the_watchdog_catches_its_silence()
                     command: f64::NAN,
                     enabled: 1,
                     reserved: 0,
-                }; 3],
+                }; 4],
             };
             ctl.send(bad).expect("send");
             bad.layout_version = 77;
@@ -224,7 +224,7 @@ fn lockstep_run(tag: &str, n: u64, late: Duration, watchdog_ms: &str) -> String 
             steps: 10,
             sequence: seq,
             sender_time_ns: 0,
-            valves: [valve(u), valve(0.5), valve(0.2)],
+            valves: [valve(u), valve(0.5), valve(0.2), valve(0.0)],
         };
         // the state of the first step of this command's batch says it was taken;
         // resend (same sequence: no extra steps) until then, for the twin's start

@@ -6,7 +6,7 @@ workflow): drives the main boom with a valve ramp over iceoryx2 and prints the s
     cranetwin run scenes/default.toml --control external --realtime --duration 60   # terminal 1
     python3 examples/python/ramp_client.py --instance default --seconds 20          # terminal 2
 
-The ctypes layouts mirror docs/ipc.md (layout version 1).
+The ctypes layouts mirror docs/ipc.md (layout version 2).
 """
 
 import argparse
@@ -16,7 +16,7 @@ import time
 
 import iceoryx2 as iox2
 
-LAYOUT_VERSION = 1
+LAYOUT_VERSION = 2
 
 
 class ValveCommand(ctypes.Structure):
@@ -29,12 +29,12 @@ class CommandMsg(ctypes.Structure):
         ("steps", ctypes.c_uint32),
         ("sequence", ctypes.c_uint64),
         ("sender_time_ns", ctypes.c_uint64),
-        ("valves", ValveCommand * 3),
+        ("valves", ValveCommand * 4),  # main, knuckle, slew, winch
     ]
 
     @staticmethod
     def type_name() -> str:
-        return "cranetwin.CommandMsg.v1"
+        return "cranetwin.CommandMsg.v2"
 
 
 class ActuatorState(ctypes.Structure):
@@ -56,7 +56,7 @@ class StateMsg(ctypes.Structure):
         ("command_sequence", ctypes.c_uint64),
         ("command_sender_time_ns", ctypes.c_uint64),
         ("rejected_commands", ctypes.c_uint64),
-        ("actuators", ActuatorState * 3),
+        ("actuators", ActuatorState * 4),
         ("boom_angle_rad", ctypes.c_double),
         ("jib_angle_rad", ctypes.c_double),
         ("slew_angle_rad", ctypes.c_double),
@@ -64,11 +64,20 @@ class StateMsg(ctypes.Structure):
         ("vessel_heave_m", ctypes.c_double),
         ("vessel_roll_rad", ctypes.c_double),
         ("vessel_pitch_rad", ctypes.c_double),
+        ("has_hoist", ctypes.c_uint32),
+        ("payload_contact", ctypes.c_uint32),
+        ("rope_length_m", ctypes.c_double),
+        ("rope_tension_n", ctypes.c_double),
+        ("hook_m", ctypes.c_double * 3),
+        ("hook_vessel_m", ctypes.c_double * 3),
+        ("landings", ctypes.c_uint64),
+        ("supply_pressure_pa", ctypes.c_double),
+        ("pump_flow_m3_s", ctypes.c_double),
     ]
 
     @staticmethod
     def type_name() -> str:
-        return "cranetwin.StateMsg.v1"
+        return "cranetwin.StateMsg.v2"
 
 
 def ramp(t: float, scale: float) -> float:
@@ -113,8 +122,9 @@ def main() -> int:
     while time.monotonic() - start < args.seconds:
         sequence += 1
         elapsed = time.monotonic() - start
-        valves = (ValveCommand * 3)(
-            ValveCommand(ramp(elapsed, args.time_scale), 1, 0), ValveCommand(0.0, 1, 0), ValveCommand(0.0, 1, 0)
+        valves = (ValveCommand * 4)(
+            ValveCommand(ramp(elapsed, args.time_scale), 1, 0), ValveCommand(0.0, 1, 0), ValveCommand(0.0, 1, 0),
+            ValveCommand(0.0, 1, 0)
         )
         msg = CommandMsg(LAYOUT_VERSION, 10, sequence, time.monotonic_ns(), valves)
         sample = publisher.loan_uninit()

@@ -91,6 +91,9 @@ pub fn frame_desc(model: &Model, poses: &CranePoses, t_s: f64, cam: &CameraModel
             instances.push(instance(rod, r));
         }
     }
+    if let crate::model::Plant::Crane(crane) = &model.plant {
+        load_instances(crane, poses, &mut instances);
+    }
     let tool = poses.tool_point_m;
     let tool = Vec3::new(tool.x as f32, tool.y as f32, tool.z as f32);
     let base = poses.king.translation;
@@ -102,6 +105,87 @@ pub fn frame_desc(model: &Model, poses: &CranePoses, t_s: f64, cam: &CameraModel
         shadow_radius_m: 62.0,
         instances,
         waves: sea_waves(model, t_s),
+    }
+}
+
+/// A rope (or sling leg) from `a` to `b` [m]: the unit rope mesh turned onto
+/// the segment and stretched along it.
+fn rope_instance(a: Vec3, b: Vec3) -> Option<Instance> {
+    const ROPE: usize = mesh_id("rope");
+    let d = b - a;
+    let length = d.length();
+    if length < 1e-4 {
+        return None;
+    }
+    let rotation = Quat::from_rotation_arc(Vec3::X, d / length);
+    Some(Instance {
+        mesh: ROPE,
+        world_from_mesh: Mat4::from_scale_rotation_translation(
+            Vec3::new(length, 1.0, 1.0),
+            rotation,
+            a,
+        ),
+    })
+}
+
+/// The hoist and the supply vessel: hook, rope, payload with its sling legs.
+fn load_instances(crane: &crate::model::CraneModel, poses: &CranePoses, out: &mut Vec<Instance>) {
+    const HOOK: usize = mesh_id("hook");
+    const CONTAINER: usize = mesh_id("container");
+    const SUPPLY: usize = mesh_id("supply_vessel");
+    let f = |v: rapier3d_f64::glamx::DVec3| Vec3::new(v.x as f32, v.y as f32, v.z as f32);
+    if let (Some(pose), Some(deck)) = (poses.supply, crane.supply_deck) {
+        let [l, b] = crate::assets::SUPPLY_VESSEL_SIZE_M;
+        let lift = rapier3d_f64::math::Pose::from_translation(rapier3d_f64::glamx::DVec3::new(
+            0.0,
+            0.0,
+            deck.height_m - 1.5,
+        ));
+        out.push(Instance {
+            mesh: SUPPLY,
+            world_from_mesh: pose_matrix(&(pose * lift))
+                * Mat4::from_scale(Vec3::new(
+                    (deck.length_m / l) as f32,
+                    (deck.beam_m / b) as f32,
+                    1.0,
+                )),
+        });
+    }
+    let (Some(hook), Some(load)) = (poses.hook, crane.load) else {
+        return;
+    };
+    out.push(Instance {
+        mesh: HOOK,
+        world_from_mesh: pose_matrix(&hook),
+    });
+    out.extend(rope_instance(f(poses.tool_point_m), f(hook.translation)));
+    if let Some(p) = load.payload {
+        let centre = hook
+            * rapier3d_f64::math::Pose::from_translation(rapier3d_f64::glamx::DVec3::new(
+                0.0,
+                0.0,
+                -(p.sling_length_m + p.size_m[2] / 2.0),
+            ));
+        let s = crate::assets::CONTAINER_SIZE_M;
+        out.push(Instance {
+            mesh: CONTAINER,
+            world_from_mesh: pose_matrix(&centre)
+                * Mat4::from_scale(Vec3::new(
+                    (p.size_m[0] / s[0]) as f32,
+                    (p.size_m[1] / s[1]) as f32,
+                    (p.size_m[2] / s[2]) as f32,
+                )),
+        });
+        // four sling legs from the hook's eye to the top corners
+        let eye = hook.transform_point(rapier3d_f64::glamx::DVec3::new(0.0, 0.0, -1.0));
+        for (sx, sy) in [(-1.0, -1.0), (-1.0, 1.0), (1.0, -1.0), (1.0, 1.0)] {
+            let corner = centre.transform_point(rapier3d_f64::glamx::DVec3::new(
+                sx * (p.size_m[0] / 2.0 - 0.1),
+                sy * (p.size_m[1] / 2.0 - 0.1),
+                p.size_m[2] / 2.0,
+            ));
+            out.extend(rope_instance(f(eye), f(corner)));
+        }
     }
 }
 
@@ -421,6 +505,7 @@ pub fn render_still(
         crane,
         model.solver.mechanics_step_s,
         crate::mechanics::still_vessel_pose(),
+        model.sea.supply_pose(0.0),
     )?;
     let mut renderer = Renderer::new(width, height, &asset_files(assets_dir))?;
     renderer.render(&frame_desc(model, &mechanics.poses(), 0.0, cam))

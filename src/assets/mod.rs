@@ -15,7 +15,7 @@ use crate::mechanics::geometry::{
 use mesh::{Material, Mesh};
 
 /// Every asset file name, in the order the renderer loads them.
-pub const ASSET_NAMES: [&str; 8] = [
+pub const ASSET_NAMES: [&str; 12] = [
     "vessel",
     "king",
     "boom",
@@ -24,7 +24,17 @@ pub const ASSET_NAMES: [&str; 8] = [
     "main_rod",
     "knuckle_barrel",
     "knuckle_rod",
+    "hook",
+    "rope",
+    "container",
+    "supply_vessel",
 ];
+
+/// The container asset's size (a 20 ft ISO container) [m]; other payload
+/// sizes scale its instance.
+pub const CONTAINER_SIZE_M: [f64; 3] = [6.06, 2.44, 2.59];
+/// The supply vessel asset's length and beam [m]; others scale its instance.
+pub const SUPPLY_VESSEL_SIZE_M: [f64; 2] = [80.0, 18.0];
 
 /// The mesh id (index into [`ASSET_NAMES`]) of a named asset. Used in const
 /// context, a name that is not an asset fails the build instead of drawing
@@ -348,6 +358,148 @@ pub fn rod(rod_m: f64, length_m: f64) -> Mesh {
     m
 }
 
+const CONTAINER_BLUE: Material = Material {
+    name: "container_blue",
+    base_colour: [0.03, 0.12, 0.35, 1.0],
+    metallic: 0.3,
+    roughness: 0.6,
+};
+const SUPPLY_ORANGE: Material = Material {
+    name: "supply_orange",
+    base_colour: [0.55, 0.12, 0.02, 1.0],
+    metallic: 0.2,
+    roughness: 0.6,
+};
+
+/// The hook block, frame at the rope's end: sheave block, shank and hook.
+pub fn hook() -> Mesh {
+    let mut m = Mesh::default();
+    m.part(CRANE_YELLOW)
+        .cuboid([-0.25, -0.18, -0.55], [0.25, 0.18, 0.0]);
+    let d = m.part(DARK_STEEL);
+    d.cylinder_y(-0.2, 0.2, [0.0, -0.2], 0.16, 16);
+    d.cylinder_z(-0.85, -0.55, [0.0, 0.0], 0.06, 12);
+    d.cylinder_y(-0.05, 0.05, [0.0, -1.0], 0.16, 16);
+    m
+}
+
+/// One metre of rope along +x from the origin (the instance scales x by the
+/// sheave-to-hook distance; the side normals stay right).
+pub fn rope() -> Mesh {
+    let mut m = Mesh::default();
+    m.part(DARK_STEEL)
+        .cylinder_x(0.0, 1.0, [0.0, 0.0], 0.022, 10);
+    m
+}
+
+/// A 20 ft container centred at the origin, with corner castings and door
+/// bars, and its four-leg sling to the hook above it (frame at the box's centre).
+pub fn container() -> Mesh {
+    let mut m = Mesh::default();
+    let [a, b, c] = CONTAINER_SIZE_M.map(|v| v / 2.0);
+    m.part(CONTAINER_BLUE).cuboid([-a, -b, -c], [a, b, c]);
+    let d = m.part(DARK_STEEL);
+    for x in [-a, a] {
+        for y in [-b, b] {
+            for z in [-c, c] {
+                let e = 0.09;
+                d.cuboid([x - e, y - e, z - e], [x + e, y + e, z + e]);
+            }
+        }
+    }
+    // corrugation ribs on the long sides
+    let w = m.part(CONTAINER_BLUE);
+    let ribs = 18;
+    for i in 0..ribs {
+        let x = -a + 0.25 + (2.0 * a - 0.5) * i as f64 / (ribs - 1) as f64;
+        for side in [-1.0, 1.0] {
+            let y = side * (b + 0.02);
+            w.cuboid(
+                [x - 0.06, y - 0.02, -c + 0.15],
+                [x + 0.06, y + 0.02, c - 0.15],
+            );
+        }
+    }
+    m
+}
+
+/// A platform supply vessel (80 × 18 m, deck 1.5 m above the waterline):
+/// bridge and accommodation forward, long open cargo deck aft (vessel frame).
+pub fn supply_vessel() -> Mesh {
+    let mut m = Mesh::default();
+    let [length, beam] = SUPPLY_VESSEL_SIZE_M;
+    let (half, b) = (length / 2.0, beam / 2.0);
+    let deck = 1.5;
+    let stations: Vec<f64> = (0..=32).map(|i| -half + length * i as f64 / 32.0).collect();
+    let half_beam = |x: f64| {
+        let bow = half - 14.0;
+        if x <= bow {
+            b
+        } else {
+            let u = ((x - bow) / 14.0).min(1.0);
+            (b * (1.0 - u * u).max(0.0).sqrt()).max(0.25)
+        }
+    };
+    let deck_at = |x: f64| {
+        if x <= half - 24.0 {
+            deck
+        } else {
+            deck + 2.5 * ((x - (half - 24.0)) / 24.0).powi(2)
+        }
+    };
+    let hull: Vec<Vec<[f64; 3]>> = stations
+        .iter()
+        .map(|&x| {
+            let hb = half_beam(x);
+            let d = deck_at(x);
+            vec![
+                [x, 0.0, -5.0],
+                [x, hb * 0.85, -5.0],
+                [x, hb, -3.8],
+                [x, hb, d],
+                [x, -hb, d],
+                [x, -hb, -3.8],
+                [x, -hb * 0.85, -5.0],
+            ]
+        })
+        .collect();
+    m.part(SUPPLY_ORANGE).loft(&hull);
+    for w in stations.windows(2) {
+        let (x0, x1) = (w[0], w[1]);
+        let (b0, b1) = (half_beam(x0) - 0.05, half_beam(x1) - 0.05);
+        let (d0, d1) = (deck_at(x0) + 0.02, deck_at(x1) + 0.02);
+        m.part(DECK)
+            .quad([x0, -b0, d0], [x1, -b1, d1], [x1, b1, d1], [x0, b0, d0]);
+    }
+    // cargo rails along the open deck, superstructure forward
+    let ws = m.part(WHITE_PAINT);
+    for side in [-1.0, 1.0] {
+        let y = side * (b - 0.3);
+        ws.cuboid(
+            [-half + 1.0, y - 0.15, deck],
+            [half - 26.0, y + 0.15, deck + 1.2],
+        );
+    }
+    ws.cuboid(
+        [half - 26.0, -b + 0.5, deck],
+        [half - 10.0, b - 0.5, deck + 6.0],
+    );
+    ws.cuboid(
+        [half - 24.0, -b + 1.5, deck + 6.0],
+        [half - 12.0, b - 1.5, deck + 9.0],
+    );
+    ws.cylinder_z(deck + 9.0, deck + 15.0, [half - 18.0, 0.0], 0.2, 8);
+    m.part(GLASS).cuboid(
+        [half - 12.1, -b + 1.6, deck + 7.0],
+        [half - 11.9, b - 1.6, deck + 8.5],
+    );
+    m.part(GLASS).cuboid(
+        [half - 24.1, -b + 1.6, deck + 7.0],
+        [half - 23.9, b - 1.6, deck + 8.5],
+    );
+    m
+}
+
 /// Every asset as `(name, mesh)`, from the reference parameters.
 pub fn all() -> Vec<(&'static str, Mesh)> {
     let c = reference_crane();
@@ -368,6 +520,10 @@ pub fn all() -> Vec<(&'static str, Mesh)> {
             barrel(kb, c.knuckle_cylinders.closed_length_m - 0.3),
         ),
         ("knuckle_rod", rod(kr, ks + 0.4)),
+        ("hook", hook()),
+        ("rope", rope()),
+        ("container", container()),
+        ("supply_vessel", supply_vessel()),
     ]
 }
 

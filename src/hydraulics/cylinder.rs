@@ -169,9 +169,10 @@ fn chamber_rates(
     rates
 }
 
-/// The rates of `[y, ẏ, p_A, p_B]` and the piston force *without* friction,
-/// `F_hydraulic − F_upper + F_lower`. Friction depends on the velocity alone,
-/// which is constant over a mechanics step, so the substepping adds it once.
+/// The rates of `[y, ẏ, p_A, p_B]`, the piston force *without* friction,
+/// `F_hydraulic − F_upper + F_lower`, and the valve's supply draw
+/// ([`super::valve::supply_draw_m3_s`]). Friction depends on the velocity
+/// alone, which is constant over a mechanics step, so the substepping adds it once.
 pub fn cylinder_rates_frictionless(
     cyl: &CylinderParams,
     hpu: &HpuParams,
@@ -179,7 +180,7 @@ pub fn cylinder_rates_frictionless(
     command: f64,
     x_m: f64,
     v_m_s: f64,
-) -> ([f64; 4], f64) {
+) -> ([f64; 4], [f64; 2]) {
     let s = CylinderState::from_array(*state);
     let opening = metering_opening(&s.spool);
     let (q_a, q_b) = port_flows_m3_s(
@@ -194,7 +195,10 @@ pub fn cylinder_rates_frictionless(
     let (upper, lower) = end_stop_forces_n(&cyl.end_stop, cyl.stroke_m, x_m, v_m_s);
     (
         chamber_rates(cyl, hpu.tank_pressure_pa, &s, command, x_m, v_m_s, q_a, q_b),
-        hydraulic - upper + lower,
+        [
+            hydraulic - upper + lower,
+            super::valve::supply_draw_m3_s(opening, q_a, q_b),
+        ],
     )
 }
 
@@ -325,7 +329,7 @@ mod tests {
             cylinder_rates_frictionless(&c, &hpu, &s.to_array(), 0.0, 1.0, 0.05);
         assert_eq!(rates, rates_nf);
         assert!(close(
-            force_nf - friction_force_n(&c.friction, 0.05),
+            force_nf[0] - friction_force_n(&c.friction, 0.05),
             out.piston_force_n,
             1e-12
         ));

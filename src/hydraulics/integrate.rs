@@ -21,16 +21,16 @@ impl Integrator {
     }
 }
 
-/// One step of `dy/dt = f(τ, y)` from τ = 0 to τ = dt. `f` also returns an
-/// output value (a force, say); the function returns the new state and the
-/// stage-weighted mean of that output over the step, which for RK4 is Simpson's
-/// estimate of the output's time average.
-pub fn step<const N: usize>(
+/// One step of `dy/dt = f(τ, y)` from τ = 0 to τ = dt. `f` also returns
+/// output values (a force, a flow); the function returns the new state and the
+/// stage-weighted mean of each output over the step, which for RK4 is
+/// Simpson's estimate of the output's time average.
+pub fn step<const N: usize, const M: usize>(
     integrator: Integrator,
     y: &[f64; N],
     dt: f64,
-    mut f: impl FnMut(f64, &[f64; N]) -> ([f64; N], f64),
-) -> ([f64; N], f64) {
+    mut f: impl FnMut(f64, &[f64; N]) -> ([f64; N], [f64; M]),
+) -> ([f64; N], [f64; M]) {
     match integrator {
         Integrator::Euler => {
             let (k1, o1) = f(0.0, y);
@@ -46,7 +46,8 @@ pub fn step<const N: usize>(
             for i in 0..N {
                 out[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
             }
-            (out, (o1 + 2.0 * o2 + 2.0 * o3 + o4) / 6.0)
+            let mean = std::array::from_fn(|j| (o1[j] + 2.0 * o2[j] + 2.0 * o3[j] + o4[j]) / 6.0);
+            (out, mean)
         }
     }
 }
@@ -70,7 +71,7 @@ mod tests {
             let dt = 1.0 / n as f64;
             let mut y = [1.0];
             for _ in 0..n {
-                y = step(integ, &y, dt, |_, y| ([-y[0]], 0.0)).0;
+                y = step(integ, &y, dt, |_, y| ([-y[0]], [0.0])).0;
             }
             (y[0] - (-1.0f64).exp()).abs()
         };
@@ -86,7 +87,7 @@ mod tests {
     #[test]
     fn rk4_output_mean_is_exact_for_cubics() {
         // Output τ³ over [0, 2]: mean = 2.
-        let (_, mean) = step(Integrator::Rk4, &[0.0], 2.0, |t, _| ([0.0], t * t * t));
-        assert!((mean - 2.0).abs() < 1e-12);
+        let (_, mean) = step(Integrator::Rk4, &[0.0], 2.0, |t, _| ([0.0], [t * t * t]));
+        assert!((mean[0] - 2.0).abs() < 1e-12);
     }
 }

@@ -14,7 +14,8 @@ pub use cylinder::{CylinderOutputs, CylinderState};
 pub use integrate::Integrator;
 pub use motor::{MotorOutputs, MotorState};
 pub use params::{
-    CylinderParams, EndStopParams, FrictionParams, HpuParams, MotorParams, PortLimits, ValveParams,
+    CylinderParams, EndStopParams, FrictionParams, HpuParams, MotorParams, PortLimits, PumpParams,
+    ValveParams,
 };
 pub use valve::SpoolState;
 
@@ -91,6 +92,8 @@ pub struct ActuatorSample {
     pub relief_a_m3_s: f64,
     /// The same for chamber/line B [m³/s].
     pub relief_b_m3_s: f64,
+    /// Flow drawn from the supply line by this unit's valve [m³/s].
+    pub supply_draw_m3_s: f64,
 }
 
 /// Right-hand side of one actuator: rates of `[y, ẏ, p_A, p_B]` and the sample.
@@ -125,6 +128,11 @@ pub fn actuator_rates(
                     force: o.piston_force_n,
                     relief_a_m3_s,
                     relief_b_m3_s,
+                    supply_draw_m3_s: valve::supply_draw_m3_s(
+                        o.opening,
+                        o.flow_a_m3_s,
+                        o.flow_b_m3_s,
+                    ),
                 },
             )
         }
@@ -142,6 +150,11 @@ pub fn actuator_rates(
                     force: o.king_torque_n_m,
                     relief_a_m3_s: relief(&m.valve.limits).0,
                     relief_b_m3_s: relief(&m.valve.limits).1,
+                    supply_draw_m3_s: valve::supply_draw_m3_s(
+                        o.opening,
+                        o.flow_a_m3_s,
+                        o.flow_b_m3_s,
+                    ),
                 },
             )
         }
@@ -174,30 +187,61 @@ pub fn advance_actuator(
 ) -> f64 {
     let mut y = state.to_array();
     let mut force_sum = 0.0;
-    // friction depends on the (constant) velocity only: once per mechanics step
-    let friction_n = match params {
-        ActuatorParams::Cylinder(c) => cylinder::friction_force_n(&c.friction, velocity),
-        ActuatorParams::Motor(_) => 0.0,
-    };
     for k in 0..substeps {
-        let t0 = f64::from(k) * dt_s;
-        let (next, mean_force) = integrate::step(integrator, &y, dt_s, |tau, s| {
-            let x = position + velocity * (t0 + tau);
-            match params {
-                ActuatorParams::Cylinder(c) => {
-                    cylinder::cylinder_rates_frictionless(c, hpu, s, command, x, velocity)
-                }
-                ActuatorParams::Motor(_) => {
-                    let (r, sample) = actuator_rates(params, hpu, s, command, x, velocity);
-                    (r, sample.force)
-                }
-            }
-        });
-        y = floor_pressures(next);
+        let (next, [mean_force, _]) = substep_actuator(
+            params,
+            hpu,
+            integrator,
+            &y,
+            command,
+            (position, velocity),
+            f64::from(k) * dt_s,
+            dt_s,
+        );
+        y = next;
         force_sum += mean_force;
     }
     store_state(state, y);
-    force_sum / f64::from(substeps.max(1)) - friction_n
+    force_sum / f64::from(substeps.max(1)) - friction_n(params, velocity)
+}
+
+/// Friction of an actuator at a velocity (cylinders; a motor's bearing
+/// friction is in its torque) [N].
+pub fn friction_n(params: &ActuatorParams, velocity: f64) -> f64 {
+    // friction depends on the (constant) velocity only: once per mechanics step
+    match params {
+        ActuatorParams::Cylinder(c) => cylinder::friction_force_n(&c.friction, velocity),
+        ActuatorParams::Motor(_) => 0.0,
+    }
+}
+
+/// One hydraulic step of one actuator from `y` at `t0_s` into the mechanics
+/// step (the rod at `position + velocity·t`), floored: the new state and the
+/// step means of `[force without friction, supply draw]`.
+#[allow(clippy::too_many_arguments)] // reason: one substep's full input, all scalars
+pub fn substep_actuator(
+    params: &ActuatorParams,
+    hpu: &HpuParams,
+    integrator: Integrator,
+    y: &[f64; 4],
+    command: f64,
+    (position, velocity): (f64, f64),
+    t0_s: f64,
+    dt_s: f64,
+) -> ([f64; 4], [f64; 2]) {
+    let (next, means) = integrate::step(integrator, y, dt_s, |tau, s| {
+        let x = position + velocity * (t0_s + tau);
+        match params {
+            ActuatorParams::Cylinder(c) => {
+                cylinder::cylinder_rates_frictionless(c, hpu, s, command, x, velocity)
+            }
+            ActuatorParams::Motor(_) => {
+                let (r, sample) = actuator_rates(params, hpu, s, command, x, velocity);
+                (r, [sample.force, sample.supply_draw_m3_s])
+            }
+        }
+    });
+    (floor_pressures(next), means)
 }
 
 /// Below this magnitude the spool's position [-] and rate [1/s] are set to

@@ -9,13 +9,16 @@ pub const PA_PER_BAR: f64 = 1.0e5;
 /// Litres per minute in m³/s.
 pub const M3_PER_S_PER_LPM: f64 = 1.0 / 60_000.0;
 
-/// Constant-pressure hydraulic power unit.
+/// The hydraulic power unit: an ideal constant-pressure supply (the thesis),
+/// or a pressure-compensated pump feeding a supply line shared by all units.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HpuParams {
-    /// Supply pressure [Pa].
+    /// Supply pressure [Pa]; with a pump, its compensator setting `p_comp`.
     pub supply_pressure_pa: f64,
     /// Tank (return) pressure [Pa].
     pub tank_pressure_pa: f64,
+    /// `None`: ideal supply at `supply_pressure_pa`; else the pump.
+    pub pump: Option<PumpParams>,
 }
 
 impl Default for HpuParams {
@@ -23,7 +26,105 @@ impl Default for HpuParams {
         Self {
             supply_pressure_pa: 250.0e5,
             tank_pressure_pa: 1.2e5,
+            pump: None,
         }
+    }
+}
+
+impl HpuParams {
+    /// The same unit seen at a supply pressure of `p_s` (what every valve's
+    /// P edge sees during one hydraulic step).
+    pub fn at_supply(&self, p_s: f64) -> Self {
+        Self {
+            supply_pressure_pa: p_s,
+            ..*self
+        }
+    }
+}
+
+/// A pressure-compensated pump of limited flow and its supply line
+/// (docs/hydraulics.md, "Power unit"):
+/// `ṗ_s = β/V_s·(Q_pump − ΣQ_supply − Q_relief)`,
+/// `Q_pump = Q_max·clamp((p_comp − p_s)/Δp_reg, 0, 1)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PumpParams {
+    /// Largest pump flow Q_max [m³/s].
+    pub max_flow_m3_s: f64,
+    /// Compensator regulation band Δp_reg [Pa].
+    pub regulation_band_pa: f64,
+    /// Supply-line volume V_s [m³].
+    pub supply_volume_m3: f64,
+    /// Effective bulk modulus of the supply line [Pa].
+    pub bulk_modulus_pa: f64,
+    /// The supply line's main relief valve to tank (no check valve).
+    pub relief: PortLimits,
+}
+
+impl PumpParams {
+    /// The operations crane's pump for a compensator setting `p_comp`:
+    /// 1500 L/min, Δp_reg 10 bar, 0.02 m³ line, main relief at p_comp + 30 bar
+    /// passing the full pump flow at 10 % over its setting.
+    pub fn operations(p_comp_pa: f64) -> Self {
+        let max_lpm = 1500.0;
+        Self {
+            max_flow_m3_s: max_lpm * M3_PER_S_PER_LPM,
+            regulation_band_pa: 10.0e5,
+            supply_volume_m3: 0.02,
+            bulk_modulus_pa: 1.2e9,
+            relief: PortLimits::new(p_comp_pa + 30.0e5, max_lpm, 0.0),
+        }
+    }
+
+    /// Pump flow at supply pressure `p_s` [m³/s].
+    pub fn flow_m3_s(&self, p_comp_pa: f64, p_s: f64) -> f64 {
+        self.max_flow_m3_s * ((p_comp_pa - p_s) / self.regulation_band_pa).clamp(0.0, 1.0)
+    }
+
+    /// One hydraulic step of the supply pressure from `p0` with the units
+    /// drawing `demand_m3_s` (their step mean), implicit in the pump and
+    /// relief terms: `p1 = p0 + dt·β/V·(Q_pump(p1) − Q_relief(p1) − Q_d)`.
+    /// Both terms are piecewise linear and the residual is strictly
+    /// increasing in p1, so the root is found exactly on its linear piece:
+    /// stable at any step, and with no demand at p_comp it stays there.
+    /// Returns (p1, Q_pump(p1), Q_relief(p1)).
+    pub fn step_supply(
+        &self,
+        p_comp_pa: f64,
+        p0: f64,
+        demand_m3_s: f64,
+        dt_s: f64,
+    ) -> (f64, f64, f64) {
+        let c = dt_s * self.bulk_modulus_pa / self.supply_volume_m3;
+        let relief = |p: f64| self.relief.outflow_m3_s(0.0, p).max(0.0);
+        let g = |p: f64| p - p0 - c * (self.flow_m3_s(p_comp_pa, p) - relief(p) - demand_m3_s);
+        // breakpoints of the pieces, in order
+        let mut knots = [
+            p_comp_pa - self.regulation_band_pa,
+            p_comp_pa,
+            self.relief.relief_pressure_pa,
+        ];
+        knots.sort_by(f64::total_cmp);
+        // below the first knot and above the last, g is linear with slope 1
+        // (full flow) or 1 + c·k_relief (relief open, pump off)
+        let p1 = if g(knots[0]) >= 0.0 {
+            knots[0] - g(knots[0])
+        } else if g(knots[2]) <= 0.0 {
+            knots[2] - g(knots[2]) / (1.0 + c * self.relief.relief_gain_m3_s_per_pa)
+        } else {
+            let (a, b) = if g(knots[1]) >= 0.0 {
+                (knots[0], knots[1])
+            } else {
+                (knots[1], knots[2])
+            };
+            let (ga, gb) = (g(a), g(b));
+            if gb == ga {
+                a
+            } else {
+                a - ga * (b - a) / (gb - ga)
+            }
+        };
+        let p1 = p1.max(0.0);
+        (p1, self.flow_m3_s(p_comp_pa, p1), relief(p1))
     }
 }
 
@@ -223,6 +324,20 @@ impl Default for MotorParams {
 }
 
 impl MotorParams {
+    /// The hoist winch's motor (docs/hydraulics.md): 250 cm³/rev, η_hm 0.9,
+    /// 0.005 m³ lines, gear 30 to the drum, drum friction 2000 N·m·s/rad.
+    pub fn winch() -> Self {
+        Self {
+            displacement_m3_per_rev: 250.0e-6,
+            efficiency_hm: 0.9,
+            line_volume_m3: 0.005,
+            bulk_modulus_pa: 1.2e9,
+            gear_ratio: 30.0,
+            bearing_damping_n_m_s_per_rad: 2.0e3,
+            valve: ValveParams::default(),
+        }
+    }
+
     /// Displacement per radian [m³/rad].
     pub fn displacement_m3_per_rad(&self) -> f64 {
         self.displacement_m3_per_rev / (2.0 * PI)

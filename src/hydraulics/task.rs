@@ -21,7 +21,7 @@ use iceoryx2::prelude::*;
 
 use super::{
     ActuatorParams, ActuatorSample, ActuatorState, HpuParams, Integrator, actuator_rates,
-    advance_actuator, store_state,
+    advance_actuator, friction_n, store_state, substep_actuator,
 };
 
 /// Most hydraulic units one task serves.
@@ -51,6 +51,9 @@ pub struct KinematicsMsg {
     pub op: u32,
     /// Units in use.
     pub unit_count: u32,
+    /// Supply-line pressure at the start of the step [Pa] (the pump's state;
+    /// the ideal supply ignores it).
+    pub supply_pressure_pa: f64,
     /// Per-unit inputs.
     pub units: [UnitInput; MAX_UNITS],
 }
@@ -85,6 +88,8 @@ pub struct UnitOutput {
     pub relief_a_m3_s: f64,
     /// The same for B [m³/s].
     pub relief_b_m3_s: f64,
+    /// Flow drawn from the supply by one of the unit's valves at the start of the step [m³/s].
+    pub supply_draw_m3_s: f64,
     /// Hydraulic state `[y, ẏ, p_A, p_B]` at the end of the step.
     pub state: [f64; 4],
 }
@@ -101,8 +106,36 @@ impl UnitOutput {
             force: self.force,
             relief_a_m3_s: self.relief_a_m3_s,
             relief_b_m3_s: self.relief_b_m3_s,
+            supply_draw_m3_s: self.supply_draw_m3_s,
         }
     }
+}
+
+/// The supply line over a step: its state and what flowed, at the start of the
+/// step (like every unit's sample), and its pressure at the end.
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[repr(C)]
+pub struct SupplyOutput {
+    /// Supply pressure at the start of the step [Pa].
+    pub pressure_pa: f64,
+    /// Pump flow at the start of the step [m³/s] (ideal supply: what the units draw).
+    pub pump_flow_m3_s: f64,
+    /// Flow all units' valves draw at the start of the step [m³/s].
+    pub demand_m3_s: f64,
+    /// Main relief flow at the start of the step [m³/s].
+    pub relief_m3_s: f64,
+    /// Supply pressure at the end of the step [Pa] (the next step's state).
+    pub end_pressure_pa: f64,
+}
+
+/// One unit of the task: its parameters and how many identical valves and
+/// actuators it stands for (they all draw on the supply).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TaskUnit {
+    /// Hydraulic parameters.
+    pub params: ActuatorParams,
+    /// Identical units it computes for.
+    pub count: u32,
 }
 
 /// Task → sim: the forces for step `step`.
@@ -115,6 +148,8 @@ pub struct ForcesMsg {
     pub status: u32,
     /// Units in use.
     pub unit_count: u32,
+    /// The supply line.
+    pub supply: SupplyOutput,
     /// Per-unit results.
     pub units: [UnitOutput; MAX_UNITS],
 }
@@ -403,14 +438,14 @@ fn publish<T: std::fmt::Debug + Copy + ZeroCopySend>(
 impl HydraulicLink {
     /// Starts the task thread `hydraulics` for units with these parameters
     /// (in task order) and connects to it, the threads placed freely.
-    pub fn start(config: TaskConfig, units: Vec<ActuatorParams>) -> Result<Self, LinkError> {
+    pub fn start(config: TaskConfig, units: Vec<TaskUnit>) -> Result<Self, LinkError> {
         Self::start_placed(config, units, Placement::Free)
     }
 
     /// [`HydraulicLink::start`] with a placement of the two threads.
     pub fn start_placed(
         config: TaskConfig,
-        units: Vec<ActuatorParams>,
+        units: Vec<TaskUnit>,
         placement: Placement,
     ) -> Result<Self, LinkError> {
         if units.len() > MAX_UNITS {
@@ -494,8 +529,13 @@ impl HydraulicLink {
 
     /// One lockstep exchange: sends the state at the start of `step`, waits for
     /// the task's forces for that step.
-    pub fn exchange(&mut self, step: u64, inputs: &[UnitInput]) -> Result<ForcesMsg, LinkError> {
-        self.exchange_op(step, inputs, OP_STEP)
+    pub fn exchange(
+        &mut self,
+        step: u64,
+        inputs: &[UnitInput],
+        supply_pressure_pa: f64,
+    ) -> Result<ForcesMsg, LinkError> {
+        self.exchange_op(step, inputs, supply_pressure_pa, OP_STEP)
     }
 
     /// Makes the task fail mid-step (it panics), as a dead PLC task would: the
@@ -506,7 +546,7 @@ impl HydraulicLink {
         step: u64,
         inputs: &[UnitInput],
     ) -> Result<ForcesMsg, LinkError> {
-        self.exchange_op(step, inputs, OP_FAULT)
+        self.exchange_op(step, inputs, 0.0, OP_FAULT)
     }
 
     fn wake_task(&self) {
@@ -519,6 +559,7 @@ impl HydraulicLink {
         &mut self,
         step: u64,
         inputs: &[UnitInput],
+        supply_pressure_pa: f64,
         op: u32,
     ) -> Result<ForcesMsg, LinkError> {
         let gone = |thread: &mut Option<JoinHandle<()>>| LinkError::TaskGone {
@@ -532,6 +573,7 @@ impl HydraulicLink {
             step,
             op,
             unit_count: self.unit_count as u32,
+            supply_pressure_pa,
             units: [UnitInput::default(); MAX_UNITS],
         };
         msg.units[..inputs.len()].copy_from_slice(inputs);
@@ -590,7 +632,7 @@ impl Drop for HydraulicLink {
 
 fn task_loop(
     config: TaskConfig,
-    units: Vec<ActuatorParams>,
+    units: Vec<TaskUnit>,
     input: &Sub<KinematicsMsg>,
     output: &Pub<ForcesMsg>,
     sim: &Wake,
@@ -620,19 +662,20 @@ fn task_loop(
             step: msg.step,
             status: 0,
             unit_count: units.len() as u32,
-            units: [UnitOutput::default(); MAX_UNITS],
+            ..ForcesMsg::default()
         };
         if msg.unit_count as usize != units.len() {
             answer.status = 1;
             publish(answer)?;
             return Ok(());
         }
-        for (params, (inp, out)) in units
-            .iter()
-            .zip(msg.units.iter().zip(answer.units.iter_mut()))
-        {
-            *out = advance_unit(&config, params, inp);
-        }
+        answer.supply = advance_units(
+            &config,
+            &units,
+            &msg.units[..units.len()],
+            msg.supply_pressure_pa,
+            &mut answer.units,
+        );
         publish(answer)?;
     }
 }
@@ -672,6 +715,104 @@ pub fn advance_unit(config: &TaskConfig, params: &ActuatorParams, input: &UnitIn
         force: sample.force,
         relief_a_m3_s: sample.relief_a_m3_s,
         relief_b_m3_s: sample.relief_b_m3_s,
+        supply_draw_m3_s: sample.supply_draw_m3_s,
         state: state.to_array(),
+    }
+}
+
+/// Advances every unit over a mechanics step, and the supply line with them.
+/// With the ideal supply each unit is independent ([`advance_unit`]); with a
+/// pump the units share the supply pressure: each hydraulic step every unit
+/// advances at the current `p_s`, then `p_s` advances with their mean draw
+/// ([`super::PumpParams::step_supply`]), so one unit's demand slows the others.
+pub fn advance_units(
+    config: &TaskConfig,
+    units: &[TaskUnit],
+    inputs: &[UnitInput],
+    supply_pressure_pa: f64,
+    out: &mut [UnitOutput],
+) -> SupplyOutput {
+    let hpu0 = match config.hpu.pump {
+        Some(_) => config.hpu.at_supply(supply_pressure_pa),
+        None => config.hpu,
+    };
+    let mut demand = 0.0;
+    for ((u, inp), o) in units.iter().zip(inputs).zip(out.iter_mut()) {
+        *o = match config.hpu.pump {
+            None => advance_unit(config, &u.params, inp),
+            Some(_) => {
+                let (_, sample) = actuator_rates(
+                    &u.params,
+                    &hpu0,
+                    &inp.state,
+                    inp.command,
+                    inp.position,
+                    inp.velocity,
+                );
+                UnitOutput {
+                    opening: sample.opening,
+                    pressure_a_pa: sample.pressure_a_pa,
+                    pressure_b_pa: sample.pressure_b_pa,
+                    flow_a_m3_s: sample.flow_a_m3_s,
+                    flow_b_m3_s: sample.flow_b_m3_s,
+                    force: sample.force,
+                    relief_a_m3_s: sample.relief_a_m3_s,
+                    relief_b_m3_s: sample.relief_b_m3_s,
+                    supply_draw_m3_s: sample.supply_draw_m3_s,
+                    mean_force: 0.0,
+                    state: inp.state,
+                }
+            }
+        };
+        demand += o.supply_draw_m3_s * f64::from(u.count);
+    }
+    let Some(pump) = config.hpu.pump else {
+        let p = config.hpu.supply_pressure_pa;
+        return SupplyOutput {
+            pressure_pa: p,
+            pump_flow_m3_s: demand,
+            demand_m3_s: demand,
+            relief_m3_s: 0.0,
+            end_pressure_pa: p,
+        };
+    };
+    let p_comp = config.hpu.supply_pressure_pa;
+    let start = SupplyOutput {
+        pressure_pa: supply_pressure_pa,
+        pump_flow_m3_s: pump.flow_m3_s(p_comp, supply_pressure_pa),
+        demand_m3_s: demand,
+        relief_m3_s: pump.relief.outflow_m3_s(0.0, supply_pressure_pa).max(0.0),
+        end_pressure_pa: supply_pressure_pa,
+    };
+    let n = units.len();
+    let mut force_sum = [0.0; MAX_UNITS];
+    let mut p_s = supply_pressure_pa;
+    for k in 0..config.substeps {
+        let hpu = config.hpu.at_supply(p_s);
+        let mut step_demand = 0.0;
+        for (i, (u, inp)) in units.iter().zip(inputs).enumerate() {
+            let (next, [force, draw]) = substep_actuator(
+                &u.params,
+                &hpu,
+                config.integrator,
+                &out[i].state,
+                inp.command,
+                (inp.position, inp.velocity),
+                f64::from(k) * config.dt_s,
+                config.dt_s,
+            );
+            out[i].state = next;
+            force_sum[i] += force;
+            step_demand += draw * f64::from(u.count);
+        }
+        p_s = pump.step_supply(p_comp, p_s, step_demand, config.dt_s).0;
+    }
+    for (i, (u, inp)) in units.iter().zip(inputs).enumerate().take(n) {
+        out[i].mean_force =
+            force_sum[i] / f64::from(config.substeps.max(1)) - friction_n(&u.params, inp.velocity);
+    }
+    SupplyOutput {
+        end_pressure_pa: p_s,
+        ..start
     }
 }

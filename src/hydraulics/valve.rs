@@ -60,6 +60,19 @@ pub fn port_flows_m3_s(
     }
 }
 
+/// Flow a valve draws from the supply line: through the P→A edge when
+/// opened towards A, through P→B when opened towards B [m³/s] (negative when a
+/// port above supply pressure pushes oil back into the line).
+pub fn supply_draw_m3_s(opening: f64, q_a: f64, q_b: f64) -> f64 {
+    if opening > 0.0 {
+        q_a
+    } else if opening < 0.0 {
+        -q_b
+    } else {
+        0.0
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

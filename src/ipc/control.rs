@@ -430,4 +430,9 @@ impl ExternalControl {
     pub fn report_error(&self, step: u64, t: f64) {
         self.event(event::ERROR, step, t, 0.0);
     }
+
+    /// Reports a landing with its approach speed normal to the deck [m/s].
+    pub fn report_landing(&self, step: u64, t: f64, normal_speed_m_s: f64) {
+        self.event(event::LANDING, step, t, normal_speed_m_s);
+    }
 }

@@ -8,7 +8,7 @@ pub mod ports;
 use iceoryx2::prelude::*;
 
 /// Version of every message layout below; a message with another is rejected.
-pub const LAYOUT_VERSION: u32 = 1;
+pub const LAYOUT_VERSION: u32 = 2;
 
 /// Valves in a command and actuators in a state message: the crane's drives,
 /// in the order of [`crate::model::CRANE_DRIVES`].
@@ -33,7 +33,7 @@ pub struct ValveCommandMsg {
 
 /// Controller → twin, service `cranetwin/INSTANCE/commands`.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
-#[type_name("cranetwin.CommandMsg.v1")]
+#[type_name("cranetwin.CommandMsg.v2")]
 #[repr(C)]
 pub struct CommandMsg {
     /// Must equal [`LAYOUT_VERSION`].
@@ -44,7 +44,7 @@ pub struct CommandMsg {
     pub sequence: u64,
     /// Sender's time stamp [ns], any epoch; echoed in the state.
     pub sender_time_ns: u64,
-    /// Valves of main, knuckle, slew.
+    /// Valves of main, knuckle, slew, winch (a crane without a winch ignores its valve).
     pub valves: [ValveCommandMsg; VALVES],
 }
 
@@ -74,7 +74,7 @@ pub struct ActuatorStateMsg {
 
 /// Twin → controller, service `cranetwin/INSTANCE/state`.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
-#[type_name("cranetwin.StateMsg.v1")]
+#[type_name("cranetwin.StateMsg.v2")]
 #[repr(C)]
 pub struct StateMsg {
     /// [`LAYOUT_VERSION`].
@@ -91,7 +91,7 @@ pub struct StateMsg {
     pub command_sender_time_ns: u64,
     /// Commands rejected so far.
     pub rejected_commands: u64,
-    /// main, knuckle, slew.
+    /// main, knuckle, slew, winch (zeros without a winch).
     pub actuators: [ActuatorStateMsg; VALVES],
     /// Boom angle θ1 [rad].
     pub boom_angle_rad: f64,
@@ -107,6 +107,24 @@ pub struct StateMsg {
     pub vessel_roll_rad: f64,
     /// Vessel pitch [rad].
     pub vessel_pitch_rad: f64,
+    /// 1 when the crane has a hoist (the fields below up to `landings` are valid).
+    pub has_hoist: u32,
+    /// 1 while the payload (or hook) touches a deck.
+    pub payload_contact: u32,
+    /// Unstretched rope length [m].
+    pub rope_length_m: f64,
+    /// Rope tension [N].
+    pub rope_tension_n: f64,
+    /// Hook in the world [m].
+    pub hook_m: [f64; 3],
+    /// Hook in the crane vessel's frame [m].
+    pub hook_vessel_m: [f64; 3],
+    /// Landings so far.
+    pub landings: u64,
+    /// Supply-line pressure [Pa] (the constant supply with an ideal HPU).
+    pub supply_pressure_pa: f64,
+    /// Pump flow [m³/s] (ideal HPU: what the valves draw).
+    pub pump_flow_m3_s: f64,
 }
 
 /// Event kinds.
@@ -119,11 +137,13 @@ pub mod event {
     pub const COMMAND_REJECTED: u32 = 3;
     /// The run stopped on an error.
     pub const ERROR: u32 = 4;
+    /// The payload landed on a deck (value: approach speed normal to the deck [m/s]).
+    pub const LANDING: u32 = 5;
 }
 
 /// Twin → controller, service `cranetwin/INSTANCE/events`.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
-#[type_name("cranetwin.EventMsg.v1")]
+#[type_name("cranetwin.EventMsg.v2")]
 #[repr(C)]
 pub struct EventMsg {
     /// [`LAYOUT_VERSION`].
@@ -229,8 +249,8 @@ mod tests {
     fn garbage_is_rejected() {
         assert_eq!(validate(&ok_command()), Ok(()));
         let mut c = ok_command();
-        c.layout_version = 2;
-        assert_eq!(validate(&c), Err(Rejection::LayoutVersion(2)));
+        c.layout_version = 1;
+        assert_eq!(validate(&c), Err(Rejection::LayoutVersion(1)));
         let mut c = ok_command();
         c.valves[1].command = f64::NAN;
         assert_eq!(validate(&c), Err(Rejection::NonFinite("knuckle")));
@@ -245,8 +265,11 @@ mod tests {
     #[test]
     fn layouts_are_stable() {
         // docs/ipc.md documents these sizes; a change must bump LAYOUT_VERSION
-        assert_eq!(std::mem::size_of::<CommandMsg>(), 72);
-        assert_eq!(std::mem::size_of::<StateMsg>(), 48 + 3 * 72 + 9 * 8);
+        assert_eq!(std::mem::size_of::<CommandMsg>(), 88);
+        assert_eq!(
+            std::mem::size_of::<StateMsg>(),
+            48 + 4 * 72 + 9 * 8 + 8 + 12 * 8
+        );
         assert_eq!(std::mem::size_of::<EventMsg>(), 32);
         assert!(validate_instance("rig-1_A").is_ok());
         assert!(validate_instance("a/b").is_err() && validate_instance("").is_err());

@@ -185,6 +185,7 @@ pub fn reference_crane() -> CraneModel {
         solver_iterations: 4,
         drives: crate::model::CRANE_DRIVES
             .iter()
+            .filter(|r| !r.optional)
             .enumerate()
             .map(|(i, r)| crate::model::DriveModel {
                 name: r.name.to_string(),
@@ -193,10 +194,22 @@ pub fn reference_crane() -> CraneModel {
                 count: r.count,
             })
             .collect(),
+        deck: REFERENCE_DECK,
+        load: None,
+        supply_deck: None,
     };
     update_closed_lengths(&mut crane);
     crane
 }
+
+/// The reference vessel's main deck: 90 × 20 m, 2 m above the waterline
+/// (docs/crane.md), friction 0.5 against a payload.
+pub const REFERENCE_DECK: crate::model::DeckModel = crate::model::DeckModel {
+    length_m: 90.0,
+    beam_m: 20.0,
+    height_m: 2.0,
+    friction: 0.5,
+};
 
 /// Recomputes the closed (zero-stroke) lengths from the pins and parked angles.
 pub fn update_closed_lengths(crane: &mut CraneModel) {

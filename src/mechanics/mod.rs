@@ -5,6 +5,7 @@
 //! hydraulics: it reports strokes and rates and applies the forces it is given.
 
 pub mod geometry;
+pub mod load;
 
 use anyhow::{Result, anyhow};
 use rapier3d_f64::glamx::{DQuat, DVec3};
@@ -63,6 +64,10 @@ pub struct CranePoses {
     pub cylinder_counts: [usize; 2],
     /// Tool point in the world [m].
     pub tool_point_m: DVec3,
+    /// The hook block's frame (at the rope's end), with a hoist.
+    pub hook: Option<Pose>,
+    /// The supply vessel's frame, with one.
+    pub supply: Option<Pose>,
 }
 
 fn lerp_pose(a: &Pose, b: &Pose, alpha: f64) -> Pose {
@@ -94,6 +99,14 @@ impl CranePoses {
             knuckle: pair(&self.knuckle, &next.knuckle),
             cylinder_counts: self.cylinder_counts,
             tool_point_m: self.tool_point_m.lerp(next.tool_point_m, alpha),
+            hook: self
+                .hook
+                .zip(next.hook)
+                .map(|(a, b)| lerp_pose(&a, &b, alpha)),
+            supply: self
+                .supply
+                .zip(next.supply)
+                .map(|(a, b)| lerp_pose(&a, &b, alpha)),
         }
     }
 }
@@ -115,6 +128,8 @@ pub struct Mechanics {
     masses: Vec<(RigidBodyHandle, f64, DVec3)>,
     /// Every pin: (body 1, anchor in body 1, body 2, anchor in body 2), for loop-closure checks.
     pins: Vec<(RigidBodyHandle, DVec3, RigidBodyHandle, DVec3)>,
+    /// Winch, rope, hook, payload and decks, when the crane has them.
+    hoist: Option<load::Hoist>,
 }
 
 fn plane(v: [f64; 2], y: f64) -> DVec3 {
@@ -163,8 +178,14 @@ fn revolute_y(anchor1: DVec3, anchor2: DVec3) -> RevoluteJointBuilder {
 
 impl Mechanics {
     /// Builds the crane at its initial strokes and slew angle, the vessel at
-    /// `vessel_pose` and at rest.
-    pub fn new(crane: &CraneModel, dt_s: f64, vessel_pose: Pose) -> Result<Self> {
+    /// `vessel_pose` and at rest; a supply vessel (when the crane has a
+    /// supply deck) at `supply_pose`.
+    pub fn new(
+        crane: &CraneModel,
+        dt_s: f64,
+        vessel_pose: Pose,
+        supply_pose: Option<Pose>,
+    ) -> Result<Self> {
         let mut world = PhysicsWorld::new();
         world.gravity = DVec3::new(0.0, 0.0, -9.81);
         world.integration_parameters.dt = dt_s;
@@ -285,6 +306,28 @@ impl Mechanics {
             }
         }
 
+        let hoist = match &crane.load {
+            None => None,
+            Some(load) => {
+                let tool = jib_pose.transform_point(DVec3::new(crane.tool_point_x_m, 0.0, 0.0));
+                let supply = match (&crane.supply_deck, supply_pose) {
+                    (Some(deck), Some(pose)) => Some((pose, deck)),
+                    (None, _) => None,
+                    (Some(_), None) => {
+                        return Err(anyhow!("the supply vessel needs its pose"));
+                    }
+                };
+                Some(load::Hoist::new(
+                    &mut world,
+                    load,
+                    dt_s,
+                    tool,
+                    (vessel, vessel_pose, &crane.deck),
+                    supply,
+                ))
+            }
+        };
+
         Ok(Self {
             world,
             vessel,
@@ -299,6 +342,7 @@ impl Mechanics {
             slew_unwrapped_rad: crane.initial_slew_rad,
             masses,
             pins,
+            hoist,
         })
     }
 
@@ -436,7 +480,39 @@ impl Mechanics {
                 (x / n as f64, v / n as f64)
             }
             Mechanism::Slew => self.slew(),
+            Mechanism::Winch => self.hoist.as_ref().map_or((0.0, 0.0), |h| {
+                (h.state.drum_angle_rad, h.state.drum_rate_rad_s)
+            }),
         }
+    }
+
+    /// The hoist (winch, rope, hook), when the crane has one.
+    pub fn hoist(&self) -> Option<&load::Hoist> {
+        self.hoist.as_ref()
+    }
+
+    /// The rope now (tension from the current state), with a hoist.
+    pub fn rope(&self) -> Option<load::RopeState> {
+        let h = self.hoist.as_ref()?;
+        Some(h.rope(&self.world, self.jib, self.tool_point_world()))
+    }
+
+    /// The hook (rope end) in the world and its velocity [m, m/s], with a hoist.
+    pub fn hook_motion(&self) -> Option<(DVec3, DVec3)> {
+        let h = self.hoist.as_ref()?;
+        let b = &self.world.bodies[h.hook];
+        let p = b.position().translation;
+        Some((p, b.velocity_at_point(p)))
+    }
+
+    /// The vessel frame's pose now.
+    pub fn vessel_pose(&self) -> Pose {
+        self.pose(self.vessel)
+    }
+
+    fn tool_point_world(&self) -> DVec3 {
+        self.pose(self.jib)
+            .transform_point(DVec3::new(self.tool_point_x_m, 0.0, 0.0))
     }
 
     fn pair(&self, pair: Pair) -> &[CylinderBodies] {
@@ -456,12 +532,17 @@ impl Mechanics {
             b.reset_forces(false);
             b.reset_torques(false);
         }
+        let mut winch_torque = 0.0;
         for (unit, &force) in units.zip(forces) {
             let pair = match unit.mechanism {
                 Mechanism::Cylinders(pair) => pair,
                 Mechanism::Slew => {
                     let z = self.pose(self.king).rotation.mul_vec3(DVec3::Z);
                     self.world.bodies[self.king].add_torque(z * force, false);
+                    continue;
+                }
+                Mechanism::Winch => {
+                    winch_torque = force;
                     continue;
                 }
             };
@@ -474,12 +555,19 @@ impl Mechanics {
                 self.world.bodies[bodies.rod].add_force(axis * force, false);
             }
         }
+        let tool = self.tool_point_world();
+        if let Some(h) = self.hoist.as_mut() {
+            h.apply(&mut self.world, self.jib, tool, winch_torque);
+        }
     }
 
-    /// Advances one fixed mechanics step.
-    pub fn step(&mut self) {
+    /// Advances one fixed mechanics step from time `t_s`.
+    pub fn step(&mut self, t_s: f64) {
         let before = self.slew_wrapped();
-        self.world.step();
+        match self.hoist.as_mut() {
+            Some(h) => h.step(&mut self.world, t_s, PhysicsWorld::step),
+            None => self.world.step(),
+        }
         // unwrap the slew angle: the step changes it by far less than π
         let mut delta = self.slew_wrapped() - before;
         if delta > std::f64::consts::PI {
@@ -493,6 +581,13 @@ impl Mechanics {
     /// Moves the kinematic vessel to `pose` for the next step.
     pub fn set_vessel_pose(&mut self, pose: Pose) {
         self.world.bodies[self.vessel].set_next_kinematic_position(pose);
+    }
+
+    /// Moves the kinematic supply vessel (if any) to `pose` for the next step.
+    pub fn set_supply_pose(&mut self, pose: Pose) {
+        if let Some(b) = self.hoist.as_ref().and_then(|h| h.supply) {
+            self.world.bodies[b].set_next_kinematic_position(pose);
+        }
     }
 
     /// World poses of every body and the tool point.
@@ -514,6 +609,12 @@ impl Mechanics {
             knuckle: pair(&self.knuckle),
             cylinder_counts: [self.main.len(), self.knuckle.len()],
             tool_point_m: jib.transform_point(DVec3::new(self.tool_point_x_m, 0.0, 0.0)),
+            hook: self.hoist.as_ref().map(|h| self.pose(h.hook)),
+            supply: self
+                .hoist
+                .as_ref()
+                .and_then(|h| h.supply)
+                .map(|b| self.pose(b)),
         }
     }
 
@@ -553,10 +654,12 @@ impl Mechanics {
         struct Saved<'a> {
             world: &'a PhysicsWorld,
             slew_unwrapped_rad: f64,
+            hoist: Option<&'a load::HoistState>,
         }
         postcard::to_allocvec(&Saved {
             world: &self.world,
             slew_unwrapped_rad: self.slew_unwrapped_rad,
+            hoist: self.hoist.as_ref().map(|h| &h.state),
         })
         .map_err(|e| anyhow!("cannot encode the mechanics state: {e}"))
     }
@@ -568,10 +671,26 @@ impl Mechanics {
         struct Saved {
             world: PhysicsWorld,
             slew_unwrapped_rad: f64,
+            hoist: Option<load::HoistState>,
         }
         let saved: Saved = postcard::from_bytes(bytes)
             .map_err(|e| anyhow!("the mechanics state does not decode: {e}"))?;
-        let handles = self.masses.iter().map(|m| m.0).chain([self.vessel]);
+        if saved.hoist.is_some() != self.hoist.is_some() {
+            return Err(anyhow!(
+                "the mechanics state is of another crane (the hoist differs)"
+            ));
+        }
+        let hoist_bodies: Vec<RigidBodyHandle> = self
+            .hoist
+            .iter()
+            .flat_map(|h| std::iter::once(h.hook).chain(h.supply))
+            .collect();
+        let handles = self
+            .masses
+            .iter()
+            .map(|m| m.0)
+            .chain([self.vessel])
+            .chain(hoist_bodies);
         for h in handles {
             if saved.world.bodies.get(h).is_none() {
                 return Err(anyhow!(
@@ -585,6 +704,9 @@ impl Mechanics {
         world.gravity = self.world.gravity;
         self.world = world;
         self.slew_unwrapped_rad = saved.slew_unwrapped_rad;
+        if let (Some(h), Some(state)) = (self.hoist.as_mut(), saved.hoist) {
+            h.state = state;
+        }
         Ok(())
     }
 

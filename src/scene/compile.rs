@@ -5,18 +5,19 @@ use super::schema::{
     ActuatorKindSpec, ActuatorSpec, BodySpec, CommandSpec, CraneSpec, IntegratorSpec, PairSpec,
     ProgramSpec, SceneFile,
 };
-use super::schema::{CameraKindSpec, SeaKindSpec};
+use super::schema::{CameraKindSpec, HpuModelSpec, LoadStartSpec, SeaKindSpec};
 use super::{Diagnostic, Locator, Seg};
 use crate::command::{CommandProgram, ValveCommand};
 use crate::hydraulics::{
     ActuatorParams, CylinderParams, EndStopParams, FrictionParams, HpuParams, Integrator,
-    MotorParams, PortLimits, ValveParams,
+    MotorParams, PortLimits, PumpParams, ValveParams,
 };
 use crate::key_path;
 use crate::mechanics::geometry;
 use crate::model::{
     ActuatorModel, BenchModel, BodyModel, CRANE_DRIVES, CameraKind, CameraModel, CraneModel,
-    DriveModel, Mechanism, Model, Pair, Plant, RenderModel, SolverModel,
+    DeckModel, DriveModel, LoadModel, LoadStart, Mechanism, Model, Pair, PayloadModel, Plant,
+    RenderModel, RopeModel, SolverModel, WinchModel,
 };
 use crate::sim::signals;
 
@@ -175,6 +176,32 @@ pub const BOUNDS: &[(&str, f64, f64, &str)] = &[
     ("heave_damping", 0.001, 5.0, "0.001 to 5"),
     ("roll_damping", 0.001, 5.0, "0.001 to 5"),
     ("pitch_damping", 0.001, 5.0, "0.001 to 5"),
+    ("max_flow_lpm", 1.0, 1.0e5, "1 to 100 000 L/min"),
+    ("regulation_band_pa", 1.0e4, 1.0e7, "0.1 to 100 bar"),
+    ("supply_volume_m3", 1.0e-4, 10.0, "0.1 L to 10 m³"),
+    ("main_relief_pressure_pa", 1.0e5, 1.0e8, "1 to 1000 bar"),
+    ("drum_radius_m", 0.05, 5.0, "5 cm to 5 m"),
+    ("drum_inertia_kg_m2", 0.1, 1.0e6, "0.1 to 1e6 kg·m²"),
+    ("rope_length_m", 0.1, 1000.0, "0.1 to 1000 m"),
+    ("min_rope_length_m", 0.1, 1000.0, "0.1 to 1000 m"),
+    ("max_rope_length_m", 0.1, 1000.0, "0.1 to 1000 m"),
+    (
+        "rope_stiffness_n",
+        1.0e4,
+        1.0e10,
+        "EA of 1e4 to 1e10 N (a steel wire rope of 32 mm: 5e7)",
+    ),
+    ("rope_damping_ratio", 0.0, 2.0, "0 to 2"),
+    ("hook_mass_kg", 1.0, 1.0e5, "1 kg to 100 t"),
+    ("clearance_m", 0.0, 100.0, "0 to 100 m"),
+    ("slack_m", 0.0, 100.0, "0 to 100 m"),
+    ("size_m", 0.01, 100.0, "1 cm to 100 m"),
+    ("sling_length_m", 0.0, 50.0, "0 to 50 m"),
+    ("length_m", 1.0, 500.0, "1 to 500 m"),
+    ("beam_m", 1.0, 100.0, "1 to 100 m"),
+    ("freeboard_m", 0.1, 30.0, "0.1 to 30 m"),
+    ("position_m", -1.0e4, 1.0e4, "within 10 km"),
+    ("heading_deg", -3600.0, 3600.0, "within ±10 turns"),
 ];
 
 /// The bounds of the key a path ends in (its last key segment).
@@ -375,7 +402,7 @@ pub fn compile(file: &SceneFile, loc: &Locator<'_>) -> Result<Model, Vec<Diagnos
     }
 
     // hpu
-    let hpu = HpuParams {
+    let mut hpu = HpuParams {
         supply_pressure_pa: c.positive(
             key_path!["hpu", "supply_pressure_pa"],
             file.hpu.supply_pressure_pa,
@@ -386,7 +413,9 @@ pub fn compile(file: &SceneFile, loc: &Locator<'_>) -> Result<Model, Vec<Diagnos
             file.hpu.tank_pressure_pa,
             HpuParams::default().tank_pressure_pa,
         ),
+        pump: None,
     };
+    hpu.pump = pump(&mut c, file, hpu.supply_pressure_pa);
     if hpu.tank_pressure_pa >= hpu.supply_pressure_pa {
         c.error(
             key_path!["hpu", "tank_pressure_pa"],
@@ -422,7 +451,17 @@ pub fn compile(file: &SceneFile, loc: &Locator<'_>) -> Result<Model, Vec<Diagnos
             }
         }
         let absent = ActuatorSpec::default();
-        for name in CRANE_DRIVES.map(|r| r.name) {
+        if file.winch.is_none() && file.actuators.contains_key("winch") {
+            c.error(
+                key_path!["actuators", "winch"],
+                "the `winch` actuator needs a [winch] table (drum, rope and hook)",
+            );
+        }
+        for role in CRANE_DRIVES
+            .iter()
+            .filter(|r| !r.optional || file.winch.is_some())
+        {
+            let name = role.name;
             let spec = file.actuators.get(name).unwrap_or(&absent);
             if let Some(a) = actuator(&mut c, name, spec, crane_role(name)) {
                 actuators.push(a);
@@ -520,7 +559,22 @@ pub fn compile(file: &SceneFile, loc: &Locator<'_>) -> Result<Model, Vec<Diagnos
     };
 
     let render = render(&mut c, file);
-    let sea = sea(&mut c, file);
+    let mut sea = sea(&mut c, file);
+    let hoist = load(&mut c, file);
+    let supply = supply_vessel(&mut c, file);
+    let mut plant = plant;
+    if let Some(Plant::Crane(crane)) = plant.as_mut() {
+        crane.load = hoist;
+        if let Some((deck, response, placement)) = supply {
+            crane.supply_deck = Some(deck);
+            sea = sea.with_supply(response, placement);
+        }
+    } else if file.winch.is_some() || file.supply_vessel.is_some() {
+        c.error(
+            key_path!["scene"],
+            "[winch] and [supply_vessel] need a crane scene",
+        );
+    }
 
     c.diags.sort_by_key(|d| (d.line, d.column));
     match plant {
@@ -545,6 +599,10 @@ pub fn compile(file: &SceneFile, loc: &Locator<'_>) -> Result<Model, Vec<Diagnos
                             .iter()
                             .map(|d| columns(&actuators[d.actuator], d.mechanism.is_rotary()))
                             .collect::<Vec<_>>(),
+                        signals::TableExtras {
+                            pump: hpu.pump.is_some(),
+                            load: crane.load.is_some(),
+                        },
                     ),
                 }
             },
@@ -582,6 +640,8 @@ struct RoleDefaults {
     kind: ActuatorKindSpec,
     /// bore, rod, stroke [m] (cylinders).
     geometry: Option<(f64, f64, f64)>,
+    /// Motor defaults (motors).
+    motor: Option<MotorParams>,
     count: u32,
 }
 
@@ -594,11 +654,19 @@ fn crane_role(name: &str) -> Option<RoleDefaults> {
                 Pair::Main => geometry::REFERENCE_MAIN_CYLINDER_M,
                 Pair::Knuckle => geometry::REFERENCE_KNUCKLE_CYLINDER_M,
             }),
+            motor: None,
             count: role.count,
         },
         Mechanism::Slew => RoleDefaults {
             kind: ActuatorKindSpec::Motor,
             geometry: None,
+            motor: Some(MotorParams::default()),
+            count: role.count,
+        },
+        Mechanism::Winch => RoleDefaults {
+            kind: ActuatorKindSpec::Motor,
+            geometry: None,
+            motor: Some(MotorParams::winch()),
             count: role.count,
         },
     })
@@ -742,7 +810,7 @@ fn actuator(
                     );
                 }
             }
-            let d = MotorParams::default();
+            let d = role.and_then(|r| r.motor).unwrap_or_default();
             let efficiency_hm = c.positive(p("efficiency_hm"), a.efficiency_hm, d.efficiency_hm);
             if efficiency_hm > 1.0 {
                 c.error(
@@ -1088,7 +1156,12 @@ fn crane(
 
     let mut drives = Vec::with_capacity(CRANE_DRIVES.len());
     for role in CRANE_DRIVES {
-        let actuator = actuators.iter().position(|a| a.name == role.name)?;
+        let Some(actuator) = actuators.iter().position(|a| a.name == role.name) else {
+            if role.optional {
+                continue;
+            }
+            return None;
+        };
         drives.push(DriveModel {
             name: role.name.to_string(),
             actuator,
@@ -1147,6 +1220,222 @@ fn crane(
         );
     }
     Some(m)
+}
+
+/// `[hpu] model = "pump"` and its keys (which an ideal HPU refuses).
+fn pump(c: &mut Checker<'_, '_>, file: &SceneFile, p_comp: f64) -> Option<PumpParams> {
+    let h = &file.hpu;
+    let hp = |k: &str| key_path!["hpu", k];
+    let keys = [
+        ("max_flow_lpm", h.max_flow_lpm.is_some()),
+        ("regulation_band_pa", h.regulation_band_pa.is_some()),
+        ("supply_volume_m3", h.supply_volume_m3.is_some()),
+        (
+            "main_relief_pressure_pa",
+            h.main_relief_pressure_pa.is_some(),
+        ),
+    ];
+    if h.model != Some(HpuModelSpec::Pump) {
+        for (k, present) in keys {
+            if present {
+                c.error(hp(k), format!("`{k}` needs model = \"pump\""));
+            }
+        }
+        return None;
+    }
+    let d = PumpParams::operations(p_comp);
+    let max_lpm = c.positive(hp("max_flow_lpm"), h.max_flow_lpm, 1500.0);
+    let relief_pa = c.positive(
+        hp("main_relief_pressure_pa"),
+        h.main_relief_pressure_pa,
+        d.relief.relief_pressure_pa,
+    );
+    if relief_pa <= p_comp {
+        c.error(
+            hp("main_relief_pressure_pa"),
+            format!(
+                "the main relief ({relief_pa} Pa) must be set above the compensator ({p_comp} Pa)"
+            ),
+        );
+    }
+    Some(PumpParams {
+        max_flow_m3_s: max_lpm / 60_000.0,
+        regulation_band_pa: c.positive(
+            hp("regulation_band_pa"),
+            h.regulation_band_pa,
+            d.regulation_band_pa,
+        ),
+        supply_volume_m3: c.positive(
+            hp("supply_volume_m3"),
+            h.supply_volume_m3,
+            d.supply_volume_m3,
+        ),
+        bulk_modulus_pa: d.bulk_modulus_pa,
+        relief: PortLimits::new(relief_pa, max_lpm, 0.0),
+    })
+}
+
+/// `[winch]` and `[payload]`.
+fn load(c: &mut Checker<'_, '_>, file: &SceneFile) -> Option<LoadModel> {
+    let Some(w) = &file.winch else {
+        if file.payload.is_some() {
+            c.error(
+                key_path!["payload"],
+                "a payload hangs on the hook: add a [winch] table",
+            );
+        }
+        return None;
+    };
+    let wp = |k: &str| key_path!["winch", k];
+    let min = c.positive(wp("min_rope_length_m"), w.min_rope_length_m, 0.5);
+    let max = c.positive(wp("max_rope_length_m"), w.max_rope_length_m, 60.0);
+    let length = c.positive(
+        wp("rope_length_m"),
+        w.rope_length_m,
+        10.0_f64.clamp(min, max.max(min)),
+    );
+    if min >= max {
+        c.error(
+            wp("max_rope_length_m"),
+            format!("the longest rope ({max} m) must exceed the shortest ({min} m)"),
+        );
+    }
+    if !(min..=max).contains(&length) {
+        c.error(
+            wp("rope_length_m"),
+            format!("{length} m is outside the rope's limits {min}..{max} m"),
+        );
+    }
+    let start = match w.start {
+        None | Some(LoadStartSpec::Hanging) => {
+            for (k, present) in [
+                ("clearance_m", w.clearance_m.is_some()),
+                ("slack_m", w.slack_m.is_some()),
+            ] {
+                if present {
+                    c.error(wp(k), format!("`{k}` applies to start = \"on_deck\""));
+                }
+            }
+            LoadStart::Hanging
+        }
+        Some(LoadStartSpec::OnDeck) => {
+            if w.rope_length_m.is_some() {
+                c.error(
+                    wp("rope_length_m"),
+                    "on_deck: the rope's length follows from the tool point's height (use slack_m)",
+                );
+            }
+            LoadStart::UnderToolPoint {
+                clearance_m: c.non_negative(wp("clearance_m"), w.clearance_m, 0.0),
+                slack_m: c.non_negative(wp("slack_m"), w.slack_m, 0.2),
+            }
+        }
+    };
+    let payload = file.payload.as_ref().map(|p| {
+        let pp = |k: &str| key_path!["payload", k];
+        let mut size = [6.06, 2.44, 2.59];
+        if let Some(v) = p.size_m {
+            for (i, x) in v.iter().enumerate() {
+                size[i] = c.positive(key_path!["payload", "size_m", i], Some(*x), size[i]);
+            }
+        }
+        PayloadModel {
+            size_m: size,
+            mass_kg: c.positive(pp("mass_kg"), p.mass_kg, 5000.0),
+            sling_length_m: c.non_negative(pp("sling_length_m"), p.sling_length_m, 2.5),
+        }
+    });
+    Some(LoadModel {
+        winch: WinchModel {
+            drum_radius_m: c.positive(wp("drum_radius_m"), w.drum_radius_m, 0.40),
+            drum_inertia_kg_m2: c.positive(wp("drum_inertia_kg_m2"), w.drum_inertia_kg_m2, 400.0),
+            initial_rope_length_m: length,
+            min_rope_length_m: min,
+            max_rope_length_m: max,
+        },
+        rope: RopeModel {
+            axial_stiffness_n: c.positive(wp("rope_stiffness_n"), w.rope_stiffness_n, 5.0e7),
+            damping_ratio: c.non_negative(wp("rope_damping_ratio"), w.rope_damping_ratio, 0.05),
+        },
+        hook_mass_kg: c.positive(wp("hook_mass_kg"), w.hook_mass_kg, 300.0),
+        payload,
+        start,
+    })
+}
+
+/// `[supply_vessel]`: its deck, response and placement. By default it lies
+/// alongside the crane vessel's starboard side, 5 m off, parallel.
+fn supply_vessel(
+    c: &mut Checker<'_, '_>,
+    file: &SceneFile,
+) -> Option<(
+    DeckModel,
+    crate::sea::VesselResponse,
+    crate::sea::HullPlacement,
+)> {
+    use crate::sea::{DofResponse, VesselResponse};
+    let v = file.supply_vessel.as_ref()?;
+    let sp = |k: &str| key_path!["supply_vessel", k];
+    let length_m = c.positive(sp("length_m"), v.length_m, 80.0);
+    let beam_m = c.positive(sp("beam_m"), v.beam_m, 18.0);
+    let own = geometry::REFERENCE_DECK;
+    let mut position = [0.0, -(own.beam_m / 2.0 + 5.0 + beam_m / 2.0)];
+    if let Some(p) = v.position_m {
+        for (i, x) in p.iter().enumerate() {
+            position[i] = c.finite(key_path!["supply_vessel", "position_m", i], Some(*x), 0.0);
+        }
+    }
+    let mut dof =
+        |pk: &str, dk: &str, p: Option<f64>, z: Option<f64>, def: DofResponse| DofResponse {
+            natural_period_s: c.positive(sp(pk), p, def.natural_period_s),
+            damping_ratio: c.positive(sp(dk), z, def.damping_ratio),
+        };
+    // a smaller hull: shorter natural periods than the crane vessel's
+    let response = VesselResponse {
+        heave: dof(
+            "heave_period_s",
+            "heave_damping",
+            v.heave_period_s,
+            v.heave_damping,
+            DofResponse {
+                natural_period_s: 6.5,
+                damping_ratio: 0.25,
+            },
+        ),
+        roll: dof(
+            "roll_period_s",
+            "roll_damping",
+            v.roll_period_s,
+            v.roll_damping,
+            DofResponse {
+                natural_period_s: 9.0,
+                damping_ratio: 0.1,
+            },
+        ),
+        pitch: dof(
+            "pitch_period_s",
+            "pitch_damping",
+            v.pitch_period_s,
+            v.pitch_damping,
+            DofResponse {
+                natural_period_s: 6.0,
+                damping_ratio: 0.3,
+            },
+        ),
+        length_m,
+        beam_m,
+    };
+    let deck = DeckModel {
+        length_m,
+        beam_m,
+        height_m: c.positive(sp("freeboard_m"), v.freeboard_m, 1.5),
+        friction: own.friction,
+    };
+    let placement = crate::sea::HullPlacement {
+        position_m: position,
+        heading_rad: c.finite(sp("heading_deg"), v.heading_deg, 0.0).to_radians(),
+    };
+    Some((deck, response, placement))
 }
 
 /// The cameras every scene has unless it names its own: an overview from aft

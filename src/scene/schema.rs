@@ -64,6 +64,102 @@ pub struct SceneFile {
     pub sea: Option<SeaSpec>,
     /// `[vessel]`: the vessel's motion response.
     pub vessel: Option<VesselSpec>,
+    /// `[winch]`: the hoist winch, rope and hook (crane scenes; absent: none).
+    pub winch: Option<WinchSpec>,
+    /// `[payload]`: a box slung under the hook (needs `[winch]`).
+    pub payload: Option<PayloadSpec>,
+    /// `[supply_vessel]`: a second hull alongside with its own deck.
+    pub supply_vessel: Option<SupplyVesselSpec>,
+}
+
+/// HPU models.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum HpuModelSpec {
+    /// Constant supply pressure (the thesis).
+    Ideal,
+    /// Pressure-compensated pump with a supply line.
+    Pump,
+}
+
+/// How the hook starts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LoadStartSpec {
+    /// Hanging at rest on the rope under the tool point.
+    Hanging,
+    /// Under the tool point on (or `clearance_m` above) the crane vessel's deck.
+    OnDeck,
+}
+
+/// `[winch]`.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WinchSpec {
+    /// Drum radius [m], default 0.40.
+    pub drum_radius_m: Option<f64>,
+    /// Drum + motor inertia at the drum [kg·m²], default 400.
+    pub drum_inertia_kg_m2: Option<f64>,
+    /// Initial unstretched rope length when hanging [m], default 10.
+    pub rope_length_m: Option<f64>,
+    /// Shortest rope [m], default 0.5.
+    pub min_rope_length_m: Option<f64>,
+    /// Longest rope [m], default 60.
+    pub max_rope_length_m: Option<f64>,
+    /// Rope axial stiffness EA [N], default 5e7.
+    pub rope_stiffness_n: Option<f64>,
+    /// Rope damping ratio [-], default 0.05.
+    pub rope_damping_ratio: Option<f64>,
+    /// Hook block mass [kg], default 300.
+    pub hook_mass_kg: Option<f64>,
+    /// `"hanging"` (default) or `"on_deck"`.
+    pub start: Option<LoadStartSpec>,
+    /// on_deck: the payload's bottom above the deck [m], default 0.
+    pub clearance_m: Option<f64>,
+    /// on_deck: rope beyond the sheave-to-hook distance [m], default 0.2.
+    pub slack_m: Option<f64>,
+}
+
+/// `[payload]`: a box under the hook (default a 20 ft container).
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PayloadSpec {
+    /// Length, width, height [m], default 6.06 × 2.44 × 2.59.
+    #[serde(default, deserialize_with = "exact::array")]
+    pub size_m: Option<[f64; 3]>,
+    /// Mass [kg], default 5000.
+    pub mass_kg: Option<f64>,
+    /// Hook to the payload's top [m], default 2.5.
+    pub sling_length_m: Option<f64>,
+}
+
+/// `[supply_vessel]`.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SupplyVesselSpec {
+    /// Length [m], default 80.
+    pub length_m: Option<f64>,
+    /// Beam [m], default 18.
+    pub beam_m: Option<f64>,
+    /// Deck height above its waterline [m], default 1.5.
+    pub freeboard_m: Option<f64>,
+    /// World (x, y) of its waterline origin [m], default alongside to starboard.
+    #[serde(default, deserialize_with = "exact::array")]
+    pub position_m: Option<[f64; 2]>,
+    /// Heading from +x towards +y [deg], default 0.
+    pub heading_deg: Option<f64>,
+    /// Heave natural period [s].
+    pub heave_period_s: Option<f64>,
+    /// Heave damping ratio [-].
+    pub heave_damping: Option<f64>,
+    /// Roll natural period [s].
+    pub roll_period_s: Option<f64>,
+    /// Roll damping ratio [-].
+    pub roll_damping: Option<f64>,
+    /// Pitch natural period [s].
+    pub pitch_period_s: Option<f64>,
+    /// Pitch damping ratio [-].
+    pub pitch_damping: Option<f64>,
 }
 
 /// `[scene]`.
@@ -107,10 +203,20 @@ pub enum IntegratorSpec {
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct HpuSpec {
-    /// Supply pressure [Pa].
+    /// Supply pressure [Pa] (pump: the compensator setting).
     pub supply_pressure_pa: Option<f64>,
     /// Tank pressure [Pa].
     pub tank_pressure_pa: Option<f64>,
+    /// `"ideal"` (default) or `"pump"`.
+    pub model: Option<HpuModelSpec>,
+    /// pump: largest flow [L/min], default 1500.
+    pub max_flow_lpm: Option<f64>,
+    /// pump: compensator regulation band [Pa], default 10 bar.
+    pub regulation_band_pa: Option<f64>,
+    /// pump: supply-line volume [m³], default 0.02.
+    pub supply_volume_m3: Option<f64>,
+    /// pump: main relief set pressure [Pa], default supply + 30 bar.
+    pub main_relief_pressure_pa: Option<f64>,
 }
 
 /// `[bench]`: one actuator on a lumped mass with a constant load.

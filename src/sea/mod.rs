@@ -252,6 +252,79 @@ pub struct SeaModel {
     /// The sea ramps in over this time from t = 0 [s] (0: at once).
     pub ramp_s: f64,
     compiled: Vec<ComponentResponse>,
+    supply: Option<SupplyHull>,
+}
+
+/// Where a second hull floats: its waterline origin in the world and its
+/// heading (x axis from world +x towards +y).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HullPlacement {
+    /// World (x, y) of its waterline origin [m].
+    pub position_m: [f64; 2],
+    /// Heading [rad].
+    pub heading_rad: f64,
+}
+
+/// The supply vessel's compiled response.
+#[derive(Debug, Clone, PartialEq)]
+struct SupplyHull {
+    response: VesselResponse,
+    placement: HullPlacement,
+    compiled: Vec<ComponentResponse>,
+}
+
+/// Compiles a hull's response coefficients (docs of [`SeaModel::new`]) for a
+/// hull at world `position_m` with `heading_rad`: each component's phase is
+/// taken at the hull's origin and its direction relative to the heading. The
+/// crane vessel is at the origin with heading 0, where both shifts are exactly 0.
+fn compile_hull(
+    field: &WaveField,
+    response: &VesselResponse,
+    position_m: [f64; 2],
+    heading_rad: f64,
+) -> Vec<ComponentResponse> {
+    field
+        .components
+        .iter()
+        .map(|c| {
+            let (sw, cw) = c.direction_rad.sin_cos();
+            let k = c.wavenumber_per_m;
+            let phase = c.phase_rad + k * (position_m[0] * cw + position_m[1] * sw);
+            let (sb, cb) = (c.direction_rad - heading_rad).sin_cos();
+            let att = sinc(k * response.length_m * cb.abs() / 2.0)
+                * sinc(k * response.beam_m * sb.abs() / 2.0);
+            let a = c.amplitude_m * att;
+            // η = Re(a e^{i(φ − ωt)}); ∂η/∂x = Re(i k cosβ · a e^{i(…)}), ∂η/∂y likewise with sinβ.
+            // Following the surface: pitch = −∂η/∂x, roll = ∂η/∂y.
+            let heave = mul((a, 0.0), response.heave.transfer(c.omega_rad_s));
+            let roll = mul((0.0, a * k * sb), response.roll.transfer(c.omega_rad_s));
+            let pitch = mul((0.0, -a * k * cb), response.pitch.transfer(c.omega_rad_s));
+            ComponentResponse {
+                omega: c.omega_rad_s,
+                phase,
+                heave,
+                roll,
+                pitch,
+            }
+        })
+        .collect()
+}
+
+/// A hull's motion from its compiled response at `t_s`, scaled by the ramp.
+fn motion_of(compiled: &[ComponentResponse], ramp: f64, t_s: f64) -> VesselMotion {
+    let mut m = VesselMotion::default();
+    for c in compiled {
+        let (s, co) = (c.phase - c.omega * t_s).sin_cos();
+        // Re(z · e^{iψ}) = z.re cos ψ − z.im sin ψ
+        m.heave_m += c.heave.0 * co - c.heave.1 * s;
+        m.roll_rad += c.roll.0 * co - c.roll.1 * s;
+        m.pitch_rad += c.pitch.0 * co - c.pitch.1 * s;
+    }
+    VesselMotion {
+        heave_m: m.heave_m * ramp,
+        roll_rad: m.roll_rad * ramp,
+        pitch_rad: m.pitch_rad * ramp,
+    }
 }
 
 fn mul(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
@@ -265,35 +338,57 @@ impl SeaModel {
     /// −a·k·cos β with the phase of the slope, each attenuated by
     /// sinc(k·L·|cos β|/2)·sinc(k·B·|sin β|/2) and filtered by its oscillator.
     pub fn new(field: WaveField, response: VesselResponse, ramp_s: f64) -> Self {
-        let compiled = field
-            .components
-            .iter()
-            .map(|c| {
-                let (sb, cb) = c.direction_rad.sin_cos();
-                let k = c.wavenumber_per_m;
-                let att = sinc(k * response.length_m * cb.abs() / 2.0)
-                    * sinc(k * response.beam_m * sb.abs() / 2.0);
-                let a = c.amplitude_m * att;
-                // η = Re(a e^{i(φ − ωt)}); ∂η/∂x = Re(i k cosβ · a e^{i(…)}), ∂η/∂y likewise with sinβ.
-                // Following the surface: pitch = −∂η/∂x, roll = ∂η/∂y.
-                let heave = mul((a, 0.0), response.heave.transfer(c.omega_rad_s));
-                let roll = mul((0.0, a * k * sb), response.roll.transfer(c.omega_rad_s));
-                let pitch = mul((0.0, -a * k * cb), response.pitch.transfer(c.omega_rad_s));
-                ComponentResponse {
-                    omega: c.omega_rad_s,
-                    phase: c.phase_rad,
-                    heave,
-                    roll,
-                    pitch,
-                }
-            })
-            .collect();
+        let compiled = compile_hull(&field, &response, [0.0, 0.0], 0.0);
         Self {
             field,
             response,
             ramp_s,
             compiled,
+            supply: None,
         }
+    }
+
+    /// The same sea with a second hull (the supply vessel) at a world
+    /// position and heading, with its own response to the same waves.
+    pub fn with_supply(mut self, response: VesselResponse, placement: HullPlacement) -> Self {
+        let compiled = compile_hull(
+            &self.field,
+            &response,
+            placement.position_m,
+            placement.heading_rad,
+        );
+        self.supply = Some(SupplyHull {
+            response,
+            placement,
+            compiled,
+        });
+        self
+    }
+
+    /// The supply vessel's placement and response, if the scene has one.
+    pub fn supply(&self) -> Option<(&VesselResponse, HullPlacement)> {
+        self.supply.as_ref().map(|s| (&s.response, s.placement))
+    }
+
+    /// The supply vessel's motion at `t_s` (in its own frame), if any.
+    pub fn supply_motion(&self, t_s: f64) -> Option<VesselMotion> {
+        self.supply
+            .as_ref()
+            .map(|s| motion_of(&s.compiled, self.ramp(t_s), t_s))
+    }
+
+    /// The supply vessel's world pose at `t_s`, if any: at its placement,
+    /// turned by its heading, then heaved, pitched and rolled.
+    pub fn supply_pose(&self, t_s: f64) -> Option<rapier3d_f64::math::Pose> {
+        use rapier3d_f64::glamx::{DQuat, DVec3};
+        let s = self.supply.as_ref()?;
+        let m = motion_of(&s.compiled, self.ramp(t_s), t_s);
+        let local = Self::vessel_pose(&m);
+        let place = rapier3d_f64::math::Pose::from_parts(
+            DVec3::new(s.placement.position_m[0], s.placement.position_m[1], 0.0),
+            DQuat::from_rotation_z(s.placement.heading_rad),
+        );
+        Some(place * local)
     }
 
     /// A still sea.
@@ -319,20 +414,7 @@ impl SeaModel {
 
     /// The vessel's motion at `t_s`.
     pub fn vessel_motion(&self, t_s: f64) -> VesselMotion {
-        let mut m = VesselMotion::default();
-        for c in &self.compiled {
-            let (s, co) = (c.phase - c.omega * t_s).sin_cos();
-            // Re(z · e^{iψ}) = z.re cos ψ − z.im sin ψ
-            m.heave_m += c.heave.0 * co - c.heave.1 * s;
-            m.roll_rad += c.roll.0 * co - c.roll.1 * s;
-            m.pitch_rad += c.pitch.0 * co - c.pitch.1 * s;
-        }
-        let r = self.ramp(t_s);
-        VesselMotion {
-            heave_m: m.heave_m * r,
-            roll_rad: m.roll_rad * r,
-            pitch_rad: m.pitch_rad * r,
-        }
+        motion_of(&self.compiled, self.ramp(t_s), t_s)
     }
 
     /// The vessel frame's world pose for a motion: translation up by heave,

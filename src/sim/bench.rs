@@ -67,7 +67,7 @@ pub fn step(model: &Model, bench: &BenchModel, state: &mut BenchState) {
         let cs = CylinderState::from_array([s[0], s[1], s[2], s[3]]);
         let (r, out) = cylinder::cylinder_rates(cyl, &model.hpu, &cs, command, s[4], s[5]);
         let accel = (out.piston_force_n - bench.load_force_n) / bench.mass_kg;
-        ([r[0], r[1], r[2], r[3], s[5], accel], 0.0)
+        ([r[0], r[1], r[2], r[3], s[5], accel], [0.0])
     });
     let hyd = floor_pressures([next[0], next[1], next[2], next[3]]);
     state.cylinder = CylinderState::from_array(hyd);

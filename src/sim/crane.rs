@@ -14,8 +14,10 @@ use anyhow::{Result, anyhow};
 use super::commands::{CommandSources, Commands, MAX_COMMANDS};
 use super::signals::{DriveObservation, MAX_DRIVES, Observation};
 use super::{FrameHook, RunOptions, Signals, SimError, check_finite};
-use crate::hydraulics::task::{self, ForcesMsg, HydraulicLink, MAX_UNITS, TaskConfig, UnitInput};
-use crate::hydraulics::{ActuatorParams, ActuatorState};
+use crate::hydraulics::ActuatorState;
+use crate::hydraulics::task::{
+    self, ForcesMsg, HydraulicLink, MAX_UNITS, TaskConfig, TaskUnit, UnitInput,
+};
 use crate::mechanics::{CranePoses, Mechanics};
 use crate::model::{CraneModel, Model, UnitModel};
 
@@ -33,6 +35,8 @@ pub struct CraneState {
     pub mechanics: Mechanics,
     /// Each hydraulic unit's `[y, ẏ, p_A, p_B]`, in [`CraneModel::units`] order.
     pub hydraulics: Vec<[f64; 4]>,
+    /// The supply line's pressure [Pa] (constant with the ideal supply).
+    pub supply_pressure_pa: f64,
 }
 
 impl CraneState {
@@ -42,6 +46,7 @@ impl CraneState {
             crane,
             model.solver.mechanics_step_s,
             vessel_pose_at(model, 0.0),
+            model.sea.supply_pose(0.0),
         )?;
         let hydraulics = crane
             .units()
@@ -55,6 +60,7 @@ impl CraneState {
             step: 0,
             mechanics,
             hydraulics,
+            supply_pressure_pa: model.hpu.supply_pressure_pa,
         })
     }
 
@@ -69,7 +75,7 @@ pub enum Hydraulics {
     /// In the hydraulic task thread, in lockstep over iceoryx2 (the twin).
     Task(HydraulicLink),
     /// In this thread (benchmarks of the exchange's own cost).
-    Inline(TaskConfig, Vec<ActuatorParams>),
+    Inline(TaskConfig, Vec<TaskUnit>),
 }
 
 impl Hydraulics {
@@ -77,28 +83,32 @@ impl Hydraulics {
     pub fn task(model: &Model, crane: &CraneModel, placement: task::Placement) -> Result<Self> {
         Ok(Self::Task(HydraulicLink::start_placed(
             task_config(model),
-            unit_params(model, crane),
+            task_units(model, crane),
             placement,
         )?))
     }
 
     /// The units computed in the caller's thread.
     pub fn inline(model: &Model, crane: &CraneModel) -> Self {
-        Self::Inline(task_config(model), unit_params(model, crane))
+        Self::Inline(task_config(model), task_units(model, crane))
     }
 
-    fn exchange(&mut self, step: u64, inputs: &[UnitInput]) -> Result<ForcesMsg, task::LinkError> {
+    fn exchange(
+        &mut self,
+        step: u64,
+        inputs: &[UnitInput],
+        supply_pressure_pa: f64,
+    ) -> Result<ForcesMsg, task::LinkError> {
         match self {
-            Self::Task(link) => link.exchange(step, inputs),
-            Self::Inline(config, params) => {
+            Self::Task(link) => link.exchange(step, inputs, supply_pressure_pa),
+            Self::Inline(config, units) => {
                 let mut f = ForcesMsg {
                     step,
                     unit_count: inputs.len() as u32,
                     ..ForcesMsg::default()
                 };
-                for ((p, i), o) in params.iter().zip(inputs).zip(f.units.iter_mut()) {
-                    *o = task::advance_unit(config, p, i);
-                }
+                f.supply =
+                    task::advance_units(config, units, inputs, supply_pressure_pa, &mut f.units);
                 Ok(f)
             }
         }
@@ -115,10 +125,13 @@ fn crane_of(model: &Model) -> Result<Arc<CraneModel>> {
     }
 }
 
-fn unit_params(model: &Model, crane: &CraneModel) -> Vec<ActuatorParams> {
+fn task_units(model: &Model, crane: &CraneModel) -> Vec<TaskUnit> {
     crane
         .units()
-        .map(|u| model.actuators[crane.drives[u.drive].actuator].params)
+        .map(|u| TaskUnit {
+            params: model.actuators[crane.drives[u.drive].actuator].params,
+            count: u.count as u32,
+        })
         .collect()
 }
 
@@ -264,6 +277,14 @@ impl Stepper {
         self.observation.as_ref()
     }
 
+    /// The payload's landings so far (none without a hoist).
+    pub fn landings(&self) -> &[crate::mechanics::load::Landing] {
+        self.state
+            .mechanics
+            .hoist()
+            .map_or(&[], |h| h.state.landings.as_slice())
+    }
+
     /// The commands of the last step.
     pub fn last_commands(&self) -> &[f64] {
         &self.last_commands[..self.crane.drives.len()]
@@ -281,6 +302,7 @@ impl Stepper {
         Ok(Snapshot {
             step: self.state.step,
             hydraulics: self.state.hydraulics.clone(),
+            supply_pressure_pa: self.state.supply_pressure_pa,
             mechanics: self.state.mechanics.save()?,
         })
     }
@@ -296,6 +318,7 @@ impl Stepper {
         }
         self.state.mechanics.restore(&snap.mechanics)?;
         self.state.hydraulics.clone_from(&snap.hydraulics);
+        self.state.supply_pressure_pa = snap.supply_pressure_pa;
         self.state.step = snap.step;
         self.frames = None;
         self.observation = None;
@@ -361,7 +384,11 @@ impl Stepper {
         if io.last {
             return Ok(());
         }
+        let landed = self.landings().len();
         self.advance(&ex);
+        if let (Some(x), Some(l)) = (io.sources.external.as_mut(), self.landings().get(landed)) {
+            x.report_landing(step, l.t_s, l.normal_speed_m_s);
+        }
         if let Some(x) = io.sources.external.as_mut() {
             x.pace(step);
         }
@@ -389,9 +416,10 @@ impl Stepper {
         }
         let n = self.units.len();
         let step = self.state.step;
+        let supply = self.state.supply_pressure_pa;
         let answer = match (&mut self.hydraulics, std::mem::take(&mut self.fault_next)) {
             (Hydraulics::Task(link), true) => link.exchange_with_fault(step, &inputs[..n]),
-            (h, _) => h.exchange(step, &inputs[..n]),
+            (h, _) => h.exchange(step, &inputs[..n], supply),
         };
         let forces = answer.map_err(|e| self.error(e))?;
         if forces.step != step || forces.status != 0 {
@@ -416,17 +444,19 @@ impl Stepper {
         let f: [f64; MAX_UNITS] = std::array::from_fn(|i| ex.forces.units[i].mean_force);
         let m = &mut self.state.mechanics;
         m.apply(self.units.iter().copied(), &f[..n]);
-        // the vessel is kinematic: its pose at the end of the step is prescribed by the sea
+        // the vessels are kinematic: their poses at the end of the step are prescribed by the sea
         if !self.model.sea.is_still() {
-            m.set_vessel_pose(vessel_pose_at(
-                &self.model,
-                (self.state.step + 1) as f64 * self.model.solver.mechanics_step_s,
-            ));
+            let t1 = (self.state.step + 1) as f64 * self.model.solver.mechanics_step_s;
+            m.set_vessel_pose(vessel_pose_at(&self.model, t1));
+            if let Some(pose) = self.model.sea.supply_pose(t1) {
+                m.set_supply_pose(pose);
+            }
         }
-        m.step();
+        m.step(ex.t_s);
         for (s, o) in self.state.hydraulics.iter_mut().zip(&ex.forces.units) {
             *s = o.state;
         }
+        self.state.supply_pressure_pa = ex.forces.supply.end_pressure_pa;
         self.state.step += 1;
     }
 
@@ -485,7 +515,23 @@ impl Stepper {
         obs.vessel_heave_m = motion.heave_m;
         obs.vessel_roll_rad = motion.roll_rad;
         obs.vessel_pitch_rad = motion.pitch_rad;
-        obs.tool_point_m = m.poses().tool_point_m.to_array();
+        let poses = m.poses();
+        obs.tool_point_m = poses.tool_point_m.to_array();
+        obs.supply = ex.forces.supply;
+        if let (Some(rope), Some((hook, velocity))) = (m.rope(), m.hook_motion()) {
+            let vessel = m.vessel_pose();
+            let hoist = m.hoist();
+            obs.load = Some(super::signals::LoadObservation {
+                rope_length_m: rope.length_m,
+                rope_tension_n: rope.tension_n,
+                rope_slack: rope.tension_n <= 0.0,
+                hook_m: hook.to_array(),
+                hook_velocity_m_s: velocity.to_array(),
+                hook_vessel_m: vessel.inverse_transform_point(hook).to_array(),
+                contact: hoist.is_some_and(|h| h.state.in_contact),
+                landings: hoist.map_or(0, |h| h.state.landings.len()),
+            });
+        }
         obs
     }
 
@@ -584,8 +630,19 @@ fn state_msg(step: u64, obs: &Observation) -> crate::ipc::StateMsg {
         vessel_heave_m: obs.vessel_heave_m,
         vessel_roll_rad: obs.vessel_roll_rad,
         vessel_pitch_rad: obs.vessel_pitch_rad,
+        supply_pressure_pa: obs.supply.pressure_pa,
+        pump_flow_m3_s: obs.supply.pump_flow_m3_s,
         ..crate::ipc::StateMsg::default()
     };
+    if let Some(l) = &obs.load {
+        msg.has_hoist = 1;
+        msg.payload_contact = u32::from(l.contact);
+        msg.rope_length_m = l.rope_length_m;
+        msg.rope_tension_n = l.rope_tension_n;
+        msg.hook_m = l.hook_m;
+        msg.hook_vessel_m = l.hook_vessel_m;
+        msg.landings = l.landings as u64;
+    }
     for (a, d) in msg.actuators.iter_mut().zip(obs.drives()) {
         let s = &d.sample;
         *a = crate::ipc::ActuatorStateMsg {
@@ -611,6 +668,8 @@ pub struct Snapshot {
     pub step: u64,
     /// Hydraulic unit states.
     pub hydraulics: Vec<[f64; 4]>,
+    /// Supply-line pressure [Pa].
+    pub supply_pressure_pa: f64,
     /// The mechanics' bytes ([`Mechanics::save`]).
     pub mechanics: Vec<u8>,
 }
@@ -618,7 +677,7 @@ pub struct Snapshot {
 /// The first bytes of a state file.
 pub const SNAPSHOT_MAGIC: &[u8; 16] = b"cranetwin-state\n";
 /// The state file format's version; another is refused.
-pub const SNAPSHOT_VERSION: u32 = 1;
+pub const SNAPSHOT_VERSION: u32 = 2;
 
 /// A fingerprint of everything in a model that shapes its dynamics (not its
 /// name, cameras or duration): a state file is only valid for the same one.
@@ -639,6 +698,7 @@ struct SnapshotFile {
     step: u64,
     mechanics_step_s: f64,
     hydraulics: Vec<[f64; 4]>,
+    supply_pressure_pa: f64,
     mechanics: Vec<u8>,
 }
 
@@ -658,6 +718,7 @@ impl Snapshot {
             step: self.step,
             mechanics_step_s: model.solver.mechanics_step_s,
             hydraulics: self.hydraulics.clone(),
+            supply_pressure_pa: self.supply_pressure_pa,
             mechanics: self.mechanics.clone(),
         })
         .map_err(|e| anyhow!("cannot encode the state: {e}"))?;
@@ -692,6 +753,7 @@ impl Snapshot {
         Ok(Self {
             step: f.step,
             hydraulics: f.hydraulics,
+            supply_pressure_pa: f.supply_pressure_pa,
             mechanics: f.mechanics,
         })
     }

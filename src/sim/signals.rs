@@ -205,6 +205,61 @@ pub enum SignalSource {
     VesselPitchDeg,
     /// Tool point world coordinate `.0` (0 x, 1 y, 2 z) [m].
     ToolPoint(usize),
+    /// A quantity of the hoist (crane with a winch).
+    Load(LoadQuantity),
+    /// A quantity of the supply line (pump HPU).
+    Supply(SupplyQuantity),
+}
+
+/// Quantities of the hoist.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LoadQuantity {
+    /// Unstretched rope length [m].
+    RopeLength,
+    /// Rope tension [N].
+    RopeTension,
+    /// Hook world coordinate (0 x, 1 y, 2 z) [m].
+    Hook(usize),
+    /// Hook coordinate in the crane vessel's frame [m].
+    HookVessel(usize),
+    /// 1 while the payload (or hook) touches a deck, else 0.
+    Contact,
+}
+
+/// Quantities of the supply line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SupplyQuantity {
+    /// Supply pressure [Pa].
+    Pressure,
+    /// Pump flow [m³/s].
+    PumpFlow,
+    /// Flow drawn by all valves [m³/s].
+    Demand,
+    /// Main relief flow [m³/s].
+    Relief,
+    /// Hydraulic power p_s·Q_pump [W].
+    Power,
+}
+
+/// What the hoist shows at the start of a step.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct LoadObservation {
+    /// Unstretched rope length [m].
+    pub rope_length_m: f64,
+    /// Rope tension [N].
+    pub rope_tension_n: f64,
+    /// True when the rope carries nothing.
+    pub rope_slack: bool,
+    /// Hook in the world [m].
+    pub hook_m: [f64; 3],
+    /// Hook velocity in the world [m/s].
+    pub hook_velocity_m_s: [f64; 3],
+    /// Hook in the crane vessel's frame [m].
+    pub hook_vessel_m: [f64; 3],
+    /// Touching a deck.
+    pub contact: bool,
+    /// Landings so far.
+    pub landings: usize,
 }
 
 /// One recorded signal: its column name, unit, meaning and source.
@@ -281,6 +336,10 @@ pub struct Observation {
     pub vessel_pitch_rad: f64,
     /// Tool point in the world [m].
     pub tool_point_m: [f64; 3],
+    /// The hoist, with a winch.
+    pub load: Option<LoadObservation>,
+    /// The supply line.
+    pub supply: crate::hydraulics::task::SupplyOutput,
 }
 
 impl Observation {
@@ -296,6 +355,28 @@ impl Observation {
             SignalSource::VesselRollDeg => self.vessel_roll_rad.to_degrees(),
             SignalSource::VesselPitchDeg => self.vessel_pitch_rad.to_degrees(),
             SignalSource::ToolPoint(k) => self.tool_point_m[k],
+            SignalSource::Load(q) => {
+                let Some(l) = &self.load else {
+                    return f64::NAN;
+                };
+                match q {
+                    LoadQuantity::RopeLength => l.rope_length_m,
+                    LoadQuantity::RopeTension => l.rope_tension_n,
+                    LoadQuantity::Hook(k) => l.hook_m[k],
+                    LoadQuantity::HookVessel(k) => l.hook_vessel_m[k],
+                    LoadQuantity::Contact => f64::from(u8::from(l.contact)),
+                }
+            }
+            SignalSource::Supply(q) => {
+                let s = &self.supply;
+                match q {
+                    SupplyQuantity::Pressure => s.pressure_pa,
+                    SupplyQuantity::PumpFlow => s.pump_flow_m3_s,
+                    SupplyQuantity::Demand => s.demand_m3_s,
+                    SupplyQuantity::Relief => s.relief_m3_s,
+                    SupplyQuantity::Power => s.pressure_pa * s.pump_flow_m3_s,
+                }
+            }
         }
     }
 
@@ -393,9 +474,19 @@ pub fn bench_table(drive: &DriveColumns) -> Vec<SignalModel> {
         .collect()
 }
 
+/// Optional column groups of a crane's table.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct TableExtras {
+    /// The pump's supply line.
+    pub pump: bool,
+    /// The hoist (rope, hook, contact).
+    pub load: bool,
+}
+
 /// The signal table of a crane: time, joint angles, each drive (command order),
-/// vessel motion and the tool point.
-pub fn crane_table(drives: &[DriveColumns]) -> Vec<SignalModel> {
+/// vessel motion and the tool point; then the hoist and the supply line when
+/// the crane has them.
+pub fn crane_table(drives: &[DriveColumns], extras: TableExtras) -> Vec<SignalModel> {
     let mut t = vec![
         signal("t", "s", "simulated time", SignalSource::Time),
         signal(
@@ -458,6 +549,78 @@ pub fn crane_table(drives: &[DriveColumns]) -> Vec<SignalModel> {
             SignalSource::ToolPoint(2),
         ),
     ]);
+    if extras.load {
+        use LoadQuantity as L;
+        t.push(signal(
+            "rope_length_m",
+            "m",
+            "unstretched hoist rope length (winch state)",
+            SignalSource::Load(L::RopeLength),
+        ));
+        t.push(signal(
+            "rope_tension_n",
+            "N",
+            "hoist rope tension (0: slack)",
+            SignalSource::Load(L::RopeTension),
+        ));
+        for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+            t.push(signal(
+                format!("hook_{axis}_m"),
+                "m",
+                format!("hook {axis} (world)"),
+                SignalSource::Load(L::Hook(k)),
+            ));
+        }
+        for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+            t.push(signal(
+                format!("hook_vessel_{axis}_m"),
+                "m",
+                format!("hook {axis} in the crane vessel's frame"),
+                SignalSource::Load(L::HookVessel(k)),
+            ));
+        }
+        t.push(signal(
+            "payload_contact",
+            "-",
+            "1 while the payload (or hook) touches a deck",
+            SignalSource::Load(L::Contact),
+        ));
+    }
+    if extras.pump {
+        use SupplyQuantity as S;
+        t.extend([
+            signal(
+                "supply_p_pa",
+                "Pa",
+                "supply-line pressure",
+                SignalSource::Supply(S::Pressure),
+            ),
+            signal(
+                "pump_q_m3_s",
+                "m3/s",
+                "pump flow",
+                SignalSource::Supply(S::PumpFlow),
+            ),
+            signal(
+                "supply_demand_m3_s",
+                "m3/s",
+                "flow drawn from the supply by all valves",
+                SignalSource::Supply(S::Demand),
+            ),
+            signal(
+                "supply_q_relief_m3_s",
+                "m3/s",
+                "main relief flow of the supply line",
+                SignalSource::Supply(S::Relief),
+            ),
+            signal(
+                "hydraulic_power_w",
+                "W",
+                "pump power p_s·Q_pump",
+                SignalSource::Supply(S::Power),
+            ),
+        ]);
+    }
     t
 }
 
