@@ -24,12 +24,28 @@ pub fn describe(model: &Model) -> String {
         s_.substeps,
         s_.output_interval_s * 1e3
     );
-    let _ = writeln!(
-        s,
-        "  HPU: supply {} bar, tank {} bar",
-        model.hpu.supply_pressure_pa / 1e5,
-        model.hpu.tank_pressure_pa / 1e5
-    );
+    match &model.hpu.pump {
+        None => {
+            let _ = writeln!(
+                s,
+                "  HPU: ideal supply {} bar, tank {} bar",
+                model.hpu.supply_pressure_pa / 1e5,
+                model.hpu.tank_pressure_pa / 1e5
+            );
+        }
+        Some(p) => {
+            let _ = writeln!(
+                s,
+                "  HPU: pump of {:.0} L/min compensated at {} bar (band {} bar), supply line {} m³, main relief {} bar; tank {} bar",
+                p.max_flow_m3_s * 60_000.0,
+                model.hpu.supply_pressure_pa / 1e5,
+                p.regulation_band_pa / 1e5,
+                p.supply_volume_m3,
+                p.relief.relief_pressure_pa / 1e5,
+                model.hpu.tank_pressure_pa / 1e5
+            );
+        }
+    }
     match &model.plant {
         Plant::Bench(b) => {
             let _ = writeln!(
@@ -52,6 +68,36 @@ pub fn describe(model: &Model) -> String {
                 c.initial_knuckle_stroke_m,
                 c.initial_slew_rad.to_degrees()
             );
+            if let Some(l) = &c.load {
+                let payload = l.payload.map_or("no payload".to_string(), |p| {
+                    format!(
+                        "payload {} × {} × {} m, {} kg, sling {} m",
+                        p.size_m[0], p.size_m[1], p.size_m[2], p.mass_kg, p.sling_length_m
+                    )
+                });
+                let _ = writeln!(
+                    s,
+                    "  hoist: drum r {} m, rope EA {} MN, length {}..{} m; hook {} kg; {payload}; start {:?}",
+                    l.winch.drum_radius_m,
+                    l.rope.axial_stiffness_n / 1e6,
+                    l.winch.min_rope_length_m,
+                    l.winch.max_rope_length_m,
+                    l.hook_mass_kg,
+                    l.start
+                );
+            }
+            if let (Some(d), Some((_, place))) = (&c.supply_deck, model.sea.supply()) {
+                let _ = writeln!(
+                    s,
+                    "  supply vessel: {} × {} m, deck {} m above its waterline, at ({}, {}) m heading {}°",
+                    d.length_m,
+                    d.beam_m,
+                    d.height_m,
+                    place.position_m[0],
+                    place.position_m[1],
+                    place.heading_rad.to_degrees()
+                );
+            }
         }
     }
     for a in &model.actuators {
@@ -64,7 +110,8 @@ pub fn describe(model: &Model) -> String {
                 c.stroke_m
             ),
             ActuatorParams::Motor(m) => format!(
-                "slew motor: {} cm³/rev, gear {}",
+                "{} motor: {} cm³/rev, gear {}",
+                if a.name == "winch" { "winch" } else { "slew" },
                 m.displacement_m3_per_rev * 1e6,
                 m.gear_ratio
             ),
@@ -154,8 +201,9 @@ pub fn run_summary(model: &Model, signals: &Signals) -> String {
             ActuatorParams::Motor(_) => {
                 let _ = writeln!(
                     s,
-                    "  {}: slew {:.2}..{:.2} deg, final {:.2} deg; p_A max {:.1} bar, p_B max {:.1} bar{relief}",
+                    "  {}: {} {:.2}..{:.2} deg, final {:.2} deg; p_A max {:.1} bar, p_B max {:.1} bar{relief}",
                     a.name,
+                    if a.name == "winch" { "drum" } else { "slew" },
                     x.min.to_degrees(),
                     x.max.to_degrees(),
                     x.last.to_degrees(),
@@ -165,5 +213,54 @@ pub fn run_summary(model: &Model, signals: &Signals) -> String {
             }
         }
     }
+    if rows > 0 {
+        hoist_summary(&mut s, model, signals);
+    }
     s
+}
+
+/// The hoist, the supply line and the landings: lines a script can read.
+fn hoist_summary(s: &mut String, model: &Model, signals: &Signals) {
+    if let (Some(len), Some(t)) = (
+        signals.stats("rope_length_m"),
+        signals.stats("rope_tension_n"),
+    ) {
+        let _ = writeln!(
+            s,
+            "  rope: length {:.2}..{:.2} m, final {:.2} m; tension max {:.1} kN, final {:.1} kN{}",
+            len.min,
+            len.max,
+            len.last,
+            t.max / 1e3,
+            t.last / 1e3,
+            if t.last <= 0.0 { " (slack)" } else { "" }
+        );
+    }
+    if let (Some(q), Some(p), Some(w), Some(pump)) = (
+        signals.stats("pump_q_m3_s"),
+        signals.stats("supply_p_pa"),
+        signals.stats("hydraulic_power_w"),
+        model.hpu.pump,
+    ) {
+        let _ = writeln!(
+            s,
+            "  pump: flow peak {:.0} L/min of {:.0}; supply pressure {:.1}..{:.1} bar; power peak {:.0} kW",
+            q.max * 60_000.0,
+            pump.max_flow_m3_s * 60_000.0,
+            p.min / 1e5,
+            p.max / 1e5,
+            w.max / 1e3
+        );
+    }
+    for l in &signals.landings {
+        let _ = writeln!(
+            s,
+            "  landing: {:.3} m/s relative to the {} at t = {:.2} s; peak rope tension {:.1} kN (±{} s)",
+            l.normal_speed_m_s,
+            l.deck.name(),
+            l.t_s,
+            l.peak_tension_n / 1e3,
+            crate::mechanics::load::SNATCH_WINDOW_S
+        );
+    }
 }

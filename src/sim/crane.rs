@@ -855,12 +855,14 @@ pub fn run(model: &Model, options: &mut RunOptions<'_>) -> Result<Signals, (Sign
                 let (time_s, step) = e.place();
                 x.report_error(step, time_s);
             }
+            signals.landings = stepper.landings().to_vec();
             return Err((signals, e));
         }
         if step.is_multiple_of(per_row) {
             (options.progress)((step - first_step) as f64 / span);
         }
         if last {
+            signals.landings = stepper.landings().to_vec();
             return Ok(signals);
         }
     }

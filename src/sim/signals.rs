@@ -84,6 +84,8 @@ pub struct Signals {
     recorded: usize,
     drop_rows: bool,
     stream: Option<Box<Stream>>,
+    /// The payload's landings during the run (crane scenes with a hoist).
+    pub landings: Vec<crate::mechanics::load::Landing>,
 }
 
 /// A stream of rows with its line buffer and first error.
@@ -104,6 +106,7 @@ impl Clone for Signals {
             recorded: self.recorded,
             drop_rows: self.drop_rows,
             stream: None,
+            landings: self.landings.clone(),
         }
     }
 }
