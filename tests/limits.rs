@@ -47,11 +47,11 @@ fn without_reliefs(text: &str) -> String {
 
 #[test]
 fn reliefs_cap_every_chamber_at_the_set_pressure_plus_override() {
-    let text = std::fs::read_to_string(scene("default.toml")).expect("scene");
+    let text = std::fs::read_to_string(scene("working_cycle.toml")).expect("scene");
     assert_eq!(
         text.matches(".relief]").count(),
         3,
-        "the default cycle has reliefs"
+        "the working cycle has reliefs"
     );
     let with = run_text(&text, 60.0).expect("runs");
     let without = run_text(&without_reliefs(&text), 60.0).expect("runs");

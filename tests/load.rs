@@ -1,0 +1,291 @@
+//! Load handling against independent values: a hanging load's rope tension is
+//! its weight, a hook on a rope swings with the pendulum's period, a payload
+//! dropped onto a deck lands at the free-fall speed, a limited pump caps what
+//! all valves together can draw, and the lift scenes land the container.
+
+use std::path::{Path, PathBuf};
+
+use cranetwin::app::{RunRequest, run};
+use cranetwin::sim::Signals;
+
+const G: f64 = 9.81;
+
+fn scene(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenes")
+        .join(name)
+}
+
+fn run_text(text: &str, duration_s: f64) -> Signals {
+    let dir = tempfile::tempdir().expect("tmp");
+    let path = dir.path().join("scene.toml");
+    std::fs::write(&path, text).expect("write");
+    run(&RunRequest {
+        scene: path,
+        duration_s: Some(duration_s),
+        ..RunRequest::default()
+    })
+    .map(|o| o.signals)
+    .unwrap_or_else(|e| panic!("{e:#}"))
+}
+
+fn col(s: &Signals, name: &str) -> Vec<f64> {
+    s.column(name).unwrap_or_else(|| panic!("no column {name}"))
+}
+
+/// A crane holding its pose (reliefs on, valves closed) with a hoist.
+fn crane_with(extra: &str) -> String {
+    format!(
+        r#"
+[scene]
+name = "hoist"
+duration_s = 10.0
+[solver]
+output_interval_s = 0.01
+[crane]
+initial_main_stroke_m = 2.0
+initial_knuckle_stroke_m = 1.0
+[actuators.main]
+initial_pressure_a_pa = 100.0e5
+[actuators.main.relief]
+[actuators.knuckle]
+initial_pressure_a_pa = 100.0e5
+[actuators.knuckle.relief]
+[actuators.slew.relief]
+[actuators.winch.relief]
+{extra}
+"#
+    )
+}
+
+fn mean(v: &[f64]) -> f64 {
+    v.iter().sum::<f64>() / v.len() as f64
+}
+
+#[test]
+fn a_hanging_load_pulls_the_rope_with_its_weight() {
+    // hook 300 kg + a 5 t container on 12 m of rope; the crane settles on its
+    // locked oil first, so the tension is averaged over whole seconds later
+    let s = run_text(
+        &crane_with("[winch]\nrope_length_m = 12.0\n[payload]\n"),
+        40.0,
+    );
+    let t = col(&s, "t");
+    let tension = col(&s, "rope_tension_n");
+    let window: Vec<f64> = t
+        .iter()
+        .zip(&tension)
+        .filter(|(t, _)| **t >= 20.0 && **t < 40.0)
+        .map(|(_, v)| *v)
+        .collect();
+    let weight = 5300.0 * G;
+    let rel = (mean(&window) - weight) / weight;
+    eprintln!("mean tension {} N, m·g {weight} N", mean(&window));
+    assert!(
+        rel.abs() < 1e-3,
+        "mean tension {} N vs m·g {weight} N ({:.4} %)",
+        mean(&window),
+        rel * 100.0
+    );
+    // hanging, never slack, never on a deck
+    assert!(window.iter().all(|&v| v > 0.5 * weight));
+    assert!(col(&s, "payload_contact").iter().all(|&c| c == 0.0));
+}
+
+#[test]
+fn a_hook_on_a_rope_swings_with_the_pendulum_period() {
+    // hook alone (its CoM at the rope's end) on 20 m of rope: a short slew
+    // jerk starts a small swing; its period is 2π·√(L/g) (L with the static
+    // stretch, 1.2 mm). Measured from zero crossings of the hook's offset from
+    // the tool point, across the swing direction.
+    let s = run_text(
+        &crane_with(
+            "[winch]\nrope_length_m = 20.0\n[actuators.slew.command]\nprogram = \"table\"\npoints = [[0.0, 0.0], [1.0, 0.0], [1.5, 0.6], [2.5, 0.6], [3.0, 0.0]]\n",
+        ),
+        60.0,
+    );
+    let t = col(&s, "t");
+    let (hx, hy) = (col(&s, "hook_x_m"), col(&s, "hook_y_m"));
+    let (tx, ty) = (col(&s, "tool_x_m"), col(&s, "tool_y_m"));
+    // the swing is tangential to the slew circle: project the offset on the
+    // horizontal direction normal to the tool point's radius
+    let (cx, cy) = (-25.0, -6.0); // the slew axis (vessel at rest)
+    let tangential: Vec<f64> = (0..t.len())
+        .map(|i| {
+            let (rx, ry) = (tx[i] - cx, ty[i] - cy);
+            let r = (rx * rx + ry * ry).sqrt();
+            ((hx[i] - tx[i]) * -ry + (hy[i] - ty[i]) * rx) / r
+        })
+        .collect();
+    let crossings: Vec<f64> = (1..t.len())
+        .filter(|&i| t[i] > 15.0 && tangential[i - 1] < 0.0 && tangential[i] >= 0.0)
+        .map(|i| {
+            let (a, b) = (tangential[i - 1], tangential[i]);
+            t[i - 1] + (t[i] - t[i - 1]) * (-a / (b - a))
+        })
+        .collect();
+    assert!(crossings.len() >= 4, "swing crossings: {crossings:?}");
+    let period =
+        (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64;
+    let length = 20.0 + 300.0 * G * 20.0 / 5.0e7;
+    let expected = 2.0 * std::f64::consts::PI * (length / G).sqrt();
+    let rel = (period - expected) / expected;
+    eprintln!("period {period} s, expected {expected} s, {} crossings", crossings.len());
+    assert!(
+        rel.abs() < 0.01,
+        "period {period:.4} s vs 2π√(L/g) = {expected:.4} s ({:.3} %)",
+        rel * 100.0
+    );
+    let amplitude = tangential
+        .iter()
+        .skip(1500)
+        .fold(0.0_f64, |m, v| m.max(v.abs()));
+    assert!(
+        amplitude > 0.05 && amplitude < 2.0,
+        "a small swing: {amplitude} m"
+    );
+}
+
+#[test]
+fn a_dropped_payload_lands_at_the_free_fall_speed() {
+    // the container 3 m above the deck with 20 m of slack rope: free fall,
+    // v = √(2·g·h) at contact (the landing monitor takes the approach speed
+    // just before the contact step)
+    let h = 3.0;
+    let s = run_text(
+        &crane_with(&format!(
+            "[winch]\nstart = \"on_deck\"\nclearance_m = {h}\nslack_m = 20.0\n[payload]\n"
+        )),
+        3.0,
+    );
+    assert_eq!(s.landings.len(), 1, "one landing: {:?}", s.landings);
+    let l = s.landings[0];
+    let expected = (2.0 * G * h).sqrt();
+    let rel = (l.normal_speed_m_s - expected) / expected;
+    eprintln!("landing {l:?}, expected {expected} m/s");
+    assert!(
+        rel.abs() < 0.02,
+        "landing {} m/s vs √(2gh) = {expected} m/s ({:.3} %)",
+        l.normal_speed_m_s,
+        rel * 100.0
+    );
+    assert_eq!(
+        l.deck,
+        cranetwin::mechanics::load::Deck::Own,
+        "on its own deck"
+    );
+    // the fall took √(2h/g)
+    let t_fall = (2.0 * h / G).sqrt();
+    assert!((l.t_s - t_fall).abs() < 0.01, "landed at {} s", l.t_s);
+    // and it stays there, rope slack
+    assert_eq!(col(&s, "payload_contact").last(), Some(&1.0));
+    assert_eq!(col(&s, "rope_tension_n").last(), Some(&0.0));
+}
+
+/// Main and knuckle extending at full command against a limited pump (or the
+/// ideal supply): the oil the cylinders take, A·ẋ per cylinder.
+fn cylinder_intake_lpm(pump: bool) -> (Vec<f64>, Signals) {
+    let hpu = if pump {
+        "[hpu]\nmodel = \"pump\"\nmax_flow_lpm = 300.0\n"
+    } else {
+        ""
+    };
+    let text = format!(
+        r#"
+[scene]
+name = "pump"
+duration_s = 8.0
+{hpu}
+[crane]
+initial_main_stroke_m = 1.0
+initial_knuckle_stroke_m = 1.0
+[actuators.main]
+initial_pressure_a_pa = 100.0e5
+[actuators.main.valve]
+kv_lpm_per_sqrt_bar = 60.0
+[actuators.main.command]
+program = "step"
+before = 0.0
+after = 1.0
+time_s = 1.0
+[actuators.knuckle]
+initial_pressure_a_pa = 100.0e5
+[actuators.knuckle.valve]
+kv_lpm_per_sqrt_bar = 60.0
+[actuators.knuckle.command]
+program = "step"
+before = 0.0
+after = 1.0
+time_s = 1.0
+"#
+    );
+    let s = run_text(&text, 5.0);
+    let area = |bore: f64| std::f64::consts::PI / 4.0 * bore * bore;
+    let (vm, vk) = (col(&s, "main_v"), col(&s, "knuckle_v"));
+    let t = col(&s, "t");
+    let q: Vec<f64> = (0..t.len())
+        .filter(|&i| t[i] >= 3.0)
+        .map(|i| 2.0 * (area(0.28) * vm[i] + area(0.22) * vk[i]) * 60_000.0)
+        .collect();
+    (q, s)
+}
+
+#[test]
+fn a_limited_pump_caps_what_all_valves_draw_together() {
+    let (with_pump, s) = cylinder_intake_lpm(true);
+    let (ideal, _) = cylinder_intake_lpm(false);
+    let pump = mean(&with_pump);
+    eprintln!("pump {pump} L/min, ideal {} L/min", mean(&ideal));
+    // the ideal supply gives both drives far more than the pump can
+    assert!(
+        mean(&ideal) > 1.5 * 300.0,
+        "ideal supply: {} L/min",
+        mean(&ideal)
+    );
+    // with the pump they share its 300 L/min (compressibility aside)
+    assert!(
+        pump < 300.0 * 1.02 && pump > 300.0 * 0.9,
+        "cylinders take {pump} L/min from a 300 L/min pump"
+    );
+    // the pump is saturated and the supply pressure sags below the band
+    let p = s.stats("supply_p_pa").expect("supply column");
+    assert!(p.min < 240.0e5, "supply sagged to {} bar", p.min / 1e5);
+    let q = s.stats("pump_q_m3_s").expect("pump column");
+    assert!((q.max * 60_000.0 - 300.0).abs() < 1e-6);
+}
+
+#[test]
+fn the_lift_lands_the_container_on_the_supply_vessel() {
+    let out = run(&RunRequest {
+        scene: scene("lift.toml"),
+        ..RunRequest::default()
+    })
+    .expect("runs");
+    let s = &out.signals;
+    let l = s.landings.first().expect("a landing");
+    assert_eq!(l.deck, cranetwin::mechanics::load::Deck::Supply);
+    assert!(
+        l.normal_speed_m_s > 0.05 && l.normal_speed_m_s < 0.5,
+        "a soft landing in calm water: {} m/s",
+        l.normal_speed_m_s
+    );
+    // lifted (the rope carried the weight), then slack at the end
+    let t = s.stats("rope_tension_n").expect("tension");
+    assert!(t.max > 5300.0 * G && t.last == 0.0);
+    // no chamber above its relief setting plus the 10 % override
+    for c in s.columns() {
+        if c.ends_with("_p_a") || c.ends_with("_p_b") {
+            let p = s.stats(c).expect("stats").max;
+            assert!(p <= 280.0e5 * 1.1, "{c} reached {} bar", p / 1e5);
+        }
+    }
+    for c in [
+        "winch_x",
+        "winch_q_relief_a",
+        "supply_p_pa",
+        "pump_q_m3_s",
+        "hook_vessel_z_m",
+    ] {
+        assert!(s.column_index(c).is_some(), "{c} recorded");
+    }
+}
