@@ -100,8 +100,8 @@ proptest! {
     }
 
     #[test]
-    fn command_bytes_are_accepted_exactly_when_valid(words in proptest::collection::vec(any::<u64>(), 9)) {
-        // 72 bytes of CommandMsg, read field by field as the layout says
+    fn command_bytes_are_accepted_exactly_when_valid(words in proptest::collection::vec(any::<u64>(), 11)) {
+        // 88 bytes of CommandMsg, read field by field as the layout says
         let w = |i: usize| words[i];
         let valve = |i: usize| ValveCommandMsg {
             command: f64::from_bits(w(3 + 2 * i)),

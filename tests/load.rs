@@ -125,12 +125,14 @@ fn a_hook_on_a_rope_swings_with_the_pendulum_period() {
         })
         .collect();
     assert!(crossings.len() >= 4, "swing crossings: {crossings:?}");
-    let period =
-        (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64;
+    let period = (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64;
     let length = 20.0 + 300.0 * G * 20.0 / 5.0e7;
     let expected = 2.0 * std::f64::consts::PI * (length / G).sqrt();
     let rel = (period - expected) / expected;
-    eprintln!("period {period} s, expected {expected} s, {} crossings", crossings.len());
+    eprintln!(
+        "period {period} s, expected {expected} s, {} crossings",
+        crossings.len()
+    );
     assert!(
         rel.abs() < 0.01,
         "period {period:.4} s vs 2π√(L/g) = {expected:.4} s ({:.3} %)",

@@ -250,10 +250,34 @@ fn crane_table_errors_are_located() {
         "> 0",
     );
     fails_at(
+        &format!("{CRANE_SCENE}[actuators.luffer]\nkind = \"motor\"\n"),
+        "[actuators.luffer]",
+        "actuators.luffer",
+        "`main`, `knuckle`, `slew`, `winch`",
+    );
+    fails_at(
         &format!("{CRANE_SCENE}[actuators.winch]\nkind = \"motor\"\n"),
         "[actuators.winch]",
         "actuators.winch",
-        "`main`, `knuckle`, `slew`",
+        "needs a [winch] table",
+    );
+    fails_at(
+        &format!("{CRANE_SCENE}[payload]\nmass_kg = 100.0\n"),
+        "[payload]",
+        "payload",
+        "add a [winch] table",
+    );
+    fails_at(
+        &format!("{CRANE_SCENE}[winch]\nrope_length_m = 80.0\n"),
+        "rope_length_m",
+        "winch.rope_length_m",
+        "outside the rope's limits",
+    );
+    fails_at(
+        &format!("{CRANE_SCENE}[hpu]\nmax_flow_lpm = 100.0\n"),
+        "max_flow_lpm",
+        "hpu.max_flow_lpm",
+        "needs model = \"pump\"",
     );
     fails_at(
         &format!("{CRANE_SCENE}[actuators.slew]\nkind = \"cylinder\"\n"),

@@ -342,10 +342,17 @@ impl Viewer {
         }
     }
 
-    /// What the operator must see: end stops, pressure above supply.
+    /// What the operator must see: end stops, a slack rope, relief valves
+    /// blowing, pressure above supply.
     fn warning(&self, obs: &Observation) -> Option<String> {
         let crane = self.sim.stepper.crane();
         let supply = self.model.hpu.supply_pressure_pa;
+        if let Some(l) = &obs.load
+            && l.rope_slack
+            && !l.contact
+        {
+            return Some("hoist rope slack with the load in the air".into());
+        }
         for (d, o) in crane.drives.iter().zip(obs.drives()) {
             if let crate::hydraulics::ActuatorParams::Cylinder(c) =
                 &self.model.actuators[d.actuator].params
@@ -527,14 +534,18 @@ impl Viewer {
                 "s" => Some((1, -1.0)),
                 "e" => Some((2, 1.0)),
                 "d" => Some((2, -1.0)),
+                "u" => Some((3, 1.0)),
+                "j" => Some((3, -1.0)),
                 _ => None,
             }
         };
         match key {
             Key::Character(c) => {
                 let c = c.to_lowercase();
-                if let Some((k, u)) = valve_key(&c) {
-                    self.key_valves[k] = if pressed { u } else { 0.0 };
+                if let Some((k, u)) = valve_key(&c)
+                    && let Some(v) = self.key_valves.get_mut(k)
+                {
+                    *v = if pressed { u } else { 0.0 };
                     return;
                 }
                 if !pressed {
@@ -590,11 +601,14 @@ impl Viewer {
         }
         let dead = |v: f32| if v.abs() < 0.15 { 0.0 } else { f64::from(v) };
         if let Some((_, pad)) = g.gamepads().next() {
-            // the thesis' layout: left stick main boom (y) and slew (x), right stick knuckle (y)
+            // the thesis' layout: left stick main boom (y) and slew (x), right
+            // stick knuckle (y); the winch on the triggers (right hauls in)
+            let trigger = |b: gilrs::Button| pad.button_data(b).map_or(0.0, |d| d.value());
             let axes = [
                 dead(pad.value(gilrs::Axis::LeftStickY)),
                 dead(pad.value(gilrs::Axis::RightStickY)),
                 dead(pad.value(gilrs::Axis::LeftStickX)),
+                dead(trigger(gilrs::Button::RightTrigger2) - trigger(gilrs::Button::LeftTrigger2)),
             ];
             for (v, a) in self.pad_valves.iter_mut().zip(axes) {
                 *v = a;
@@ -676,6 +690,38 @@ impl Viewer {
                 m.jib_angle_rad().to_degrees(),
                 m.slew().0.to_degrees()
             ));
+            if let Some(l) = last.as_ref().and_then(|o| o.load) {
+                ui.separator();
+                ui.label(egui::RichText::new("hoist").strong());
+                ui.label(format!(
+                    "rope {:.2} m   tension {:.1} kN{}\nhook z {:.2} m (vessel {:.2} m)   {}",
+                    l.rope_length_m,
+                    l.rope_tension_n / 1e3,
+                    if l.rope_slack { " (slack)" } else { "" },
+                    l.hook_m[2],
+                    l.hook_vessel_m[2],
+                    if l.contact { "on a deck" } else { "in the air" }
+                ));
+                if let Some(land) = self.sim.stepper.landings().last() {
+                    ui.label(format!(
+                        "landed at t = {:.2} s: {:.3} m/s onto the {}, peak tension {:.1} kN",
+                        land.t_s,
+                        land.normal_speed_m_s,
+                        land.deck.name(),
+                        land.peak_tension_n / 1e3
+                    ));
+                }
+            }
+            if self.model.hpu.pump.is_some()
+                && let Some(o) = &last
+            {
+                ui.label(format!(
+                    "supply {:.1} bar   pump {:.0} L/min   {:.0} kW",
+                    o.supply.pressure_pa / 1e5,
+                    o.supply.pump_flow_m3_s * 60_000.0,
+                    o.supply.pressure_pa * o.supply.pump_flow_m3_s / 1e3
+                ));
+            }
             ui.separator();
             ui.horizontal(|ui| {
                 if ui.button(if self.paused { "run" } else { "pause" }).clicked() {
@@ -746,11 +792,11 @@ impl Viewer {
         if self.help {
             egui::Window::new("Keys").collapsible(false).show(&ctx, |ui| {
                 ui.label(
-                    "Q / A   main boom valve + / −\nW / S   knuckle valve + / −\nE / D   slew valve + / −\n\
+                    "Q / A   main boom valve + / −\nW / S   knuckle valve + / −\nE / D   slew valve + / −\nU / J   winch haul in / pay out\n\
                      Space   pause        N   single step      R   reset\nB       bookmark     G   go to the bookmark\n+ / −   time scale   X   as fast as possible\n\
                      1–9     camera presets   F   follow the tool point\nP       screenshot       H / F1   this help\n\
                      Mouse: left drag orbit, right drag pan, wheel zoom\n\
-                     Gamepad: left stick main (y) and slew (x), right stick knuckle (y)",
+                     Gamepad: left stick main (y) and slew (x), right stick knuckle (y), triggers winch",
                 );
             });
         }

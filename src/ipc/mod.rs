@@ -268,7 +268,7 @@ mod tests {
         assert_eq!(std::mem::size_of::<CommandMsg>(), 88);
         assert_eq!(
             std::mem::size_of::<StateMsg>(),
-            48 + 4 * 72 + 9 * 8 + 8 + 12 * 8
+            48 + 4 * 72 + 9 * 8 + 8 + 11 * 8
         );
         assert_eq!(std::mem::size_of::<EventMsg>(), 32);
         assert!(validate_instance("rig-1_A").is_ok());

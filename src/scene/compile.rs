@@ -1619,6 +1619,13 @@ fn render(c: &mut Checker<'_, '_>, file: &SceneFile) -> RenderModel {
             fov_rad: fov.to_radians(),
         });
     }
+    // the built-in cameras stay available after the scene's own, unless one
+    // of those takes their name
+    let builtin: Vec<CameraModel> = default_cameras()
+        .into_iter()
+        .filter(|d| !cameras.iter().any(|c: &CameraModel| c.name == d.name))
+        .collect();
+    cameras.extend(builtin);
     if cameras.is_empty() {
         cameras = default_cameras();
     }

@@ -212,6 +212,7 @@ mod tests {
     fn names() -> Vec<String> {
         crate::model::CRANE_DRIVES
             .iter()
+            .filter(|d| !d.optional)
             .map(|d| d.name.to_string())
             .collect()
     }
