@@ -173,9 +173,11 @@ pub fn run_summary(model: &Model, signals: &Signals) -> String {
         }
         let relief = match (stat("q_relief_a"), stat("q_relief_b")) {
             (Some(ra), Some(rb)) => format!(
-                "; relief peak {:.1} L/min (A), {:.1} L/min (B)",
+                "; relief peak {:.1} L/min (A, {} openings), {:.1} L/min (B, {} openings)",
                 ra.max.max(0.0) * 60_000.0,
-                rb.max.max(0.0) * 60_000.0
+                ra.rises,
+                rb.max.max(0.0) * 60_000.0,
+                rb.rises
             ),
             _ => String::new(),
         };

@@ -42,6 +42,9 @@ pub struct ColumnStats {
     pub watch: Option<f64>,
     /// The time (column 0) the column first reached `watch`.
     pub first_t_at_watch: Option<f64>,
+    /// Times the column rose from ≤ 0 to > 0 between rows (a relief
+    /// valve's openings, a rope's take-ups).
+    pub rises: u64,
 }
 
 impl ColumnStats {
@@ -52,10 +55,14 @@ impl ColumnStats {
             last: f64::NAN,
             watch,
             first_t_at_watch: None,
+            rises: 0,
         }
     }
 
     fn add(&mut self, t: f64, v: f64) {
+        if v > 0.0 && (self.last <= 0.0 || self.last.is_nan()) {
+            self.rises += 1;
+        }
         self.min = self.min.min(v);
         self.max = self.max.max(v);
         self.last = v;
