@@ -4,29 +4,10 @@
 //! heavy sea that diverged at t = 62 s runs its ten minutes, and scenes
 //! without them (the thesis') have none of their columns.
 
-use std::path::{Path, PathBuf};
+mod common;
 
-use cranetwin::app::{RunRequest, run};
+use common::{run_text, scene};
 use cranetwin::sim::Signals;
-
-fn scene(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("scenes")
-        .join(name)
-}
-
-fn run_text(text: &str, duration_s: f64) -> Result<Signals, String> {
-    let dir = tempfile::tempdir().expect("tmp");
-    let path = dir.path().join("scene.toml");
-    std::fs::write(&path, text).expect("write");
-    run(&RunRequest {
-        scene: path,
-        duration_s: Some(duration_s),
-        ..RunRequest::default()
-    })
-    .map(|o| o.signals)
-    .map_err(|e| format!("{e:#}"))
-}
 
 fn peak_bar(s: &Signals) -> f64 {
     s.columns()

@@ -3,30 +3,16 @@
 //! dropped onto a deck lands at the free-fall speed, a limited pump caps what
 //! all valves together can draw, and the lift scenes land the container.
 
-use std::path::{Path, PathBuf};
+mod common;
 
+use common::scene;
 use cranetwin::app::{RunRequest, run};
 use cranetwin::sim::Signals;
 
 const G: f64 = 9.81;
 
-fn scene(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("scenes")
-        .join(name)
-}
-
 fn run_text(text: &str, duration_s: f64) -> Signals {
-    let dir = tempfile::tempdir().expect("tmp");
-    let path = dir.path().join("scene.toml");
-    std::fs::write(&path, text).expect("write");
-    run(&RunRequest {
-        scene: path,
-        duration_s: Some(duration_s),
-        ..RunRequest::default()
-    })
-    .map(|o| o.signals)
-    .unwrap_or_else(|e| panic!("{e:#}"))
+    common::run_text(text, duration_s).unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn col(s: &Signals, name: &str) -> Vec<f64> {

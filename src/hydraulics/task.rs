@@ -95,6 +95,23 @@ pub struct UnitOutput {
 }
 
 impl UnitOutput {
+    /// The output of a step: its start-of-step sample, mean force and end state.
+    pub fn new(sample: &ActuatorSample, mean_force: f64, state: [f64; 4]) -> Self {
+        Self {
+            mean_force,
+            opening: sample.opening,
+            pressure_a_pa: sample.pressure_a_pa,
+            pressure_b_pa: sample.pressure_b_pa,
+            flow_a_m3_s: sample.flow_a_m3_s,
+            flow_b_m3_s: sample.flow_b_m3_s,
+            force: sample.force,
+            relief_a_m3_s: sample.relief_a_m3_s,
+            relief_b_m3_s: sample.relief_b_m3_s,
+            supply_draw_m3_s: sample.supply_draw_m3_s,
+            state,
+        }
+    }
+
     /// The start-of-step sample.
     pub fn sample(&self) -> ActuatorSample {
         ActuatorSample {
@@ -705,19 +722,7 @@ pub fn advance_unit(config: &TaskConfig, params: &ActuatorParams, input: &UnitIn
         config.dt_s,
         config.substeps,
     );
-    UnitOutput {
-        mean_force,
-        opening: sample.opening,
-        pressure_a_pa: sample.pressure_a_pa,
-        pressure_b_pa: sample.pressure_b_pa,
-        flow_a_m3_s: sample.flow_a_m3_s,
-        flow_b_m3_s: sample.flow_b_m3_s,
-        force: sample.force,
-        relief_a_m3_s: sample.relief_a_m3_s,
-        relief_b_m3_s: sample.relief_b_m3_s,
-        supply_draw_m3_s: sample.supply_draw_m3_s,
-        state: state.to_array(),
-    }
+    UnitOutput::new(&sample, mean_force, state.to_array())
 }
 
 /// Advances every unit over a mechanics step, and the supply line with them.
@@ -749,19 +754,7 @@ pub fn advance_units(
                     inp.position,
                     inp.velocity,
                 );
-                UnitOutput {
-                    opening: sample.opening,
-                    pressure_a_pa: sample.pressure_a_pa,
-                    pressure_b_pa: sample.pressure_b_pa,
-                    flow_a_m3_s: sample.flow_a_m3_s,
-                    flow_b_m3_s: sample.flow_b_m3_s,
-                    force: sample.force,
-                    relief_a_m3_s: sample.relief_a_m3_s,
-                    relief_b_m3_s: sample.relief_b_m3_s,
-                    supply_draw_m3_s: sample.supply_draw_m3_s,
-                    mean_force: 0.0,
-                    state: inp.state,
-                }
+                UnitOutput::new(&sample, 0.0, inp.state)
             }
         };
         demand += o.supply_draw_m3_s * f64::from(u.count);

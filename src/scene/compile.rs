@@ -1385,46 +1385,29 @@ fn supply_vessel(
             position[i] = c.finite(key_path!["supply_vessel", "position_m", i], Some(*x), 0.0);
         }
     }
-    let mut dof =
-        |pk: &str, dk: &str, p: Option<f64>, z: Option<f64>, def: DofResponse| DofResponse {
-            natural_period_s: c.positive(sp(pk), p, def.natural_period_s),
-            damping_ratio: c.positive(sp(dk), z, def.damping_ratio),
-        };
     // a smaller hull: shorter natural periods than the crane vessel's
-    let response = VesselResponse {
-        heave: dof(
-            "heave_period_s",
-            "heave_damping",
-            v.heave_period_s,
-            v.heave_damping,
-            DofResponse {
-                natural_period_s: 6.5,
-                damping_ratio: 0.25,
-            },
-        ),
-        roll: dof(
-            "roll_period_s",
-            "roll_damping",
-            v.roll_period_s,
-            v.roll_damping,
-            DofResponse {
-                natural_period_s: 9.0,
-                damping_ratio: 0.1,
-            },
-        ),
-        pitch: dof(
-            "pitch_period_s",
-            "pitch_damping",
-            v.pitch_period_s,
-            v.pitch_damping,
-            DofResponse {
-                natural_period_s: 6.0,
-                damping_ratio: 0.3,
-            },
-        ),
+    let defaults = VesselResponse {
+        heave: DofResponse {
+            natural_period_s: 6.5,
+            damping_ratio: 0.25,
+        },
+        roll: DofResponse {
+            natural_period_s: 9.0,
+            damping_ratio: 0.1,
+        },
+        pitch: DofResponse {
+            natural_period_s: 6.0,
+            damping_ratio: 0.3,
+        },
         length_m,
         beam_m,
     };
+    let response = response(
+        c,
+        v.response.as_ref(),
+        &["supply_vessel", "response"],
+        defaults,
+    );
     let deck = DeckModel {
         length_m,
         beam_m,
@@ -1657,27 +1640,28 @@ fn render(c: &mut Checker<'_, '_>, file: &SceneFile) -> RenderModel {
     }
 }
 
-fn sea(c: &mut Checker<'_, '_>, file: &SceneFile) -> crate::sea::SeaModel {
-    use crate::sea::{DofResponse, JonswapParams, SeaModel, VesselResponse, WaveField};
-    let v = file.vessel.as_ref();
-    let vp = |k: &str| key_path!["vessel", k];
-    let d = VesselResponse::default();
-    let dof = |c: &mut Checker<'_, '_>,
-               pk: &str,
-               dk: &str,
-               p: Option<f64>,
-               z: Option<f64>,
-               def: DofResponse| {
-        let natural_period_s = c.positive(vp(pk), p, def.natural_period_s);
-        let damping_ratio = c.positive(vp(dk), z, def.damping_ratio);
-        DofResponse {
-            natural_period_s,
-            damping_ratio,
-        }
+/// A hull's RAO from `[vessel]` or `[supply_vessel.response]` (`root` is the
+/// table's path), each key defaulting to `d`'s.
+fn response(
+    c: &mut Checker<'_, '_>,
+    v: Option<&super::schema::VesselSpec>,
+    root: &[&str],
+    d: crate::sea::VesselResponse,
+) -> crate::sea::VesselResponse {
+    use crate::sea::DofResponse;
+    let path = |k: &str| -> Vec<Seg> {
+        root.iter()
+            .map(|r| Seg::from(*r))
+            .chain(std::iter::once(Seg::from(k)))
+            .collect()
     };
-    let response = VesselResponse {
+    let mut dof =
+        |pk: &str, dk: &str, p: Option<f64>, z: Option<f64>, def: DofResponse| DofResponse {
+            natural_period_s: c.positive(path(pk), p, def.natural_period_s),
+            damping_ratio: c.positive(path(dk), z, def.damping_ratio),
+        };
+    crate::sea::VesselResponse {
         heave: dof(
-            c,
             "heave_period_s",
             "heave_damping",
             v.and_then(|v| v.heave_period_s),
@@ -1685,7 +1669,6 @@ fn sea(c: &mut Checker<'_, '_>, file: &SceneFile) -> crate::sea::SeaModel {
             d.heave,
         ),
         roll: dof(
-            c,
             "roll_period_s",
             "roll_damping",
             v.and_then(|v| v.roll_period_s),
@@ -1693,7 +1676,6 @@ fn sea(c: &mut Checker<'_, '_>, file: &SceneFile) -> crate::sea::SeaModel {
             d.roll,
         ),
         pitch: dof(
-            c,
             "pitch_period_s",
             "pitch_damping",
             v.and_then(|v| v.pitch_period_s),
@@ -1701,7 +1683,17 @@ fn sea(c: &mut Checker<'_, '_>, file: &SceneFile) -> crate::sea::SeaModel {
             d.pitch,
         ),
         ..d
-    };
+    }
+}
+
+fn sea(c: &mut Checker<'_, '_>, file: &SceneFile) -> crate::sea::SeaModel {
+    use crate::sea::{JonswapParams, SeaModel, VesselResponse, WaveField};
+    let response = response(
+        c,
+        file.vessel.as_ref(),
+        &["vessel"],
+        VesselResponse::default(),
+    );
     let Some(s) = &file.sea else {
         return SeaModel::new(WaveField::still(), response, 0.0);
     };

@@ -148,18 +148,8 @@ pub struct SupplyVesselSpec {
     pub position_m: Option<[f64; 2]>,
     /// Heading from +x towards +y [deg], default 0.
     pub heading_deg: Option<f64>,
-    /// Heave natural period [s].
-    pub heave_period_s: Option<f64>,
-    /// Heave damping ratio [-].
-    pub heave_damping: Option<f64>,
-    /// Roll natural period [s].
-    pub roll_period_s: Option<f64>,
-    /// Roll damping ratio [-].
-    pub roll_damping: Option<f64>,
-    /// Pitch natural period [s].
-    pub pitch_period_s: Option<f64>,
-    /// Pitch damping ratio [-].
-    pub pitch_damping: Option<f64>,
+    /// `[supply_vessel.response]`: its RAO, the keys of `[vessel]`.
+    pub response: Option<VesselSpec>,
 }
 
 /// `[scene]`.
