@@ -216,3 +216,38 @@ fn bench_scenes_and_bad_clip_options_are_refused() {
         assert!(!Path::new("/tmp/cranetwin-never").exists());
     }
 }
+
+#[test]
+fn a_headless_render_prints_no_errors() {
+    // without XDG_RUNTIME_DIR (a headless shell, CI) Mesa's window-system layer
+    // used to print `error: XDG_RUNTIME_DIR is invalid or not set` twice
+    let dir = tempfile::tempdir().expect("tmp");
+    let out = Command::new(BIN)
+        .env_remove("XDG_RUNTIME_DIR")
+        .args([
+            "run",
+            default_scene().to_str().expect("utf8"),
+            "--duration",
+            "0.1",
+            "--fps",
+            "10",
+            "--size",
+            "160x90",
+            "--frames",
+        ])
+        .arg(dir.path().join("frames"))
+        .output()
+        .expect("runs");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(
+        !stderr.to_lowercase().contains("error"),
+        "a successful headless render printed: {stderr}"
+    );
+    assert_eq!(
+        std::fs::read_dir(dir.path().join("frames"))
+            .expect("frames")
+            .count(),
+        2
+    );
+}
