@@ -4,6 +4,7 @@
 pub mod app;
 pub mod assets;
 pub mod command;
+pub mod control;
 pub mod hydraulics;
 pub mod ipc;
 pub mod mechanics;

@@ -339,7 +339,11 @@ fn main() -> ExitCode {
             .map(|outcome| {
                 print!(
                     "{}",
-                    app::summary::run_summary(&outcome.model, &outcome.signals)
+                    app::summary::run_summary(
+                        &outcome.model,
+                        &outcome.signals,
+                        outcome.reference_tracking.as_ref()
+                    )
                 );
                 if let Some(t) = outcome.interrupted_at_s {
                     println!("  interrupted at t = {t} s: the results above cover 0 … {t} s");

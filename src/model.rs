@@ -88,6 +88,8 @@ pub struct Model {
     pub sea: crate::sea::SeaModel,
     /// The signal table: every recorded column, its unit, meaning and source.
     pub signals: Vec<crate::sim::signals::SignalModel>,
+    /// Tool-point control and compensation (`[control]`, crane scenes).
+    pub control: Option<crate::control::ControlModel>,
 }
 
 impl Model {

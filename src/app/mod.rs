@@ -98,6 +98,32 @@ pub struct RunOutcome {
     pub files: Vec<PathBuf>,
     /// Set when a signal stopped the run: the simulated time it stopped at [s].
     pub interrupted_at_s: Option<f64>,
+    /// With a controller on: the same scene's tracking statistics with the
+    /// controller off (the uncompensated reference of the efficiency).
+    pub reference_tracking: Option<crate::control::TrackingStats>,
+}
+
+/// Runs `model` without outputs and returns its controller's statistics.
+fn reference_tracking(
+    model: &Model,
+    duration_s: f64,
+) -> Result<Option<crate::control::TrackingStats>> {
+    let mut progress = |_: f64| {};
+    let mut options = RunOptions {
+        duration_s,
+        progress: &mut progress,
+        frames: None,
+        external: None,
+        replay: None,
+        state: sim::crane::StateIo::default(),
+        interrupt: None,
+        sink: None,
+        stream_only: true,
+    };
+    match sim::run(model, &mut options) {
+        Ok(s) => Ok(s.tracking),
+        Err((_, e)) => Err(anyhow::anyhow!("{e}")),
+    }
 }
 
 /// `cranetwin check`: validates a scene and describes it (with `signals`, its
@@ -337,7 +363,34 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
         },
         stream_only: req.stream_only && req.plots.is_none(),
     };
+    // the uncompensated reference: the same scene with the controller off,
+    // run beside it on the other core (a run pins itself to one)
+    let reference = model
+        .control
+        .as_ref()
+        .filter(|c| c.mode == crate::control::Mode::Compensate && from_state.is_none())
+        .map(|c| {
+            let mut off = model.clone();
+            off.control = Some(c.off());
+            std::thread::Builder::new()
+                .name("reference".into())
+                .spawn(move || reference_tracking(&off, duration_s))
+        })
+        .transpose()
+        .context("cannot start the reference run")?;
     let result = sim::run(&model, &mut options);
+    let reference_tracking = match reference.map(std::thread::JoinHandle::join) {
+        Some(Ok(Ok(stats))) => stats,
+        Some(Ok(Err(e))) => {
+            tracing::warn!("the uncompensated reference run failed: {e:#}");
+            None
+        }
+        Some(Err(_)) => {
+            tracing::warn!("the uncompensated reference run panicked");
+            None
+        }
+        None => None,
+    };
     if let Some(x) = &external
         && req
             .control
@@ -447,6 +500,7 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
         signals,
         files,
         interrupted_at_s: interrupted,
+        reference_tracking,
     })
 }
 

@@ -147,7 +147,13 @@ pub fn signal_table(model: &Model) -> String {
 
 /// Per-actuator summary of a run's signals, from the statistics kept while
 /// recording (so a run that streamed its rows without keeping them has one too).
-pub fn run_summary(model: &Model, signals: &Signals) -> String {
+/// With a controller on, `reference` is the same scene's tracking with it off:
+/// the compensation efficiency follows.
+pub fn run_summary(
+    model: &Model,
+    signals: &Signals,
+    reference: Option<&crate::control::TrackingStats>,
+) -> String {
     let mut s = String::new();
     let rows = signals.recorded();
     let t_end = signals
@@ -218,7 +224,48 @@ pub fn run_summary(model: &Model, signals: &Signals) -> String {
     if rows > 0 {
         hoist_summary(&mut s, model, signals);
     }
+    if let (Some(t), Some(c)) = (&signals.tracking, &model.control) {
+        control_summary(&mut s, c, t, reference);
+    }
     s
+}
+
+/// Tracking error and compensation efficiency: lines a script can read.
+fn control_summary(
+    s: &mut String,
+    c: &crate::control::ControlModel,
+    t: &crate::control::TrackingStats,
+    reference: Option<&crate::control::TrackingStats>,
+) {
+    let r = t.rms_m();
+    let _ = writeln!(
+        s,
+        "  tracking error: RMS {:.1} cm, max {:.1} cm (x {:.1}, y {:.1}, z {:.1} cm RMS in the {:?} frame, from t = {} s; {:?} mode)",
+        t.rms_norm_m() * 100.0,
+        t.max_m * 100.0,
+        r[0] * 100.0,
+        r[1] * 100.0,
+        r[2] * 100.0,
+        c.frame,
+        c.measure_from_s,
+        c.mode
+    );
+    let _ = writeln!(
+        s,
+        "  controller saturated: {:.1} % of the steps (commands scaled down to stay within ±1)",
+        100.0 * t.saturated as f64 / t.samples.max(1) as f64
+    );
+    if let Some(reference) = reference {
+        let (v, h) = crate::control::efficiency(t, reference);
+        let _ = writeln!(
+            s,
+            "  compensation efficiency: vertical {:.1} %, horizontal {:.1} % (uncompensated RMS: vertical {:.1} cm, horizontal {:.1} cm)",
+            v * 100.0,
+            h * 100.0,
+            reference.rms_m()[2] * 100.0,
+            reference.rms_horizontal_m() * 100.0
+        );
+    }
 }
 
 /// The hoist, the supply line and the landings: lines a script can read.

@@ -5,6 +5,7 @@
 //! hydraulics: it reports strokes and rates and applies the forces it is given.
 
 pub mod geometry;
+pub mod kinematics;
 pub mod load;
 
 use anyhow::{Result, anyhow};

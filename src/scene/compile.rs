@@ -202,6 +202,17 @@ pub const BOUNDS: &[(&str, f64, f64, &str)] = &[
     ("freeboard_m", 0.1, 30.0, "0.1 to 30 m"),
     ("position_m", -1.0e4, 1.0e4, "within 10 km"),
     ("heading_deg", -3600.0, 3600.0, "within ±10 turns"),
+    (
+        "path",
+        -1.0e6,
+        1.0e6,
+        "times 0 to 1e6 s, positions within 1000 km",
+    ),
+    ("position_gain_per_s", 0.0, 100.0, "0 to 100 /s"),
+    ("damping_m", 1.0e-6, 10.0, "1 µm to 10 m"),
+    ("mru_latency_s", 0.0, 1.0, "0 to 1 s"),
+    ("measure_from_s", 0.0, 1.0e6, "0 to 1e6 s"),
+    ("pressure_feedback", 0.0, 100.0, "0 to 100"),
 ];
 
 /// The bounds of the key a path ends in (its last key segment).
@@ -561,6 +572,7 @@ pub fn compile(file: &SceneFile, loc: &Locator<'_>) -> Result<Model, Vec<Diagnos
     let render = render(&mut c, file);
     let mut sea = sea(&mut c, file);
     let hoist = load(&mut c, file);
+    let control = control(&mut c, file, sea.ramp_s);
     let supply = supply_vessel(&mut c, file);
     let mut plant = plant;
     if let Some(Plant::Crane(crane)) = plant.as_mut() {
@@ -602,6 +614,7 @@ pub fn compile(file: &SceneFile, loc: &Locator<'_>) -> Result<Model, Vec<Diagnos
                         signals::TableExtras {
                             pump: hpu.pump.is_some(),
                             load: crane.load.is_some(),
+                            control: control.is_some(),
                         },
                     ),
                 }
@@ -623,6 +636,7 @@ pub fn compile(file: &SceneFile, loc: &Locator<'_>) -> Result<Model, Vec<Diagnos
             plant,
             render,
             sea,
+            control,
         }),
         _ => Err(c.diags),
     }
@@ -1272,6 +1286,77 @@ fn pump(c: &mut Checker<'_, '_>, file: &SceneFile, p_comp: f64) -> Option<PumpPa
         ),
         bulk_modulus_pa: d.bulk_modulus_pa,
         relief: PortLimits::new(relief_pa, max_lpm, 0.0),
+    })
+}
+
+/// `[control]`.
+fn control(
+    c: &mut Checker<'_, '_>,
+    file: &SceneFile,
+    ramp_s: f64,
+) -> Option<crate::control::ControlModel> {
+    use super::schema::{ControlModeSpec, FrameSpec};
+    use crate::control::{ControlModel, Frame, Mode, Waypoint};
+    let s = file.control.as_ref()?;
+    let cp = |k: &str| key_path!["control", k];
+    if file.crane.is_none() {
+        c.error(key_path!["control"], "[control] needs a crane scene");
+    }
+    let mode = match s.mode {
+        ControlModeSpec::Off => Mode::Off,
+        ControlModeSpec::Hold => Mode::Hold,
+        ControlModeSpec::Compensate => Mode::Compensate,
+    };
+    let frame = match (s.frame, mode) {
+        (Some(FrameSpec::Vessel), _) => Frame::Vessel,
+        (Some(FrameSpec::World), _) => Frame::World,
+        (Some(FrameSpec::SupplyDeck), _) => Frame::SupplyDeck,
+        (None, Mode::Compensate) => Frame::World,
+        (None, _) => Frame::Vessel,
+    };
+    if mode == Mode::Hold && frame != Frame::Vessel {
+        c.error(
+            cp("frame"),
+            "hold keeps the tool point in the vessel frame; use mode = \"compensate\" for the world or the supply deck",
+        );
+    }
+    if frame == Frame::SupplyDeck && file.supply_vessel.is_none() {
+        c.error(
+            cp("frame"),
+            "frame = \"supply_deck\" needs a [supply_vessel]",
+        );
+    }
+    let mut path = Vec::new();
+    if let Some(rows) = &s.path {
+        if rows.len() > MAX_TABLE_POINTS {
+            c.error(cp("path"), format!("at most {MAX_TABLE_POINTS} points"));
+        }
+        for (i, r) in rows.iter().take(MAX_TABLE_POINTS).enumerate() {
+            let t = c.non_negative(key_path!["control", "path", i, 0], Some(r[0]), 0.0);
+            let pos: [f64; 3] = std::array::from_fn(|k| {
+                c.finite(key_path!["control", "path", i, k + 1], Some(r[k + 1]), 0.0)
+            });
+            if path.last().is_some_and(|w: &Waypoint| w.t_s > t) {
+                c.error(
+                    key_path!["control", "path", i],
+                    "path times must not decrease",
+                );
+            }
+            path.push(Waypoint {
+                t_s: t,
+                position_m: pos,
+            });
+        }
+    }
+    Some(ControlModel {
+        mode,
+        frame,
+        path,
+        position_gain_per_s: c.non_negative(cp("position_gain_per_s"), s.position_gain_per_s, 0.8),
+        damping_m: c.positive(cp("damping_m"), s.damping_m, 0.05),
+        mru_latency_s: c.non_negative(cp("mru_latency_s"), s.mru_latency_s, 0.01),
+        measure_from_s: c.non_negative(cp("measure_from_s"), s.measure_from_s, ramp_s),
+        pressure_feedback: c.non_negative(cp("pressure_feedback"), s.pressure_feedback, 0.03),
     })
 }
 

@@ -27,6 +27,15 @@ mod exact {
             .transpose()
     }
 
+    /// An optional list of rows, each exactly N numbers.
+    pub fn rows<'de, D: Deserializer<'de>, const N: usize>(
+        d: D,
+    ) -> Result<Option<Vec<[f64; N]>>, D::Error> {
+        Option::<Vec<Vec<f64>>>::deserialize(d)?
+            .map(|v| v.into_iter().map(exact::<D::Error, N>).collect())
+            .transpose()
+    }
+
     /// An optional list of pairs, each exactly two numbers.
     pub fn pairs<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Vec<[f64; 2]>>, D::Error> {
         Option::<Vec<Vec<f64>>>::deserialize(d)?
@@ -70,6 +79,55 @@ pub struct SceneFile {
     pub payload: Option<PayloadSpec>,
     /// `[supply_vessel]`: a second hull alongside with its own deck.
     pub supply_vessel: Option<SupplyVesselSpec>,
+    /// `[control]`: tool-point control and motion compensation.
+    pub control: Option<ControlSpec>,
+}
+
+/// Controller modes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ControlModeSpec {
+    /// Off.
+    Off,
+    /// Follow the path in the vessel frame.
+    Hold,
+    /// Hold the path in the world or on the supply deck.
+    Compensate,
+}
+
+/// Path frames.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FrameSpec {
+    /// The crane vessel.
+    Vessel,
+    /// The world.
+    World,
+    /// The supply vessel.
+    SupplyDeck,
+}
+
+/// `[control]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControlSpec {
+    /// `"off"`, `"hold"` or `"compensate"`.
+    pub mode: ControlModeSpec,
+    /// `"vessel"` (hold's default), `"world"` (compensate's) or `"supply_deck"`.
+    pub frame: Option<FrameSpec>,
+    /// Tool-point path `[[t_s, x_m, y_m, z_m], …]` in the frame; absent: where it starts.
+    #[serde(default, deserialize_with = "exact::rows")]
+    pub path: Option<Vec<[f64; 4]>>,
+    /// Position gain [1/s], default 0.8.
+    pub position_gain_per_s: Option<f64>,
+    /// Least-squares damping [m], default 0.05.
+    pub damping_m: Option<f64>,
+    /// Motion reference unit latency [s], default 0.01.
+    pub mru_latency_s: Option<f64>,
+    /// Statistics from this time on [s], default the sea's ramp-in (or 0).
+    pub measure_from_s: Option<f64>,
+    /// Dynamic pressure feedback gain [-], default 0.03.
+    pub pressure_feedback: Option<f64>,
 }
 
 /// HPU models.

@@ -14,8 +14,9 @@
 //!    value where the operator drives that valve, nothing where it follows the
 //!    program.
 //!
-//! Controllers that come later (tool-point control, compensation) take their
-//! place between 3 and 4, so an operator can always override.
+//! Between 3 and 4 the tool-point controller (`[control]`, [`crate::control`])
+//! replaces the commands of the drives it moves (main, knuckle, slew) when its
+//! mode is not off, so an operator can always override it.
 
 use anyhow::{Result, anyhow};
 
@@ -51,6 +52,7 @@ impl CommandSources<'_> {
         step: u64,
         t_s: f64,
         last: bool,
+        controller: impl FnOnce(&mut [f64]),
     ) -> Result<Commands> {
         let n = crane.drives.len();
         let mut u = [0.0; MAX_COMMANDS];
@@ -68,6 +70,7 @@ impl CommandSources<'_> {
             };
             u[..c.len().min(n)].copy_from_slice(&c[..c.len().min(n)]);
         }
+        controller(&mut u[..n]);
         if let Some(o) = self.overrides {
             for (u, o) in u.iter_mut().zip(o.iter().take(n)) {
                 if let Some(v) = o {

@@ -202,6 +202,8 @@ pub struct Stepper {
     observation: Option<Observation>,
     last_commands: Commands,
     fault_next: bool,
+    controller: Option<crate::control::Controller>,
+    control_obs: Option<crate::control::ControlObservation>,
 }
 
 impl Stepper {
@@ -239,6 +241,15 @@ impl Stepper {
             ));
         }
         let state = CraneState::new(&model, &crane)?;
+        let controller = model.control.as_ref().map(|c| {
+            let tool = state.mechanics.poses().tool_point_m;
+            let vessel = state.mechanics.vessel_pose();
+            crate::control::Controller::new(
+                &model,
+                c,
+                vessel.inverse_transform_point(tool).to_array(),
+            )
+        });
         Ok(Self {
             model,
             crane,
@@ -249,6 +260,8 @@ impl Stepper {
             observation: None,
             last_commands: [0.0; MAX_COMMANDS],
             fault_next: false,
+            controller,
+            control_obs: None,
         })
     }
 
@@ -275,6 +288,29 @@ impl Stepper {
     /// The observation kept by the last step with [`StepIo::observe`].
     pub fn observation(&self) -> Option<&Observation> {
         self.observation.as_ref()
+    }
+
+    /// What the controller measures at the start of the step: joints, supply
+    /// pressure, and per drive its position, rate and chamber pressures.
+    #[allow(clippy::type_complexity)] // reason: a PLC's input vector, named in `Measured`
+    fn measured(&self, _t: f64) -> (([f64; 3], f64), Vec<(f64, f64, f64, f64)>) {
+        let m = &self.state.mechanics;
+        let joints = [m.slew().0, m.boom_angle_rad(), m.jib_angle_rad()];
+        let drives = self
+            .units
+            .iter()
+            .zip(&self.state.hydraulics)
+            .map(|(u, h)| {
+                let (x, v) = m.unit_kinematics(u);
+                (x, v, h[2], h[3])
+            })
+            .collect();
+        ((joints, self.state.supply_pressure_pa), drives)
+    }
+
+    /// The tool-point controller's statistics so far (with `[control]`).
+    pub fn tracking(&self) -> Option<crate::control::TrackingStats> {
+        self.controller.as_ref().map(|c| c.stats)
     }
 
     /// The payload's landings so far (none without a hoist).
@@ -358,9 +394,24 @@ impl Stepper {
         let model = Arc::clone(&self.model);
         let t = self.time_s();
         let step = self.state.step;
+        let crane = Arc::clone(&self.crane);
+        let measured = self.controller.as_ref().map(|_| self.measured(t));
+        let (controller, control_obs) = (&mut self.controller, &mut self.control_obs);
+        let mechanics = &self.state.mechanics;
         let commands = io
             .sources
-            .commands(&model, &self.crane, step, t, io.last)
+            .commands(&model, &crane, step, t, io.last, |u| {
+                if let (Some(c), Some((m, drives))) = (controller.as_mut(), measured.as_ref()) {
+                    let measured = crate::control::Measured {
+                        t_s: t,
+                        joints: m.0,
+                        drives,
+                        supply_pa: m.1,
+                    };
+                    let tool = mechanics.poses().tool_point_m;
+                    *control_obs = Some(c.apply(&model, &crane, &measured, tool, u));
+                }
+            })
             .map_err(|e| self.error(format!("{e:#}")))?;
         let ex = self.exchange(commands)?;
         self.check(&ex)?;
@@ -518,6 +569,7 @@ impl Stepper {
         let poses = m.poses();
         obs.tool_point_m = poses.tool_point_m.to_array();
         obs.supply = ex.forces.supply;
+        obs.control = self.control_obs;
         if let (Some(rope), Some((hook, velocity))) = (m.rope(), m.hook_motion()) {
             let vessel = m.vessel_pose();
             let hoist = m.hoist();
@@ -856,6 +908,7 @@ pub fn run(model: &Model, options: &mut RunOptions<'_>) -> Result<Signals, (Sign
                 x.report_error(step, time_s);
             }
             signals.landings = stepper.landings().to_vec();
+            signals.tracking = stepper.tracking();
             return Err((signals, e));
         }
         if step.is_multiple_of(per_row) {
@@ -863,6 +916,7 @@ pub fn run(model: &Model, options: &mut RunOptions<'_>) -> Result<Signals, (Sign
         }
         if last {
             signals.landings = stepper.landings().to_vec();
+            signals.tracking = stepper.tracking();
             return Ok(signals);
         }
     }

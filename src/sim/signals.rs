@@ -93,6 +93,8 @@ pub struct Signals {
     stream: Option<Box<Stream>>,
     /// The payload's landings during the run (crane scenes with a hoist).
     pub landings: Vec<crate::mechanics::load::Landing>,
+    /// The tool-point controller's statistics (scenes with `[control]`).
+    pub tracking: Option<crate::control::TrackingStats>,
 }
 
 /// A stream of rows with its line buffer and first error.
@@ -114,6 +116,7 @@ impl Clone for Signals {
             drop_rows: self.drop_rows,
             stream: None,
             landings: self.landings.clone(),
+            tracking: self.tracking,
         }
     }
 }
@@ -219,6 +222,14 @@ pub enum SignalSource {
     Load(LoadQuantity),
     /// A quantity of the supply line (pump HPU).
     Supply(SupplyQuantity),
+    /// Tool-point control: target world coordinate `.0` [m].
+    Target(usize),
+    /// Tool-point control: error along axis `.0` of the path's frame [m].
+    TrackingError(usize),
+    /// Tool-point control: the error's norm [m].
+    TrackingErrorNorm,
+    /// Tool-point control: the command vector's scale (1: not saturated).
+    ControlScale,
 }
 
 /// Quantities of the hoist.
@@ -350,6 +361,8 @@ pub struct Observation {
     pub load: Option<LoadObservation>,
     /// The supply line.
     pub supply: crate::hydraulics::task::SupplyOutput,
+    /// The tool-point controller, with a `[control]` table.
+    pub control: Option<crate::control::ControlObservation>,
 }
 
 impl Observation {
@@ -377,6 +390,12 @@ impl Observation {
                     LoadQuantity::Contact => f64::from(u8::from(l.contact)),
                 }
             }
+            SignalSource::Target(k) => self.control.map_or(f64::NAN, |c| c.target_world_m[k]),
+            SignalSource::TrackingError(k) => self.control.map_or(f64::NAN, |c| c.error_m[k]),
+            SignalSource::TrackingErrorNorm => self.control.map_or(f64::NAN, |c| {
+                (c.error_m[0].powi(2) + c.error_m[1].powi(2) + c.error_m[2].powi(2)).sqrt()
+            }),
+            SignalSource::ControlScale => self.control.map_or(f64::NAN, |c| c.scale),
             SignalSource::Supply(q) => {
                 let s = &self.supply;
                 match q {
@@ -491,6 +510,8 @@ pub struct TableExtras {
     pub pump: bool,
     /// The hoist (rope, hook, contact).
     pub load: bool,
+    /// Tool-point control (target, error, command scale).
+    pub control: bool,
 }
 
 /// The signal table of a crane: time, joint angles, each drive (command order),
@@ -594,6 +615,36 @@ pub fn crane_table(drives: &[DriveColumns], extras: TableExtras) -> Vec<SignalMo
             "-",
             "1 while the payload (or hook) touches a deck",
             SignalSource::Load(L::Contact),
+        ));
+    }
+    if extras.control {
+        for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+            t.push(signal(
+                format!("target_{axis}_m"),
+                "m",
+                format!("tool-point target {axis} (world)"),
+                SignalSource::Target(k),
+            ));
+        }
+        for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+            t.push(signal(
+                format!("err_{axis}_m"),
+                "m",
+                format!("tool point minus target along {axis} of the path's frame"),
+                SignalSource::TrackingError(k),
+            ));
+        }
+        t.push(signal(
+            "track_err_m",
+            "m",
+            "tracking error norm",
+            SignalSource::TrackingErrorNorm,
+        ));
+        t.push(signal(
+            "control_scale",
+            "-",
+            "scale of the controller's command vector (below 1: saturated)",
+            SignalSource::ControlScale,
         ));
     }
     if extras.pump {

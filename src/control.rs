@@ -1,0 +1,403 @@
+//! Tool-point control and motion compensation (the crane's "PLC"): a
+//! resolved-rate controller that turns a desired tool-point path into valve
+//! commands. It runs at the mechanics step as a command source (after
+//! external control, before operator overrides), deterministic, and sees only
+//! what a PLC would: joint angles and rates, chamber pressures, the supply
+//! pressure and the vessel's motion from its motion reference unit (MRU,
+//! delayed by its latency); never the sea model itself.
+//!
+//! Per step: `p` = forward kinematics of the measured joints (vessel frame),
+//! `p*`, `ṗ*` = the target in the vessel frame (a path in the vessel frame, or
+//! a world / supply-deck point seen through the MRU), `v = ṗ* + K_p·(p* − p)`,
+//! `q̇ = Jᵀ(JJᵀ + λ²I)⁻¹·v` (damped least squares, λ growing towards the
+//! stretched-jib singularity), actuator rates through the pin geometry,
+//! each valve's command from the orifice law at the measured pressures
+//! (feedforward), stroke ends respected, and the whole command vector scaled
+//! down when any command would exceed ±1 (the path keeps its direction).
+
+use crate::hydraulics::ActuatorParams;
+use crate::mechanics::Pose;
+use crate::mechanics::kinematics::{self, Joints};
+use crate::model::{CraneModel, Mechanism, Model, Pair};
+use rapier3d_f64::glamx::DVec3;
+
+/// What the controller does.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mode {
+    /// Nothing: the valves follow the other sources (the reference run).
+    Off,
+    /// Follow the path in the vessel frame (classic position hold when it is one point).
+    Hold,
+    /// Hold the path fixed in the world or on the supply vessel's deck.
+    Compensate,
+}
+
+/// The frame the path is given in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Frame {
+    /// The crane vessel's frame.
+    Vessel,
+    /// The world.
+    World,
+    /// The supply vessel's frame (a point on its deck).
+    SupplyDeck,
+}
+
+/// A point of the tool-point path at a time [s, m].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Waypoint {
+    /// Time [s].
+    pub t_s: f64,
+    /// Position in the path's frame [m].
+    pub position_m: [f64; 3],
+}
+
+/// The compiled `[control]` table.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControlModel {
+    /// The mode.
+    pub mode: Mode,
+    /// The path's frame.
+    pub frame: Frame,
+    /// The path (piecewise linear, held before the first and after the last
+    /// point); empty: the tool point where it starts.
+    pub path: Vec<Waypoint>,
+    /// Position gain K_p [1/s].
+    pub position_gain_per_s: f64,
+    /// Base damping of the least squares [m].
+    pub damping_m: f64,
+    /// MRU latency [s].
+    pub mru_latency_s: f64,
+    /// Tracking statistics count from this time on (after the ramp-in) [s].
+    pub measure_from_s: f64,
+    /// Dynamic pressure feedback gain: command per load-pressure deviation
+    /// from its low-passed value, as a share of the supply pressure [-].
+    pub pressure_feedback: f64,
+}
+
+impl ControlModel {
+    /// The same table with the controller off (the uncompensated reference).
+    pub fn off(&self) -> Self {
+        Self {
+            mode: Mode::Off,
+            ..self.clone()
+        }
+    }
+}
+
+/// What the controller saw and did in a step (signals).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ControlObservation {
+    /// Target in the world [m].
+    pub target_world_m: [f64; 3],
+    /// Tool point minus target, in the path's frame axes [m].
+    pub error_m: [f64; 3],
+    /// How far the command vector was scaled down (1: not at all; < 1: saturated).
+    pub scale: f64,
+}
+
+/// Tracking statistics over a run (from `measure_from_s` on).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct TrackingStats {
+    /// Steps counted.
+    pub samples: u64,
+    /// Sum of the squared error per axis [m²].
+    pub sum_sq_m2: [f64; 3],
+    /// Largest error norm [m].
+    pub max_m: f64,
+    /// Steps with the commands scaled down (saturated).
+    pub saturated: u64,
+}
+
+impl TrackingStats {
+    fn add(&mut self, o: &ControlObservation) {
+        self.samples += 1;
+        for k in 0..3 {
+            self.sum_sq_m2[k] += o.error_m[k] * o.error_m[k];
+        }
+        let n = (0..3).map(|k| o.error_m[k].powi(2)).sum::<f64>().sqrt();
+        self.max_m = self.max_m.max(n);
+        if o.scale < 1.0 {
+            self.saturated += 1;
+        }
+    }
+
+    /// RMS error per axis [m].
+    pub fn rms_m(&self) -> [f64; 3] {
+        let n = self.samples.max(1) as f64;
+        self.sum_sq_m2.map(|s| (s / n).sqrt())
+    }
+
+    /// RMS of the error norm [m].
+    pub fn rms_norm_m(&self) -> f64 {
+        let r = self.rms_m();
+        (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).sqrt()
+    }
+
+    /// RMS of the horizontal error [m].
+    pub fn rms_horizontal_m(&self) -> f64 {
+        let r = self.rms_m();
+        r[0].hypot(r[1])
+    }
+}
+
+/// The compensation efficiency `η = 1 − RMS(compensated) / RMS(uncompensated)`
+/// (load-handling §5), vertical and horizontal.
+pub fn efficiency(compensated: &TrackingStats, reference: &TrackingStats) -> (f64, f64) {
+    let ratio = |a: f64, b: f64| if b > 0.0 { 1.0 - a / b } else { f64::NAN };
+    (
+        ratio(compensated.rms_m()[2], reference.rms_m()[2]),
+        ratio(compensated.rms_horizontal_m(), reference.rms_horizontal_m()),
+    )
+}
+
+/// What the controller measures at the start of a step.
+pub struct Measured<'a> {
+    /// Time [s].
+    pub t_s: f64,
+    /// Joint angles (ψ, θ1, φ) [rad].
+    pub joints: Joints,
+    /// Per drive: position, rate, p_A, p_B (drive order).
+    pub drives: &'a [(f64, f64, f64, f64)],
+    /// Supply pressure [Pa].
+    pub supply_pa: f64,
+}
+
+/// The path's point and velocity at `t` in its own frame.
+fn path_at(path: &[Waypoint], t: f64) -> ([f64; 3], [f64; 3]) {
+    let Some(first) = path.first() else {
+        return ([0.0; 3], [0.0; 3]);
+    };
+    if t <= first.t_s || path.len() == 1 {
+        return (first.position_m, [0.0; 3]);
+    }
+    for w in path.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        if t <= b.t_s {
+            let span = (b.t_s - a.t_s).max(1e-12);
+            let f = (t - a.t_s) / span;
+            return (
+                std::array::from_fn(|k| a.position_m[k] + f * (b.position_m[k] - a.position_m[k])),
+                std::array::from_fn(|k| (b.position_m[k] - a.position_m[k]) / span),
+            );
+        }
+    }
+    (path[path.len() - 1].position_m, [0.0; 3])
+}
+
+/// Time constant of the load-pressure low-pass of the dynamic pressure
+/// feedback [s]: slower than the oil columns' resonances (0.3–3 s periods),
+/// so the feedback damps them and leaves the steady load alone.
+pub const PRESSURE_FILTER_S: f64 = 2.0;
+
+/// The controller: settings, its load-pressure filters and its statistics.
+pub struct Controller {
+    model: ControlModel,
+    /// The path's points where the scene gives none: where the tool point starts.
+    path: Vec<Waypoint>,
+    /// Per drive: the low-passed load pressure p_A − p_B [Pa] (None: not yet seen).
+    filtered_load_pa: Vec<Option<f64>>,
+    /// The tracking statistics so far.
+    pub stats: TrackingStats,
+}
+
+/// The MRU's view of a pose at `t`: the pose at `t − latency`.
+fn mru_pose(model: &Model, t: f64, latency: f64) -> Pose {
+    crate::sea::SeaModel::vessel_pose(&model.sea.vessel_motion((t - latency).max(0.0)))
+}
+
+fn supply_pose(model: &Model, t: f64, latency: f64) -> Pose {
+    model
+        .sea
+        .supply_pose((t - latency).max(0.0))
+        .unwrap_or(Pose::IDENTITY)
+}
+
+impl Controller {
+    /// A controller for `control`, the tool point starting at `tool_vessel_m`
+    /// (vessel frame) at t = 0.
+    pub fn new(model: &Model, control: &ControlModel, tool_vessel_m: [f64; 3]) -> Self {
+        let path = if control.path.is_empty() {
+            let v = DVec3::from_array(tool_vessel_m);
+            let p = match control.frame {
+                Frame::Vessel => v,
+                Frame::World => mru_pose(model, 0.0, 0.0).transform_point(v),
+                Frame::SupplyDeck => {
+                    let w = mru_pose(model, 0.0, 0.0).transform_point(v);
+                    supply_pose(model, 0.0, 0.0).inverse_transform_point(w)
+                }
+            };
+            vec![Waypoint {
+                t_s: 0.0,
+                position_m: p.to_array(),
+            }]
+        } else {
+            control.path.clone()
+        };
+        Self {
+            model: control.clone(),
+            path,
+            filtered_load_pa: Vec::new(),
+            stats: TrackingStats::default(),
+        }
+    }
+
+    /// The target in the vessel frame at `t` as the MRU sees it, and in the world.
+    fn target(&self, model: &Model, t: f64, latency: f64) -> (DVec3, DVec3) {
+        let (p, _) = path_at(&self.path, t);
+        let p = DVec3::from_array(p);
+        let vessel = mru_pose(model, t, latency);
+        let world = match self.model.frame {
+            Frame::Vessel => vessel.transform_point(p),
+            Frame::World => p,
+            Frame::SupplyDeck => supply_pose(model, t, latency).transform_point(p),
+        };
+        (vessel.inverse_transform_point(world), world)
+    }
+
+    /// The target's world position and the tool point's error, in the path's
+    /// frame axes, from the true poses (for measurement, not for control).
+    fn error(&self, model: &Model, t: f64, tool_world: DVec3) -> ([f64; 3], [f64; 3]) {
+        let (_, world) = self.target(model, t, 0.0);
+        let e = tool_world - world;
+        let e = match self.model.frame {
+            Frame::Vessel => mru_pose(model, t, 0.0).rotation.inverse() * e,
+            Frame::World => e,
+            Frame::SupplyDeck => supply_pose(model, t, 0.0).rotation.inverse() * e,
+        };
+        (world.to_array(), e.to_array())
+    }
+
+    /// Applies the controller to the command vector (drives in `crane` order)
+    /// and returns what it saw. `tool_world` is the true tool point, for the
+    /// statistics only.
+    pub fn apply(
+        &mut self,
+        model: &Model,
+        crane: &CraneModel,
+        m: &Measured<'_>,
+        tool_world: DVec3,
+        commands: &mut [f64],
+    ) -> ControlObservation {
+        let (target_world_m, error_m) = self.error(model, m.t_s, tool_world);
+        let mut obs = ControlObservation {
+            target_world_m,
+            error_m,
+            scale: 1.0,
+        };
+        if self.model.mode != Mode::Off {
+            obs.scale = self.command(model, crane, m, commands);
+        }
+        if m.t_s >= self.model.measure_from_s {
+            self.stats.add(&obs);
+        }
+        obs
+    }
+
+    fn command(
+        &mut self,
+        model: &Model,
+        crane: &CraneModel,
+        m: &Measured<'_>,
+        commands: &mut [f64],
+    ) -> f64 {
+        let c = &self.model;
+        let tau = c.mru_latency_s;
+        let dt = model.solver.mechanics_step_s;
+        let (p_star, _) = self.target(model, m.t_s, tau);
+        let (p_next, _) = self.target(model, m.t_s + dt, tau);
+        let v_ff = (p_next - p_star) / dt;
+        let p = DVec3::from_array(kinematics::tool_in_vessel(crane, &m.joints));
+        let v = v_ff + (p_star - p) * c.position_gain_per_s;
+        // damping grows as the jib stretches out (φ → 0: J loses rank)
+        let stretch = (1.0 - m.joints[2].abs() / 0.2).max(0.0);
+        let lambda = c.damping_m * (1.0 + 10.0 * stretch);
+        let j = kinematics::jacobian(crane, &m.joints);
+        let qd = kinematics::damped_least_squares(&j, v.to_array(), lambda);
+        let mut u = vec![None; crane.drives.len()];
+        self.filtered_load_pa.resize(crane.drives.len(), None);
+        let alpha = dt / (PRESSURE_FILTER_S + dt);
+        for (i, d) in crane.drives.iter().enumerate() {
+            let (x, _, p_a, p_b) = m.drives[i];
+            // dynamic pressure feedback: the load pressure's deviation from its
+            // low-passed value bleeds flow off the command, damping the oil
+            // column's resonance (a closed-centre valve adds none)
+            let load = p_a - p_b;
+            let filtered = self.filtered_load_pa[i].get_or_insert(load);
+            *filtered += alpha * (load - *filtered);
+            let u_pf = -self.model.pressure_feedback * (load - *filtered) / m.supply_pa.max(1.0);
+            let params = &model.actuators[d.actuator].params;
+            let rate = match d.mechanism {
+                Mechanism::Cylinders(Pair::Main) => {
+                    kinematics::main_stroke_per_rad(crane, m.joints[1]) * qd[1]
+                }
+                Mechanism::Cylinders(Pair::Knuckle) => {
+                    kinematics::knuckle_stroke_per_rad(crane, m.joints[2]) * qd[2]
+                }
+                Mechanism::Slew => qd[0],
+                Mechanism::Winch => continue,
+            };
+            u[i] = Some(feedforward(params, m.supply_pa, x, rate, p_a, p_b) + u_pf);
+        }
+        let peak = u.iter().flatten().fold(0.0_f64, |a, b| a.max(b.abs()));
+        let scale = if peak > 1.0 { 1.0 / peak } else { 1.0 };
+        for (cmd, ui) in commands.iter_mut().zip(&u) {
+            if let Some(ui) = ui {
+                *cmd = ui * scale;
+            }
+        }
+        scale
+    }
+
+    /// The settings.
+    pub fn model(&self) -> &ControlModel {
+        &self.model
+    }
+}
+
+/// The smallest metering drop the feedforward assumes, as a share of the
+/// supply pressure: bounds its gain to √(1/0.3) ≈ 1.8× the unloaded one.
+pub const MIN_METERING_SHARE: f64 = 0.3;
+
+/// The valve command that gives an actuator the rate `rate` (stroke [m/s] or
+/// slew [rad/s]) by the orifice law at the measured pressures: the flow the
+/// fed chamber needs through the P edge, `u = Q / (kv·√(Δp / 1 bar))`.
+/// A cylinder at a stroke end is not driven further into it.
+fn feedforward(
+    params: &ActuatorParams,
+    supply_pa: f64,
+    x: f64,
+    rate: f64,
+    p_a: f64,
+    p_b: f64,
+) -> f64 {
+    let (q_m3_s, kv, fed_pa) = match params {
+        ActuatorParams::Cylinder(c) => {
+            if (x >= c.stroke_m - 0.01 && rate > 0.0) || (x <= 0.01 && rate < 0.0) {
+                return 0.0;
+            }
+            let area = if rate >= 0.0 {
+                c.piston_area_m2()
+            } else {
+                c.annulus_area_m2()
+            };
+            (
+                area * rate.abs(),
+                c.valve.kv_lpm_per_sqrt_bar,
+                if rate >= 0.0 { p_a } else { p_b },
+            )
+        }
+        ActuatorParams::Motor(mo) => (
+            mo.displacement_m3_per_rad() * mo.gear_ratio * rate.abs(),
+            mo.valve.kv_lpm_per_sqrt_bar,
+            if rate >= 0.0 { p_a } else { p_b },
+        ),
+    };
+    // the metering drop at the measured pressures, bounded below: a fed
+    // chamber near the supply (a pressure peak of the oil column's
+    // resonance) must not turn the command up without bound, or the
+    // feedforward feeds the resonance it sees
+    let dp_bar = ((supply_pa - fed_pa) / 1e5).max(MIN_METERING_SHARE * supply_pa / 1e5);
+    let q_lpm = q_m3_s * 60_000.0;
+    rate.signum() * q_lpm / (kv.max(1e-9) * dp_bar.sqrt())
+}

@@ -1,0 +1,102 @@
+//! Tool-point kinematics and control against independent values: the
+//! kinematics module's tool point is the rapier crane's at many poses; the
+//! resolved-rate controller tracks a square and compensates the vessel's
+//! motion with the efficiencies the note reports, and with the thesis' valves
+//! it saturates and says so.
+
+mod common;
+
+use common::scene;
+use cranetwin::app::{RunRequest, run};
+use cranetwin::mechanics::kinematics;
+use cranetwin::mechanics::{Mechanics, geometry, still_vessel_pose};
+
+#[test]
+fn kinematics_match_the_rapier_crane_within_a_millimetre() {
+    let mut worst: f64 = 0.0;
+    for (main, knuckle, slew_deg) in [
+        (0.0, 0.0, 0.0),
+        (0.5, 1.5, 30.0),
+        (1.2, 0.3, -75.0),
+        (2.0, 1.0, 140.0),
+        (2.5, 2.2, -160.0),
+        (3.0, 0.8, 10.0),
+    ] {
+        let mut c = geometry::reference_crane();
+        c.initial_main_stroke_m = main;
+        c.initial_knuckle_stroke_m = knuckle;
+        c.initial_slew_rad = f64::to_radians(slew_deg);
+        let m = Mechanics::new(&c, 1e-3, still_vessel_pose(), None).expect("builds");
+        let q = [m.slew().0, m.boom_angle_rad(), m.jib_angle_rad()];
+        let p = kinematics::tool_in_vessel(&c, &q);
+        let r = m.poses().tool_point_m.to_array();
+        let d = (0..3).map(|k| (p[k] - r[k]).powi(2)).sum::<f64>().sqrt();
+        worst = worst.max(d);
+        // and the strokes through the same pins
+        let (xm, xk) = kinematics::strokes(&c, &q);
+        assert!((xm - main).abs() < 1e-6 && (xk - knuckle).abs() < 1e-6);
+    }
+    assert!(worst < 1e-3, "tool point off by {worst} m");
+}
+
+fn run_scene(name: &str, duration_s: f64) -> cranetwin::app::RunOutcome {
+    run(&RunRequest {
+        scene: scene(name),
+        duration_s: Some(duration_s),
+        ..RunRequest::default()
+    })
+    .unwrap_or_else(|e| panic!("{e:#}"))
+}
+
+#[test]
+fn the_tool_point_follows_the_square_within_centimetres() {
+    // the first edge and a half (5 … 35 s): along the vessel by slewing, then up
+    let out = run_scene("tool_point_square.toml", 35.0);
+    let t = out.signals.tracking.expect("tracking");
+    eprintln!("square: RMS {} m, max {} m", t.rms_norm_m(), t.max_m);
+    assert!(t.rms_norm_m() < 0.12, "RMS {} m", t.rms_norm_m());
+    assert!(t.max_m < 0.4, "max {} m", t.max_m);
+    // the commands stay within the valves' range
+    for c in ["main_u_cmd", "knuckle_u_cmd", "slew_u_cmd"] {
+        let s = out.signals.stats(c).expect("command");
+        assert!(s.min >= -1.0 && s.max <= 1.0, "{c}: {s:?}");
+    }
+    // the target column is the path: at t = 25 s the second corner
+    let target = out.signals.column("target_x_m").expect("target");
+    let i = out
+        .signals
+        .column("t")
+        .expect("t")
+        .iter()
+        .position(|&t| t >= 25.0)
+        .expect("row");
+    assert!((target[i] - -20.0).abs() < 1e-9, "{}", target[i]);
+}
+
+#[test]
+fn compensation_cancels_most_of_the_vessel_motion_and_the_thesis_valves_saturate() {
+    let ops = run_scene("compensation.toml", 40.0);
+    let (t, r) = (
+        ops.signals.tracking.expect("tracking"),
+        ops.reference_tracking.expect("reference"),
+    );
+    let (v, h) = cranetwin::control::efficiency(&t, &r);
+    eprintln!("operations valves: η_v {v}, η_h {h}");
+    // the uncompensated tool point moves by decimetres; compensated far less
+    assert!(r.rms_m()[2] > 0.3, "uncompensated heave {} m", r.rms_m()[2]);
+    assert!(v > 0.7 && h > 0.6, "η_v {v}, η_h {h}");
+    assert!(t.saturated == 0, "saturated {} steps", t.saturated);
+    let thesis = run_scene("compensation_thesis_valves.toml", 40.0);
+    let tt = thesis.signals.tracking.expect("tracking");
+    let (tv, th) =
+        cranetwin::control::efficiency(&tt, &thesis.reference_tracking.expect("reference"));
+    eprintln!(
+        "thesis valves: η_v {tv}, η_h {th}, saturated {}",
+        tt.saturated
+    );
+    assert!(
+        tt.saturated as f64 > 0.5 * tt.samples as f64,
+        "thesis valves saturate"
+    );
+    assert!(tv < v - 0.2, "and compensate worse: {tv} vs {v}");
+}
