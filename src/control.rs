@@ -195,8 +195,8 @@ pub struct Controller {
     model: ControlModel,
     /// The path's points where the scene gives none: where the tool point starts.
     path: Vec<Waypoint>,
-    /// Per drive: the low-passed load pressure p_A − p_B [Pa] (None: not yet seen).
-    filtered_load_pa: Vec<Option<f64>>,
+    /// Per drive: the low-passed chamber pressures (p_A, p_B) [Pa] (None: not yet seen).
+    filtered_pa: Vec<Option<(f64, f64)>>,
     /// The tracking statistics so far.
     pub stats: TrackingStats,
 }
@@ -237,7 +237,7 @@ impl Controller {
         Self {
             model: control.clone(),
             path,
-            filtered_load_pa: Vec::new(),
+            filtered_pa: Vec::new(),
             stats: TrackingStats::default(),
         }
     }
@@ -315,17 +315,19 @@ impl Controller {
         let j = kinematics::jacobian(crane, &m.joints);
         let qd = kinematics::damped_least_squares(&j, v.to_array(), lambda);
         let mut u = vec![None; crane.drives.len()];
-        self.filtered_load_pa.resize(crane.drives.len(), None);
+        self.filtered_pa.resize(crane.drives.len(), None);
         let alpha = dt / (PRESSURE_FILTER_S + dt);
         for (i, d) in crane.drives.iter().enumerate() {
             let (x, _, p_a, p_b) = m.drives[i];
             // dynamic pressure feedback: the load pressure's deviation from its
             // low-passed value bleeds flow off the command, damping the oil
             // column's resonance (a closed-centre valve adds none)
-            let load = p_a - p_b;
-            let filtered = self.filtered_load_pa[i].get_or_insert(load);
-            *filtered += alpha * (load - *filtered);
-            let u_pf = -self.model.pressure_feedback * (load - *filtered) / m.supply_pa.max(1.0);
+            let f = self.filtered_pa[i].get_or_insert((p_a, p_b));
+            f.0 += alpha * (p_a - f.0);
+            f.1 += alpha * (p_b - f.1);
+            let filtered = *f;
+            let swing = (p_a - p_b) - (filtered.0 - filtered.1);
+            let u_pf = -self.model.pressure_feedback * swing / m.supply_pa.max(1.0);
             let params = &model.actuators[d.actuator].params;
             let rate = match d.mechanism {
                 Mechanism::Cylinders(Pair::Main) => {
@@ -337,7 +339,8 @@ impl Controller {
                 Mechanism::Slew => qd[0],
                 Mechanism::Winch => continue,
             };
-            u[i] = Some(feedforward(params, m.supply_pa, x, rate, p_a, p_b) + u_pf);
+            let pressures = (m.supply_pa, model.hpu.tank_pressure_pa);
+            u[i] = Some(feedforward(params, pressures, x, rate, filtered) + u_pf);
         }
         let peak = u.iter().flatten().fold(0.0_f64, |a, b| a.max(b.abs()));
         let scale = if peak > 1.0 { 1.0 / peak } else { 1.0 };
@@ -355,49 +358,54 @@ impl Controller {
     }
 }
 
-/// The smallest metering drop the feedforward assumes, as a share of the
-/// supply pressure: bounds its gain to √(1/0.3) ≈ 1.8× the unloaded one.
+/// The smallest share of its unloaded value the feedforward's metering
+/// pressure may fall to: bounds its gain to √(1/0.3) ≈ 1.8× the unloaded one, so
+/// a load near what the supply can move (or a pressure peak of the oil
+/// column's resonance) cannot turn the command up without bound.
 pub const MIN_METERING_SHARE: f64 = 0.3;
 
 /// The valve command that gives an actuator the rate `rate` (stroke [m/s] or
-/// slew [rad/s]) by the orifice law at the measured pressures: the flow the
-/// fed chamber needs through the P edge, `u = Q / (kv·√(Δp / 1 bar))`.
-/// A cylinder at a stroke end is not driven further into it.
+/// slew [rad/s]) in steady state against the load its (low-passed) chamber
+/// pressures carry: both metering edges in series, the meter-in edge from
+/// supply and the meter-out edge to tank, `Q = K·u·√Δp` each, and the load
+/// force `F = A·p_A − a·p_B` held. Extending: `(ẋ/(K·u))²·(A³ + a³) = A·p_s −
+/// a·p_T − F`; retracting: `… = F − A·p_T + a·p_s` (a motor: A = a = its
+/// displacement through the gear). A cylinder at a stroke end is not driven
+/// further into it.
 fn feedforward(
     params: &ActuatorParams,
-    supply_pa: f64,
+    (supply_pa, tank_pa): (f64, f64),
     x: f64,
     rate: f64,
-    p_a: f64,
-    p_b: f64,
+    (p_a, p_b): (f64, f64),
 ) -> f64 {
-    let (q_m3_s, kv, fed_pa) = match params {
+    let (area_a, area_b, kv) = match params {
         ActuatorParams::Cylinder(c) => {
             if (x >= c.stroke_m - 0.01 && rate > 0.0) || (x <= 0.01 && rate < 0.0) {
                 return 0.0;
             }
-            let area = if rate >= 0.0 {
-                c.piston_area_m2()
-            } else {
-                c.annulus_area_m2()
-            };
             (
-                area * rate.abs(),
+                c.piston_area_m2(),
+                c.annulus_area_m2(),
                 c.valve.kv_lpm_per_sqrt_bar,
-                if rate >= 0.0 { p_a } else { p_b },
             )
         }
-        ActuatorParams::Motor(mo) => (
-            mo.displacement_m3_per_rad() * mo.gear_ratio * rate.abs(),
-            mo.valve.kv_lpm_per_sqrt_bar,
-            if rate >= 0.0 { p_a } else { p_b },
-        ),
+        ActuatorParams::Motor(mo) => {
+            let d = mo.displacement_m3_per_rad() * mo.gear_ratio;
+            (d, d, mo.valve.kv_lpm_per_sqrt_bar)
+        }
     };
-    // the metering drop at the measured pressures, bounded below: a fed
-    // chamber near the supply (a pressure peak of the oil column's
-    // resonance) must not turn the command up without bound, or the
-    // feedforward feeds the resonance it sees
-    let dp_bar = ((supply_pa - fed_pa) / 1e5).max(MIN_METERING_SHARE * supply_pa / 1e5);
-    let q_lpm = q_m3_s * 60_000.0;
-    rate.signum() * q_lpm / (kv.max(1e-9) * dp_bar.sqrt())
+    // K in m³/s per √Pa
+    let k = kv.max(1e-9) / 60_000.0 / 1.0e5_f64.sqrt();
+    let force = area_a * p_a - area_b * p_b;
+    let (unloaded, loaded) = if rate >= 0.0 {
+        let u = area_a * supply_pa - area_b * tank_pa;
+        (u, u - force)
+    } else {
+        let u = area_b * supply_pa - area_a * tank_pa;
+        (u, u + force)
+    };
+    let drive = loaded.max(MIN_METERING_SHARE * unloaded).max(1e-9);
+    let cube = area_a.powi(3) + area_b.powi(3);
+    rate / k * (cube / drive).sqrt()
 }

@@ -54,6 +54,7 @@ fn the_tool_point_follows_the_square_within_centimetres() {
     let out = run_scene("tool_point_square.toml", 35.0);
     let t = out.signals.tracking.expect("tracking");
     eprintln!("square: RMS {} m, max {} m", t.rms_norm_m(), t.max_m);
+    // (the first 35 s are mostly the slew edge, the worst axis: 9.2 cm here, 6.8 cm over the square)
     assert!(t.rms_norm_m() < 0.12, "RMS {} m", t.rms_norm_m());
     assert!(t.max_m < 0.4, "max {} m", t.max_m);
     // the commands stay within the valves' range
@@ -84,7 +85,7 @@ fn compensation_cancels_most_of_the_vessel_motion_and_the_thesis_valves_saturate
     eprintln!("operations valves: η_v {v}, η_h {h}");
     // the uncompensated tool point moves by decimetres; compensated far less
     assert!(r.rms_m()[2] > 0.3, "uncompensated heave {} m", r.rms_m()[2]);
-    assert!(v > 0.7 && h > 0.6, "η_v {v}, η_h {h}");
+    assert!(v > 0.95 && h > 0.75, "η_v {v}, η_h {h}");
     assert!(t.saturated == 0, "saturated {} steps", t.saturated);
     let thesis = run_scene("compensation_thesis_valves.toml", 40.0);
     let tt = thesis.signals.tracking.expect("tracking");

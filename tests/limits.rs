@@ -18,12 +18,21 @@ fn peak_bar(s: &Signals) -> f64 {
         .fold(f64::MIN, f64::max)
 }
 
-/// A scene's text without its relief tables (the thesis' bare circuit).
+/// A scene's text without its relief tables (the thesis' bare circuit): each
+/// `[….relief]` header and its keys, up to the next table.
 fn without_reliefs(text: &str) -> String {
-    text.lines()
-        .filter(|l| !l.ends_with(".relief]"))
-        .map(|l| format!("{l}\n"))
-        .collect()
+    let mut in_relief = false;
+    let mut out = String::new();
+    for l in text.lines() {
+        if l.starts_with('[') {
+            in_relief = l.ends_with(".relief]");
+        }
+        if !in_relief {
+            out.push_str(l);
+            out.push('\n');
+        }
+    }
+    out
 }
 
 #[test]

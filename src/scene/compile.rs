@@ -1356,7 +1356,7 @@ fn control(
         damping_m: c.positive(cp("damping_m"), s.damping_m, 0.05),
         mru_latency_s: c.non_negative(cp("mru_latency_s"), s.mru_latency_s, 0.01),
         measure_from_s: c.non_negative(cp("measure_from_s"), s.measure_from_s, ramp_s),
-        pressure_feedback: c.non_negative(cp("pressure_feedback"), s.pressure_feedback, 0.03),
+        pressure_feedback: c.non_negative(cp("pressure_feedback"), s.pressure_feedback, 0.02),
     })
 }
 

@@ -126,7 +126,7 @@ pub struct ControlSpec {
     pub mru_latency_s: Option<f64>,
     /// Statistics from this time on [s], default the sea's ramp-in (or 0).
     pub measure_from_s: Option<f64>,
-    /// Dynamic pressure feedback gain [-], default 0.03.
+    /// Dynamic pressure feedback gain [-], default 0.02.
     pub pressure_feedback: Option<f64>,
 }
 
