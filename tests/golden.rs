@@ -148,3 +148,35 @@ fn the_same_scene_renders_the_same_bytes() {
     let b = render_still(&model, "orbit", WIDTH, HEIGHT, &default_assets_dir()).expect("renders");
     assert!(a == b, "two renders differ");
 }
+
+const LOAD_VIEW: &str = "[cameras.load]\nkind = \"fixed\"\neye_m = [-62.0, -52.0, 24.0]\ntarget_m = [-18.0, -16.0, 8.0]";
+
+#[test]
+fn payload_hanging_beside_the_supply_vessel() {
+    // hook block, rope and a 20 ft container hanging on 8 m of rope, the
+    // supply vessel alongside
+    check(
+        "payload_hanging",
+        &scene(
+            &format!(
+                "initial_main_stroke_m = 2.5\ninitial_knuckle_stroke_m = 0.5\ninitial_slew_deg = -60.0\n[winch]\nrope_length_m = 8.0\n[payload]\n[supply_vessel]\n{LOAD_VIEW}"
+            ),
+            "",
+        ),
+        "load",
+    );
+}
+
+#[test]
+fn container_on_deck_with_a_slack_rope() {
+    check(
+        "container_on_deck",
+        &scene(
+            &format!(
+                "initial_main_stroke_m = 2.5\ninitial_knuckle_stroke_m = 0.5\n[winch]\nstart = \"on_deck\"\nslack_m = 1.0\n[payload]\n{LOAD_VIEW}"
+            ),
+            "",
+        ),
+        "load",
+    );
+}
