@@ -493,6 +493,66 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
             )
             .with_context(|| format!("cannot write {}", path.display()))?;
             files.push(path);
+            // the hoist, the supply line and the controller, where the scene has them
+            let extra: [(&str, &str, &'static str, &[(&'static str, &str, f64)]); 5] = [
+                (
+                    "rope.png",
+                    "hoist rope: tension",
+                    "tension [kN]",
+                    &[("rope tension", "rope_tension_n", 1e-3)],
+                ),
+                (
+                    "hook_height.png",
+                    "hook height and rope length",
+                    "[m]",
+                    &[
+                        ("hook z (world)", "hook_z_m", 1.0),
+                        ("hook z (vessel frame)", "hook_vessel_z_m", 1.0),
+                        ("rope length", "rope_length_m", 1.0),
+                    ],
+                ),
+                (
+                    "supply.png",
+                    "supply line: pressure",
+                    "pressure [bar]",
+                    &[("supply pressure", "supply_p_pa", 1e-5)],
+                ),
+                (
+                    "pump.png",
+                    "pump flow and valve demand",
+                    "flow [L/min]",
+                    &[
+                        ("pump flow", "pump_q_m3_s", 60_000.0),
+                        ("valves' demand", "supply_demand_m3_s", 60_000.0),
+                    ],
+                ),
+                (
+                    "tracking_error.png",
+                    "tool-point tracking error per axis (path frame)",
+                    "error [cm]",
+                    &[
+                        ("x", "err_x_m", 100.0),
+                        ("y", "err_y_m", 100.0),
+                        ("z", "err_z_m", 100.0),
+                    ],
+                ),
+            ];
+            for (file, title, y_label, curves) in extra {
+                if signals.column_index(curves[0].1).is_none() {
+                    continue;
+                }
+                let path = dir.join(file);
+                output::plots::write_custom_plot(
+                    &path,
+                    &model.name,
+                    &signals,
+                    title,
+                    y_label,
+                    curves,
+                )
+                .with_context(|| format!("cannot write {}", path.display()))?;
+                files.push(path);
+            }
         }
     }
     Ok(RunOutcome {
