@@ -353,6 +353,14 @@ impl Viewer {
         {
             return Some("hoist rope slack with the load in the air".into());
         }
+        if let Some(c) = &obs.control
+            && c.scale < 1.0
+        {
+            return Some(format!(
+                "tool-point controller saturated: commands scaled to {:.0} %",
+                c.scale * 100.0
+            ));
+        }
         for (d, o) in crane.drives.iter().zip(obs.drives()) {
             if let crate::hydraulics::ActuatorParams::Cylinder(c) =
                 &self.model.actuators[d.actuator].params
@@ -709,6 +717,33 @@ impl Viewer {
                         land.normal_speed_m_s,
                         land.deck.name(),
                         land.peak_tension_n / 1e3
+                    ));
+                }
+            }
+            if let (Some(c), Some(o)) = (&self.model.control, last.as_ref().and_then(|o| o.control))
+            {
+                ui.separator();
+                ui.label(egui::RichText::new("tool-point control").strong());
+                let e = o.error_m;
+                ui.label(format!(
+                    "{:?} in the {:?} frame   error {:.1} cm (x {:.1}, y {:.1}, z {:.1})\ntarget ({:.2}, {:.2}, {:.2}) m world   command scale {:.2}{}",
+                    c.mode,
+                    c.frame,
+                    (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt() * 100.0,
+                    e[0] * 100.0,
+                    e[1] * 100.0,
+                    e[2] * 100.0,
+                    o.target_world_m[0],
+                    o.target_world_m[1],
+                    o.target_world_m[2],
+                    o.scale,
+                    if o.scale < 1.0 { " (saturated)" } else { "" }
+                ));
+                if let Some(t) = self.sim.stepper.tracking() {
+                    ui.label(format!(
+                        "so far: RMS {:.1} cm, max {:.1} cm",
+                        t.rms_norm_m() * 100.0,
+                        t.max_m * 100.0
                     ));
                 }
             }
