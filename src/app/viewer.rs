@@ -169,11 +169,17 @@ impl Viewer {
         }
         let sim = new_sim(&model)?;
         let drives = sim.stepper.crane().drives.len();
+        // with a tool-point controller on, the valves follow it (the command
+        // sources) until the operator takes one over
+        let controlled = model
+            .control
+            .as_ref()
+            .is_some_and(|c| c.mode != crate::control::Mode::Off);
         let mut valves = vec![
             ValveHmi {
                 command: 0.0,
                 enabled: true,
-                program: false,
+                program: controlled,
             };
             drives
         ];
