@@ -503,6 +503,27 @@ pub fn bench_table(drive: &DriveColumns) -> Vec<SignalModel> {
         .collect()
 }
 
+/// Three columns `{prefix}_{x,y,z}_m` of a vector quantity.
+fn xyz(
+    prefix: &str,
+    what: &str,
+    source: impl Fn(usize) -> SignalSource,
+) -> impl Iterator<Item = SignalModel> {
+    ["x", "y", "z"]
+        .into_iter()
+        .enumerate()
+        .map(move |(k, axis)| {
+            signal(
+                format!("{prefix}_{axis}_m"),
+                "m",
+                format!("{what} {axis}"),
+                source(k),
+            )
+        })
+        .collect::<Vec<_>>()
+        .into_iter()
+}
+
 /// Optional column groups of a crane's table.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct TableExtras {
@@ -594,22 +615,14 @@ pub fn crane_table(drives: &[DriveColumns], extras: TableExtras) -> Vec<SignalMo
             "hoist rope tension (0: slack)",
             SignalSource::Load(L::RopeTension),
         ));
-        for (k, axis) in ["x", "y", "z"].iter().enumerate() {
-            t.push(signal(
-                format!("hook_{axis}_m"),
-                "m",
-                format!("hook {axis} (world)"),
-                SignalSource::Load(L::Hook(k)),
-            ));
-        }
-        for (k, axis) in ["x", "y", "z"].iter().enumerate() {
-            t.push(signal(
-                format!("hook_vessel_{axis}_m"),
-                "m",
-                format!("hook {axis} in the crane vessel's frame"),
-                SignalSource::Load(L::HookVessel(k)),
-            ));
-        }
+        t.extend(xyz("hook", "hook (world)", |k| {
+            SignalSource::Load(L::Hook(k))
+        }));
+        t.extend(xyz(
+            "hook_vessel",
+            "hook in the crane vessel's frame:",
+            |k| SignalSource::Load(L::HookVessel(k)),
+        ));
         t.push(signal(
             "payload_contact",
             "-",
@@ -618,22 +631,16 @@ pub fn crane_table(drives: &[DriveColumns], extras: TableExtras) -> Vec<SignalMo
         ));
     }
     if extras.control {
-        for (k, axis) in ["x", "y", "z"].iter().enumerate() {
-            t.push(signal(
-                format!("target_{axis}_m"),
-                "m",
-                format!("tool-point target {axis} (world)"),
-                SignalSource::Target(k),
-            ));
-        }
-        for (k, axis) in ["x", "y", "z"].iter().enumerate() {
-            t.push(signal(
-                format!("err_{axis}_m"),
-                "m",
-                format!("tool point minus target along {axis} of the path's frame"),
-                SignalSource::TrackingError(k),
-            ));
-        }
+        t.extend(xyz(
+            "target",
+            "tool-point target (world)",
+            SignalSource::Target,
+        ));
+        t.extend(xyz(
+            "err",
+            "tool point minus target along the path frame's",
+            SignalSource::TrackingError,
+        ));
         t.push(signal(
             "track_err_m",
             "m",
@@ -649,38 +656,28 @@ pub fn crane_table(drives: &[DriveColumns], extras: TableExtras) -> Vec<SignalMo
     }
     if extras.pump {
         use SupplyQuantity as S;
-        t.extend([
-            signal(
-                "supply_p_pa",
-                "Pa",
-                "supply-line pressure",
-                SignalSource::Supply(S::Pressure),
-            ),
-            signal(
-                "pump_q_m3_s",
-                "m3/s",
-                "pump flow",
-                SignalSource::Supply(S::PumpFlow),
-            ),
-            signal(
+        let columns: [(&str, &'static str, &str, SupplyQuantity); 5] = [
+            ("supply_p_pa", "Pa", "supply-line pressure", S::Pressure),
+            ("pump_q_m3_s", "m3/s", "pump flow", S::PumpFlow),
+            (
                 "supply_demand_m3_s",
                 "m3/s",
                 "flow drawn from the supply by all valves",
-                SignalSource::Supply(S::Demand),
+                S::Demand,
             ),
-            signal(
+            (
                 "supply_q_relief_m3_s",
                 "m3/s",
                 "main relief flow of the supply line",
-                SignalSource::Supply(S::Relief),
+                S::Relief,
             ),
-            signal(
-                "hydraulic_power_w",
-                "W",
-                "pump power p_s·Q_pump",
-                SignalSource::Supply(S::Power),
-            ),
-        ]);
+            ("hydraulic_power_w", "W", "pump power p_s·Q_pump", S::Power),
+        ];
+        t.extend(
+            columns
+                .into_iter()
+                .map(|(name, unit, what, q)| signal(name, unit, what, SignalSource::Supply(q))),
+        );
     }
     t
 }
