@@ -103,6 +103,14 @@ pub struct RunOutcome {
     pub reference_tracking: Option<crate::control::TrackingStats>,
 }
 
+/// A plot of optional columns: file, title, y label, curves (label, column, scale).
+type ExtraPlot = (
+    &'static str,
+    &'static str,
+    &'static str,
+    &'static [(&'static str, &'static str, f64)],
+);
+
 /// Runs `model` without outputs and returns its controller's statistics.
 fn reference_tracking(
     model: &Model,
@@ -494,7 +502,7 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
             .with_context(|| format!("cannot write {}", path.display()))?;
             files.push(path);
             // the hoist, the supply line and the controller, where the scene has them
-            let extra: [(&str, &str, &'static str, &[(&'static str, &str, f64)]); 5] = [
+            let extra: [ExtraPlot; 5] = [
                 (
                     "rope.png",
                     "hoist rope: tension",
