@@ -1,6 +1,6 @@
 //! Guarantees the port relief and anti-cavitation valves do what a circuit's
 //! do: with them no chamber rises above its set pressure plus the 10 %
-//! override (the default cycle's slew lines went to 561 bar without), the
+//! override (the working cycle's slew lines went to 561 bar without), the
 //! heavy sea that diverged at t = 62 s runs its ten minutes, and scenes
 //! without them (the thesis') have none of their columns.
 
