@@ -68,6 +68,10 @@ pub struct ControlModel {
     pub damping_m: f64,
     /// MRU latency [s].
     pub mru_latency_s: f64,
+    /// MRU heave noise, standard deviation [m] (white, per mechanics step).
+    pub mru_noise_m: f64,
+    /// MRU roll and pitch noise, standard deviation [rad].
+    pub mru_noise_rad: f64,
     /// Tracking statistics count from this time on (after the ramp-in) [s].
     pub measure_from_s: f64,
     /// Dynamic pressure feedback gain: command per load-pressure deviation
@@ -203,7 +207,37 @@ pub struct Controller {
 
 /// The MRU's view of a pose at `t`: the pose at `t − latency`.
 fn mru_pose(model: &Model, t: f64, latency: f64) -> Pose {
-    crate::sea::SeaModel::vessel_pose(&model.sea.vessel_motion((t - latency).max(0.0)))
+    mru_pose_noisy(model, t, latency, [0.0; 3])
+}
+
+/// The MRU's view with `noise` (heave [m], roll, pitch [rad]) added.
+fn mru_pose_noisy(model: &Model, t: f64, latency: f64, noise: [f64; 3]) -> Pose {
+    let mut m = model.sea.vessel_motion((t - latency).max(0.0));
+    m.heave_m += noise[0];
+    m.roll_rad += noise[1];
+    m.pitch_rad += noise[2];
+    crate::sea::SeaModel::vessel_pose(&m)
+}
+
+/// The MRU's white noise at mechanics step `step`: Gaussian (Box–Muller) from
+/// a generator seeded by the step alone, so it is the same every run and
+/// independent of everything else.
+fn mru_noise(c: &ControlModel, step: u64) -> [f64; 3] {
+    use rand::{RngExt, SeedableRng};
+    if c.mru_noise_m == 0.0 && c.mru_noise_rad == 0.0 {
+        return [0.0; 3];
+    }
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(step ^ 0x6d72_755f_6e6f_6973);
+    let mut gauss = || {
+        let u1: f64 = rng.random::<f64>().max(1e-300);
+        let u2: f64 = rng.random::<f64>();
+        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    };
+    [
+        c.mru_noise_m * gauss(),
+        c.mru_noise_rad * gauss(),
+        c.mru_noise_rad * gauss(),
+    ]
 }
 
 fn supply_pose(model: &Model, t: f64, latency: f64) -> Pose {
@@ -242,11 +276,12 @@ impl Controller {
         }
     }
 
-    /// The target in the vessel frame at `t` as the MRU sees it, and in the world.
-    fn target(&self, model: &Model, t: f64, latency: f64) -> (DVec3, DVec3) {
+    /// The target in the vessel frame at `t` as the MRU sees it (with its
+    /// noise), and in the world.
+    fn target(&self, model: &Model, t: f64, latency: f64, noise: [f64; 3]) -> (DVec3, DVec3) {
         let (p, _) = path_at(&self.path, t);
         let p = DVec3::from_array(p);
-        let vessel = mru_pose(model, t, latency);
+        let vessel = mru_pose_noisy(model, t, latency, noise);
         let world = match self.model.frame {
             Frame::Vessel => vessel.transform_point(p),
             Frame::World => p,
@@ -258,7 +293,7 @@ impl Controller {
     /// The target's world position and the tool point's error, in the path's
     /// frame axes, from the true poses (for measurement, not for control).
     fn error(&self, model: &Model, t: f64, tool_world: DVec3) -> ([f64; 3], [f64; 3]) {
-        let (_, world) = self.target(model, t, 0.0);
+        let (_, world) = self.target(model, t, 0.0, [0.0; 3]);
         let e = tool_world - world;
         let e = match self.model.frame {
             Frame::Vessel => mru_pose(model, t, 0.0).rotation.inverse() * e,
@@ -304,8 +339,10 @@ impl Controller {
         let c = &self.model;
         let tau = c.mru_latency_s;
         let dt = model.solver.mechanics_step_s;
-        let (p_star, _) = self.target(model, m.t_s, tau);
-        let (p_next, _) = self.target(model, m.t_s + dt, tau);
+        // one noise sample per step, the same for the feedforward's difference
+        let noise = mru_noise(c, (m.t_s / dt).round() as u64);
+        let (p_star, _) = self.target(model, m.t_s, tau, noise);
+        let (p_next, _) = self.target(model, m.t_s + dt, tau, noise);
         let v_ff = (p_next - p_star) / dt;
         let p = DVec3::from_array(kinematics::tool_in_vessel(crane, &m.joints));
         let v = v_ff + (p_star - p) * c.position_gain_per_s;
@@ -408,4 +445,68 @@ fn feedforward(
     let drive = loaded.max(MIN_METERING_SHARE * unloaded).max(1e-9);
     let cube = area_a.powi(3) + area_b.powi(3);
     rate / k * (cube / drive).sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn model(noise_m: f64, noise_rad: f64) -> ControlModel {
+        ControlModel {
+            mode: Mode::Compensate,
+            frame: Frame::World,
+            path: Vec::new(),
+            position_gain_per_s: 1.0,
+            damping_m: 0.05,
+            mru_latency_s: 0.01,
+            mru_noise_m: noise_m,
+            mru_noise_rad: noise_rad,
+            measure_from_s: 0.0,
+            pressure_feedback: 0.02,
+        }
+    }
+
+    #[test]
+    fn mru_noise_is_white_with_its_sigma_and_the_same_every_run() {
+        let c = model(0.02, 0.001);
+        assert_eq!(mru_noise(&c, 7), mru_noise(&c, 7));
+        assert_ne!(mru_noise(&c, 7), mru_noise(&c, 8));
+        let n = 20_000;
+        let samples: Vec<[f64; 3]> = (0..n).map(|k| mru_noise(&c, k)).collect();
+        for (axis, sigma) in [(0, 0.02), (1, 0.001), (2, 0.001)] {
+            let mean = samples.iter().map(|s| s[axis]).sum::<f64>() / n as f64;
+            let var = samples
+                .iter()
+                .map(|s| (s[axis] - mean).powi(2))
+                .sum::<f64>()
+                / n as f64;
+            assert!(mean.abs() < 4.0 * sigma / (n as f64).sqrt(), "mean {mean}");
+            assert!((var.sqrt() / sigma - 1.0).abs() < 0.03, "σ {}", var.sqrt());
+        }
+        // lag-1 correlation of a white sequence is ~0
+        let r: f64 =
+            samples.windows(2).map(|w| w[0][0] * w[1][0]).sum::<f64>() / (n as f64 * 0.02 * 0.02);
+        assert!(r.abs() < 0.03, "lag-1 correlation {r}");
+        // and without noise none is drawn
+        assert_eq!(mru_noise(&model(0.0, 0.0), 3), [0.0; 3]);
+    }
+
+    #[test]
+    fn the_path_is_piecewise_linear_and_held_at_its_ends() {
+        let path = [
+            Waypoint {
+                t_s: 1.0,
+                position_m: [0.0, 0.0, 0.0],
+            },
+            Waypoint {
+                t_s: 3.0,
+                position_m: [2.0, -4.0, 1.0],
+            },
+        ];
+        assert_eq!(path_at(&path, 0.0), ([0.0; 3], [0.0; 3]));
+        let (p, v) = path_at(&path, 2.0);
+        assert_eq!(p, [1.0, -2.0, 0.5]);
+        assert_eq!(v, [1.0, -2.0, 0.5]);
+        assert_eq!(path_at(&path, 9.0), ([2.0, -4.0, 1.0], [0.0; 3]));
+    }
 }

@@ -211,6 +211,8 @@ pub const BOUNDS: &[(&str, f64, f64, &str)] = &[
     ("position_gain_per_s", 0.0, 100.0, "0 to 100 /s"),
     ("damping_m", 1.0e-6, 10.0, "1 µm to 10 m"),
     ("mru_latency_s", 0.0, 1.0, "0 to 1 s"),
+    ("mru_noise_m", 0.0, 1.0, "0 to 1 m"),
+    ("mru_noise_deg", 0.0, 5.0, "0 to 5°"),
     ("measure_from_s", 0.0, 1.0e6, "0 to 1e6 s"),
     ("pressure_feedback", 0.0, 100.0, "0 to 100"),
 ];
@@ -1355,6 +1357,10 @@ fn control(
         position_gain_per_s: c.non_negative(cp("position_gain_per_s"), s.position_gain_per_s, 0.8),
         damping_m: c.positive(cp("damping_m"), s.damping_m, 0.05),
         mru_latency_s: c.non_negative(cp("mru_latency_s"), s.mru_latency_s, 0.01),
+        mru_noise_m: c.non_negative(cp("mru_noise_m"), s.mru_noise_m, 0.0),
+        mru_noise_rad: c
+            .non_negative(cp("mru_noise_deg"), s.mru_noise_deg, 0.0)
+            .to_radians(),
         measure_from_s: c.non_negative(cp("measure_from_s"), s.measure_from_s, ramp_s),
         pressure_feedback: c.non_negative(cp("pressure_feedback"), s.pressure_feedback, 0.02),
     })

@@ -124,6 +124,10 @@ pub struct ControlSpec {
     pub damping_m: Option<f64>,
     /// Motion reference unit latency [s], default 0.01.
     pub mru_latency_s: Option<f64>,
+    /// MRU heave noise (standard deviation) [m], default 0.
+    pub mru_noise_m: Option<f64>,
+    /// MRU roll and pitch noise (standard deviation) [deg], default 0.
+    pub mru_noise_deg: Option<f64>,
     /// Statistics from this time on [s], default the sea's ramp-in (or 0).
     pub measure_from_s: Option<f64>,
     /// Dynamic pressure feedback gain [-], default 0.02.
