@@ -556,9 +556,11 @@ impl Mechanics {
                 self.world.bodies[bodies.rod].add_force(axis * force, false);
             }
         }
-        let tool = self.tool_point_world();
-        if let Some(h) = self.hoist.as_mut() {
-            h.apply(&mut self.world, self.jib, tool, winch_torque);
+        if self.hoist.is_some() {
+            let tool = self.tool_point_world();
+            if let Some(h) = self.hoist.as_mut() {
+                h.apply(&mut self.world, self.jib, tool, winch_torque);
+            }
         }
     }
 
