@@ -15,6 +15,9 @@ pub const CLEAR_BEFORE_LANDING_S: f64 = 0.5;
 /// The snatch-load window: peak rope tension from this long before a landing
 /// to this long after it [s].
 pub const SNATCH_WINDOW_S: f64 = 2.0;
+/// Decks a hoist can land on: the crane vessel's and the supply vessel's.
+pub const MAX_DECKS: usize = 2;
+
 /// Most landings one run records.
 pub const MAX_LANDINGS: usize = 64;
 
@@ -304,18 +307,17 @@ impl Hoist {
 
     /// Approach speeds of the payload towards each deck along its normal
     /// (positive closing) [m/s], before a step.
-    fn approach_speeds(&self, world: &PhysicsWorld) -> Vec<f64> {
+    fn approach_speeds(&self, world: &PhysicsWorld) -> [f64; MAX_DECKS] {
         let hook = &world.bodies[self.hook];
         let com = hook.position().transform_point(self.com_local_m);
         let v = hook.velocity_at_point(com);
-        self.decks
-            .iter()
-            .map(|(_, body, _)| {
-                let b = &world.bodies[*body];
-                let n = b.position().rotation.mul_vec3(DVec3::Z);
-                -(v - b.velocity_at_point(com)).dot(n)
-            })
-            .collect()
+        let mut speeds = [0.0; MAX_DECKS];
+        for (s, (_, body, _)) in speeds.iter_mut().zip(&self.decks) {
+            let b = &world.bodies[*body];
+            let n = b.position().rotation.mul_vec3(DVec3::Z);
+            *s = -(v - b.velocity_at_point(com)).dot(n);
+        }
+        speeds
     }
 
     /// Steps rapier and the drum one step, then updates contacts and landings.
@@ -347,17 +349,15 @@ impl Hoist {
             s.drum_rate_rad_s = s.drum_rate_rad_s.max(0.0);
         }
         // contacts and landings
-        let touching: Vec<bool> = self
-            .decks
-            .iter()
-            .map(|(_, _, deck)| {
-                self.contacts.iter().any(|c| {
-                    world
-                        .contact_pair(*c, *deck)
-                        .is_some_and(|p| p.has_any_active_contact())
-                })
-            })
-            .collect();
+        // per step and without allocation: the hot path of a hoist scene
+        let mut touching = [false; MAX_DECKS];
+        for (t, (_, _, deck)) in touching.iter_mut().zip(&self.decks) {
+            *t = self.contacts.iter().any(|c| {
+                world
+                    .contact_pair(*c, *deck)
+                    .is_some_and(|p| p.has_any_active_contact())
+            });
+        }
         let t1 = t_s + self.dt_s;
         let s = &mut self.state;
         let any = touching.iter().any(|&t| t);
