@@ -14,3 +14,4 @@ pub mod render;
 pub mod scene;
 pub mod sea;
 pub mod sim;
+pub mod sweep;

@@ -165,6 +165,109 @@ enum Command {
         #[arg(long, value_name = "FILE")]
         from_state: Option<PathBuf>,
     },
+    /// Run an operability sweep (many cases of one scene), or merge its results.
+    ///
+    /// Without --shard, a shard index is read from a Kubernetes Indexed Job
+    /// (JOB_COMPLETION_INDEX and CRANETWIN_SHARDS), a Slurm job array
+    /// (SLURM_ARRAY_TASK_ID, SLURM_ARRAY_TASK_MIN, SLURM_ARRAY_TASK_COUNT) or an
+    /// AWS Batch array job (AWS_BATCH_JOB_ARRAY_INDEX and CRANETWIN_SHARDS).
+    #[command(args_conflicts_with_subcommands = true)]
+    Sweep {
+        #[command(subcommand)]
+        action: Option<SweepAction>,
+        /// Sweep file (TOML), e.g. sweeps/lift_operability.toml.
+        sweep: Option<PathBuf>,
+        /// Cases run at once (default: the CPUs this process may use).
+        #[arg(long, value_name = "N")]
+        jobs: Option<usize>,
+        /// Run only slice I of N (0-based) of the cases, in id order.
+        #[arg(long, value_name = "I/N")]
+        shard: Option<String>,
+        /// Output folder (default: out/sweeps/NAME).
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+    },
+}
+
+#[derive(Subcommand)]
+enum SweepAction {
+    /// Merge the case results of a sweep folder into DIR/results.csv and the operability plots.
+    Merge {
+        /// The sweep's output folder.
+        dir: PathBuf,
+    },
+}
+
+/// `cranetwin sweep`: runs a shard (or merges); prints a line per case.
+fn sweep_command(
+    action: Option<SweepAction>,
+    sweep: Option<PathBuf>,
+    jobs: Option<usize>,
+    shard: Option<String>,
+    out: Option<PathBuf>,
+    interrupt: &AtomicBool,
+) -> anyhow::Result<bool> {
+    use cranetwin::sweep;
+    if let Some(SweepAction::Merge { dir }) = action {
+        let m = sweep::merge::merge(&dir)?;
+        println!(
+            "merged {} cases: {} pass, {} fail",
+            m.cases,
+            m.passed,
+            m.cases - m.passed
+        );
+        for f in &m.files {
+            println!("  wrote {}", f.display());
+        }
+        return Ok(false);
+    }
+    let Some(file) = sweep else {
+        anyhow::bail!("cranetwin sweep needs a sweep file (or `merge DIR`); see --help");
+    };
+    let shard = match shard {
+        Some(s) => sweep::Shard::parse(&s)?,
+        None => match sweep::Shard::from_env(&|k| std::env::var(k).ok())? {
+            Some((s, who)) => {
+                eprintln!("shard {}/{} from {who}", s.index, s.count);
+                s
+            }
+            None => sweep::Shard::ALL,
+        },
+    };
+    let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let report = |line: &str| eprintln!("{line}");
+    let started = std::time::Instant::now();
+    let o = sweep::run(&sweep::SweepRequest {
+        sweep: file,
+        out,
+        jobs,
+        shard,
+        interrupt: Some(interrupt),
+        report: &report,
+    })?;
+    let minutes = started.elapsed().as_secs_f64() / 60.0;
+    println!(
+        "ran {} cases ({} pass, {} fail), skipped {} done before, in {:.1} min ({:.1} cases/min); results in {}",
+        o.ran,
+        o.passed,
+        o.ran - o.passed,
+        o.skipped,
+        minutes,
+        if minutes > 0.0 {
+            o.ran as f64 / minutes
+        } else {
+            0.0
+        },
+        o.out.join("cases").display()
+    );
+    if !o.errors.is_empty() {
+        anyhow::bail!(
+            "{} case(s) could not run and were not written (a rerun tries them again): {}",
+            o.errors.len(),
+            o.errors.join("; ")
+        );
+    }
+    Ok(o.interrupted)
 }
 
 /// Exit status of a run stopped by SIGINT or SIGTERM (its outputs were kept).
@@ -353,6 +456,18 @@ fn main() -> ExitCode {
                     println!("  wrote {}", f.display());
                 }
             }),
+        Command::Sweep {
+            action,
+            sweep,
+            jobs,
+            shard,
+            out,
+        } => sweep_command(action, sweep, jobs, shard, out, &interrupt).map(|stopped| {
+            if stopped {
+                println!("  interrupted: rerun the same command to run the remaining cases");
+                interrupted = true;
+            }
+        }),
     };
     match result {
         Ok(()) if interrupted => ExitCode::from(EXIT_INTERRUPTED),

@@ -276,13 +276,14 @@ fn hoist_summary(s: &mut String, model: &Model, signals: &Signals) {
     ) {
         let _ = writeln!(
             s,
-            "  rope: length {:.2}..{:.2} m, final {:.2} m; tension max {:.1} kN, final {:.1} kN{}",
+            "  rope: length {:.2}..{:.2} m, final {:.2} m; tension max {:.1} kN, final {:.1} kN{}; slack with the load in the air {} times",
             len.min,
             len.max,
             len.last,
             t.max / 1e3,
             t.last / 1e3,
-            if t.last <= 0.0 { " (slack)" } else { "" }
+            if t.last <= 0.0 { " (slack)" } else { "" },
+            signals.slack_in_air
         );
     }
     if let (Some(q), Some(p), Some(w), Some(pump)) = (

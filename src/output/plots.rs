@@ -11,9 +11,11 @@ use crate::sim::Signals;
 
 const WIDTH: u32 = 1200;
 const HEIGHT: u32 = 700;
-const FONT: &str = "sans-serif";
+/// The plots' font family (registered by [`register_font`]).
+pub(crate) const FONT: &str = "sans-serif";
 
-fn register_font() {
+/// Registers the embedded font once.
+pub(crate) fn register_font() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
         // the font ships inside a crate, so plots need no system fonts

@@ -95,6 +95,11 @@ pub struct Signals {
     pub landings: Vec<crate::mechanics::load::Landing>,
     /// The tool-point controller's statistics (scenes with `[control]`).
     pub tracking: Option<crate::control::TrackingStats>,
+    /// Times the rope went slack with the payload clear of every deck (the
+    /// load in the air: a snatch follows), counted at the output interval.
+    pub slack_in_air: u64,
+    /// The rope is slack with the payload in the air at the last row.
+    slack_now: bool,
 }
 
 /// A stream of rows with its line buffer and first error.
@@ -117,6 +122,8 @@ impl Clone for Signals {
             stream: None,
             landings: self.landings.clone(),
             tracking: self.tracking,
+            slack_in_air: self.slack_in_air,
+            slack_now: self.slack_now,
         }
     }
 }
@@ -698,6 +705,13 @@ impl Signals {
         debug_assert_eq!(table.len(), self.columns.len());
         let start = self.values.len();
         self.values.extend(table.iter().map(|s| obs.read(s.source)));
+        if let Some(l) = &obs.load {
+            let now = l.rope_slack && !l.contact;
+            if now && !self.slack_now {
+                self.slack_in_air += 1;
+            }
+            self.slack_now = now;
+        }
         self.took_row(start);
     }
 
