@@ -72,8 +72,13 @@ pub struct ControlModel {
     pub mru_noise_m: f64,
     /// MRU roll and pitch noise, standard deviation [rad].
     pub mru_noise_rad: f64,
-    /// Tracking statistics count from this time on (after the ramp-in) [s].
+    /// Tracking statistics count from this time on (after the ramp-in), and
+    /// never before `engage_s` [s].
     pub measure_from_s: f64,
+    /// The controller takes the valves from this time on [s]; before it the
+    /// other command sources drive them (a lift's programs). Without a path,
+    /// the target is where the tool point is at this time.
+    pub engage_s: f64,
     /// Dynamic pressure feedback gain: command per load-pressure deviation
     /// from its low-passed value, as a share of the supply pressure [-].
     pub pressure_feedback: f64,
@@ -203,6 +208,8 @@ pub struct Controller {
     filtered_pa: Vec<Option<(f64, f64)>>,
     /// The tracking statistics so far.
     pub stats: TrackingStats,
+    /// The target is still to be taken from the tool point at `engage_s`.
+    capture: bool,
 }
 
 /// The MRU's view of a pose at `t`: the pose at `t − latency`.
@@ -252,18 +259,9 @@ impl Controller {
     /// (vessel frame) at t = 0.
     pub fn new(model: &Model, control: &ControlModel, tool_vessel_m: [f64; 3]) -> Self {
         let path = if control.path.is_empty() {
-            let v = DVec3::from_array(tool_vessel_m);
-            let p = match control.frame {
-                Frame::Vessel => v,
-                Frame::World => mru_pose(model, 0.0, 0.0).transform_point(v),
-                Frame::SupplyDeck => {
-                    let w = mru_pose(model, 0.0, 0.0).transform_point(v);
-                    supply_pose(model, 0.0, 0.0).inverse_transform_point(w)
-                }
-            };
             vec![Waypoint {
                 t_s: 0.0,
-                position_m: p.to_array(),
+                position_m: Self::held_point(model, control.frame, 0.0, tool_vessel_m),
             }]
         } else {
             control.path.clone()
@@ -273,7 +271,22 @@ impl Controller {
             path,
             filtered_pa: Vec::new(),
             stats: TrackingStats::default(),
+            capture: control.path.is_empty() && control.engage_s > 0.0,
         }
+    }
+
+    /// A tool point given in the vessel frame at `t`, in `frame` (true poses).
+    fn held_point(model: &Model, frame: Frame, t: f64, tool_vessel_m: [f64; 3]) -> [f64; 3] {
+        let v = DVec3::from_array(tool_vessel_m);
+        let p = match frame {
+            Frame::Vessel => v,
+            Frame::World => mru_pose(model, t, 0.0).transform_point(v),
+            Frame::SupplyDeck => {
+                let w = mru_pose(model, t, 0.0).transform_point(v);
+                supply_pose(model, t, 0.0).inverse_transform_point(w)
+            }
+        };
+        p.to_array()
     }
 
     /// The target in the vessel frame at `t` as the MRU sees it (with its
@@ -314,16 +327,23 @@ impl Controller {
         tool_world: DVec3,
         commands: &mut [f64],
     ) -> ControlObservation {
+        let engaged = m.t_s >= self.model.engage_s;
+        if engaged && self.capture {
+            // the target: where the tool point is as the controller engages
+            let tool = kinematics::tool_in_vessel(crane, &m.joints);
+            self.path[0].position_m = Self::held_point(model, self.model.frame, m.t_s, tool);
+            self.capture = false;
+        }
         let (target_world_m, error_m) = self.error(model, m.t_s, tool_world);
         let mut obs = ControlObservation {
             target_world_m,
             error_m,
             scale: 1.0,
         };
-        if self.model.mode != Mode::Off {
+        if self.model.mode != Mode::Off && engaged {
             obs.scale = self.command(model, crane, m, commands);
         }
-        if m.t_s >= self.model.measure_from_s {
+        if engaged && m.t_s >= self.model.measure_from_s {
             self.stats.add(&obs);
         }
         obs
@@ -462,6 +482,7 @@ mod tests {
             mru_noise_m: noise_m,
             mru_noise_rad: noise_rad,
             measure_from_s: 0.0,
+            engage_s: 0.0,
             pressure_feedback: 0.02,
         }
     }

@@ -214,6 +214,7 @@ pub const BOUNDS: &[(&str, f64, f64, &str)] = &[
     ("mru_noise_m", 0.0, 1.0, "0 to 1 m"),
     ("mru_noise_deg", 0.0, 5.0, "0 to 5°"),
     ("measure_from_s", 0.0, 1.0e6, "0 to 1e6 s"),
+    ("engage_s", 0.0, 1.0e6, "0 to 1e6 s"),
     ("pressure_feedback", 0.0, 100.0, "0 to 100"),
 ];
 
@@ -1362,6 +1363,7 @@ fn control(
             .non_negative(cp("mru_noise_deg"), s.mru_noise_deg, 0.0)
             .to_radians(),
         measure_from_s: c.non_negative(cp("measure_from_s"), s.measure_from_s, ramp_s),
+        engage_s: c.non_negative(cp("engage_s"), s.engage_s, 0.0),
         pressure_feedback: c.non_negative(cp("pressure_feedback"), s.pressure_feedback, 0.02),
     })
 }

@@ -130,6 +130,9 @@ pub struct ControlSpec {
     pub mru_noise_deg: Option<f64>,
     /// Statistics from this time on [s], default the sea's ramp-in (or 0).
     pub measure_from_s: Option<f64>,
+    /// The controller takes the valves from this time on [s], default 0; a
+    /// path-less target is where the tool point is then.
+    pub engage_s: Option<f64>,
     /// Dynamic pressure feedback gain [-], default 0.02.
     pub pressure_feedback: Option<f64>,
 }

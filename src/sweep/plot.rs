@@ -184,13 +184,7 @@ fn draw(
         let title = format!("operability — sweep {}", m.name);
         root.draw(&Text::new(title, (40, 20), (FONT, 30).into_font()))
             .map_err(e)?;
-        let limits: Vec<String> = m
-            .limits
-            .iter()
-            .map(|(k, b)| match b {
-                b => format!("{k} {b}"),
-            })
-            .collect();
+        let limits: Vec<String> = m.limits.iter().map(|(k, b)| format!("{k} {b}")).collect();
         let sub = if subtitle.is_empty() {
             format!("limits: {}", limits.join(", "))
         } else {
