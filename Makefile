@@ -21,6 +21,7 @@ demo: deps
 
 # The whole test suite, lints included.
 test: deps python-deps lint
+	$(CARGO) build --locked -p cranetwin-fmu
 	$(CARGO) test --locked
 
 lint: deps
@@ -30,11 +31,13 @@ lint: deps
 bench: deps
 	$(CARGO) bench --locked
 
-# The Python client example's iceoryx2 package (same version as the crate).
+# The Python packages of the tests: the client example's iceoryx2 (same version as the
+# crate) and fmpy, the independent FMI importer the FMU is validated with.
+PYTHON_PACKAGES ?= iceoryx2==0.10.0 fmpy==0.3.32
 python-deps:
-	@python3 -c "import iceoryx2" 2>/dev/null || python3 -m pip install --quiet iceoryx2==0.10.0 \
-	  || python3 -m pip install --quiet --break-system-packages iceoryx2==0.10.0 \
-	  || { echo "cannot install the iceoryx2 Python package (python3 -m pip install iceoryx2==0.10.0)"; exit 1; }
+	@python3 -c "import iceoryx2, fmpy" 2>/dev/null || python3 -m pip install --quiet $(PYTHON_PACKAGES) \
+	  || python3 -m pip install --quiet --break-system-packages $(PYTHON_PACKAGES) \
+	  || { echo "cannot install the Python packages (python3 -m pip install $(PYTHON_PACKAGES))"; exit 1; }
 
 # Installs missing Debian packages (as root, or through sudo) and checks cargo.
 deps:

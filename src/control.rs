@@ -200,6 +200,7 @@ fn path_at(path: &[Waypoint], t: f64) -> ([f64; 3], [f64; 3]) {
 pub const PRESSURE_FILTER_S: f64 = 2.0;
 
 /// The controller: settings, its load-pressure filters and its statistics.
+#[derive(Debug, Clone)]
 pub struct Controller {
     model: ControlModel,
     /// The path's points where the scene gives none: where the tool point starts.

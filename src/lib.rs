@@ -5,6 +5,7 @@ pub mod app;
 pub mod assets;
 pub mod command;
 pub mod control;
+pub mod fmu;
 pub mod hydraulics;
 pub mod ipc;
 pub mod mechanics;

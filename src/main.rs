@@ -165,6 +165,26 @@ enum Command {
         #[arg(long, value_name = "FILE")]
         from_state: Option<PathBuf>,
     },
+    /// Package a crane scene as an FMI 2.0 co-simulation FMU (docs/fmu.md).
+    ///
+    /// Writes FILE.fmu (modelDescription.xml, binaries/linux64/cranetwin_fmu.so,
+    /// resources/scene.toml) and FILE_OspModelDescription.xml beside it. The
+    /// library is found beside this executable or at CRANETWIN_FMU_LIB.
+    Fmu {
+        /// Scene file (TOML), a crane scene.
+        scene: PathBuf,
+        /// The FMU file to write.
+        #[arg(
+            short,
+            long,
+            value_name = "FILE.fmu",
+            required_unless_present = "variables"
+        )]
+        output: Option<PathBuf>,
+        /// Print the FMU's variable table (Markdown) instead of writing it.
+        #[arg(long)]
+        variables: bool,
+    },
     /// Run an operability sweep (many cases of one scene), or merge its results.
     ///
     /// Without --shard, a shard index is read from a Kubernetes Indexed Job
@@ -456,6 +476,22 @@ fn main() -> ExitCode {
                     println!("  wrote {}", f.display());
                 }
             }),
+        Command::Fmu {
+            scene,
+            output,
+            variables,
+        } => match (variables, output) {
+            (true, _) => cranetwin::scene::load(&scene)
+                .map_err(anyhow::Error::from)
+                .and_then(|m| cranetwin::fmu::variable_table_markdown(&m))
+                .map(|t| print!("{t}")),
+            (false, Some(out)) => cranetwin::fmu::package(&scene, &out).map(|files| {
+                for f in files {
+                    println!("wrote {}", f.display());
+                }
+            }),
+            (false, None) => Err(anyhow::anyhow!("cranetwin fmu needs -o FILE.fmu")),
+        },
         Command::Sweep {
             action,
             sweep,

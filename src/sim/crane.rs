@@ -326,6 +326,43 @@ impl Stepper {
         &self.last_commands[..self.crane.drives.len()]
     }
 
+    /// The observation of the next step as it would start with these command
+    /// sources, changing nothing (an FMU's outputs between steps): the
+    /// exchange is made (the task keeps no state), the controller's filters
+    /// and statistics are put back.
+    pub fn preview(&mut self, sources: CommandSources<'_>) -> Result<Observation, SimError> {
+        let controller = self.controller.clone();
+        let control_obs = self.control_obs;
+        let last_commands = self.last_commands;
+        let observation = self.observation.take();
+        let mut io = StepIo {
+            sources,
+            last: true,
+            observe: true,
+            ..StepIo::default()
+        };
+        let r = self.step(&mut io);
+        self.controller = controller;
+        self.control_obs = control_obs;
+        self.last_commands = last_commands;
+        let obs = std::mem::replace(&mut self.observation, observation);
+        r?;
+        obs.ok_or_else(|| self.error("no observation"))
+    }
+
+    /// The tool-point controller (its filters and statistics), with `[control]`.
+    pub fn controller(&self) -> Option<&crate::control::Controller> {
+        self.controller.as_ref()
+    }
+
+    /// Puts a controller saved with [`Stepper::controller`] back (an FMU's
+    /// state, which holds the controller beside the snapshot).
+    pub fn set_controller(&mut self, c: Option<crate::control::Controller>) {
+        if self.controller.is_some() {
+            self.controller = c;
+        }
+    }
+
     /// Makes the hydraulic task fail during the next step (tests of the
     /// link's failure handling).
     #[doc(hidden)]

@@ -390,8 +390,12 @@ fn range_values(t: &toml::Table) -> Result<Vec<toml::Value>, String> {
         .collect())
 }
 
-/// Sets `key` (dotted) to `value` in a scene document, creating tables.
-fn set_key(doc: &mut toml_edit::DocumentMut, key: &str, value: &toml::Value) -> Result<(), String> {
+/// Sets `key` (dotted) to `value` in a scene document, creating tables (sweeps, FMU parameters).
+pub fn set_key(
+    doc: &mut toml_edit::DocumentMut,
+    key: &str,
+    value: &toml::Value,
+) -> Result<(), String> {
     let parts: Vec<&str> = key.split('.').collect();
     let (last, tables) = parts.split_last().ok_or("an empty key")?;
     let mut table: &mut dyn toml_edit::TableLike = doc.as_table_mut();

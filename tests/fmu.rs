@@ -1,0 +1,260 @@
+//! The FMU export against an independent importer (fmpy): validation, 60 s
+//! of the thesis ramp whose outputs equal `cranetwin run --replay` of the
+//! same commands bit for bit, two instances in one process, state round
+//! trips, bad steps; the variable table in docs/fmu.md against the signal
+//! table.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const BIN: &str = env!("CARGO_BIN_EXE_cranetwin");
+
+fn repo() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The FMU library beside the test's cranetwin binary; built when missing
+/// (`make test` builds it first).
+fn library() -> PathBuf {
+    let dir = Path::new(BIN).parent().expect("bin dir");
+    let lib = dir.join("libcranetwin_fmu.so");
+    if !lib.is_file() {
+        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+        let profile = if dir.ends_with("release") {
+            vec!["--release"]
+        } else {
+            vec![]
+        };
+        let st = Command::new(cargo)
+            .args(["build", "--locked", "-p", "cranetwin-fmu"])
+            .args(profile)
+            .current_dir(repo())
+            .status()
+            .expect("cargo");
+        assert!(
+            st.success(),
+            "cannot build the FMU library (cargo build -p cranetwin-fmu)"
+        );
+    }
+    assert!(lib.is_file(), "{} missing", lib.display());
+    lib
+}
+
+fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(path).expect("csv");
+    let mut lines = text.lines();
+    let header: Vec<String> = lines
+        .next()
+        .expect("header")
+        .split(',')
+        .map(String::from)
+        .collect();
+    let rows = lines
+        .map(|l| {
+            l.split(',')
+                .map(|v| v.parse::<f64>().expect("number"))
+                .collect()
+        })
+        .collect();
+    (header, rows)
+}
+
+#[test]
+fn fmpy_validates_simulates_and_matches_a_replayed_run_bit_for_bit() {
+    let lib = library();
+    let dir = tempfile::tempdir().expect("tmp");
+    let fmu = dir.path().join("crane.fmu");
+    let out = Command::new(BIN)
+        .args(["fmu", "scenes/default.toml", "-o"])
+        .arg(&fmu)
+        .env("CRANETWIN_FMU_LIB", &lib)
+        .current_dir(repo())
+        .output()
+        .expect("cranetwin fmu");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(dir.path().join("crane_OspModelDescription.xml").is_file());
+    let py = Command::new("python3")
+        .arg(repo().join("tests/fmu/check_fmu.py"))
+        .arg(&fmu)
+        .arg(dir.path())
+        .output()
+        .expect("python3 (make python-deps installs fmpy)");
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&py.stdout),
+        String::from_utf8_lossy(&py.stderr)
+    );
+    assert!(
+        py.status.success() && text.contains("all FMU checks passed"),
+        "{text}"
+    );
+
+    // the commands fmpy applied: the FMU's `<drive>_u_cmd` after each 10 ms step
+    // is the command held over it
+    let (fh, frows) = read_csv(&dir.path().join("fmu.csv"));
+    let fcol = |n: &str| {
+        fh.iter()
+            .position(|h| h == n)
+            .unwrap_or_else(|| panic!("{n}"))
+    };
+    let drives = ["main", "knuckle", "slew", "winch"];
+    let mut log = format!("step,{}\n", drives.join(","));
+    for k in 0..frows.len() - 1 {
+        let next = &frows[k + 1];
+        let u: Vec<String> = drives
+            .iter()
+            .map(|d| format!("{}", next[fcol(&format!("{d}_u_cmd"))]))
+            .collect();
+        log.push_str(&format!("{},{}\n", k * 10, u.join(",")));
+    }
+    let log_path = dir.path().join("commands.csv");
+    std::fs::write(&log_path, log).expect("log");
+    let run_csv = dir.path().join("run.csv");
+    let out = Command::new(BIN)
+        .args(["run", "scenes/default.toml", "--duration", "60", "--replay"])
+        .arg(&log_path)
+        .arg("--signals")
+        .arg(&run_csv)
+        .current_dir(repo())
+        .output()
+        .expect("run");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let (rh, rrows) = read_csv(&run_csv);
+    assert_eq!(rrows.len(), frows.len(), "one row per 10 ms in both");
+    let mut compared = 0;
+    for (k, (r, f)) in rrows.iter().zip(&frows).enumerate() {
+        assert_eq!(r[0], f[fcol("time")], "row {k}: time");
+        for (j, name) in rh.iter().enumerate().skip(1) {
+            // fmpy samples after a step, before the next input: the command
+            // column shows the one held over the step just done
+            let fv = if name.ends_with("_u_cmd") {
+                match frows.get(k + 1) {
+                    Some(n) => n[fcol(name)],
+                    None => continue,
+                }
+            } else {
+                f[fcol(name)]
+            };
+            assert!(
+                r[j].to_bits() == fv.to_bits() || (r[j] == 0.0 && fv == 0.0),
+                "t = {} s, `{name}`: run {} vs FMU {}",
+                r[0],
+                r[j],
+                fv
+            );
+            compared += 1;
+        }
+    }
+    // the ramp moved the boom: the comparison saw a moving crane
+    let x = rh.iter().position(|h| h == "main_x").expect("main_x");
+    let moved = rrows.iter().map(|r| r[x]).fold(f64::NEG_INFINITY, f64::max)
+        - rrows.iter().map(|r| r[x]).fold(f64::INFINITY, f64::min);
+    assert!(moved > 0.05, "main moved {moved} m");
+    assert!(compared > 6000 * 60, "{compared} values compared");
+}
+
+#[test]
+fn the_variable_table_in_the_docs_is_the_signal_tables() {
+    let model = cranetwin::scene::load(&repo().join("scenes/default.toml")).expect("scene");
+    let table = cranetwin::fmu::variable_table_markdown(&model).expect("table");
+    let doc = std::fs::read_to_string(repo().join("docs/fmu.md")).expect("docs/fmu.md");
+    let start = "<!-- variables: generated by cranetwin::fmu::variable_table_markdown for scenes/default.toml -->\n";
+    let body = doc
+        .split(start)
+        .nth(1)
+        .and_then(|r| r.split("<!-- end of variables -->").next())
+        .expect("the generated block in docs/fmu.md");
+    assert_eq!(
+        body, table,
+        "docs/fmu.md's variable table is stale: paste cranetwin::fmu::variable_table_markdown's output"
+    );
+    // every signal column but t is an output, under its own name
+    for s in &model.signals {
+        if s.name != "t" {
+            assert!(
+                table.contains(&format!("| `{}` | output |", s.name)),
+                "{}",
+                s.name
+            );
+        }
+    }
+}
+
+#[test]
+fn the_model_description_is_consistent() {
+    let model =
+        cranetwin::scene::load(&repo().join("scenes/lift_compensated.toml")).expect("scene");
+    let text = std::fs::read_to_string(repo().join("scenes/lift_compensated.toml")).expect("text");
+    let xml = cranetwin::fmu::model_description(&model, &text).expect("xml");
+    let vars = cranetwin::fmu::variables(&model).expect("vars");
+    // value references are unique and dense; names unique
+    let mut names: Vec<&str> = vars.iter().map(|v| v.name.as_str()).collect();
+    names.sort_unstable();
+    names.dedup();
+    assert_eq!(names.len(), vars.len());
+    for (i, v) in vars.iter().enumerate() {
+        assert_eq!(v.vr as usize, i);
+        assert!(xml.contains(&format!("name=\"{}\" valueReference=\"{i}\"", v.name)));
+    }
+    // the parameters start at the scene's values
+    assert!(xml.contains("name=\"payload_mass_kg\""));
+    assert!(xml.contains(&format!("guid=\"{}\"", cranetwin::fmu::guid(&text))));
+    // a GUID changes with the scene
+    assert_ne!(
+        cranetwin::fmu::guid(&text),
+        cranetwin::fmu::guid(&format!("{text}\n"))
+    );
+    // a bench scene has no FMU
+    let bench = cranetwin::scene::load(&repo().join("scenes/thesis_test1.toml")).expect("bench");
+    assert!(cranetwin::fmu::variables(&bench).is_err());
+}
+
+#[test]
+fn an_instance_refuses_bad_calls_with_messages() {
+    let path = repo().join("scenes/lift.toml");
+    let text = std::fs::read_to_string(&path).expect("scene");
+    let mut i = cranetwin::fmu::Instance::new(&text, &path).expect("instance");
+    let vars: Vec<(String, u32)> = i
+        .variables()
+        .iter()
+        .map(|v| (v.name.clone(), v.vr))
+        .collect();
+    let vr = |name: &str| vars.iter().find(|v| v.0 == name).map(|v| v.1).expect(name);
+    let (cmd, mass, tension) = (
+        vr("main_command"),
+        vr("payload_mass_kg"),
+        vr("rope_tension_n"),
+    );
+    let e = i.set_real(cmd, 1.5).expect_err("outside [-1, 1]");
+    assert!(format!("{e}").contains("within [-1, 1]"), "{e}");
+    let e = i.set_real(tension, 1.0).expect_err("an output");
+    assert!(format!("{e}").contains("output"), "{e}");
+    assert!(i.set_real(9999, 1.0).is_err());
+    let e = i.do_step(0.0, 0.01).expect_err("not initialised");
+    assert!(format!("{e}").contains("initialisation"), "{e}");
+    // a heavier payload: the parameter reaches the model (the hanging tension
+    // after lift-off follows the mass)
+    i.set_real(mass, 7000.0).expect("parameter");
+    i.initialise().expect("init");
+    let e = i.set_real(mass, 3000.0).expect_err("fixed after init");
+    assert!(format!("{e}").contains("after initialisation"), "{e}");
+    let e = i.do_step(0.0, 0.0015).expect_err("1.5 steps");
+    assert!(format!("{e}").contains("whole number"), "{e}");
+    let e = i.do_step(1.0, 0.01).expect_err("wrong time");
+    assert!(format!("{e}").contains("but the FMU is at t = 0"), "{e}");
+    // haul in: the rope takes the container (7 t + hook) off the deck
+    i.set_real(vr("winch_command"), 0.6).expect("winch");
+    i.do_step(0.0, 15.0).expect("15 s");
+    let t = i.get_real(tension).expect("tension");
+    let hook = vr("hook_mass_kg");
+    let w = (7000.0 + i.get_real(hook).expect("hook mass")) * 9.81;
+    assert!((t - w).abs() < 0.1 * w, "tension {t} N vs weight {w} N");
+}
