@@ -244,8 +244,10 @@ fn an_instance_refuses_bad_calls_with_messages() {
     // after lift-off follows the mass)
     i.set_real(mass, 7000.0).expect("parameter");
     i.initialise().expect("init");
-    let e = i.set_real(mass, 3000.0).expect_err("fixed after init");
-    assert!(format!("{e}").contains("after initialisation"), "{e}");
+    // before the first step a parameter may still change (importers set
+    // initial values after reading outputs in initialisation mode)
+    i.set_real(mass, 7000.0).expect("still settable");
+    i.initialise().expect("init");
     let e = i.do_step(0.0, 0.0015).expect_err("1.5 steps");
     assert!(format!("{e}").contains("whole number"), "{e}");
     let e = i.do_step(1.0, 0.01).expect_err("wrong time");
@@ -253,8 +255,90 @@ fn an_instance_refuses_bad_calls_with_messages() {
     // haul in: the rope takes the container (7 t + hook) off the deck
     i.set_real(vr("winch_command"), 0.6).expect("winch");
     i.do_step(0.0, 15.0).expect("15 s");
+    let e = i.set_real(mass, 3000.0).expect_err("fixed once stepped");
+    assert!(format!("{e}").contains("once the twin has stepped"), "{e}");
     let t = i.get_real(tension).expect("tension");
     let hook = vr("hook_mass_kg");
     let w = (7000.0 + i.get_real(hook).expect("hook mass")) * 9.81;
     assert!((t - w).abs() < 0.1 * w, "tension {t} N vs weight {w} N");
+}
+
+#[test]
+fn osp_libcosim_runs_it_from_a_system_structure_and_matches_a_run() {
+    let lib = library();
+    let dir = tempfile::tempdir().expect("tmp");
+    let fmu = dir.path().join("crane.fmu");
+    let out = Command::new(BIN)
+        .args(["fmu", "scenes/default.toml", "-o"])
+        .arg(&fmu)
+        .env("CRANETWIN_FMU_LIB", &lib)
+        .current_dir(repo())
+        .output()
+        .expect("cranetwin fmu");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let py = Command::new("python3")
+        .arg(repo().join("tests/fmu/check_osp.py"))
+        .arg(&fmu)
+        .arg(dir.path())
+        .current_dir(dir.path())
+        .output()
+        .expect("python3 (make python-deps installs libcosimpy)");
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&py.stdout),
+        String::from_utf8_lossy(&py.stderr)
+    );
+    assert!(
+        py.status.success() && text.contains("after 300 steps"),
+        "{text}"
+    );
+    // the same: payload 6000 kg (the structure's initial value), main 0.6 from t = 0
+    let scene_text = std::fs::read_to_string(repo().join("scenes/default.toml")).expect("scene");
+    let mut doc: toml_edit::DocumentMut = scene_text.parse().expect("toml");
+    cranetwin::sweep::set_key(&mut doc, "payload.mass_kg", &toml::Value::Float(6000.0))
+        .expect("set");
+    let scene = dir.path().join("scene.toml");
+    std::fs::write(&scene, doc.to_string()).expect("write");
+    let log = dir.path().join("commands.csv");
+    std::fs::write(&log, "step,main,knuckle,slew,winch\n0,0.6,0,0,0\n").expect("log");
+    let run_csv = dir.path().join("run.csv");
+    let out = Command::new(BIN)
+        .arg("run")
+        .arg(&scene)
+        .args(["--duration", "3", "--replay"])
+        .arg(&log)
+        .arg("--signals")
+        .arg(&run_csv)
+        .current_dir(repo())
+        .output()
+        .expect("run");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let (rh, rrows) = read_csv(&run_csv);
+    let last = rrows.last().expect("rows");
+    assert_eq!(last[0], 3.0);
+    let osp = std::fs::read_to_string(dir.path().join("osp.csv")).expect("osp.csv");
+    let mut n = 0;
+    for line in osp.lines() {
+        let (name, v) = line.split_once(',').expect("name,value");
+        let v: f64 = v.parse().expect("number");
+        let j = rh
+            .iter()
+            .position(|h| h == name)
+            .unwrap_or_else(|| panic!("{name}"));
+        assert!(
+            last[j].to_bits() == v.to_bits() || (last[j] == 0.0 && v == 0.0),
+            "`{name}` at 3 s: run {} vs libcosim {v}",
+            last[j]
+        );
+        n += 1;
+    }
+    assert_eq!(n, rh.len() - 1, "every output compared");
 }

@@ -638,13 +638,22 @@ impl Instance {
                 }
             }
             Source::Parameter(i) => {
-                if self.running.is_some() {
+                if self
+                    .running
+                    .as_ref()
+                    .is_some_and(|r| r.stepper.step_index() > 0)
+                {
                     bail!(
-                        "`{}` is a parameter: it cannot change after initialisation",
+                        "`{}` is a parameter: it cannot change once the twin has stepped",
                         v.name
                     );
                 }
-                self.params[i] = value;
+                if self.params[i] != value {
+                    // outputs read during initialisation came from the old value:
+                    // the twin is built again with the new one
+                    self.running = None;
+                    self.params[i] = value;
+                }
             }
             _ => bail!("`{}` is an output: it cannot be set", v.name),
         }
