@@ -211,6 +211,8 @@ pub struct Controller {
     pub stats: TrackingStats,
     /// The target is still to be taken from the tool point at `engage_s`.
     capture: bool,
+    /// A fixed target in the path's frame that replaces the path (an FMU's input).
+    fixed: Option<[f64; 3]>,
 }
 
 /// The MRU's view of a pose at `t`: the pose at `t − latency`.
@@ -273,6 +275,7 @@ impl Controller {
             filtered_pa: Vec::new(),
             stats: TrackingStats::default(),
             capture: control.path.is_empty() && control.engage_s > 0.0,
+            fixed: None,
         }
     }
 
@@ -293,7 +296,10 @@ impl Controller {
     /// The target in the vessel frame at `t` as the MRU sees it (with its
     /// noise), and in the world.
     fn target(&self, model: &Model, t: f64, latency: f64, noise: [f64; 3]) -> (DVec3, DVec3) {
-        let (p, _) = path_at(&self.path, t);
+        let p = match self.fixed {
+            Some(f) => f,
+            None => path_at(&self.path, t).0,
+        };
         let p = DVec3::from_array(p);
         let vessel = mru_pose_noisy(model, t, latency, noise);
         let world = match self.model.frame {
@@ -413,6 +419,18 @@ impl Controller {
     /// The settings.
     pub fn model(&self) -> &ControlModel {
         &self.model
+    }
+
+    /// Switches the controller on or off from now on (an FMU's input); the
+    /// frame stays the scene's.
+    pub fn set_mode(&mut self, mode: Mode) {
+        self.model.mode = mode;
+    }
+
+    /// Holds `target` (in the path's frame) instead of the scene's path from
+    /// now on, or goes back to the path (`None`).
+    pub fn set_target(&mut self, target: Option<[f64; 3]>) {
+        self.fixed = target;
     }
 }
 

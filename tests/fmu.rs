@@ -342,3 +342,64 @@ fn osp_libcosim_runs_it_from_a_system_structure_and_matches_a_run() {
     }
     assert_eq!(n, rh.len() - 1, "every output compared");
 }
+
+/// The controller's inputs: a target set through the FMU is reached; off
+/// does not follow it; a mode that does not fit the frame is refused.
+#[test]
+fn the_controller_follows_its_fmu_target_and_mode() {
+    let path = repo().join("scenes/tool_point_square.toml");
+    let text = std::fs::read_to_string(&path).expect("scene");
+    let run = |mode: i32, lift_m: f64| -> ([f64; 3], [f64; 3]) {
+        let mut i = cranetwin::fmu::Instance::new(&text, &path).expect("instance");
+        let vars: Vec<(String, u32)> = i
+            .variables()
+            .iter()
+            .map(|v| (v.name.clone(), v.vr))
+            .collect();
+        let vr = |name: &str| vars.iter().find(|v| v.0 == name).map(|v| v.1).expect(name);
+        i.initialise().expect("init");
+        let tool = |i: &mut cranetwin::fmu::Instance| {
+            ["tool_x_m", "tool_y_m", "tool_z_m"].map(|n| i.get_real(vr(n)).expect(n))
+        };
+        let start = tool(&mut i);
+        let e = i
+            .set_integer(vr("control_mode"), 2)
+            .expect_err("compensate in the vessel frame");
+        assert!(format!("{e}").contains("Vessel"), "{e}");
+        i.set_integer(vr("control_mode"), mode).expect("mode");
+        // calm water: the vessel frame is the world's
+        for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+            let target = start[k] + if k == 2 { lift_m } else { 0.0 };
+            i.set_real(vr(&format!("control_target_{axis}_m")), target)
+                .expect("target");
+        }
+        i.set_boolean(vr("control_use_target"), true).expect("use");
+        i.do_step(0.0, 12.0).expect("12 s");
+        (start, tool(&mut i))
+    };
+    let (start, held) = run(1, 1.0);
+    let err = ((held[0] - start[0]).powi(2)
+        + (held[1] - start[1]).powi(2)
+        + (held[2] - start[2] - 1.0).powi(2))
+    .sqrt();
+    // the controller's known accuracy (docs/control.md: cm-level, an
+    // undamped oil column); ignoring the target would leave it 1 m off
+    assert!(
+        err < 0.15,
+        "tool point {held:?}, target 1 m above {start:?}: {err} m off"
+    );
+    assert!(
+        held[2] - start[2] > 0.85,
+        "rose {} m of 1",
+        held[2] - start[2]
+    );
+    let (start, off) = run(0, 1.0);
+    // off: the valves stay neutral and the boom only settles on its oil (the
+    // scene's initial pressures are not its equilibrium: it moves ~0.2 m);
+    // nothing takes it to the target
+    assert!(
+        off[2] - start[2] < 0.5,
+        "the controller off still rose {} m",
+        off[2] - start[2]
+    );
+}

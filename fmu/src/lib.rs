@@ -452,21 +452,42 @@ fn no_variables(c: *mut c_void, what: &str, n: usize) -> Status {
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2GetInteger(
     c: *mut c_void,
-    _vr: *const u32,
+    vr: *const u32,
     n: usize,
-    _v: *mut i32,
+    value: *mut i32,
 ) -> Status {
-    no_variables(c, "Integer", n)
+    with(c, |comp| {
+        let (Some(vr), Some(value)) = (slice(vr, n), slice_mut(value, n)) else {
+            return comp.fail(ERROR, &anyhow::anyhow!("fmi2GetInteger: null array"));
+        };
+        for (r, v) in vr.iter().zip(value.iter_mut()) {
+            match comp.instance.get_integer(*r) {
+                Ok(x) => *v = x,
+                Err(e) => return comp.fail(ERROR, &e),
+            }
+        }
+        OK
+    })
 }
 
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2SetInteger(
     c: *mut c_void,
-    _vr: *const u32,
+    vr: *const u32,
     n: usize,
-    _v: *const i32,
+    value: *const i32,
 ) -> Status {
-    no_variables(c, "Integer", n)
+    with(c, |comp| {
+        let (Some(vr), Some(value)) = (slice(vr, n), slice(value, n)) else {
+            return comp.fail(ERROR, &anyhow::anyhow!("fmi2SetInteger: null array"));
+        };
+        for (r, v) in vr.iter().zip(value) {
+            if let Err(e) = comp.instance.set_integer(*r, *v) {
+                return comp.fail(ERROR, &e);
+            }
+        }
+        OK
+    })
 }
 
 #[unsafe(no_mangle)]

@@ -46,6 +46,23 @@ pub enum Source {
     Signal(usize),
     /// A tunable scene key (index into the instance's parameter list).
     Parameter(usize),
+    /// The tool-point controller's mode: 0 off, 1 hold, 2 compensate.
+    ControlMode,
+    /// Hold the target inputs instead of the scene's path.
+    ControlUseTarget,
+    /// The controller's target, one axis, in the path's frame.
+    ControlTarget(usize),
+}
+
+/// A variable's FMI type.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    /// fmi2Real.
+    Real,
+    /// fmi2Integer (the controller's mode).
+    Integer,
+    /// fmi2Boolean (enables).
+    Boolean,
 }
 
 /// One scalar variable.
@@ -57,8 +74,8 @@ pub struct Variable {
     pub vr: u32,
     /// Input, output or parameter.
     pub causality: Causality,
-    /// Boolean (enables) or Real (everything else).
-    pub boolean: bool,
+    /// Its FMI type.
+    pub kind: Kind,
     /// Unit as the signal table writes it (`-`: none).
     pub unit: &'static str,
     /// What it is.
@@ -160,7 +177,7 @@ pub fn variables(model: &Model) -> Result<Vec<Variable>> {
                 name: format!("{}_command", d.name),
                 vr: 0,
                 causality: Causality::Input,
-                boolean: false,
+                kind: Kind::Real,
                 unit: "-",
                 description: format!(
                     "{} valve command in [-1, 1], held over each step (replaces the scene's program)",
@@ -175,7 +192,7 @@ pub fn variables(model: &Model) -> Result<Vec<Variable>> {
                 name: format!("{}_enable", d.name),
                 vr: 0,
                 causality: Causality::Input,
-                boolean: true,
+                kind: Kind::Boolean,
                 unit: "-",
                 description: format!(
                     "{} valve enabled (false: neutral, the command is ignored)",
@@ -184,6 +201,53 @@ pub fn variables(model: &Model) -> Result<Vec<Variable>> {
                 source: Source::Enable(i),
             },
         );
+    }
+    if let Some(control) = &model.control {
+        push(
+            &mut v,
+            Variable {
+                name: "control_mode".into(),
+                vr: 0,
+                causality: Causality::Input,
+                kind: Kind::Integer,
+                unit: "-",
+                description: format!(
+                    "tool-point controller: 0 off, 1 hold (vessel frame), 2 compensate (world or supply deck); the frame is the scene's ({:?})",
+                    control.frame
+                ),
+                source: Source::ControlMode,
+            },
+        );
+        push(
+            &mut v,
+            Variable {
+                name: "control_use_target".into(),
+                vr: 0,
+                causality: Causality::Input,
+                kind: Kind::Boolean,
+                unit: "-",
+                description:
+                    "true: the controller holds control_target_*_m instead of the scene's path"
+                        .into(),
+                source: Source::ControlUseTarget,
+            },
+        );
+        for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+            push(
+                &mut v,
+                Variable {
+                    name: format!("control_target_{axis}_m"),
+                    vr: 0,
+                    causality: Causality::Input,
+                    kind: Kind::Real,
+                    unit: "m",
+                    description: format!(
+                        "controller target {axis} in the scene's control frame (with control_use_target)"
+                    ),
+                    source: Source::ControlTarget(k),
+                },
+            );
+        }
     }
     for (i, s) in model.signals.iter().enumerate() {
         if s.name == "t" {
@@ -195,7 +259,7 @@ pub fn variables(model: &Model) -> Result<Vec<Variable>> {
                 name: s.name.clone(),
                 vr: 0,
                 causality: Causality::Output,
-                boolean: false,
+                kind: Kind::Real,
                 unit: s.unit,
                 description: s.description.clone(),
                 source: Source::Signal(i),
@@ -209,7 +273,7 @@ pub fn variables(model: &Model) -> Result<Vec<Variable>> {
                 name: t.name,
                 vr: 0,
                 causality: Causality::Parameter,
-                boolean: false,
+                kind: Kind::Real,
                 unit: t.unit,
                 description: t.description,
                 source: Source::Parameter(i),
@@ -234,7 +298,11 @@ pub fn variable_table_markdown(model: &Model) -> Result<String> {
             s,
             "| `{}` | {causality} | {} | {} | {} |",
             v.name,
-            if v.boolean { "Boolean" } else { "Real" },
+            match v.kind {
+                Kind::Real => "Real",
+                Kind::Integer => "Integer",
+                Kind::Boolean => "Boolean",
+            },
             v.unit,
             v.description.replace('|', "\\|")
         );
@@ -289,6 +357,15 @@ fn base_unit(unit: &str) -> Option<(&'static str, f64)> {
         "kg" => (r#"kg="1""#, 1.0),
         _ => return None,
     })
+}
+
+/// The scene's controller mode as the `control_mode` input's number.
+fn mode_number(model: &Model) -> i32 {
+    match model.control.as_ref().map(|c| c.mode) {
+        None | Some(crate::control::Mode::Off) => 0,
+        Some(crate::control::Mode::Hold) => 1,
+        Some(crate::control::Mode::Compensate) => 2,
+    }
 }
 
 /// XML text with `& < > " '` escaped and control characters dropped.
@@ -372,7 +449,7 @@ pub fn model_description(model: &Model, scene_text: &str) -> Result<String> {
             Causality::Output => ("output", "continuous", r#" initial="calculated""#),
             Causality::Parameter => ("parameter", "fixed", r#" initial="exact""#),
         };
-        let (variability, extra) = if v.boolean && v.causality == Causality::Input {
+        let (variability, extra) = if v.kind != Kind::Real && v.causality == Causality::Input {
             ("discrete", extra)
         } else {
             (variability, extra)
@@ -388,17 +465,23 @@ pub fn model_description(model: &Model, scene_text: &str) -> Result<String> {
         let unit = base_unit(v.unit)
             .map(|_| format!(r#" unit="{}""#, xml(v.unit)))
             .unwrap_or_default();
-        match (v.boolean, v.source) {
-            (true, _) => {
+        match v.source {
+            Source::Enable(_) => {
                 let _ = write!(x, r#"<Boolean start="true"/>"#);
             }
-            (false, Source::Command(_)) => {
+            Source::ControlUseTarget => {
+                let _ = write!(x, r#"<Boolean start="false"/>"#);
+            }
+            Source::ControlMode => {
+                let _ = write!(x, r#"<Integer start="{}"/>"#, mode_number(model));
+            }
+            Source::Command(_) | Source::ControlTarget(_) => {
                 let _ = write!(x, r#"<Real start="0"{unit}/>"#);
             }
-            (false, Source::Parameter(i)) => {
+            Source::Parameter(i) => {
                 let _ = write!(x, r#"<Real start="{}"{unit}/>"#, real_text(tun[i].start));
             }
-            (false, _) => {
+            Source::Signal(_) => {
                 let _ = write!(x, r#"<Real{unit}/>"#);
             }
         }
@@ -499,8 +582,18 @@ pub struct Instance {
     enables: Vec<bool>,
     /// The drives' names (the command log's columns).
     names: Vec<String>,
+    /// The controller's inputs (scenes with `[control]`).
+    control: Option<ControlInputs>,
     dt_s: f64,
     running: Option<Running>,
+}
+
+/// The tool-point controller's inputs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct ControlInputs {
+    mode: crate::control::Mode,
+    use_target: bool,
+    target_m: [f64; 3],
 }
 
 /// The twin once initialised.
@@ -517,6 +610,7 @@ pub struct SavedState {
     controller: Option<crate::control::Controller>,
     commands: Vec<f64>,
     enables: Vec<bool>,
+    control: Option<ControlInputs>,
 }
 
 impl Instance {
@@ -552,6 +646,11 @@ impl Instance {
             commands: vec![0.0; n],
             enables: vec![true; n],
             names: c.drives.iter().map(|d| d.name.clone()).collect(),
+            control: model.control.as_ref().map(|c| ControlInputs {
+                mode: c.mode,
+                use_target: false,
+                target_m: [0.0; 3],
+            }),
             dt_s: model.solver.mechanics_step_s,
             running: None,
         })
@@ -605,6 +704,7 @@ impl Instance {
             stepper,
             outputs: None,
         });
+        self.apply_control();
         Ok(())
     }
 
@@ -621,8 +721,8 @@ impl Instance {
     /// Sets a Real input (any time) or parameter (before initialisation).
     pub fn set_real(&mut self, vr: u32, value: f64) -> Result<()> {
         let v = self.var(vr)?.clone();
-        if v.boolean {
-            bail!("`{}` is a Boolean", v.name);
+        if v.kind != Kind::Real {
+            bail!("`{}` is {:?}, not Real", v.name, v.kind);
         }
         if !value.is_finite() {
             bail!("`{}` = {value}: not a finite number", v.name);
@@ -655,6 +755,15 @@ impl Instance {
                     self.params[i] = value;
                 }
             }
+            Source::ControlTarget(k) => {
+                let ci = self.control_inputs(&v.name)?;
+                if ci.target_m[k] != value {
+                    ci.target_m[k] = value;
+                    if ci.use_target {
+                        self.apply_control();
+                    }
+                }
+            }
             _ => bail!("`{}` is an output: it cannot be set", v.name),
         }
         Ok(())
@@ -671,6 +780,14 @@ impl Instance {
                 }
                 Ok(())
             }
+            Source::ControlUseTarget => {
+                let ci = self.control_inputs(&v.name)?;
+                if ci.use_target != value {
+                    ci.use_target = value;
+                    self.apply_control();
+                }
+                Ok(())
+            }
             _ => bail!("`{}` is not a Boolean input", v.name),
         }
     }
@@ -680,7 +797,72 @@ impl Instance {
         let v = self.var(vr)?;
         match v.source {
             Source::Enable(i) => Ok(self.enables[i]),
+            Source::ControlUseTarget => Ok(self.control.is_some_and(|c| c.use_target)),
             _ => bail!("`{}` is not a Boolean", v.name),
+        }
+    }
+
+    /// Gives the running controller the control inputs.
+    fn apply_control(&mut self) {
+        let (Some(ci), Some(r)) = (self.control, self.running.as_mut()) else {
+            return;
+        };
+        if let Some(c) = r.stepper.controller_mut() {
+            c.set_mode(ci.mode);
+            c.set_target(ci.use_target.then_some(ci.target_m));
+        }
+        r.outputs = None;
+    }
+
+    fn control_inputs(&mut self, name: &str) -> Result<&mut ControlInputs> {
+        self.control
+            .as_mut()
+            .ok_or_else(|| anyhow!("`{name}`: the scene has no [control]"))
+    }
+
+    /// Sets an Integer input (`control_mode`).
+    pub fn set_integer(&mut self, vr: u32, value: i32) -> Result<()> {
+        use crate::control::{Frame, Mode};
+        let v = self.var(vr)?.clone();
+        if v.source != Source::ControlMode {
+            bail!("`{}` is not an Integer input", v.name);
+        }
+        let frame = self
+            .running
+            .as_ref()
+            .and_then(|r| r.model.control.as_ref().map(|c| c.frame))
+            .or_else(|| {
+                crate::scene::load_str(&self.scene_text, &self.scene_path)
+                    .ok()
+                    .and_then(|m| m.control.map(|c| c.frame))
+            });
+        let mode = match (value, frame) {
+            (0, _) => Mode::Off,
+            (1, Some(Frame::Vessel)) => Mode::Hold,
+            (2, Some(Frame::World | Frame::SupplyDeck)) => Mode::Compensate,
+            (1 | 2, f) => bail!(
+                "control_mode {value}: the scene's control frame is {f:?} (hold is for the vessel frame, compensate for the world or the supply deck)"
+            ),
+            _ => bail!("control_mode {value}: 0 off, 1 hold, 2 compensate"),
+        };
+        let ci = self.control_inputs(&v.name)?;
+        if ci.mode != mode {
+            ci.mode = mode;
+            self.apply_control();
+        }
+        Ok(())
+    }
+
+    /// Reads an Integer.
+    pub fn get_integer(&self, vr: u32) -> Result<i32> {
+        let v = self.var(vr)?;
+        match (v.source, self.control) {
+            (Source::ControlMode, Some(c)) => Ok(match c.mode {
+                crate::control::Mode::Off => 0,
+                crate::control::Mode::Hold => 1,
+                crate::control::Mode::Compensate => 2,
+            }),
+            _ => bail!("`{}` is not an Integer", v.name),
         }
     }
 
@@ -712,7 +894,10 @@ impl Instance {
         match v.source {
             Source::Command(i) => Ok(self.commands[i]),
             Source::Parameter(i) => Ok(self.params[i]),
-            Source::Enable(_) => bail!("`{}` is a Boolean", v.name),
+            Source::Enable(_) | Source::ControlUseTarget | Source::ControlMode => {
+                bail!("`{}` is {:?}, not Real", v.name, v.kind)
+            }
+            Source::ControlTarget(k) => Ok(self.control.map_or(0.0, |c| c.target_m[k])),
             Source::Signal(i) => {
                 let held = self.held();
                 let r = self.running.as_mut().ok_or_else(|| {
@@ -781,6 +966,7 @@ impl Instance {
             controller: r.stepper.controller().cloned(),
             commands: self.commands.clone(),
             enables: self.enables.clone(),
+            control: self.control,
         })
     }
 
@@ -795,6 +981,7 @@ impl Instance {
         r.outputs = None;
         self.commands.clone_from(&s.commands);
         self.enables.clone_from(&s.enables);
+        self.control = s.control;
         Ok(())
     }
 
@@ -804,6 +991,16 @@ impl Instance {
         self.params = self.tunables.iter().map(|t| t.start).collect();
         self.commands.iter_mut().for_each(|u| *u = 0.0);
         self.enables.iter_mut().for_each(|e| *e = true);
+        if let Some(c) = self.control.as_mut() {
+            // the scene's mode (from a fresh compile: the model is dropped)
+            c.use_target = false;
+            c.target_m = [0.0; 3];
+            if let Ok(m) = crate::scene::load_str(&self.scene_text, &self.scene_path)
+                && let Some(mc) = m.control
+            {
+                c.mode = mc.mode;
+            }
+        }
     }
 }
 

@@ -355,6 +355,11 @@ impl Stepper {
         self.controller.as_ref()
     }
 
+    /// The tool-point controller, to change its mode or target (an FMU's inputs).
+    pub fn controller_mut(&mut self) -> Option<&mut crate::control::Controller> {
+        self.controller.as_mut()
+    }
+
     /// Puts a controller saved with [`Stepper::controller`] back (an FMU's
     /// state, which holds the controller beside the snapshot).
     pub fn set_controller(&mut self, c: Option<crate::control::Controller>) {
