@@ -211,8 +211,46 @@ pub struct Controller {
     pub stats: TrackingStats,
     /// The target is still to be taken from the tool point at `engage_s`.
     capture: bool,
-    /// A fixed target in the path's frame that replaces the path (an FMU's input).
-    fixed: Option<[f64; 3]>,
+    /// A target that replaces the path (an FMU's input, an external
+    /// controller's tool-point message).
+    fixed: Option<MovingTarget>,
+}
+
+/// A target given from outside: at `position_m` at `t_s`, moving at
+/// `velocity_m_s`, in the controller's frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MovingTarget {
+    /// Position at `t_s` [m].
+    pub position_m: [f64; 3],
+    /// Velocity [m/s].
+    pub velocity_m_s: [f64; 3],
+    /// When it was given [s].
+    pub t_s: f64,
+}
+
+impl MovingTarget {
+    /// The target at `t`.
+    pub fn at(&self, t: f64) -> [f64; 3] {
+        std::array::from_fn(|k| self.position_m[k] + self.velocity_m_s[k] * (t - self.t_s))
+    }
+}
+
+/// What an external controller asks of the tool-point controller.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Remote {
+    /// A mode, frame and moving target.
+    Set {
+        /// The mode.
+        mode: Mode,
+        /// The frame of the target.
+        frame: Frame,
+        /// Position [m].
+        position_m: [f64; 3],
+        /// Velocity [m/s].
+        velocity_m_s: [f64; 3],
+    },
+    /// The messages stopped (watchdog): the target stops where it is.
+    Freeze,
 }
 
 /// The MRU's view of a pose at `t`: the pose at `t − latency`.
@@ -297,7 +335,7 @@ impl Controller {
     /// noise), and in the world.
     fn target(&self, model: &Model, t: f64, latency: f64, noise: [f64; 3]) -> (DVec3, DVec3) {
         let p = match self.fixed {
-            Some(f) => f,
+            Some(f) => f.at(t),
             None => path_at(&self.path, t).0,
         };
         let p = DVec3::from_array(p);
@@ -430,7 +468,41 @@ impl Controller {
     /// Holds `target` (in the path's frame) instead of the scene's path from
     /// now on, or goes back to the path (`None`).
     pub fn set_target(&mut self, target: Option<[f64; 3]>) {
-        self.fixed = target;
+        self.fixed = target.map(|position_m| MovingTarget {
+            position_m,
+            velocity_m_s: [0.0; 3],
+            t_s: 0.0,
+        });
+    }
+
+    /// Applies an external controller's request at time `t`.
+    pub fn remote(&mut self, r: Remote, t: f64) {
+        match r {
+            Remote::Set {
+                mode,
+                frame,
+                position_m,
+                velocity_m_s,
+            } => {
+                self.model.mode = mode;
+                self.model.frame = frame;
+                self.capture = false;
+                self.fixed = Some(MovingTarget {
+                    position_m,
+                    velocity_m_s,
+                    t_s: t,
+                });
+            }
+            Remote::Freeze => {
+                if let Some(f) = self.fixed {
+                    self.fixed = Some(MovingTarget {
+                        position_m: f.at(t),
+                        velocity_m_s: [0.0; 3],
+                        t_s: t,
+                    });
+                }
+            }
+        }
     }
 }
 

@@ -447,6 +447,7 @@ fn main() -> ExitCode {
                             startup_timeout_s,
                             rt_priority,
                             pin_cpu,
+                            tool_point: Default::default(),
                         }
                     }),
                     latency_csv: latency,

@@ -404,3 +404,88 @@ fn the_python_client_drives_the_twin() {
         "the ramp's 0.6 plateau reached the valve: {max_u}"
     );
 }
+
+#[test]
+fn the_python_square_client_draws_a_square_through_the_tool_point_service() {
+    // examples/python/square_client.py: tool-point targets over iceoryx2 in
+    // lockstep; the twin's controller moves the crane
+    let instance = format!("sq{}", std::process::id());
+    let dir = tempfile::tempdir().expect("tmp");
+    let csv = dir.path().join("s.csv");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let twin = Command::new(env!("CARGO_BIN_EXE_cranetwin"))
+        .arg("run")
+        .arg(root.join("scenes/tool_point_square.toml"))
+        .args([
+            "--control",
+            "external",
+            "--instance",
+            &instance,
+            "--lockstep",
+            "--duration",
+            "50",
+            "--state-every",
+            "10",
+            "--watchdog-ms",
+            "5000",
+            "--signals",
+        ])
+        .arg(&csv)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("twin starts");
+    let _guard = KillOnDrop(twin.id());
+    let client = Command::new("python3")
+        .arg(root.join("examples/python/square_client.py"))
+        .args([
+            "--instance",
+            &instance,
+            "--side-m",
+            "5",
+            "--speed-m-s",
+            "0.5",
+        ])
+        .output()
+        .expect("client runs");
+    let twin_out = twin.wait_with_output().expect("twin ends");
+    let printed = String::from_utf8_lossy(&client.stdout).to_string();
+    assert!(
+        client.status.success(),
+        "client: {printed}{}",
+        String::from_utf8_lossy(&client.stderr)
+    );
+    assert!(
+        twin_out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&twin_out.stderr)
+    );
+    // the client's own measurement: the square is drawn within the
+    // controller's accuracy (docs/control.md), nothing rejected
+    let rms_cm: f64 = printed
+        .split("tracking error RMS ")
+        .nth(1)
+        .and_then(|r| r.split_whitespace().next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no RMS in: {printed}"));
+    assert!(rms_cm < 20.0, "RMS {rms_cm} cm: {printed}");
+    assert!(printed.contains("0 messages rejected"), "{printed}");
+    // the twin's signals: the tool point went 5 m along x and 5 m up
+    let text = std::fs::read_to_string(&csv).expect("signals");
+    let header: Vec<&str> = text.lines().next().expect("header").split(',').collect();
+    let col = |n: &str| header.iter().position(|h| *h == n).expect(n);
+    let range = |c: usize| {
+        let v: Vec<f64> = text
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').nth(c).expect("v").parse::<f64>().expect("f64"))
+            .collect();
+        v.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+            - v.iter().copied().fold(f64::INFINITY, f64::min)
+    };
+    let (dx, dz) = (range(col("tool_x_m")), range(col("tool_z_m")));
+    assert!(
+        (4.7..5.5).contains(&dx) && (4.7..5.5).contains(&dz),
+        "square {dx} × {dz} m"
+    );
+}

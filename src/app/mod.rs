@@ -347,6 +347,10 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
             }
             let mut c = c.clone();
             c.dt_s = model.solver.mechanics_step_s;
+            c.tool_point = crate::ipc::ToolPointSupport {
+                controller: model.control.is_some(),
+                supply_vessel: model.sea.supply().is_some(),
+            };
             Some(crate::ipc::control::ExternalControl::open(c)?)
         }
     };

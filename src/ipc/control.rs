@@ -10,7 +10,10 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, Result, anyhow};
 use iceoryx2::prelude::*;
 
-use super::{CommandMsg, EventMsg, LAYOUT_VERSION, StateMsg, VALVES, event, validate};
+use super::{
+    CommandMsg, EventMsg, LAYOUT_VERSION, StateMsg, ToolPointMsg, ToolPointSupport, VALVES, event,
+    validate, validate_tool_point,
+};
 
 type Sub<T> = iceoryx2::port::subscriber::Subscriber<ipc::Service, T, ()>;
 type Pub<T> = iceoryx2::port::publisher::Publisher<ipc::Service, T, ()>;
@@ -48,6 +51,8 @@ pub struct ControlConfig {
     /// Real time: pin the sim thread to this CPU (the hydraulic task keeps the
     /// others, so the two never wait for one core).
     pub pin_cpu: Option<usize>,
+    /// What the scene offers tool-point messages (set from the model).
+    pub tool_point: ToolPointSupport,
 }
 
 /// Step-time statistics of a real-time run.
@@ -126,6 +131,7 @@ pub struct ExternalControl {
     /// Held while this twin serves the instance (one twin per instance).
     _instance_lock: std::fs::File,
     commands: Sub<CommandMsg>,
+    tool_points: Sub<ToolPointMsg>,
     state: Pub<StateMsg>,
     events: Pub<EventMsg>,
     config: ControlConfig,
@@ -137,6 +143,14 @@ pub struct ExternalControl {
     lockstep_budget: u64,
     pending: std::collections::VecDeque<CommandMsg>,
     start: Option<Instant>,
+    /// The newest valid tool-point message not yet given to the controller.
+    tool_point_new: Option<ToolPointMsg>,
+    /// A tool-point target is in force (messages have come and not timed out).
+    tool_point_active: bool,
+    /// The tool-point watchdog has tripped and the controller is to freeze.
+    tool_point_freeze: bool,
+    tool_point_last_sim_s: f64,
+    tool_point_last_wall: Instant,
     /// Real-time statistics.
     pub latency: LatencyStats,
     /// What the real-time set-up got (scheduling class, pinning), for the report.
@@ -185,6 +199,10 @@ impl ExternalControl {
             .subscriber_builder()
             .create()
             .map_err(|e| anyhow!("cannot subscribe to commands: {e:?}"))?;
+        let tool_points = super::ports::open::<ToolPointMsg>(&node, &config.instance, "toolpoint")?
+            .subscriber_builder()
+            .create()
+            .map_err(|e| anyhow!("cannot subscribe to tool-point targets: {e:?}"))?;
         let state = super::ports::open::<StateMsg>(&node, &config.instance, "state")?
             .publisher_builder()
             .create()
@@ -197,6 +215,7 @@ impl ExternalControl {
             _node: node,
             _instance_lock: lock,
             commands,
+            tool_points,
             state,
             events,
             config,
@@ -208,6 +227,11 @@ impl ExternalControl {
             lockstep_budget: 0,
             pending: std::collections::VecDeque::new(),
             start: None,
+            tool_point_new: None,
+            tool_point_active: false,
+            tool_point_freeze: false,
+            tool_point_last_sim_s: 0.0,
+            tool_point_last_wall: Instant::now(),
             latency: LatencyStats::default(),
             realtime_setup,
         })
@@ -338,12 +362,82 @@ impl ExternalControl {
             self.event(event::WATCHDOG_CLEARED, step, t, 0.0);
         }
         self.lockstep_budget = self.lockstep_budget.saturating_sub(1);
+        self.drain_tool_points(step, t)?;
         match (&self.current, self.tripped) {
             (Some(c), false) => Ok(c
                 .valves
                 .map(|v| if v.enabled == 1 { v.command } else { 0.0 })),
             _ => Ok([0.0; VALVES]),
         }
+    }
+
+    /// Takes the waiting tool-point messages (after the step's valve command,
+    /// so in lockstep the messages sent before that command are in) and runs
+    /// their watchdog.
+    fn drain_tool_points(&mut self, step: u64, t: f64) -> Result<()> {
+        let mut fresh = false;
+        while let Some(sample) = self
+            .tool_points
+            .receive()
+            .map_err(|e| anyhow!("tool-point receive failed: {e:?}"))?
+        {
+            let m = *sample;
+            match validate_tool_point(&m, self.config.tool_point) {
+                Ok(()) => {
+                    fresh = true;
+                    self.tool_point_new = Some(m);
+                }
+                Err(why) => {
+                    self.rejected += 1;
+                    tracing::warn!("rejected tool-point message {}: {why}", m.sequence);
+                    self.event(event::COMMAND_REJECTED, step, t, why.code());
+                }
+            }
+        }
+        if fresh {
+            self.tool_point_active = true;
+            self.tool_point_last_sim_s = t;
+            self.tool_point_last_wall = Instant::now();
+        } else if self.tool_point_active {
+            let silent_s = match self.config.pacing {
+                Pacing::Batch => t - self.tool_point_last_sim_s,
+                Pacing::Realtime | Pacing::Lockstep => {
+                    self.tool_point_last_wall.elapsed().as_secs_f64()
+                }
+            };
+            if silent_s >= self.config.watchdog_s {
+                self.tool_point_active = false;
+                self.tool_point_freeze = true;
+                tracing::warn!(
+                    "tool-point watchdog: no target for {silent_s:.3} s at t = {t} s; the target stops"
+                );
+                self.event(event::TOOL_POINT_WATCHDOG_TRIPPED, step, t, silent_s);
+            }
+        }
+        Ok(())
+    }
+
+    /// What the tool-point controller is to do this step, if anything new.
+    pub fn take_tool_point(&mut self) -> Option<crate::control::Remote> {
+        use crate::control::{Frame, Mode, Remote};
+        if std::mem::take(&mut self.tool_point_freeze) {
+            return Some(Remote::Freeze);
+        }
+        let m = self.tool_point_new.take()?;
+        Some(Remote::Set {
+            mode: match m.mode {
+                0 => Mode::Off,
+                1 => Mode::Hold,
+                _ => Mode::Compensate,
+            },
+            frame: match m.frame {
+                0 => Frame::Vessel,
+                1 => Frame::World,
+                _ => Frame::SupplyDeck,
+            },
+            position_m: m.position_m,
+            velocity_m_s: m.velocity_m_s,
+        })
     }
 
     /// The commands in force, without taking or waiting for new ones (the last

@@ -127,6 +127,74 @@ pub struct StateMsg {
     pub pump_flow_m3_s: f64,
 }
 
+/// Controller → twin, service `cranetwin/INSTANCE/toolpoint`: where the
+/// tool point should be (the twin's resolved-rate controller of `[control]`
+/// moves main, knuckle and slew to it). The target at time t is
+/// `position_m + velocity_m_s · (t − t_received)` until the next message.
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[type_name("cranetwin.ToolPointMsg.v2")]
+#[repr(C)]
+pub struct ToolPointMsg {
+    /// Must equal [`LAYOUT_VERSION`].
+    pub layout_version: u32,
+    /// 0 off (the valve commands drive), 1 hold (vessel frame), 2 compensate (world or supply deck).
+    pub mode: u32,
+    /// 0 vessel, 1 world, 2 supply vessel's deck.
+    pub frame: u32,
+    /// Zero.
+    pub reserved: u32,
+    /// Sender's sequence number, increasing.
+    pub sequence: u64,
+    /// Sender's time stamp [ns], any epoch.
+    pub sender_time_ns: u64,
+    /// Target position in the frame [m].
+    pub position_m: [f64; 3],
+    /// Target velocity in the frame [m/s] (feedforward; the target moves with it).
+    pub velocity_m_s: [f64; 3],
+}
+
+/// What the twin's scene offers a tool-point message.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct ToolPointSupport {
+    /// The scene has a `[control]` table (a controller to command).
+    pub controller: bool,
+    /// The scene has a supply vessel (frame 2).
+    pub supply_vessel: bool,
+}
+
+/// Checks a tool-point message before it may move anything.
+pub fn validate_tool_point(m: &ToolPointMsg, support: ToolPointSupport) -> Result<(), Rejection> {
+    if m.layout_version != LAYOUT_VERSION {
+        return Err(Rejection::LayoutVersion(m.layout_version));
+    }
+    if !support.controller {
+        return Err(Rejection::NoController);
+    }
+    if m.mode > 2 || m.frame > 2 {
+        return Err(Rejection::BadModeOrFrame(m.mode, m.frame));
+    }
+    let fits = match m.mode {
+        0 => true,
+        1 => m.frame == 0,
+        _ => m.frame >= 1,
+    };
+    if !fits || (m.frame == 2 && !support.supply_vessel) {
+        return Err(Rejection::BadModeOrFrame(m.mode, m.frame));
+    }
+    let finite = m
+        .position_m
+        .iter()
+        .chain(&m.velocity_m_s)
+        .all(|v| v.is_finite());
+    if !finite
+        || m.position_m.iter().any(|v| v.abs() > 1.0e4)
+        || m.velocity_m_s.iter().any(|v| v.abs() > 100.0)
+    {
+        return Err(Rejection::BadTarget);
+    }
+    Ok(())
+}
+
 /// Event kinds.
 pub mod event {
     /// No valid command within the watchdog time: valves neutral.
@@ -139,6 +207,9 @@ pub mod event {
     pub const ERROR: u32 = 4;
     /// The payload landed on a deck (value: approach speed normal to the deck [m/s]).
     pub const LANDING: u32 = 5;
+    /// No valid tool-point message within the watchdog time: the target stops
+    /// where it is (value: seconds since the last one).
+    pub const TOOL_POINT_WATCHDOG_TRIPPED: u32 = 6;
 }
 
 /// Twin → controller, service `cranetwin/INSTANCE/events`.
@@ -173,6 +244,17 @@ pub enum Rejection {
     /// `enabled` not 0 or 1.
     #[error("enable flag of `{0}` is neither 0 nor 1")]
     BadEnable(&'static str),
+    /// A tool-point message to a scene without `[control]`.
+    #[error("tool-point message: the scene has no [control] controller")]
+    NoController,
+    /// An unknown mode or frame, or a mode that does not fit the frame.
+    #[error(
+        "tool-point message: mode {0} with frame {1} (hold: vessel 0; compensate: world 1 or supply deck 2, with a supply vessel)"
+    )]
+    BadModeOrFrame(u32, u32),
+    /// A non-finite or absurd target.
+    #[error("tool-point message: target position or velocity not finite or beyond 10 km / 100 m/s")]
+    BadTarget,
 }
 
 impl Rejection {
@@ -183,6 +265,9 @@ impl Rejection {
             Rejection::NonFinite(_) => 2.0,
             Rejection::OutOfRange(_) => 3.0,
             Rejection::BadEnable(_) => 4.0,
+            Rejection::NoController => 5.0,
+            Rejection::BadModeOrFrame(..) => 6.0,
+            Rejection::BadTarget => 7.0,
         }
     }
 }
@@ -246,6 +331,61 @@ mod tests {
     }
 
     #[test]
+    fn tool_point_garbage_is_rejected() {
+        let all = ToolPointSupport {
+            controller: true,
+            supply_vessel: true,
+        };
+        let ok = ToolPointMsg {
+            layout_version: LAYOUT_VERSION,
+            mode: 1,
+            frame: 0,
+            position_m: [1.0, 2.0, 3.0],
+            velocity_m_s: [0.5, 0.0, 0.0],
+            ..ToolPointMsg::default()
+        };
+        assert_eq!(validate_tool_point(&ok, all), Ok(()));
+        let none = ToolPointSupport::default();
+        assert_eq!(validate_tool_point(&ok, none), Err(Rejection::NoController));
+        for (mode, frame) in [(1, 1), (2, 0), (3, 0), (0, 3)] {
+            let m = ToolPointMsg { mode, frame, ..ok };
+            assert_eq!(
+                validate_tool_point(&m, all),
+                Err(Rejection::BadModeOrFrame(mode, frame))
+            );
+        }
+        let m = ToolPointMsg {
+            mode: 2,
+            frame: 2,
+            ..ok
+        };
+        assert!(validate_tool_point(&m, all).is_ok());
+        let no_supply = ToolPointSupport {
+            controller: true,
+            supply_vessel: false,
+        };
+        assert!(validate_tool_point(&m, no_supply).is_err());
+        let m = ToolPointMsg {
+            position_m: [f64::NAN, 0.0, 0.0],
+            ..ok
+        };
+        assert_eq!(validate_tool_point(&m, all), Err(Rejection::BadTarget));
+        let m = ToolPointMsg {
+            velocity_m_s: [0.0, 1e3, 0.0],
+            ..ok
+        };
+        assert_eq!(validate_tool_point(&m, all), Err(Rejection::BadTarget));
+        let m = ToolPointMsg {
+            layout_version: 1,
+            ..ok
+        };
+        assert_eq!(
+            validate_tool_point(&m, all),
+            Err(Rejection::LayoutVersion(1))
+        );
+    }
+
+    #[test]
     fn garbage_is_rejected() {
         assert_eq!(validate(&ok_command()), Ok(()));
         let mut c = ok_command();
@@ -271,6 +411,7 @@ mod tests {
             48 + 4 * 72 + 9 * 8 + 8 + 11 * 8
         );
         assert_eq!(std::mem::size_of::<EventMsg>(), 32);
+        assert_eq!(std::mem::size_of::<ToolPointMsg>(), 80);
         assert!(validate_instance("rig-1_A").is_ok());
         assert!(validate_instance("a/b").is_err() && validate_instance("").is_err());
     }

@@ -52,7 +52,7 @@ impl CommandSources<'_> {
         step: u64,
         t_s: f64,
         last: bool,
-        controller: impl FnOnce(&mut [f64]),
+        controller: impl FnOnce(&mut [f64], Option<crate::control::Remote>),
     ) -> Result<Commands> {
         let n = crane.drives.len();
         let mut u = [0.0; MAX_COMMANDS];
@@ -70,7 +70,8 @@ impl CommandSources<'_> {
             };
             u[..c.len().min(n)].copy_from_slice(&c[..c.len().min(n)]);
         }
-        controller(&mut u[..n]);
+        let remote = self.external.as_mut().and_then(|x| x.take_tool_point());
+        controller(&mut u[..n], remote);
         if let Some(o) = self.overrides {
             for (u, o) in u.iter_mut().zip(o.iter().take(n)) {
                 if let Some(v) = o {

@@ -442,7 +442,10 @@ impl Stepper {
         let mechanics = &self.state.mechanics;
         let commands = io
             .sources
-            .commands(&model, &crane, step, t, io.last, |u| {
+            .commands(&model, &crane, step, t, io.last, |u, remote| {
+                if let (Some(c), Some(r)) = (controller.as_mut(), remote) {
+                    c.remote(r, t);
+                }
                 if let (Some(c), Some((m, drives))) = (controller.as_mut(), measured.as_ref()) {
                     let measured = crate::control::Measured {
                         t_s: t,
