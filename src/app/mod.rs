@@ -111,11 +111,13 @@ type ExtraPlot = (
     &'static [(&'static str, &'static str, f64)],
 );
 
-/// Runs `model` without outputs and returns its controller's statistics.
-fn reference_tracking(
-    model: &Model,
-    duration_s: f64,
-) -> Result<Option<crate::control::TrackingStats>> {
+/// The uncompensated reference: the controller's statistics, and with
+/// `keep_rows` its signals (for the comparison plots).
+type Reference = (Option<crate::control::TrackingStats>, Option<Signals>);
+
+/// Runs `model` without outputs and returns its controller's statistics (and
+/// its rows when `keep_rows`).
+fn reference_tracking(model: &Model, duration_s: f64, keep_rows: bool) -> Result<Reference> {
     let mut progress = |_: f64| {};
     let mut options = RunOptions {
         duration_s,
@@ -126,12 +128,50 @@ fn reference_tracking(
         state: sim::crane::StateIo::default(),
         interrupt: None,
         sink: None,
-        stream_only: true,
+        stream_only: !keep_rows,
     };
     match sim::run(model, &mut options) {
-        Ok(s) => Ok(s.tracking),
+        Ok(s) => Ok((s.tracking, keep_rows.then_some(s))),
         Err((_, e)) => Err(anyhow::anyhow!("{e}")),
     }
+}
+
+/// Compensated against uncompensated: the world trajectory of the hook (or
+/// the tool point without a hoist) of both runs and the target, one table.
+fn comparison_table(run: &Signals, reference: &Signals) -> Option<(Signals, &'static str)> {
+    let what = if run.column_index("hook_z_m").is_some() {
+        "hook"
+    } else {
+        "tool"
+    };
+    let cols: Vec<String> = ["x", "y", "z"]
+        .iter()
+        .map(|a| format!("{what}_{a}_m"))
+        .collect();
+    let target: Vec<String> = ["x", "y", "z"]
+        .iter()
+        .map(|a| format!("target_{a}_m"))
+        .collect();
+    let idx = |s: &Signals, c: &[String]| -> Option<Vec<usize>> {
+        c.iter().map(|n| s.column_index(n)).collect()
+    };
+    let (a, b, tg) = (idx(run, &cols)?, idx(reference, &cols)?, idx(run, &target)?);
+    let mut names = vec!["t".to_string()];
+    for k in ["x", "y", "z"] {
+        names.push(format!("comp_{k}"));
+        names.push(format!("ref_{k}"));
+        names.push(format!("target_{k}"));
+    }
+    let mut table = Signals::new(names);
+    for i in 0..run.len().min(reference.len()) {
+        let (r, q) = (run.row(i), reference.row(i));
+        let mut row = vec![r[0]];
+        for k in 0..3 {
+            row.extend([r[a[k]], q[b[k]], r[tg[k]]]);
+        }
+        table.push_row(&row);
+    }
+    Some((table, what))
 }
 
 /// `cranetwin check`: validates a scene and describes it (with `signals`, its
@@ -384,24 +424,25 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
         .map(|c| {
             let mut off = model.clone();
             off.control = Some(c.off());
+            let keep_rows = req.plots.is_some();
             std::thread::Builder::new()
                 .name("reference".into())
-                .spawn(move || reference_tracking(&off, duration_s))
+                .spawn(move || reference_tracking(&off, duration_s, keep_rows))
         })
         .transpose()
         .context("cannot start the reference run")?;
     let result = sim::run(&model, &mut options);
-    let reference_tracking = match reference.map(std::thread::JoinHandle::join) {
-        Some(Ok(Ok(stats))) => stats,
+    let (reference_tracking, reference_rows) = match reference.map(std::thread::JoinHandle::join) {
+        Some(Ok(Ok(r))) => r,
         Some(Ok(Err(e))) => {
             tracing::warn!("the uncompensated reference run failed: {e:#}");
-            None
+            (None, None)
         }
         Some(Err(_)) => {
             tracing::warn!("the uncompensated reference run panicked");
-            None
+            (None, None)
         }
-        None => None,
+        None => (None, None),
     };
     if let Some(x) = &external
         && req
@@ -549,6 +590,47 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
                     ],
                 ),
             ];
+            // compensated against uncompensated, where the reference ran
+            if let Some((table, what)) = reference_rows
+                .as_ref()
+                .and_then(|r| comparison_table(&signals, r))
+            {
+                let who = if what == "hook" { "hook" } else { "tool point" };
+                for (file, axis) in [
+                    ("compensation_vertical.png", "z"),
+                    ("compensation_x.png", "x"),
+                    ("compensation_y.png", "y"),
+                ] {
+                    let title = format!(
+                        "{who} {} in the world: compensated vs uncompensated",
+                        if axis == "z" { "height" } else { axis }
+                    );
+                    let (comp, reference, target) = (
+                        format!("comp_{axis}"),
+                        format!("ref_{axis}"),
+                        format!("target_{axis}"),
+                    );
+                    let mut curves = vec![
+                        ("compensated", comp.as_str(), 1.0),
+                        ("uncompensated", reference.as_str(), 1.0),
+                    ];
+                    // the target is the tool point's; the hook hangs a rope below it
+                    if what == "tool" {
+                        curves.push(("target", target.as_str(), 1.0));
+                    }
+                    let path = dir.join(file);
+                    output::plots::write_custom_plot(
+                        &path,
+                        &model.name,
+                        &table,
+                        &title,
+                        "[m]",
+                        &curves,
+                    )
+                    .with_context(|| format!("cannot write {}", path.display()))?;
+                    files.push(path);
+                }
+            }
             for (file, title, y_label, curves) in extra {
                 if signals.column_index(curves[0].1).is_none() {
                     continue;
