@@ -40,6 +40,26 @@ fn library() -> PathBuf {
     lib
 }
 
+/// `cranetwin fmu scenes/default.toml` into a temporary folder.
+fn default_fmu() -> (tempfile::TempDir, PathBuf) {
+    let lib = library();
+    let dir = tempfile::tempdir().expect("tmp");
+    let fmu = dir.path().join("crane.fmu");
+    let out = Command::new(BIN)
+        .args(["fmu", "scenes/default.toml", "-o"])
+        .arg(&fmu)
+        .env("CRANETWIN_FMU_LIB", &lib)
+        .current_dir(repo())
+        .output()
+        .expect("cranetwin fmu");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    (dir, fmu)
+}
+
 fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
     let text = std::fs::read_to_string(path).expect("csv");
     let mut lines = text.lines();
@@ -61,21 +81,7 @@ fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
 
 #[test]
 fn fmpy_validates_simulates_and_matches_a_replayed_run_bit_for_bit() {
-    let lib = library();
-    let dir = tempfile::tempdir().expect("tmp");
-    let fmu = dir.path().join("crane.fmu");
-    let out = Command::new(BIN)
-        .args(["fmu", "scenes/default.toml", "-o"])
-        .arg(&fmu)
-        .env("CRANETWIN_FMU_LIB", &lib)
-        .current_dir(repo())
-        .output()
-        .expect("cranetwin fmu");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let (dir, fmu) = default_fmu();
     assert!(dir.path().join("crane_OspModelDescription.xml").is_file());
     let py = Command::new("python3")
         .arg(repo().join("tests/fmu/check_fmu.py"))
@@ -265,21 +271,7 @@ fn an_instance_refuses_bad_calls_with_messages() {
 
 #[test]
 fn osp_libcosim_runs_it_from_a_system_structure_and_matches_a_run() {
-    let lib = library();
-    let dir = tempfile::tempdir().expect("tmp");
-    let fmu = dir.path().join("crane.fmu");
-    let out = Command::new(BIN)
-        .args(["fmu", "scenes/default.toml", "-o"])
-        .arg(&fmu)
-        .env("CRANETWIN_FMU_LIB", &lib)
-        .current_dir(repo())
-        .output()
-        .expect("cranetwin fmu");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let (dir, fmu) = default_fmu();
     let py = Command::new("python3")
         .arg(repo().join("tests/fmu/check_osp.py"))
         .arg(&fmu)

@@ -6,78 +6,16 @@ workflow): drives the main boom with a valve ramp over iceoryx2 and prints the s
     cranetwin run scenes/default.toml --control external --realtime --duration 60   # terminal 1
     python3 examples/python/ramp_client.py --instance default --seconds 20          # terminal 2
 
-The ctypes layouts mirror docs/ipc.md (layout version 2).
+The ctypes layouts (cranetwin_ipc.py beside this file) mirror docs/ipc.md.
 """
 
 import argparse
-import ctypes
 import sys
 import time
 
 import iceoryx2 as iox2
 
-LAYOUT_VERSION = 2
-
-
-class ValveCommand(ctypes.Structure):
-    _fields_ = [("command", ctypes.c_double), ("enabled", ctypes.c_uint32), ("reserved", ctypes.c_uint32)]
-
-
-class CommandMsg(ctypes.Structure):
-    _fields_ = [
-        ("layout_version", ctypes.c_uint32),
-        ("steps", ctypes.c_uint32),
-        ("sequence", ctypes.c_uint64),
-        ("sender_time_ns", ctypes.c_uint64),
-        ("valves", ValveCommand * 4),  # main, knuckle, slew, winch
-    ]
-
-    @staticmethod
-    def type_name() -> str:
-        return "cranetwin.CommandMsg.v2"
-
-
-class ActuatorState(ctypes.Structure):
-    _fields_ = [
-        (name, ctypes.c_double)
-        for name in (
-            "command", "opening", "pressure_a_pa", "pressure_b_pa", "flow_a_m3_s",
-            "flow_b_m3_s", "position", "velocity", "force",
-        )
-    ]
-
-
-class StateMsg(ctypes.Structure):
-    _fields_ = [
-        ("layout_version", ctypes.c_uint32),
-        ("watchdog_tripped", ctypes.c_uint32),
-        ("step", ctypes.c_uint64),
-        ("sim_time_s", ctypes.c_double),
-        ("command_sequence", ctypes.c_uint64),
-        ("command_sender_time_ns", ctypes.c_uint64),
-        ("rejected_commands", ctypes.c_uint64),
-        ("actuators", ActuatorState * 4),
-        ("boom_angle_rad", ctypes.c_double),
-        ("jib_angle_rad", ctypes.c_double),
-        ("slew_angle_rad", ctypes.c_double),
-        ("tool_point_m", ctypes.c_double * 3),
-        ("vessel_heave_m", ctypes.c_double),
-        ("vessel_roll_rad", ctypes.c_double),
-        ("vessel_pitch_rad", ctypes.c_double),
-        ("has_hoist", ctypes.c_uint32),
-        ("payload_contact", ctypes.c_uint32),
-        ("rope_length_m", ctypes.c_double),
-        ("rope_tension_n", ctypes.c_double),
-        ("hook_m", ctypes.c_double * 3),
-        ("hook_vessel_m", ctypes.c_double * 3),
-        ("landings", ctypes.c_uint64),
-        ("supply_pressure_pa", ctypes.c_double),
-        ("pump_flow_m3_s", ctypes.c_double),
-    ]
-
-    @staticmethod
-    def type_name() -> str:
-        return "cranetwin.StateMsg.v2"
+from cranetwin_ipc import LAYOUT_VERSION, CommandMsg, StateMsg, ValveCommand, open_service
 
 
 def ramp(t: float, scale: float) -> float:
@@ -108,13 +46,8 @@ def main() -> int:
 
     node = iox2.NodeBuilder.new().create(iox2.ServiceType.Ipc)
 
-    def service(topic: str, payload):
-        name = iox2.ServiceName.new(f"cranetwin/{args.instance}/{topic}")
-        builder = node.service_builder(name).publish_subscribe(payload)
-        return builder.subscriber_max_buffer_size(64).history_size(1).open_or_create()
-
-    publisher = service("commands", CommandMsg).publisher_builder().create()
-    subscriber = service("state", StateMsg).subscriber_builder().create()
+    publisher = open_service(node, args.instance, "commands", CommandMsg).publisher_builder().create()
+    subscriber = open_service(node, args.instance, "state", StateMsg).subscriber_builder().create()
 
     start = time.monotonic()
     sequence = 0

@@ -16,7 +16,7 @@ The square starts where the tool point is: +x, then up, then -x, then down,
 `--side-m` long at `--speed-m-s`. The sea must be still (the vessel frame is
 then the world's, in which the state reports the tool point).
 
-The ctypes layouts mirror docs/ipc.md (layout version 2).
+The ctypes layouts (cranetwin_ipc.py beside this file) mirror docs/ipc.md.
 """
 
 import argparse
@@ -27,85 +27,9 @@ import time
 
 import iceoryx2 as iox2
 
-LAYOUT_VERSION = 2
-
-
-class ValveCommand(ctypes.Structure):
-    _fields_ = [("command", ctypes.c_double), ("enabled", ctypes.c_uint32), ("reserved", ctypes.c_uint32)]
-
-
-class CommandMsg(ctypes.Structure):
-    _fields_ = [
-        ("layout_version", ctypes.c_uint32),
-        ("steps", ctypes.c_uint32),
-        ("sequence", ctypes.c_uint64),
-        ("sender_time_ns", ctypes.c_uint64),
-        ("valves", ValveCommand * 4),  # main, knuckle, slew, winch
-    ]
-
-    @staticmethod
-    def type_name() -> str:
-        return "cranetwin.CommandMsg.v2"
-
-
-class ToolPointMsg(ctypes.Structure):
-    _fields_ = [
-        ("layout_version", ctypes.c_uint32),
-        ("mode", ctypes.c_uint32),  # 0 off, 1 hold, 2 compensate
-        ("frame", ctypes.c_uint32),  # 0 vessel, 1 world, 2 supply deck
-        ("reserved", ctypes.c_uint32),
-        ("sequence", ctypes.c_uint64),
-        ("sender_time_ns", ctypes.c_uint64),
-        ("position_m", ctypes.c_double * 3),
-        ("velocity_m_s", ctypes.c_double * 3),
-    ]
-
-    @staticmethod
-    def type_name() -> str:
-        return "cranetwin.ToolPointMsg.v2"
-
-
-class ActuatorState(ctypes.Structure):
-    _fields_ = [
-        (name, ctypes.c_double)
-        for name in (
-            "command", "opening", "pressure_a_pa", "pressure_b_pa", "flow_a_m3_s",
-            "flow_b_m3_s", "position", "velocity", "force",
-        )
-    ]
-
-
-class StateMsg(ctypes.Structure):
-    _fields_ = [
-        ("layout_version", ctypes.c_uint32),
-        ("watchdog_tripped", ctypes.c_uint32),
-        ("step", ctypes.c_uint64),
-        ("sim_time_s", ctypes.c_double),
-        ("command_sequence", ctypes.c_uint64),
-        ("command_sender_time_ns", ctypes.c_uint64),
-        ("rejected_commands", ctypes.c_uint64),
-        ("actuators", ActuatorState * 4),
-        ("boom_angle_rad", ctypes.c_double),
-        ("jib_angle_rad", ctypes.c_double),
-        ("slew_angle_rad", ctypes.c_double),
-        ("tool_point_m", ctypes.c_double * 3),
-        ("vessel_heave_m", ctypes.c_double),
-        ("vessel_roll_rad", ctypes.c_double),
-        ("vessel_pitch_rad", ctypes.c_double),
-        ("has_hoist", ctypes.c_uint32),
-        ("payload_contact", ctypes.c_uint32),
-        ("rope_length_m", ctypes.c_double),
-        ("rope_tension_n", ctypes.c_double),
-        ("hook_m", ctypes.c_double * 3),
-        ("hook_vessel_m", ctypes.c_double * 3),
-        ("landings", ctypes.c_uint64),
-        ("supply_pressure_pa", ctypes.c_double),
-        ("pump_flow_m3_s", ctypes.c_double),
-    ]
-
-    @staticmethod
-    def type_name() -> str:
-        return "cranetwin.StateMsg.v2"
+from cranetwin_ipc import (
+    LAYOUT_VERSION, CommandMsg, StateMsg, ToolPointMsg, ValveCommand, open_service,
+)
 
 
 def square(p0, side, speed, t):
@@ -135,14 +59,9 @@ def main() -> int:
 
     node = iox2.NodeBuilder.new().create(iox2.ServiceType.Ipc)
 
-    def service(topic, payload):
-        name = iox2.ServiceName.new(f"cranetwin/{args.instance}/{topic}")
-        builder = node.service_builder(name).publish_subscribe(payload)
-        return builder.subscriber_max_buffer_size(64).history_size(1).open_or_create()
-
-    commands = service("commands", CommandMsg).publisher_builder().create()
-    targets = service("toolpoint", ToolPointMsg).publisher_builder().create()
-    states = service("state", StateMsg).subscriber_builder().create()
+    commands = open_service(node, args.instance, "commands", CommandMsg).publisher_builder().create()
+    targets = open_service(node, args.instance, "toolpoint", ToolPointMsg).publisher_builder().create()
+    states = open_service(node, args.instance, "state", StateMsg).subscriber_builder().create()
 
     def publish(port, msg):
         port.loan_uninit().write_payload(msg).send()

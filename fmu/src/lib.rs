@@ -348,6 +348,54 @@ pub unsafe extern "C" fn fmi2Reset(c: *mut c_void) -> Status {
     })
 }
 
+/// Reads `n` values through `get`, writing them to the importer's array.
+fn get_values<T>(
+    c: *mut c_void,
+    what: &str,
+    vr: *const u32,
+    n: usize,
+    value: *mut T,
+    get: impl Fn(&mut Component, u32) -> anyhow::Result<T>,
+) -> Status {
+    with(c, |comp| {
+        let (Some(vr), Some(value)) = (slice(vr, n), slice_mut(value, n)) else {
+            return comp.fail(ERROR, &anyhow::anyhow!("{what}: null array"));
+        };
+        for (r, v) in vr.iter().zip(value.iter_mut()) {
+            match get(comp, *r) {
+                Ok(x) => *v = x,
+                Err(e) => return comp.fail(ERROR, &e),
+            }
+        }
+        OK
+    })
+}
+
+/// Sets `n` values from the importer's array through `set`.
+fn set_values<T: Copy>(
+    c: *mut c_void,
+    what: &str,
+    vr: *const u32,
+    n: usize,
+    value: *const T,
+    set: impl Fn(&mut Component, u32, T) -> anyhow::Result<()>,
+) -> Status {
+    with(c, |comp| {
+        let (Some(vr), Some(value)) = (slice(vr, n), slice(value, n)) else {
+            return comp.fail(ERROR, &anyhow::anyhow!("{what}: null array"));
+        };
+        if comp.phase == Phase::Failed {
+            return comp.fail(ERROR, &anyhow::anyhow!("the instance failed; reset it"));
+        }
+        for (r, v) in vr.iter().zip(value) {
+            if let Err(e) = set(comp, *r, *v) {
+                return comp.fail(ERROR, &e);
+            }
+        }
+        OK
+    })
+}
+
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2GetReal(
     c: *mut c_void,
@@ -355,23 +403,12 @@ pub unsafe extern "C" fn fmi2GetReal(
     n: usize,
     value: *mut f64,
 ) -> Status {
-    with(c, |comp| {
-        let (Some(vr), Some(value)) = (slice(vr, n), slice_mut(value, n)) else {
-            return comp.fail(ERROR, &anyhow::anyhow!("fmi2GetReal: null array"));
-        };
-        if matches!(comp.phase, Phase::Initialisation) {
-            // outputs are computed from the initial state: parameters are then fixed
-            if let Err(e) = comp.instance.initialise() {
-                return comp.fail(ERROR, &e);
-            }
+    get_values(c, "fmi2GetReal", vr, n, value, |comp, r| {
+        if comp.phase == Phase::Initialisation {
+            // outputs come from the initial state (a parameter set later rebuilds it)
+            comp.instance.initialise()?;
         }
-        for (r, v) in vr.iter().zip(value.iter_mut()) {
-            match comp.instance.get_real(*r) {
-                Ok(x) => *v = x,
-                Err(e) => return comp.fail(ERROR, &e),
-            }
-        }
-        OK
+        comp.instance.get_real(r)
     })
 }
 
@@ -382,70 +419,8 @@ pub unsafe extern "C" fn fmi2SetReal(
     n: usize,
     value: *const f64,
 ) -> Status {
-    with(c, |comp| {
-        let (Some(vr), Some(value)) = (slice(vr, n), slice(value, n)) else {
-            return comp.fail(ERROR, &anyhow::anyhow!("fmi2SetReal: null array"));
-        };
-        if comp.phase == Phase::Failed {
-            return comp.fail(ERROR, &anyhow::anyhow!("the instance failed; reset it"));
-        }
-        for (r, v) in vr.iter().zip(value) {
-            if let Err(e) = comp.instance.set_real(*r, *v) {
-                return comp.fail(ERROR, &e);
-            }
-        }
-        OK
-    })
-}
-
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2GetBoolean(
-    c: *mut c_void,
-    vr: *const u32,
-    n: usize,
-    value: *mut i32,
-) -> Status {
-    with(c, |comp| {
-        let (Some(vr), Some(value)) = (slice(vr, n), slice_mut(value, n)) else {
-            return comp.fail(ERROR, &anyhow::anyhow!("fmi2GetBoolean: null array"));
-        };
-        for (r, v) in vr.iter().zip(value.iter_mut()) {
-            match comp.instance.get_boolean(*r) {
-                Ok(x) => *v = i32::from(x),
-                Err(e) => return comp.fail(ERROR, &e),
-            }
-        }
-        OK
-    })
-}
-
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2SetBoolean(
-    c: *mut c_void,
-    vr: *const u32,
-    n: usize,
-    value: *const i32,
-) -> Status {
-    with(c, |comp| {
-        let (Some(vr), Some(value)) = (slice(vr, n), slice(value, n)) else {
-            return comp.fail(ERROR, &anyhow::anyhow!("fmi2SetBoolean: null array"));
-        };
-        for (r, v) in vr.iter().zip(value) {
-            if let Err(e) = comp.instance.set_boolean(*r, *v != 0) {
-                return comp.fail(ERROR, &e);
-            }
-        }
-        OK
-    })
-}
-
-fn no_variables(c: *mut c_void, what: &str, n: usize) -> Status {
-    with(c, |comp| {
-        if n == 0 {
-            OK
-        } else {
-            comp.fail(ERROR, &anyhow::anyhow!("this FMU has no {what} variables"))
-        }
+    set_values(c, "fmi2SetReal", vr, n, value, |comp, r, v| {
+        comp.instance.set_real(r, v)
     })
 }
 
@@ -456,17 +431,8 @@ pub unsafe extern "C" fn fmi2GetInteger(
     n: usize,
     value: *mut i32,
 ) -> Status {
-    with(c, |comp| {
-        let (Some(vr), Some(value)) = (slice(vr, n), slice_mut(value, n)) else {
-            return comp.fail(ERROR, &anyhow::anyhow!("fmi2GetInteger: null array"));
-        };
-        for (r, v) in vr.iter().zip(value.iter_mut()) {
-            match comp.instance.get_integer(*r) {
-                Ok(x) => *v = x,
-                Err(e) => return comp.fail(ERROR, &e),
-            }
-        }
-        OK
+    get_values(c, "fmi2GetInteger", vr, n, value, |comp, r| {
+        comp.instance.get_integer(r)
     })
 }
 
@@ -477,16 +443,42 @@ pub unsafe extern "C" fn fmi2SetInteger(
     n: usize,
     value: *const i32,
 ) -> Status {
+    set_values(c, "fmi2SetInteger", vr, n, value, |comp, r, v| {
+        comp.instance.set_integer(r, v)
+    })
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2GetBoolean(
+    c: *mut c_void,
+    vr: *const u32,
+    n: usize,
+    value: *mut i32,
+) -> Status {
+    get_values(c, "fmi2GetBoolean", vr, n, value, |comp, r| {
+        comp.instance.get_boolean(r).map(i32::from)
+    })
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2SetBoolean(
+    c: *mut c_void,
+    vr: *const u32,
+    n: usize,
+    value: *const i32,
+) -> Status {
+    set_values(c, "fmi2SetBoolean", vr, n, value, |comp, r, v| {
+        comp.instance.set_boolean(r, v != 0)
+    })
+}
+
+fn no_variables(c: *mut c_void, what: &str, n: usize) -> Status {
     with(c, |comp| {
-        let (Some(vr), Some(value)) = (slice(vr, n), slice(value, n)) else {
-            return comp.fail(ERROR, &anyhow::anyhow!("fmi2SetInteger: null array"));
-        };
-        for (r, v) in vr.iter().zip(value) {
-            if let Err(e) = comp.instance.set_integer(*r, *v) {
-                return comp.fail(ERROR, &e);
-            }
+        if n == 0 {
+            OK
+        } else {
+            comp.fail(ERROR, &anyhow::anyhow!("this FMU has no {what} variables"))
         }
-        OK
     })
 }
 
