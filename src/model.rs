@@ -419,12 +419,32 @@ pub enum CameraKind {
         /// Azimuth rate [rad/s].
         rate_rad_s: f64,
     },
-    /// Eye at a world offset from the tool point, looking at it.
+    /// Eye at a world offset from a moving point, looking at it.
     Follow {
         /// Offset [m].
         offset_m: [f64; 3],
+        /// What it follows.
+        target: FollowTarget,
     },
+    /// The operator's view from the cabin on the king (it slews with the
+    /// king and rides the vessel), looking at the hook (the tool point
+    /// without a hoist).
+    Cabin,
 }
+
+/// What a follow camera follows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FollowTarget {
+    /// The tool point.
+    Tool,
+    /// The hook (the tool point without a hoist).
+    Hook,
+    /// The supply vessel's deck centre (the tool point without one).
+    SupplyDeck,
+}
+
+/// The cabin's eye in the king's frame [m]: beside the king, above its base.
+pub const CABIN_EYE_IN_KING_M: [f64; 3] = [0.6, 2.2, 3.4];
 
 /// A named camera.
 #[derive(Debug, Clone, PartialEq)]

@@ -180,3 +180,18 @@ fn container_on_deck_with_a_slack_rope() {
         "load",
     );
 }
+
+const HANGING: &str = "initial_main_stroke_m = 2.5\ninitial_knuckle_stroke_m = 0.5\ninitial_slew_deg = -60.0\n[winch]\nrope_length_m = 8.0\n[payload]\n[supply_vessel]";
+
+#[test]
+fn the_hook_camera_follows_the_hook() {
+    // the built-in `hook` preset: the hook block and container close up
+    check("hook_camera", &scene(HANGING, ""), "hook");
+}
+
+#[test]
+fn the_supply_deck_camera_looks_at_the_supply_vessel() {
+    // the built-in `supply_deck` preset: the supply vessel's deck with the
+    // crane and its load beyond
+    check("supply_deck_camera", &scene(HANGING, ""), "supply_deck");
+}

@@ -31,8 +31,10 @@ fn v3(a: [f64; 3]) -> Vec3 {
     Vec3::new(a[0] as f32, a[1] as f32, a[2] as f32)
 }
 
-/// The camera of `cam` at time `t_s`, given the tool point.
-pub fn camera_at(cam: &CameraModel, t_s: f64, tool_point_m: Vec3) -> CameraDesc {
+/// The camera of `cam` at time `t_s`, given the crane's poses.
+pub fn camera_at(cam: &CameraModel, t_s: f64, poses: &CranePoses) -> CameraDesc {
+    let p = poses.tool_point_m;
+    let tool_point_m = Vec3::new(p.x as f32, p.y as f32, p.z as f32);
     let (eye_m, target_m) = match cam.kind {
         CameraKind::Fixed { eye_m, target_m } => (v3(eye_m), v3(target_m)),
         CameraKind::Orbit {
@@ -51,7 +53,30 @@ pub fn camera_at(cam: &CameraModel, t_s: f64, tool_point_m: Vec3) -> CameraDesc 
             ];
             (v3(target_m) + v3(offset), v3(target_m))
         }
-        CameraKind::Follow { offset_m } => (tool_point_m + v3(offset_m), tool_point_m),
+        CameraKind::Follow { offset_m, target } => {
+            let at = match target {
+                crate::model::FollowTarget::Tool => None,
+                crate::model::FollowTarget::Hook => poses.hook.map(|h| h.translation),
+                crate::model::FollowTarget::SupplyDeck => poses.supply.map(|s| s.translation),
+            }
+            .map_or(tool_point_m, |t| {
+                Vec3::new(t.x as f32, t.y as f32, t.z as f32)
+            });
+            (at + v3(offset_m), at)
+        }
+        CameraKind::Cabin => {
+            let e = poses
+                .king
+                .transform_point(rapier3d_f64::glamx::DVec3::from_array(
+                    crate::model::CABIN_EYE_IN_KING_M,
+                ));
+            // the operator watches the load: the hook, or the tool point without one
+            let at = poses.hook.map_or(tool_point_m, |h| {
+                let t = h.translation;
+                Vec3::new(t.x as f32, t.y as f32, t.z as f32)
+            });
+            (Vec3::new(e.x as f32, e.y as f32, e.z as f32), at)
+        }
     };
     CameraDesc {
         eye_m,
@@ -94,12 +119,10 @@ pub fn frame_desc(model: &Model, poses: &CranePoses, t_s: f64, cam: &CameraModel
     if let crate::model::Plant::Crane(crane) = &model.plant {
         load_instances(crane, poses, &mut instances);
     }
-    let tool = poses.tool_point_m;
-    let tool = Vec3::new(tool.x as f32, tool.y as f32, tool.z as f32);
     let base = poses.king.translation;
     FrameDesc {
         time_s: t_s,
-        camera: camera_at(cam, t_s, tool),
+        camera: camera_at(cam, t_s, poses),
         sun_direction: v3(model.render.sun_direction),
         shadow_focus_m: Vec3::new(base.x as f32 + 12.0, base.y as f32, 6.0),
         shadow_radius_m: 62.0,

@@ -472,7 +472,10 @@ impl Viewer {
                 };
                 return;
             }
-            CameraKind::Follow { offset_m } => {
+            CameraKind::Follow {
+                offset_m,
+                target: crate::model::FollowTarget::Tool,
+            } => {
                 let d = (offset_m[0].powi(2) + offset_m[1].powi(2) + offset_m[2].powi(2)).sqrt();
                 self.orbit = Orbit {
                     target: self.orbit.target,
@@ -482,6 +485,13 @@ impl Viewer {
                     follow_tool: true,
                 };
                 return;
+            }
+            // a hook, supply-deck or cabin preset places the camera where it
+            // is now (the viewer's orbit camera follows the tool point only)
+            CameraKind::Follow { .. } | CameraKind::Cabin => {
+                let c = super::clip::camera_at(cam, 0.0, &self.sim.current);
+                let f = |v: glam::Vec3| [f64::from(v.x), f64::from(v.y), f64::from(v.z)];
+                (f(c.eye_m), f(c.target_m))
             }
         };
         let d = [eye[0] - target[0], eye[1] - target[1], eye[2] - target[2]];

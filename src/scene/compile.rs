@@ -5,7 +5,7 @@ use super::schema::{
     ActuatorKindSpec, ActuatorSpec, BodySpec, CommandSpec, CraneSpec, IntegratorSpec, PairSpec,
     ProgramSpec, SceneFile,
 };
-use super::schema::{CameraKindSpec, HpuModelSpec, LoadStartSpec, SeaKindSpec};
+use super::schema::{CameraKindSpec, FollowTargetSpec, HpuModelSpec, LoadStartSpec, SeaKindSpec};
 use super::{Diagnostic, Locator, Seg};
 use crate::command::{CommandProgram, ValveCommand};
 use crate::hydraulics::{
@@ -14,6 +14,7 @@ use crate::hydraulics::{
 };
 use crate::key_path;
 use crate::mechanics::geometry;
+use crate::model::FollowTarget;
 use crate::model::{
     ActuatorModel, BenchModel, BodyModel, CRANE_DRIVES, CameraKind, CameraModel, CraneModel,
     DeckModel, DriveModel, LoadModel, LoadStart, Mechanism, Model, Pair, PayloadModel, Plant,
@@ -1560,8 +1561,24 @@ pub fn default_cameras() -> Vec<CameraModel> {
             "tool",
             CameraKind::Follow {
                 offset_m: [-16.0, -24.0, 12.0],
+                target: FollowTarget::Tool,
             },
         ),
+        cam(
+            "hook",
+            CameraKind::Follow {
+                offset_m: [-9.0, -13.0, 4.0],
+                target: FollowTarget::Hook,
+            },
+        ),
+        cam(
+            "supply_deck",
+            CameraKind::Follow {
+                offset_m: [-30.0, -38.0, 20.0],
+                target: FollowTarget::SupplyDeck,
+            },
+        ),
+        cam("cabin", CameraKind::Cabin),
     ]
 }
 
@@ -1623,7 +1640,8 @@ fn render(c: &mut Checker<'_, '_>, file: &SceneFile) -> RenderModel {
                 "elevation_deg",
                 "rate_deg_s",
             ],
-            CameraKindSpec::Follow => &["offset_m"],
+            CameraKindSpec::Follow => &["offset_m", "follow"],
+            CameraKindSpec::Cabin => &[],
         };
         for (k, present) in [
             ("eye_m", spec.eye_m.is_some()),
@@ -1633,6 +1651,7 @@ fn render(c: &mut Checker<'_, '_>, file: &SceneFile) -> RenderModel {
             ("elevation_deg", spec.elevation_deg.is_some()),
             ("rate_deg_s", spec.rate_deg_s.is_some()),
             ("offset_m", spec.offset_m.is_some()),
+            ("follow", spec.follow.is_some()),
         ] {
             if present && !allowed.contains(&k) {
                 c.error(
@@ -1659,7 +1678,13 @@ fn render(c: &mut Checker<'_, '_>, file: &SceneFile) -> RenderModel {
             },
             CameraKindSpec::Follow => CameraKind::Follow {
                 offset_m: vec3(c, &key("offset_m"), spec.offset_m, "offset_m = [x, y, z]"),
+                target: match spec.follow {
+                    None | Some(FollowTargetSpec::Tool) => FollowTarget::Tool,
+                    Some(FollowTargetSpec::Hook) => FollowTarget::Hook,
+                    Some(FollowTargetSpec::SupplyDeck) => FollowTarget::SupplyDeck,
+                },
             },
+            CameraKindSpec::Cabin => CameraKind::Cabin,
         };
         let fov = c.positive(p("fov_deg"), spec.fov_deg, 45.0);
         // a view must be defined: an eye away from its target, not looking
@@ -1683,7 +1708,8 @@ fn render(c: &mut Checker<'_, '_>, file: &SceneFile) -> RenderModel {
                     eye_m[2] - target_m[2],
                 ]),
             ),
-            CameraKind::Follow { offset_m } => ("offset_m", view(offset_m)),
+            CameraKind::Follow { offset_m, .. } => ("offset_m", view(offset_m)),
+            CameraKind::Cabin => ("kind", Ok(())),
             CameraKind::Orbit { .. } => ("distance_m", Ok(())),
         };
         if let Err(why) = check {

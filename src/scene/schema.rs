@@ -523,8 +523,22 @@ pub enum CameraKindSpec {
     Fixed,
     /// Orbiting a target.
     Orbit,
-    /// Following the tool point at an offset.
+    /// Following the tool point (or the hook, or the supply deck) at an offset.
     Follow,
+    /// The operator's cabin on the king.
+    Cabin,
+}
+
+/// What a follow camera follows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FollowTargetSpec {
+    /// The tool point (default).
+    Tool,
+    /// The hook.
+    Hook,
+    /// The supply vessel's deck.
+    SupplyDeck,
 }
 
 /// `[cameras.NAME]`.
@@ -547,9 +561,11 @@ pub struct CameraSpec {
     pub elevation_deg: Option<f64>,
     /// orbit: azimuth rate [deg/s].
     pub rate_deg_s: Option<f64>,
-    /// follow: eye offset from the tool point [m].
+    /// follow: eye offset from what it follows [m].
     #[serde(default, deserialize_with = "exact::array")]
     pub offset_m: Option<[f64; 3]>,
+    /// follow: `"tool"` (default), `"hook"` or `"supply_deck"`.
+    pub follow: Option<FollowTargetSpec>,
     /// Vertical field of view [deg], default 45.
     pub fov_deg: Option<f64>,
 }
