@@ -475,6 +475,15 @@ impl Controller {
         });
     }
 
+    /// The target at `t` in the controller's frame (the path, or a target given
+    /// from outside).
+    pub fn target_at(&self, t: f64) -> [f64; 3] {
+        match self.fixed {
+            Some(f) => f.at(t),
+            None => path_at(&self.path, t).0,
+        }
+    }
+
     /// Applies an external controller's request at time `t`.
     pub fn remote(&mut self, r: Remote, t: f64) {
         match r {
@@ -601,6 +610,45 @@ mod tests {
         assert!(r.abs() < 0.03, "lag-1 correlation {r}");
         // and without noise none is drawn
         assert_eq!(mru_noise(&model(0.0, 0.0), 3), [0.0; 3]);
+    }
+
+    #[test]
+    fn a_remote_target_moves_with_its_velocity_and_freezes_on_silence() {
+        let m = model(0.0, 0.0);
+        let mut c = Controller {
+            model: m,
+            path: vec![Waypoint {
+                t_s: 0.0,
+                position_m: [1.0, 2.0, 3.0],
+            }],
+            filtered_pa: Vec::new(),
+            stats: TrackingStats::default(),
+            capture: false,
+            fixed: None,
+        };
+        assert_eq!(c.target_at(5.0), [1.0, 2.0, 3.0]);
+        c.remote(
+            Remote::Set {
+                mode: Mode::Compensate,
+                frame: Frame::World,
+                position_m: [10.0, 0.0, 5.0],
+                velocity_m_s: [0.5, 0.0, -0.25],
+            },
+            2.0,
+        );
+        assert_eq!(
+            (c.model().mode, c.model().frame),
+            (Mode::Compensate, Frame::World)
+        );
+        assert_eq!(c.target_at(2.0), [10.0, 0.0, 5.0]);
+        assert_eq!(c.target_at(6.0), [12.0, 0.0, 4.0]);
+        // the watchdog: the target stops where it is at that moment
+        c.remote(Remote::Freeze, 4.0);
+        assert_eq!(c.target_at(4.0), [11.0, 0.0, 4.5]);
+        assert_eq!(c.target_at(100.0), [11.0, 0.0, 4.5]);
+        // back to the scene's path
+        c.set_target(None);
+        assert_eq!(c.target_at(7.0), [1.0, 2.0, 3.0]);
     }
 
     #[test]

@@ -63,6 +63,8 @@ pub struct ViewRequest {
 const RECORD_FPS: u32 = 30;
 
 const PLOT_SECONDS: f64 = 30.0;
+/// How fast the jog keys move the tool-point target [m/s].
+const JOG_SPEED_M_S: f64 = 0.5;
 /// The longest wall time one frame may advance the simulation (a stall never makes it jump).
 const MAX_FRAME_DELTA_S: f64 = 0.1;
 
@@ -116,6 +118,12 @@ pub struct Viewer {
     valves: Vec<ValveHmi>,
     key_valves: Vec<f64>,
     pad_valves: Vec<f64>,
+    /// Tool-point jog (scenes with `[control]`): on, and the held arrow /
+    /// page keys per axis of the control frame (−1, 0, 1).
+    jog: bool,
+    jog_keys: [f64; 3],
+    /// The controller switched on (its scene mode) or off by the operator.
+    control_on: bool,
     orbit: Orbit,
     presets: Vec<CameraModel>,
     clock: FixedStepClock,
@@ -205,6 +213,9 @@ impl Viewer {
             valves,
             key_valves: vec![0.0; drives],
             pad_valves: vec![0.0; drives],
+            jog: false,
+            jog_keys: [0.0; 3],
+            control_on: controlled,
             orbit: Orbit {
                 target: [-17.0, -6.0, 8.0],
                 distance: 70.0,
@@ -263,6 +274,7 @@ impl Viewer {
         if steps == 0 {
             return Ok(());
         }
+        self.apply_jog();
         let overrides = self.overrides();
         let started = Instant::now();
         self.with_record_hook(|sim, hook| Self::run_steps(sim, hook, &overrides, steps))?;
@@ -270,6 +282,46 @@ impl Viewer {
         self.step_cost_us = 0.9 * self.step_cost_us + 0.1 * per_step_us;
         self.sim.warning = self.sim.last.as_ref().and_then(|o| self.warning(o));
         Ok(())
+    }
+
+    /// Gives the controller the operator's mode and, while jogging, a target
+    /// that moves at [`JOG_SPEED_M_S`] along the held keys' axes of the
+    /// control frame (from where the target is now).
+    fn apply_jog(&mut self) {
+        let Some(scene_mode) = self.model.control.as_ref().map(|c| c.mode) else {
+            return;
+        };
+        let t = self.sim.stepper.time_s();
+        let (jog, keys, on) = (self.jog, self.jog_keys, self.control_on);
+        let Some(c) = self.sim.stepper.controller_mut() else {
+            return;
+        };
+        let mode = if on && scene_mode != crate::control::Mode::Off {
+            scene_mode
+        } else if on {
+            // a scene with its controller off: hold in the vessel frame
+            crate::control::Mode::Hold
+        } else {
+            crate::control::Mode::Off
+        };
+        if jog {
+            let frame = if mode == crate::control::Mode::Hold {
+                crate::control::Frame::Vessel
+            } else {
+                c.model().frame
+            };
+            c.remote(
+                crate::control::Remote::Set {
+                    mode,
+                    frame,
+                    position_m: c.target_at(t),
+                    velocity_m_s: keys.map(|k| k * JOG_SPEED_M_S),
+                },
+                t,
+            );
+        } else {
+            c.set_mode(mode);
+        }
     }
 
     /// Calls `f` with the simulation and the frame hook of `--record` (frames at
@@ -609,6 +661,24 @@ impl Viewer {
                     _ => {}
                 }
             }
+            Key::Named(
+                n @ (NamedKey::ArrowLeft
+                | NamedKey::ArrowRight
+                | NamedKey::ArrowUp
+                | NamedKey::ArrowDown
+                | NamedKey::PageUp
+                | NamedKey::PageDown),
+            ) => {
+                let (axis, sign) = match n {
+                    NamedKey::ArrowRight => (0, 1.0),
+                    NamedKey::ArrowLeft => (0, -1.0),
+                    NamedKey::ArrowUp => (1, 1.0),
+                    NamedKey::ArrowDown => (1, -1.0),
+                    NamedKey::PageUp => (2, 1.0),
+                    _ => (2, -1.0),
+                };
+                self.jog_keys[axis] = if pressed { sign } else { 0.0 };
+            }
             Key::Named(NamedKey::Space) if pressed => self.paused = !self.paused,
             Key::Named(NamedKey::F1) if pressed => self.help = !self.help,
             _ => {}
@@ -740,11 +810,24 @@ impl Viewer {
             {
                 ui.separator();
                 ui.label(egui::RichText::new("tool-point control").strong());
+                ui.horizontal(|ui| {
+                    ui.checkbox(&mut self.control_on, "controller on");
+                    ui.checkbox(
+                        &mut self.jog,
+                        "jog the target (arrows: x, y; PgUp/PgDn: z; 0.5 m/s in the control frame)",
+                    );
+                });
                 let e = o.error_m;
+                // the live mode and frame (the operator or a jog may have changed them)
+                let (mode, frame) = self
+                    .sim
+                    .stepper
+                    .controller()
+                    .map_or((c.mode, c.frame), |k| (k.model().mode, k.model().frame));
                 ui.label(format!(
                     "{:?} in the {:?} frame   error {:.1} cm (x {:.1}, y {:.1}, z {:.1})\ntarget ({:.2}, {:.2}, {:.2}) m world   command scale {:.2}{}",
-                    c.mode,
-                    c.frame,
+                    mode,
+                    frame,
                     (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt() * 100.0,
                     e[0] * 100.0,
                     e[1] * 100.0,
@@ -846,6 +929,7 @@ impl Viewer {
                     "Q / A   main boom valve + / −\nW / S   knuckle valve + / −\nE / D   slew valve + / −\nU / J   winch haul in / pay out\n\
                      Space   pause        N   single step      R   reset\nB       bookmark     G   go to the bookmark\n+ / −   time scale   X   as fast as possible\n\
                      1–9     camera presets   F   follow the tool point\nP       screenshot       H / F1   this help\n\
+                     Arrows, PgUp / PgDn   jog the tool-point target (with [control] and \"jog\" ticked)\n\
                      Mouse: left drag orbit, right drag pan, wheel zoom\n\
                      Gamepad: left stick main (y) and slew (x), right stick knuckle (y), triggers winch",
                 );
