@@ -475,6 +475,11 @@ impl Controller {
         });
     }
 
+    /// The target at `t` in the world, from the true poses (a still's overlay).
+    pub fn target_world_at(&self, model: &Model, t: f64) -> [f64; 3] {
+        self.target(model, t, 0.0, [0.0; 3]).1.to_array()
+    }
+
     /// The target at `t` in the controller's frame (the path, or a target given
     /// from outside).
     pub fn target_at(&self, t: f64) -> [f64; 3] {

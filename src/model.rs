@@ -470,4 +470,6 @@ pub struct RenderModel {
     pub cameras: Vec<CameraModel>,
     /// Unit vector towards the sun (world).
     pub sun_direction: [f64; 3],
+    /// Draw overlays: the tool-point controller's target while it drives.
+    pub overlays: bool,
 }

@@ -195,3 +195,17 @@ fn the_supply_deck_camera_looks_at_the_supply_vessel() {
     // crane and its load beyond
     check("supply_deck_camera", &scene(HANGING, ""), "supply_deck");
 }
+
+#[test]
+fn the_controller_target_is_drawn_as_an_overlay() {
+    // a hold target 3 m towards the camera and 2 m below the tool point: the
+    // magenta marker stands apart from the jib tip
+    check(
+        "control_overlay",
+        &scene(
+            "initial_main_stroke_m = 1.6\ninitial_knuckle_stroke_m = 2.1\n[control]\nmode = \"hold\"\npath = [[0.0, -2.8, -9.0, 21.5]]",
+            "",
+        ),
+        "tool",
+    );
+}

@@ -119,6 +119,13 @@ pub fn frame_desc(model: &Model, poses: &CranePoses, t_s: f64, cam: &CameraModel
     if let crate::model::Plant::Crane(crane) = &model.plant {
         load_instances(crane, poses, &mut instances);
     }
+    if let Some(t) = poses.target_m.filter(|_| model.render.overlays) {
+        const MARKER: usize = mesh_id("marker");
+        instances.push(Instance {
+            mesh: MARKER,
+            world_from_mesh: Mat4::from_translation(Vec3::new(t.x as f32, t.y as f32, t.z as f32)),
+        });
+    }
     let base = poses.king.translation;
     FrameDesc {
         time_s: t_s,
@@ -530,6 +537,21 @@ pub fn render_still(
         crate::mechanics::still_vessel_pose(),
         model.sea.supply_pose(0.0),
     )?;
+    let mut poses = mechanics.poses();
+    // the controller's target at t = 0, as a run's first frame shows it
+    if let Some(c) = model
+        .control
+        .as_ref()
+        .filter(|c| c.mode != crate::control::Mode::Off && c.engage_s <= 0.0)
+    {
+        let tool = mechanics
+            .vessel_pose()
+            .inverse_transform_point(poses.tool_point_m);
+        let controller = crate::control::Controller::new(model, c, tool.to_array());
+        poses.target_m = Some(rapier3d_f64::glamx::DVec3::from_array(
+            controller.target_world_at(model, 0.0),
+        ));
+    }
     let mut renderer = Renderer::new(width, height, &asset_files(assets_dir))?;
-    renderer.render(&frame_desc(model, &mechanics.poses(), 0.0, cam))
+    renderer.render(&frame_desc(model, &poses, 0.0, cam))
 }

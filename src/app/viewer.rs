@@ -124,6 +124,8 @@ pub struct Viewer {
     jog_keys: [f64; 3],
     /// The controller switched on (its scene mode) or off by the operator.
     control_on: bool,
+    /// Draw the overlays (the controller's target).
+    overlays: bool,
     orbit: Orbit,
     presets: Vec<CameraModel>,
     clock: FixedStepClock,
@@ -216,6 +218,7 @@ impl Viewer {
             jog: false,
             jog_keys: [0.0; 3],
             control_on: controlled,
+            overlays: true,
             orbit: Orbit {
                 target: [-17.0, -6.0, 8.0],
                 distance: 70.0,
@@ -367,7 +370,7 @@ impl Viewer {
             sim.stepper.step(&mut io)?;
             sim.command_log.record(step, sim.stepper.last_commands());
             sim.previous = sim.current;
-            sim.current = sim.stepper.state().mechanics.poses();
+            sim.current = sim.stepper.frame_poses();
             sim.last = sim.stepper.observation().copied();
             if let Some(obs) = sim.last.filter(|_| step.is_multiple_of(10)) {
                 Self::push_history(sim, &obs);
@@ -591,7 +594,7 @@ impl Viewer {
         if self.recorder.is_some() {
             self.with_record_hook(|sim, hook| sim.stepper.begin_frames(hook))?;
         }
-        let poses = self.sim.stepper.state().mechanics.poses();
+        let poses = self.sim.stepper.frame_poses();
         self.sim.previous = poses;
         self.sim.current = poses;
         self.sim.last = None;
@@ -812,6 +815,7 @@ impl Viewer {
                 ui.label(egui::RichText::new("tool-point control").strong());
                 ui.horizontal(|ui| {
                     ui.checkbox(&mut self.control_on, "controller on");
+                    ui.checkbox(&mut self.overlays, "show the target");
                     ui.checkbox(
                         &mut self.jog,
                         "jog the target (arrows: x, y; PgUp/PgDn: z; 0.5 m/s in the control frame)",
@@ -1037,7 +1041,10 @@ impl Viewer {
         }
         self.advance(wall_dt);
         let alpha = self.clock.alpha();
-        let poses = self.sim.previous.interpolate(&self.sim.current, alpha);
+        let mut poses = self.sim.previous.interpolate(&self.sim.current, alpha);
+        if !self.overlays {
+            poses.target_m = None;
+        }
         let t = self.sim.stepper.time_s();
         let desc = frame_desc(&self.model, &poses, t, &self.camera());
 

@@ -15,7 +15,7 @@ use crate::mechanics::geometry::{
 use mesh::{Material, Mesh};
 
 /// Every asset file name, in the order the renderer loads them.
-pub const ASSET_NAMES: [&str; 12] = [
+pub const ASSET_NAMES: [&str; 13] = [
     "vessel",
     "king",
     "boom",
@@ -28,6 +28,7 @@ pub const ASSET_NAMES: [&str; 12] = [
     "rope",
     "container",
     "supply_vessel",
+    "marker",
 ];
 
 /// The container asset's size (a 20 ft ISO container) [m]; other payload
@@ -423,6 +424,25 @@ pub fn container() -> Mesh {
     m
 }
 
+/// The overlay marking the tool-point controller's target: three crossed
+/// bars, 1.2 m across, in a signal magenta no part of the scene has.
+pub fn marker() -> Mesh {
+    let mut m = Mesh::default();
+    let p = m.part(MARKER);
+    let (l, w) = (0.6, 0.06);
+    p.cuboid([-l, -w, -w], [l, w, w]);
+    p.cuboid([-w, -l, -w], [w, l, w]);
+    p.cuboid([-w, -w, -l], [w, w, l]);
+    m
+}
+
+const MARKER: Material = Material {
+    name: "overlay_magenta",
+    base_colour: [0.9, 0.02, 0.55, 1.0],
+    metallic: 0.0,
+    roughness: 0.4,
+};
+
 /// A platform supply vessel (80 × 18 m, deck 1.5 m above the waterline):
 /// bridge and accommodation forward, long open cargo deck aft (vessel frame).
 pub fn supply_vessel() -> Mesh {
@@ -524,6 +544,7 @@ pub fn all() -> Vec<(&'static str, Mesh)> {
         ("rope", rope()),
         ("container", container()),
         ("supply_vessel", supply_vessel()),
+        ("marker", marker()),
     ]
 }
 

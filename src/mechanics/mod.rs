@@ -69,6 +69,9 @@ pub struct CranePoses {
     pub hook: Option<Pose>,
     /// The supply vessel's frame, with one.
     pub supply: Option<Pose>,
+    /// The tool-point controller's target in the world, while it drives the
+    /// crane (drawn as an overlay).
+    pub target_m: Option<DVec3>,
 }
 
 fn lerp_pose(a: &Pose, b: &Pose, alpha: f64) -> Pose {
@@ -108,6 +111,10 @@ impl CranePoses {
                 .supply
                 .zip(next.supply)
                 .map(|(a, b)| lerp_pose(&a, &b, alpha)),
+            target_m: match (self.target_m, next.target_m) {
+                (Some(a), Some(b)) => Some(a.lerp(b, alpha)),
+                (a, b) => b.or(a),
+            },
         }
     }
 }
@@ -593,7 +600,8 @@ impl Mechanics {
         }
     }
 
-    /// World poses of every body and the tool point.
+    /// World poses of every body and the tool point (no controller target:
+    /// the stepper adds it).
     pub fn poses(&self) -> CranePoses {
         let pair = |c: &[CylinderBodies]| {
             std::array::from_fn(|i| {
@@ -618,6 +626,7 @@ impl Mechanics {
                 .as_ref()
                 .and_then(|h| h.supply)
                 .map(|b| self.pose(b)),
+            target_m: None,
         }
     }
 

@@ -1756,6 +1756,7 @@ fn render(c: &mut Checker<'_, '_>, file: &SceneFile) -> RenderModel {
         height,
         cameras,
         sun_direction,
+        overlays: file.render.overlays.unwrap_or(true),
     }
 }
 

@@ -513,6 +513,8 @@ pub struct RenderSpec {
     pub sun_elevation_deg: Option<f64>,
     /// Sun azimuth, from +x towards +y [deg], default 220.
     pub sun_azimuth_deg: Option<f64>,
+    /// Draw overlays (the tool-point controller's target), default true.
+    pub overlays: Option<bool>,
 }
 
 /// Camera kinds.

@@ -326,6 +326,21 @@ impl Stepper {
         &self.last_commands[..self.crane.drives.len()]
     }
 
+    /// The poses a frame shows: the bodies', and the controller's target
+    /// while it drives the crane.
+    pub fn frame_poses(&self) -> CranePoses {
+        let mut p = self.state.mechanics.poses();
+        let driving = self.controller.as_ref().is_some_and(|c| {
+            c.model().mode != crate::control::Mode::Off && self.time_s() >= c.model().engage_s
+        });
+        if driving {
+            p.target_m = self
+                .control_obs
+                .map(|o| rapier3d_f64::glamx::DVec3::from_array(o.target_world_m));
+        }
+        p
+    }
+
     /// The observation of the next step as it would start with these command
     /// sources, changing nothing (an FMU's outputs between steps): the
     /// exchange is made (the task keeps no state), the controller's filters
@@ -408,7 +423,7 @@ impl Stepper {
     pub fn begin_frames(&mut self, hook: &mut FrameHook<'_>) -> Result<(), SimError> {
         let t = self.time_s();
         let first = (t * f64::from(hook.fps) - 1e-9).ceil().max(0.0) as u64;
-        let poses = self.state.mechanics.poses();
+        let poses = self.frame_poses();
         let mut clock = FrameClock {
             fps: hook.fps,
             next: first,
@@ -559,7 +574,7 @@ impl Stepper {
     fn sample_frames(&mut self, hook: &mut FrameHook<'_>) -> Result<(), SimError> {
         let dt = self.model.solver.mechanics_step_s;
         let step = self.state.step;
-        let now = self.state.mechanics.poses();
+        let now = self.frame_poses();
         let (t0, t1) = ((step - 1) as f64 * dt, step as f64 * dt);
         let Some(clock) = self.frames.as_mut() else {
             return Ok(());
