@@ -60,6 +60,24 @@ fn default_fmu() -> (tempfile::TempDir, PathBuf) {
     (dir, fmu)
 }
 
+/// Runs an importer's script of `tests/fmu/` on the FMU in its folder `dir`
+/// and checks it succeeded and printed `done`.
+fn importer(script: &str, fmu: &Path, dir: &Path, done: &str) {
+    let py = Command::new("python3")
+        .arg(repo().join("tests/fmu").join(script))
+        .arg(fmu)
+        .arg(dir)
+        .current_dir(dir)
+        .output()
+        .expect("python3 (make python-deps installs fmpy and libcosimpy)");
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&py.stdout),
+        String::from_utf8_lossy(&py.stderr)
+    );
+    assert!(py.status.success() && text.contains(done), "{text}");
+}
+
 fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
     let text = std::fs::read_to_string(path).expect("csv");
     let mut lines = text.lines();
@@ -83,21 +101,7 @@ fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
 fn fmpy_validates_simulates_and_matches_a_replayed_run_bit_for_bit() {
     let (dir, fmu) = default_fmu();
     assert!(dir.path().join("crane_OspModelDescription.xml").is_file());
-    let py = Command::new("python3")
-        .arg(repo().join("tests/fmu/check_fmu.py"))
-        .arg(&fmu)
-        .arg(dir.path())
-        .output()
-        .expect("python3 (make python-deps installs fmpy)");
-    let text = format!(
-        "{}{}",
-        String::from_utf8_lossy(&py.stdout),
-        String::from_utf8_lossy(&py.stderr)
-    );
-    assert!(
-        py.status.success() && text.contains("all FMU checks passed"),
-        "{text}"
-    );
+    importer("check_fmu.py", &fmu, dir.path(), "all FMU checks passed");
 
     // the commands fmpy applied: the FMU's `<drive>_u_cmd` after each 10 ms step
     // is the command held over it
@@ -272,22 +276,7 @@ fn an_instance_refuses_bad_calls_with_messages() {
 #[test]
 fn osp_libcosim_runs_it_from_a_system_structure_and_matches_a_run() {
     let (dir, fmu) = default_fmu();
-    let py = Command::new("python3")
-        .arg(repo().join("tests/fmu/check_osp.py"))
-        .arg(&fmu)
-        .arg(dir.path())
-        .current_dir(dir.path())
-        .output()
-        .expect("python3 (make python-deps installs libcosimpy)");
-    let text = format!(
-        "{}{}",
-        String::from_utf8_lossy(&py.stdout),
-        String::from_utf8_lossy(&py.stderr)
-    );
-    assert!(
-        py.status.success() && text.contains("after 300 steps"),
-        "{text}"
-    );
+    importer("check_osp.py", &fmu, dir.path(), "after 300 steps");
     // the same: payload 6000 kg (the structure's initial value), main 0.6 from t = 0
     let scene_text = std::fs::read_to_string(repo().join("scenes/default.toml")).expect("scene");
     let mut doc: toml_edit::DocumentMut = scene_text.parse().expect("toml");
