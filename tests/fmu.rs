@@ -78,6 +78,36 @@ fn importer(script: &str, fmu: &Path, dir: &Path, done: &str) {
     assert!(py.status.success() && text.contains(done), "{text}");
 }
 
+/// `cranetwin run SCENE --replay LOG --duration T` in `dir`: its signals.
+fn replayed_run(
+    scene: &Path,
+    log: &str,
+    duration_s: f64,
+    dir: &Path,
+) -> (Vec<String>, Vec<Vec<f64>>) {
+    let log_path = dir.join("commands.csv");
+    std::fs::write(&log_path, log).expect("log");
+    let run_csv = dir.join("run.csv");
+    let out = Command::new(BIN)
+        .arg("run")
+        .arg(scene)
+        .arg("--duration")
+        .arg(duration_s.to_string())
+        .arg("--replay")
+        .arg(&log_path)
+        .arg("--signals")
+        .arg(&run_csv)
+        .current_dir(repo())
+        .output()
+        .expect("run");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    read_csv(&run_csv)
+}
+
 fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
     let text = std::fs::read_to_string(path).expect("csv");
     let mut lines = text.lines();
@@ -121,23 +151,7 @@ fn fmpy_validates_simulates_and_matches_a_replayed_run_bit_for_bit() {
             .collect();
         log.push_str(&format!("{},{}\n", k * 10, u.join(",")));
     }
-    let log_path = dir.path().join("commands.csv");
-    std::fs::write(&log_path, log).expect("log");
-    let run_csv = dir.path().join("run.csv");
-    let out = Command::new(BIN)
-        .args(["run", "scenes/default.toml", "--duration", "60", "--replay"])
-        .arg(&log_path)
-        .arg("--signals")
-        .arg(&run_csv)
-        .current_dir(repo())
-        .output()
-        .expect("run");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let (rh, rrows) = read_csv(&run_csv);
+    let (rh, rrows) = replayed_run(&repo().join("scenes/default.toml"), &log, 60.0, dir.path());
     assert_eq!(rrows.len(), frows.len(), "one row per 10 ms in both");
     let mut compared = 0;
     for (k, (r, f)) in rrows.iter().zip(&frows).enumerate() {
@@ -284,25 +298,12 @@ fn osp_libcosim_runs_it_from_a_system_structure_and_matches_a_run() {
         .expect("set");
     let scene = dir.path().join("scene.toml");
     std::fs::write(&scene, doc.to_string()).expect("write");
-    let log = dir.path().join("commands.csv");
-    std::fs::write(&log, "step,main,knuckle,slew,winch\n0,0.6,0,0,0\n").expect("log");
-    let run_csv = dir.path().join("run.csv");
-    let out = Command::new(BIN)
-        .arg("run")
-        .arg(&scene)
-        .args(["--duration", "3", "--replay"])
-        .arg(&log)
-        .arg("--signals")
-        .arg(&run_csv)
-        .current_dir(repo())
-        .output()
-        .expect("run");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    let (rh, rrows) = replayed_run(
+        &scene,
+        "step,main,knuckle,slew,winch\n0,0.6,0,0,0\n",
+        3.0,
+        dir.path(),
     );
-    let (rh, rrows) = read_csv(&run_csv);
     let last = rrows.last().expect("rows");
     assert_eq!(last[0], 3.0);
     let osp = std::fs::read_to_string(dir.path().join("osp.csv")).expect("osp.csv");

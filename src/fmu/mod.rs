@@ -584,6 +584,8 @@ pub struct Instance {
     names: Vec<String>,
     /// The controller's inputs (scenes with `[control]`).
     control: Option<ControlInputs>,
+    /// Their values after instantiation (the scene's mode; `fmi2Reset`).
+    control_start: Option<ControlInputs>,
     dt_s: f64,
     running: Option<Running>,
 }
@@ -592,6 +594,8 @@ pub struct Instance {
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct ControlInputs {
     mode: crate::control::Mode,
+    /// The scene's control frame (the inputs do not change it).
+    frame: crate::control::Frame,
     use_target: bool,
     target_m: [f64; 3],
 }
@@ -637,6 +641,12 @@ impl Instance {
             bail!("an FMU needs a crane scene");
         };
         let n = c.drives.len();
+        let control_start = model.control.as_ref().map(|c| ControlInputs {
+            mode: c.mode,
+            frame: c.frame,
+            use_target: false,
+            target_m: [0.0; 3],
+        });
         Ok(Self {
             scene_text: text.to_string(),
             scene_path: path.to_path_buf(),
@@ -646,11 +656,8 @@ impl Instance {
             commands: vec![0.0; n],
             enables: vec![true; n],
             names: c.drives.iter().map(|d| d.name.clone()).collect(),
-            control: model.control.as_ref().map(|c| ControlInputs {
-                mode: c.mode,
-                use_target: false,
-                target_m: [0.0; 3],
-            }),
+            control: control_start,
+            control_start,
             dt_s: model.solver.mechanics_step_s,
             running: None,
         })
@@ -827,15 +834,7 @@ impl Instance {
         if v.source != Source::ControlMode {
             bail!("`{}` is not an Integer input", v.name);
         }
-        let frame = self
-            .running
-            .as_ref()
-            .and_then(|r| r.model.control.as_ref().map(|c| c.frame))
-            .or_else(|| {
-                crate::scene::load_str(&self.scene_text, &self.scene_path)
-                    .ok()
-                    .and_then(|m| m.control.map(|c| c.frame))
-            });
+        let frame = self.control.map(|c| c.frame);
         let mode = match (value, frame) {
             (0, _) => Mode::Off,
             (1, Some(Frame::Vessel)) => Mode::Hold,
@@ -991,16 +990,7 @@ impl Instance {
         self.params = self.tunables.iter().map(|t| t.start).collect();
         self.commands.iter_mut().for_each(|u| *u = 0.0);
         self.enables.iter_mut().for_each(|e| *e = true);
-        if let Some(c) = self.control.as_mut() {
-            // the scene's mode (from a fresh compile: the model is dropped)
-            c.use_target = false;
-            c.target_m = [0.0; 3];
-            if let Ok(m) = crate::scene::load_str(&self.scene_text, &self.scene_path)
-                && let Some(mc) = m.control
-            {
-                c.mode = mc.mode;
-            }
-        }
+        self.control = self.control_start;
     }
 }
 
