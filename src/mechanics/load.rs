@@ -254,8 +254,9 @@ impl Hoist {
             - self.model.winch.drum_radius_m * self.state.drum_angle_rad
     }
 
-    /// The rope between the sheave (on `jib` at world `tool_m`) and the hook.
-    pub fn rope(&self, world: &PhysicsWorld, jib: RigidBodyHandle, tool_m: DVec3) -> RopeState {
+    /// The rope between the sheave (at world `tool_m`, moving at `tool_m_s`)
+    /// and the hook.
+    pub fn rope(&self, world: &PhysicsWorld, tool_m: DVec3, tool_m_s: DVec3) -> RopeState {
         let hook_body = &world.bodies[self.hook];
         let hook_m = hook_body.position().translation;
         let d_vec = hook_m - tool_m;
@@ -271,9 +272,8 @@ impl Hoist {
         if d <= length_m {
             return rope;
         }
-        let v_tool = world.bodies[jib].velocity_at_point(tool_m);
-        let stretch_rate =
-            (hook_body.velocity_at_point(hook_m) - v_tool).dot(direction) - self.length_rate_m_s();
+        let stretch_rate = (hook_body.velocity_at_point(hook_m) - tool_m_s).dot(direction)
+            - self.length_rate_m_s();
         let k = self.model.rope.axial_stiffness_n / length_m;
         let c = 2.0 * self.model.rope.damping_ratio * (k * self.model.total_mass_kg()).sqrt();
         rope.tension_n = (k * (d - length_m) + c * stretch_rate).max(0.0);
@@ -285,24 +285,25 @@ impl Hoist {
         -self.model.winch.drum_radius_m * self.state.drum_rate_rad_s
     }
 
-    /// Applies the rope's tension for the next step to the jib at the sheave
-    /// and to the hook, and keeps the winch torque at the drum [N·m].
+    /// Applies the rope's tension for the next step to the hook, keeps the
+    /// winch torque at the drum [N·m] and returns the rope's pull on the
+    /// sheave [N] (the crane applies it at its tool point).
     pub fn apply(
         &mut self,
         world: &mut PhysicsWorld,
-        jib: RigidBodyHandle,
         tool_m: DVec3,
+        tool_m_s: DVec3,
         winch_torque_n_m: f64,
-    ) {
-        let rope = self.rope(world, jib, tool_m);
+    ) -> DVec3 {
+        let rope = self.rope(world, tool_m, tool_m_s);
         let f = rope.direction * rope.tension_n;
         let hook_m = world.bodies[self.hook].position().translation;
-        world.bodies[jib].add_force_at_point(f, tool_m, false);
         let hook = &mut world.bodies[self.hook];
         hook.reset_forces(false);
         hook.reset_torques(false);
         hook.add_force_at_point(-f, hook_m, false);
         self.applied = (rope, winch_torque_n_m);
+        f
     }
 
     /// Approach speeds of the payload towards each deck along its normal

@@ -1,21 +1,39 @@
-//! The multibody crane in rapier: vessel (kinematic), king on the slew
-//! revolute, boom and jib on their pins, and each cylinder as a barrel and a
-//! piston-rod body joined by a prismatic joint between their pins, so the
-//! luffing loops close and the cylinder masses are real. Knows nothing of
-//! hydraulics: it reports strokes and rates and applies the forces it is given.
+//! The crane's mechanics in reduced coordinates: the slew angle ψ, the boom
+//! angle θ1 and the jib angle φ are the state, and every body's pose,
+//! velocity and acceleration follows from them and the vessel's prescribed
+//! motion. The king, boom and jib form an open chain on the moving vessel;
+//! each cylinder (barrel on its base pin, rod on its rod pin, coaxial) rides
+//! the loop its pins close, its axis angle and length functions of one joint
+//! angle, so its mass and inertia enter the equations exactly with no joint to
+//! hold it together. The equations are Kane's (projected Newton–Euler):
+//! `M(q)·q̈ = Q − h(q, q̇, vessel)`, stepped semi-implicitly. Cylinder forces
+//! enter by virtual work (`Q = F·dL/dq`), the rope by the tool point's
+//! Jacobian. The hoist's hook and payload are a free rapier body with the
+//! decks' colliders ([`load`]). Knows nothing of hydraulics: it reports
+//! strokes and rates and applies the forces it is given. [`reference`] keeps
+//! the rapier impulse-joint crane this replaced, for tests and benchmarks.
 
 pub mod geometry;
 pub mod kinematics;
 pub mod load;
+pub mod reference;
 
 use anyhow::{Result, anyhow};
-use rapier3d_f64::glamx::{DQuat, DVec3};
+use rapier3d_f64::glamx::{DMat3, DQuat, DVec3};
 use rapier3d_f64::prelude::*;
 
 use crate::model::{AxialBodyModel, BodyModel, CraneModel, CylinderPairModel};
+use crate::sea::VesselMotion;
 
 /// Most cylinders one pair drive may have.
 pub const MAX_PAIR_CYLINDERS: usize = 4;
+
+/// Gravity [m/s²] (down the world's z).
+pub const G: f64 = 9.81;
+
+/// A joint rate above this means the integration diverged [rad/s]: the
+/// reference crane's joints move at well under 0.5 rad/s.
+pub const DIVERGED_JOINT_RATE_RAD_S: f64 = 20.0;
 
 /// A rigid transform (rapier's f64 pose).
 pub type Pose = rapier3d_f64::math::Pose;
@@ -27,15 +45,6 @@ pub fn still_vessel_pose() -> Pose {
 
 pub use crate::model::Pair;
 use crate::model::{Mechanism, UnitModel};
-
-/// Handles of one cylinder's bodies.
-#[derive(Debug, Clone, Copy)]
-pub struct CylinderBodies {
-    /// Barrel, frame at the base pin, x along the axis towards the rod pin.
-    pub barrel: RigidBodyHandle,
-    /// Piston and rod, frame at the rod pin, x along the same axis.
-    pub rod: RigidBodyHandle,
-}
 
 /// Stroke and stroke rate of a cylinder [m, m/s].
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -119,29 +128,388 @@ impl CranePoses {
     }
 }
 
-/// Everything of the mechanics that changes while stepping (rapier's sets).
-pub struct Mechanics {
-    world: PhysicsWorld,
-    vessel: RigidBodyHandle,
-    king: RigidBodyHandle,
-    boom: RigidBodyHandle,
-    jib: RigidBodyHandle,
-    main: Vec<CylinderBodies>,
-    knuckle: Vec<CylinderBodies>,
-    main_closed_m: f64,
-    knuckle_closed_m: f64,
-    tool_point_x_m: f64,
-    slew_unwrapped_rad: f64,
-    /// Every dynamic body with its mass [kg] and local CoM [m], from the model.
-    masses: Vec<(RigidBodyHandle, f64, DVec3)>,
-    /// Every pin: (body 1, anchor in body 1, body 2, anchor in body 2), for loop-closure checks.
-    pins: Vec<(RigidBodyHandle, DVec3, RigidBodyHandle, DVec3)>,
-    /// Winch, rope, hook, payload and decks, when the crane has them.
-    hoist: Option<load::Hoist>,
+/// The vessel frame's motion at an instant: its pose, angular velocity and
+/// acceleration, and its origin's velocity and acceleration (world frame).
+/// The crane's base is prescribed by it; the sea gives it at every step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BaseMotion {
+    /// Heave, roll and pitch (what the pose is made of).
+    pub motion: VesselMotion,
+    /// The vessel frame's world pose.
+    pub pose: Pose,
+    /// Angular velocity [rad/s].
+    pub angvel_rad_s: DVec3,
+    /// Angular acceleration [rad/s²].
+    pub angacc_rad_s2: DVec3,
+    /// Velocity of the frame's origin [m/s].
+    pub linvel_m_s: DVec3,
+    /// Acceleration of the frame's origin [m/s²].
+    pub linacc_m_s2: DVec3,
 }
 
-fn plane(v: [f64; 2], y: f64) -> DVec3 {
-    DVec3::new(v[0], y, v[1])
+impl BaseMotion {
+    /// At rest at `pose` (heave, roll and pitch read as zero).
+    pub fn at_rest(pose: Pose) -> Self {
+        Self {
+            motion: VesselMotion::default(),
+            pose,
+            angvel_rad_s: DVec3::ZERO,
+            angacc_rad_s2: DVec3::ZERO,
+            linvel_m_s: DVec3::ZERO,
+            linacc_m_s2: DVec3::ZERO,
+        }
+    }
+
+    /// From heave, roll and pitch and their first two time derivatives
+    /// (`[motion, rate, acceleration]`, [`crate::sea::SeaModel::vessel_motion_rates`]):
+    /// the pose of [`crate::sea::SeaModel::vessel_pose`], `R = R_y(pitch)·R_x(roll)`,
+    /// so `ω = ṗ·y + R_y(p)·ṙ·x` and `α = p̈·y + R_y(p)·r̈·x + ṗ·y × R_y(p)·ṙ·x`.
+    pub fn from_motion(m: &[VesselMotion; 3]) -> Self {
+        let [x, v, a] = m;
+        let pose = crate::sea::SeaModel::vessel_pose(x);
+        let pitch = DQuat::from_rotation_y(x.pitch_rad);
+        let roll_axis = pitch.mul_vec3(DVec3::X);
+        let pitch_rate = DVec3::Y * v.pitch_rad;
+        let roll_rate = roll_axis * v.roll_rad;
+        Self {
+            motion: *x,
+            pose,
+            angvel_rad_s: pitch_rate + roll_rate,
+            angacc_rad_s2: DVec3::Y * a.pitch_rad
+                + roll_axis * a.roll_rad
+                + pitch_rate.cross(roll_rate),
+            linvel_m_s: DVec3::new(0.0, 0.0, v.heave_m),
+            linacc_m_s2: DVec3::new(0.0, 0.0, a.heave_m),
+        }
+    }
+
+    fn to_array(self) -> [f64; 22] {
+        let (t, r) = (self.pose.translation, self.pose.rotation);
+        let m = self.motion;
+        let mut out = [0.0; 22];
+        let parts = [
+            m.heave_m,
+            m.roll_rad,
+            m.pitch_rad,
+            t.x,
+            t.y,
+            t.z,
+            r.x,
+            r.y,
+            r.z,
+            r.w,
+        ];
+        out[..10].copy_from_slice(&parts);
+        for (i, v) in [
+            self.angvel_rad_s,
+            self.angacc_rad_s2,
+            self.linvel_m_s,
+            self.linacc_m_s2,
+        ]
+        .iter()
+        .enumerate()
+        {
+            out[10 + 3 * i..13 + 3 * i].copy_from_slice(&v.to_array());
+        }
+        out
+    }
+
+    fn from_array(a: &[f64; 22]) -> Self {
+        let v = |i: usize| DVec3::new(a[i], a[i + 1], a[i + 2]);
+        Self {
+            motion: VesselMotion {
+                heave_m: a[0],
+                roll_rad: a[1],
+                pitch_rad: a[2],
+            },
+            pose: Pose::from_parts(v(3), DQuat::from_xyzw(a[6], a[7], a[8], a[9])),
+            angvel_rad_s: v(10),
+            angacc_rad_s2: v(13),
+            linvel_m_s: v(16),
+            linacc_m_s2: v(19),
+        }
+    }
+}
+
+impl From<Pose> for BaseMotion {
+    fn from(pose: Pose) -> Self {
+        Self::at_rest(pose)
+    }
+}
+
+/// One luffing loop's pin geometry in the parent's plane coordinates (x, z):
+/// the joint pin `P`, the base pin `B` on the parent, the rod pin `r` on the
+/// child; the pin-to-pin vector is `d(a) = P + R(a)·r − B`.
+#[derive(Debug, Clone, Copy)]
+struct PinLoop {
+    joint: [f64; 2],
+    rod_pin: [f64; 2],
+    base_pin: [f64; 2],
+    closed_m: f64,
+}
+
+/// A loop at one joint angle: the pin-to-pin length and the cylinder axis's
+/// angle in the parent's plane, with their derivatives by the joint angle.
+#[derive(Debug, Clone, Copy, Default)]
+struct LoopAt {
+    length_m: f64,
+    /// dL/da [m/rad].
+    dlength_m: f64,
+    angle_rad: f64,
+    /// dα/da.
+    dangle: f64,
+    /// d²α/da² [1/rad].
+    ddangle: f64,
+}
+
+impl PinLoop {
+    fn at(&self, a: f64) -> LoopAt {
+        let rr = geometry::rotate(self.rod_pin, a);
+        let d = [
+            self.joint[0] + rr[0] - self.base_pin[0],
+            self.joint[1] + rr[1] - self.base_pin[1],
+        ];
+        // d' = R(a + π/2)·r, d'' = −R(a)·r
+        let d1 = [-rr[1], rr[0]];
+        let d2 = [-rr[0], -rr[1]];
+        let l2 = d[0] * d[0] + d[1] * d[1];
+        let l = l2.sqrt();
+        let dot = d[0] * d1[0] + d[1] * d1[1];
+        let cross = d[0] * d1[1] - d[1] * d1[0];
+        let cross1 = d[0] * d2[1] - d[1] * d2[0];
+        LoopAt {
+            length_m: l,
+            dlength_m: dot / l,
+            angle_rad: d[1].atan2(d[0]),
+            dangle: cross / l2,
+            ddangle: cross1 / l2 - 2.0 * cross * dot / (l2 * l2),
+        }
+    }
+}
+
+/// A point fixed in a frame: world position, velocity, its velocity's
+/// partials by q̇ (the Jacobian's columns) and the part of its acceleration
+/// not proportional to q̈.
+#[derive(Debug, Clone, Copy)]
+struct Point {
+    p: DVec3,
+    v: DVec3,
+    jv: [DVec3; 3],
+    a: DVec3,
+}
+
+/// A body frame's kinematics in the world: pose, angular velocity, origin
+/// velocity, their partials by q̇, and the acceleration terms that do not
+/// depend on q̈ (so the acceleration is `J·q̈ + bias`).
+#[derive(Debug, Clone, Copy)]
+struct Frame {
+    rot: DQuat,
+    m: DMat3,
+    o: DVec3,
+    w: DVec3,
+    v: DVec3,
+    jw: [DVec3; 3],
+    jv: [DVec3; 3],
+    aw: DVec3,
+    av: DVec3,
+}
+
+impl Frame {
+    fn base(b: &BaseMotion) -> Self {
+        let rot = b.pose.rotation;
+        Self {
+            rot,
+            m: DMat3::from_quat(rot),
+            o: b.pose.translation,
+            w: b.angvel_rad_s,
+            v: b.linvel_m_s,
+            jw: [DVec3::ZERO; 3],
+            jv: [DVec3::ZERO; 3],
+            aw: b.angacc_rad_s2,
+            av: b.linacc_m_s2,
+        }
+    }
+
+    /// A child on a revolute joint at `at` (this frame), turned by `rel`
+    /// relative to this frame about `axis` (this frame) at the rate
+    /// `Σ partial_j·q̇_j = rate`; `acc_bias` is the part of the joint's
+    /// acceleration not proportional to q̈ (`α''·θ̇²` for a cylinder axis).
+    fn revolute(
+        &self,
+        at: DVec3,
+        rel: DQuat,
+        axis: DVec3,
+        partial: [f64; 3],
+        rate: f64,
+        acc_bias: f64,
+    ) -> Frame {
+        let rot = self.rot * rel;
+        let rho = self.m * at;
+        let u = self.m * axis;
+        let spin = u * rate;
+        Frame {
+            rot,
+            m: DMat3::from_quat(rot),
+            o: self.o + rho,
+            w: self.w + spin,
+            v: self.v + self.w.cross(rho),
+            jw: std::array::from_fn(|j| self.jw[j] + u * partial[j]),
+            jv: std::array::from_fn(|j| self.jv[j] + self.jw[j].cross(rho)),
+            aw: self.aw + u * acc_bias + self.w.cross(spin),
+            av: self.av + self.aw.cross(rho) + self.w.cross(self.w.cross(rho)),
+        }
+    }
+
+    fn point(&self, local: DVec3) -> Point {
+        let rho = self.m * local;
+        Point {
+            p: self.o + rho,
+            v: self.v + self.w.cross(rho),
+            jv: std::array::from_fn(|j| self.jv[j] + self.jw[j].cross(rho)),
+            a: self.av + self.aw.cross(rho) + self.w.cross(self.w.cross(rho)),
+        }
+    }
+
+    /// A frame turning with `turning` whose origin is the point `at` of another body.
+    fn riding(turning: &Frame, at: &Point) -> Frame {
+        Frame {
+            o: at.p,
+            v: at.v,
+            jv: at.jv,
+            av: at.a,
+            ..*turning
+        }
+    }
+
+    fn pose(&self) -> Pose {
+        Pose::from_parts(self.o, self.rot)
+    }
+}
+
+/// Mass properties of one body in its frame.
+#[derive(Debug, Clone, Copy)]
+struct Inertia {
+    mass_kg: f64,
+    com_m: DVec3,
+    principal_kg_m2: DVec3,
+}
+
+impl Inertia {
+    fn of(b: &BodyModel) -> Self {
+        Self {
+            mass_kg: b.mass_kg,
+            com_m: DVec3::from_array(b.com_m),
+            principal_kg_m2: DVec3::from_array(b.inertia_kg_m2),
+        }
+    }
+
+    fn axial(b: &AxialBodyModel, com_sign: f64) -> Self {
+        Self {
+            mass_kg: b.mass_kg,
+            com_m: DVec3::new(com_sign * b.com_from_pin_m, 0.0, 0.0),
+            principal_kg_m2: DVec3::new(
+                b.axial_inertia_kg_m2,
+                b.transverse_inertia_kg_m2,
+                b.transverse_inertia_kg_m2,
+            ),
+        }
+    }
+
+    /// World inertia tensor about the CoM in a frame with rotation `m`.
+    fn world(&self, m: &DMat3) -> DMat3 {
+        *m * DMat3::from_diagonal(self.principal_kg_m2) * m.transpose()
+    }
+}
+
+/// One cylinder pair: its loop, the cylinders' lateral positions and bodies.
+#[derive(Debug, Clone)]
+struct PairGeometry {
+    pin_loop: PinLoop,
+    lateral_m: Vec<f64>,
+    barrel: Inertia,
+    rod: Inertia,
+}
+
+impl PairGeometry {
+    fn new(joint: [f64; 2], model: &CylinderPairModel, count: usize) -> Self {
+        // one cylinder lies in the luffing plane; several spread evenly over ±offset
+        let side = |i: usize| {
+            if count == 1 {
+                0.0
+            } else {
+                -1.0 + 2.0 * i as f64 / (count - 1) as f64
+            }
+        };
+        Self {
+            pin_loop: PinLoop {
+                joint,
+                rod_pin: model.rod_pin_m,
+                base_pin: model.base_pin_m,
+                closed_m: model.closed_length_m,
+            },
+            lateral_m: (0..count)
+                .map(|i| side(i) * model.lateral_offset_m)
+                .collect(),
+            barrel: Inertia::axial(&model.barrel, 1.0),
+            rod: Inertia::axial(&model.rod, -1.0),
+        }
+    }
+
+    /// The barrel and rod frames of every cylinder of the pair, whose parent
+    /// is `parent` and child `child`, for the loop at joint angle state `at`,
+    /// the joint being q's `joint` component moving at `rate`.
+    fn frames(
+        &self,
+        parent: &Frame,
+        child: &Frame,
+        at: &LoopAt,
+        joint: usize,
+        rate: f64,
+    ) -> [(Frame, Frame); MAX_PAIR_CYLINDERS] {
+        let mut partial = [0.0; 3];
+        partial[joint] = at.dangle;
+        let (b, r) = (self.pin_loop.base_pin, self.pin_loop.rod_pin);
+        let mut out = [(*parent, *parent); MAX_PAIR_CYLINDERS];
+        for (o, &y) in out.iter_mut().zip(&self.lateral_m) {
+            let barrel = parent.revolute(
+                DVec3::new(b[0], y, b[1]),
+                elevation(at.angle_rad),
+                -DVec3::Y,
+                partial,
+                at.dangle * rate,
+                at.ddangle * rate * rate,
+            );
+            let pin = child.point(DVec3::new(r[0], y, r[1]));
+            *o = (barrel, Frame::riding(&barrel, &pin));
+        }
+        out
+    }
+}
+
+/// Every frame of the crane at one state.
+#[derive(Debug, Clone, Copy)]
+struct Frames {
+    king: Frame,
+    boom: Frame,
+    jib: Frame,
+    main: [(Frame, Frame); MAX_PAIR_CYLINDERS],
+    knuckle: [(Frame, Frame); MAX_PAIR_CYLINDERS],
+    main_loop: LoopAt,
+    knuckle_loop: LoopAt,
+}
+
+/// The crane chain's fixed geometry and masses (from the model).
+#[derive(Debug, Clone)]
+struct Chain {
+    base_in_vessel_m: DVec3,
+    main_pin_m: DVec3,
+    knuckle_pin_m: DVec3,
+    tool_point_m: DVec3,
+    king: Inertia,
+    boom: Inertia,
+    jib: Inertia,
+    main: PairGeometry,
+    knuckle: PairGeometry,
 }
 
 /// Rotation of a frame whose x axis is elevated by `angle_rad` in the x–z plane.
@@ -149,56 +517,150 @@ fn elevation(angle_rad: f64) -> DQuat {
     DQuat::from_rotation_y(-angle_rad)
 }
 
-fn body(b: &BodyModel, pose: Pose) -> RigidBody {
-    RigidBodyBuilder::dynamic()
-        .pose(pose)
-        .can_sleep(false)
-        .additional_mass_properties(MassProperties::new(
-            DVec3::from_array(b.com_m),
-            b.mass_kg,
-            DVec3::from_array(b.inertia_kg_m2),
-        ))
-        .build()
+impl Chain {
+    fn frames(&self, base: &BaseMotion, q: &[f64; 3], qd: &[f64; 3]) -> Frames {
+        let vessel = Frame::base(base);
+        let king = vessel.revolute(
+            self.base_in_vessel_m,
+            DQuat::from_rotation_z(q[0]),
+            DVec3::Z,
+            [1.0, 0.0, 0.0],
+            qd[0],
+            0.0,
+        );
+        let boom = king.revolute(
+            self.main_pin_m,
+            elevation(q[1]),
+            -DVec3::Y,
+            [0.0, 1.0, 0.0],
+            qd[1],
+            0.0,
+        );
+        let jib = boom.revolute(
+            self.knuckle_pin_m,
+            elevation(q[2]),
+            -DVec3::Y,
+            [0.0, 0.0, 1.0],
+            qd[2],
+            0.0,
+        );
+        let main_loop = self.main.pin_loop.at(q[1]);
+        let knuckle_loop = self.knuckle.pin_loop.at(q[2]);
+        Frames {
+            main: self.main.frames(&king, &boom, &main_loop, 1, qd[1]),
+            knuckle: self.knuckle.frames(&boom, &jib, &knuckle_loop, 2, qd[2]),
+            king,
+            boom,
+            jib,
+            main_loop,
+            knuckle_loop,
+        }
+    }
+
+    /// Every body with its frame.
+    fn bodies<'a>(&'a self, f: &'a Frames) -> impl Iterator<Item = (&'a Frame, &'a Inertia)> {
+        let pair = |frames: &'a [(Frame, Frame); MAX_PAIR_CYLINDERS], g: &'a PairGeometry| {
+            frames[..g.lateral_m.len()]
+                .iter()
+                .flat_map(move |(b, r)| [(b, &g.barrel), (r, &g.rod)])
+        };
+        [(&f.king, &self.king), (&f.boom, &self.boom), (&f.jib, &self.jib)]
+            .into_iter()
+            .chain(pair(&f.main, &self.main))
+            .chain(pair(&f.knuckle, &self.knuckle))
+    }
+
+    /// The mass matrix `M` and the bias `h` (everything but `M·q̈`: vessel
+    /// motion, Coriolis and centrifugal terms, gravity) of Kane's equations.
+    fn equations(&self, f: &Frames) -> ([[f64; 3]; 3], [f64; 3]) {
+        let g = DVec3::new(0.0, 0.0, -G);
+        let mut m = [[0.0; 3]; 3];
+        let mut h = [0.0; 3];
+        for (frame, body) in self.bodies(f) {
+            let c = frame.point(body.com_m);
+            let iw = body.world(&frame.m);
+            let lin = (c.a - g) * body.mass_kg;
+            let ang = iw * frame.aw + frame.w.cross(iw * frame.w);
+            let ijw: [DVec3; 3] = std::array::from_fn(|k| iw * frame.jw[k]);
+            for j in 0..3 {
+                h[j] += c.jv[j].dot(lin) + frame.jw[j].dot(ang);
+                for k in j..3 {
+                    m[j][k] += body.mass_kg * c.jv[j].dot(c.jv[k]) + frame.jw[j].dot(ijw[k]);
+                }
+            }
+        }
+        for j in 0..3 {
+            for k in 0..j {
+                m[j][k] = m[k][j];
+            }
+        }
+        (m, h)
+    }
 }
 
-fn axial_body(b: &AxialBodyModel, pose: Pose, com_sign: f64) -> RigidBody {
-    RigidBodyBuilder::dynamic()
-        .pose(pose)
-        .can_sleep(false)
-        .additional_mass_properties(MassProperties::new(
-            DVec3::new(com_sign * b.com_from_pin_m, 0.0, 0.0),
-            b.mass_kg,
-            DVec3::new(
-                b.axial_inertia_kg_m2,
-                b.transverse_inertia_kg_m2,
-                b.transverse_inertia_kg_m2,
-            ),
-        ))
-        .build()
+/// Solves the symmetric positive definite 3×3 system `m·x = b` (Cholesky).
+fn solve3(m: &[[f64; 3]; 3], b: &[f64; 3]) -> [f64; 3] {
+    let l00 = m[0][0].sqrt();
+    let l10 = m[1][0] / l00;
+    let l20 = m[2][0] / l00;
+    let l11 = (m[1][1] - l10 * l10).sqrt();
+    let l21 = (m[2][1] - l20 * l10) / l11;
+    let l22 = (m[2][2] - l20 * l20 - l21 * l21).sqrt();
+    let y0 = b[0] / l00;
+    let y1 = (b[1] - l10 * y0) / l11;
+    let y2 = (b[2] - l20 * y0 - l21 * y1) / l22;
+    let x2 = y2 / l22;
+    let x1 = (y1 - l21 * x2) / l11;
+    let x0 = (y0 - l10 * x1 - l20 * x2) / l00;
+    [x0, x1, x2]
 }
 
-fn revolute_y(anchor1: DVec3, anchor2: DVec3) -> RevoluteJointBuilder {
-    RevoluteJointBuilder::new(DVec3::Y)
-        .local_anchor1(anchor1)
-        .local_anchor2(anchor2)
-        .contacts_enabled(false)
+/// The hoist's rapier world: the vessels as kinematic bodies with their deck
+/// colliders, and the hook with its payload as the one dynamic body.
+struct HoistWorld {
+    world: PhysicsWorld,
+    vessel: RigidBodyHandle,
+    hoist: load::Hoist,
+}
+
+/// The generalized forces set for the next step.
+#[derive(Debug, Clone, Copy, Default)]
+struct Applied {
+    /// Slew torque [N·m], main and knuckle piston force per cylinder [N].
+    slew_n_m: f64,
+    main_n: f64,
+    knuckle_n: f64,
+    /// The rope's pull on the sheave at the tool point [N].
+    rope_n: DVec3,
+}
+
+/// Everything of the mechanics that changes while stepping: the joint
+/// coordinates and rates, the vessel's motion, the forces set for the step
+/// and the hoist's rapier world.
+pub struct Mechanics {
+    chain: Chain,
+    dt_s: f64,
+    /// (ψ, θ1, φ) [rad]; ψ unwrapped from the initial slew angle on.
+    q: [f64; 3],
+    /// q̇ [rad/s].
+    qd: [f64; 3],
+    base: BaseMotion,
+    next_base: Option<BaseMotion>,
+    applied: Applied,
+    hoist: Option<HoistWorld>,
 }
 
 impl Mechanics {
-    /// Builds the crane at its initial strokes and slew angle, the vessel at
-    /// `vessel_pose` and at rest; a supply vessel (when the crane has a
-    /// supply deck) at `supply_pose`.
+    /// Builds the crane at its initial strokes and slew angle on the vessel
+    /// moving as `vessel` (a pose: at rest there), at rest relative to it; a
+    /// supply vessel (when the crane has a supply deck) at `supply_pose`.
     pub fn new(
         crane: &CraneModel,
         dt_s: f64,
-        vessel_pose: Pose,
+        vessel: impl Into<BaseMotion>,
         supply_pose: Option<Pose>,
     ) -> Result<Self> {
-        let mut world = PhysicsWorld::new();
-        world.gravity = DVec3::new(0.0, 0.0, -9.81);
-        world.integration_parameters.dt = dt_s;
-        world.integration_parameters.num_solver_iterations = crane.solver_iterations.max(1);
-
+        let base = vessel.into();
         let theta = geometry::boom_angle_for_stroke(crane, crane.initial_main_stroke_m)
             .ok_or_else(|| {
                 anyhow!(
@@ -213,60 +675,6 @@ impl Mechanics {
                     crane.initial_knuckle_stroke_m
                 )
             })?;
-
-        // vessel (kinematic) and the crane base frame on it
-        let vessel = world.bodies.insert(
-            RigidBodyBuilder::kinematic_position_based()
-                .pose(vessel_pose)
-                .build(),
-        );
-        let base = vessel_pose * Pose::from_translation(DVec3::from_array(crane.base_in_vessel_m));
-        let king_pose = base * Pose::from_rotation(DQuat::from_rotation_z(crane.initial_slew_rad));
-        let king = world.bodies.insert(body(&crane.king, king_pose));
-        let slew = RevoluteJointBuilder::new(DVec3::Z)
-            .local_anchor1(DVec3::from_array(crane.base_in_vessel_m))
-            .local_anchor2(DVec3::ZERO)
-            .contacts_enabled(false);
-        world.impulse_joints.insert(vessel, king, slew, true);
-
-        // boom on the main pin, jib on the knuckle pin
-        let main_pin = plane(crane.main_pin_m, 0.0);
-        let boom_pose = king_pose * Pose::from_parts(main_pin, elevation(theta));
-        let boom = world.bodies.insert(body(&crane.boom, boom_pose));
-        world
-            .impulse_joints
-            .insert(king, boom, revolute_y(main_pin, DVec3::ZERO), true);
-        let mut pins = vec![
-            (
-                vessel,
-                DVec3::from_array(crane.base_in_vessel_m),
-                king,
-                DVec3::ZERO,
-            ),
-            (king, main_pin, boom, DVec3::ZERO),
-        ];
-        let knuckle_pin = DVec3::new(crane.knuckle_pin_x_m, 0.0, 0.0);
-        let jib_pose = boom_pose * Pose::from_parts(knuckle_pin, elevation(phi));
-        let jib = world.bodies.insert(body(&crane.jib, jib_pose));
-        world
-            .impulse_joints
-            .insert(boom, jib, revolute_y(knuckle_pin, DVec3::ZERO), true);
-        pins.push((boom, knuckle_pin, jib, DVec3::ZERO));
-
-        let mut masses = vec![
-            (
-                king,
-                crane.king.mass_kg,
-                DVec3::from_array(crane.king.com_m),
-            ),
-            (
-                boom,
-                crane.boom.mass_kg,
-                DVec3::from_array(crane.boom.com_m),
-            ),
-            (jib, crane.jib.mass_kg, DVec3::from_array(crane.jib.com_m)),
-        ];
-        // cylinder pairs, as many cylinders as the drive has units
         let count = |p: Pair| {
             crane
                 .drive(Mechanism::Cylinders(p))
@@ -280,452 +688,396 @@ impl Mechanics {
                 "a cylinder drive has 1 to {MAX_PAIR_CYLINDERS} cylinders (main {main_count}, knuckle {knuckle_count})"
             ));
         }
-        let main = Self::cylinder_pair(
-            &mut world,
-            &mut pins,
-            main_count,
-            &crane.main_cylinders,
-            (king, king_pose),
-            (boom, boom_pose),
-        );
-        let knuckle = Self::cylinder_pair(
-            &mut world,
-            &mut pins,
-            knuckle_count,
-            &crane.knuckle_cylinders,
-            (boom, boom_pose),
-            (jib, jib_pose),
-        );
-        for (pair, model) in [
-            (&main, &crane.main_cylinders),
-            (&knuckle, &crane.knuckle_cylinders),
-        ] {
-            for c in pair {
-                masses.push((
-                    c.barrel,
-                    model.barrel.mass_kg,
-                    DVec3::new(model.barrel.com_from_pin_m, 0.0, 0.0),
-                ));
-                masses.push((
-                    c.rod,
-                    model.rod.mass_kg,
-                    DVec3::new(-model.rod.com_from_pin_m, 0.0, 0.0),
-                ));
-            }
+        let chain = Chain {
+            base_in_vessel_m: DVec3::from_array(crane.base_in_vessel_m),
+            main_pin_m: DVec3::new(crane.main_pin_m[0], 0.0, crane.main_pin_m[1]),
+            knuckle_pin_m: DVec3::new(crane.knuckle_pin_x_m, 0.0, 0.0),
+            tool_point_m: DVec3::new(crane.tool_point_x_m, 0.0, 0.0),
+            king: Inertia::of(&crane.king),
+            boom: Inertia::of(&crane.boom),
+            jib: Inertia::of(&crane.jib),
+            main: PairGeometry::new(crane.main_pin_m, &crane.main_cylinders, main_count),
+            knuckle: PairGeometry::new(
+                [crane.knuckle_pin_x_m, 0.0],
+                &crane.knuckle_cylinders,
+                knuckle_count,
+            ),
+        };
+        let q = [crane.initial_slew_rad, theta, phi];
+        let mut mechanics = Self {
+            chain,
+            dt_s,
+            q,
+            qd: [0.0; 3],
+            base,
+            next_base: None,
+            applied: Applied::default(),
+            hoist: None,
+        };
+        if let Some(load) = &crane.load {
+            let mut world = PhysicsWorld::new();
+            world.gravity = DVec3::new(0.0, 0.0, -G);
+            world.integration_parameters.dt = dt_s;
+            world.integration_parameters.num_solver_iterations = crane.solver_iterations.max(1);
+            let vessel = world.bodies.insert(
+                RigidBodyBuilder::kinematic_position_based()
+                    .pose(base.pose)
+                    .build(),
+            );
+            let supply = match (&crane.supply_deck, supply_pose) {
+                (Some(deck), Some(pose)) => Some((pose, deck)),
+                (None, _) => None,
+                (Some(_), None) => {
+                    return Err(anyhow!("the supply vessel needs its pose"));
+                }
+            };
+            let tool = mechanics.tool_point_world();
+            let hoist = load::Hoist::new(
+                &mut world,
+                load,
+                dt_s,
+                tool,
+                (vessel, base.pose, &crane.deck),
+                supply,
+            );
+            mechanics.hoist = Some(HoistWorld {
+                world,
+                vessel,
+                hoist,
+            });
         }
-
-        let hoist = match &crane.load {
-            None => None,
-            Some(load) => {
-                let tool = jib_pose.transform_point(DVec3::new(crane.tool_point_x_m, 0.0, 0.0));
-                let supply = match (&crane.supply_deck, supply_pose) {
-                    (Some(deck), Some(pose)) => Some((pose, deck)),
-                    (None, _) => None,
-                    (Some(_), None) => {
-                        return Err(anyhow!("the supply vessel needs its pose"));
-                    }
-                };
-                Some(load::Hoist::new(
-                    &mut world,
-                    load,
-                    dt_s,
-                    tool,
-                    (vessel, vessel_pose, &crane.deck),
-                    supply,
-                ))
-            }
-        };
-
-        Ok(Self {
-            world,
-            vessel,
-            king,
-            boom,
-            jib,
-            main,
-            knuckle,
-            main_closed_m: crane.main_cylinders.closed_length_m,
-            knuckle_closed_m: crane.knuckle_cylinders.closed_length_m,
-            tool_point_x_m: crane.tool_point_x_m,
-            slew_unwrapped_rad: crane.initial_slew_rad,
-            masses,
-            pins,
-            hoist,
-        })
+        Ok(mechanics)
     }
 
-    fn cylinder_pair(
-        world: &mut PhysicsWorld,
-        pins: &mut Vec<(RigidBodyHandle, DVec3, RigidBodyHandle, DVec3)>,
-        count: usize,
-        pair: &CylinderPairModel,
-        (parent, parent_pose): (RigidBodyHandle, Pose),
-        (child, child_pose): (RigidBodyHandle, Pose),
-    ) -> Vec<CylinderBodies> {
-        // one cylinder lies in the luffing plane; several spread evenly over ±offset
-        let side = |i: usize| {
-            if count == 1 {
-                0.0
-            } else {
-                -1.0 + 2.0 * i as f64 / (count - 1) as f64
-            }
-        };
-        (0..count)
-            .map(side)
-            .map(|side| {
-                let y = side * pair.lateral_offset_m;
-                let base_local = plane(pair.base_pin_m, y);
-                let rod_local = plane(pair.rod_pin_m, y);
-                let base_world = parent_pose.transform_point(base_local);
-                let rod_world = child_pose.transform_point(rod_local);
-                // the cylinder's frames: x along the axis; y stays the pin axis
-                let axis_in_parent = parent_pose.inverse_transform_vector(rod_world - base_world);
-                let angle = axis_in_parent.z.atan2(axis_in_parent.x);
-                let rotation = parent_pose.rotation * elevation(angle);
-                let barrel_pose = Pose::from_parts(base_world, rotation);
-                let rod_pose = Pose::from_parts(rod_world, rotation);
-                let barrel = world
-                    .bodies
-                    .insert(axial_body(&pair.barrel, barrel_pose, 1.0));
-                let rod = world.bodies.insert(axial_body(&pair.rod, rod_pose, -1.0));
-                world.impulse_joints.insert(
-                    parent,
-                    barrel,
-                    revolute_y(base_local, DVec3::ZERO),
-                    true,
-                );
-                world
-                    .impulse_joints
-                    .insert(child, rod, revolute_y(rod_local, DVec3::ZERO), true);
-                let slider = PrismaticJointBuilder::new(DVec3::X)
-                    .local_anchor1(DVec3::ZERO)
-                    .local_anchor2(DVec3::ZERO)
-                    .contacts_enabled(false);
-                world.impulse_joints.insert(barrel, rod, slider, true);
-                pins.push((parent, base_local, barrel, DVec3::ZERO));
-                pins.push((child, rod_local, rod, DVec3::ZERO));
-                CylinderBodies { barrel, rod }
-            })
-            .collect()
+    fn frames(&self) -> Frames {
+        self.chain.frames(&self.base, &self.q, &self.qd)
     }
 
-    fn pose(&self, h: RigidBodyHandle) -> Pose {
-        *self.world.bodies[h].position()
+    fn pair_loop(&self, pair: Pair) -> (LoopAt, f64, f64) {
+        match pair {
+            Pair::Main => (
+                self.chain.main.pin_loop.at(self.q[1]),
+                self.qd[1],
+                self.chain.main.pin_loop.closed_m,
+            ),
+            Pair::Knuckle => (
+                self.chain.knuckle.pin_loop.at(self.q[2]),
+                self.qd[2],
+                self.chain.knuckle.pin_loop.closed_m,
+            ),
+        }
     }
 
-    /// Stroke and rate of cylinder `index` (0: −y side, 1: +y side) of a pair.
-    pub fn stroke(&self, pair: Pair, index: usize) -> StrokeState {
-        let (bodies, closed) = match pair {
-            Pair::Main => (self.main[index], self.main_closed_m),
-            Pair::Knuckle => (self.knuckle[index], self.knuckle_closed_m),
-        };
-        let barrel = &self.world.bodies[bodies.barrel];
-        let rod = &self.world.bodies[bodies.rod];
-        let base = barrel.position().translation;
-        let tip = rod.position().translation;
-        let d = tip - base;
-        let length = d.length();
-        let axis = d / length;
-        let rate = (rod.velocity_at_point(tip) - barrel.velocity_at_point(base)).dot(axis);
+    /// Stroke and rate of a pair's cylinders (all of a pair's cylinders have
+    /// the same: the pins are coaxial across the pair).
+    pub fn stroke(&self, pair: Pair) -> StrokeState {
+        let (at, rate, closed) = self.pair_loop(pair);
         StrokeState {
-            stroke_m: length - closed,
-            rate_m_s: rate,
+            stroke_m: at.length_m - closed,
+            rate_m_s: at.dlength_m * rate,
         }
     }
 
     /// Slew angle (unwrapped, from the initial angle on) and rate of the king
     /// relative to the vessel [rad, rad/s].
     pub fn slew(&self) -> (f64, f64) {
-        let vessel = &self.world.bodies[self.vessel];
-        let king = &self.world.bodies[self.king];
-        let rate = vessel
-            .position()
-            .rotation
-            .inverse()
-            .mul_vec3(king.angvel() - vessel.angvel())
-            .z;
-        (self.slew_unwrapped_rad, rate)
-    }
-
-    fn slew_wrapped(&self) -> f64 {
-        let rel = self.pose(self.vessel).rotation.inverse() * self.pose(self.king).rotation;
-        let x = rel.mul_vec3(DVec3::X);
-        x.y.atan2(x.x)
+        (self.q[0], self.qd[0])
     }
 
     /// Boom angle θ1: elevation of the boom's x axis above the king's horizontal [rad].
     pub fn boom_angle_rad(&self) -> f64 {
-        let x = self
-            .pose(self.king)
-            .rotation
-            .inverse()
-            .mul_vec3(self.pose(self.boom).rotation.mul_vec3(DVec3::X));
-        x.z.atan2(x.x)
+        self.q[1]
     }
 
     /// Jib angle φ: angle of the jib's x axis relative to the boom's [rad].
     pub fn jib_angle_rad(&self) -> f64 {
-        let x = self
-            .pose(self.boom)
-            .rotation
-            .inverse()
-            .mul_vec3(self.pose(self.jib).rotation.mul_vec3(DVec3::X));
-        x.z.atan2(x.x)
+        self.q[2]
+    }
+
+    /// Joint coordinates (ψ, θ1, φ) [rad] and their rates [rad/s].
+    pub fn joints(&self) -> ([f64; 3], [f64; 3]) {
+        (self.q, self.qd)
     }
 
     /// Position and rate of what a hydraulic unit moves: a cylinder's stroke
-    /// [m, m/s] or the slew angle [rad, rad/s].
-    /// A unit driving several cylinders sees their mean stroke and rate
-    /// (they differ only by the joints' tolerance).
+    /// [m, m/s] or the slew angle [rad, rad/s], or the winch drum's angle.
     pub fn unit_kinematics(&self, unit: &UnitModel) -> (f64, f64) {
         match unit.mechanism {
             Mechanism::Cylinders(pair) => {
-                let n = self.pair(pair).len();
-                let (x, v) = (0..n).fold((0.0, 0.0), |(x, v), i| {
-                    let s = self.stroke(pair, i);
-                    (x + s.stroke_m, v + s.rate_m_s)
-                });
-                (x / n as f64, v / n as f64)
+                let s = self.stroke(pair);
+                (s.stroke_m, s.rate_m_s)
             }
             Mechanism::Slew => self.slew(),
             Mechanism::Winch => self.hoist.as_ref().map_or((0.0, 0.0), |h| {
-                (h.state.drum_angle_rad, h.state.drum_rate_rad_s)
+                (h.hoist.state.drum_angle_rad, h.hoist.state.drum_rate_rad_s)
             }),
         }
     }
 
     /// The hoist (winch, rope, hook), when the crane has one.
     pub fn hoist(&self) -> Option<&load::Hoist> {
-        self.hoist.as_ref()
+        self.hoist.as_ref().map(|h| &h.hoist)
+    }
+
+    fn tool_point(&self) -> Point {
+        self.frames().jib.point(self.chain.tool_point_m)
+    }
+
+    fn tool_point_world(&self) -> DVec3 {
+        self.tool_point().p
     }
 
     /// The rope now (tension from the current state), with a hoist.
     pub fn rope(&self) -> Option<load::RopeState> {
         let h = self.hoist.as_ref()?;
-        Some(h.rope(&self.world, self.jib, self.tool_point_world()))
+        let tool = self.tool_point();
+        Some(h.hoist.rope(&h.world, tool.p, tool.v))
     }
 
     /// The hook (rope end) in the world and its velocity [m, m/s], with a hoist.
     pub fn hook_motion(&self) -> Option<(DVec3, DVec3)> {
         let h = self.hoist.as_ref()?;
-        let b = &self.world.bodies[h.hook];
+        let b = &h.world.bodies[h.hoist.hook];
         let p = b.position().translation;
         Some((p, b.velocity_at_point(p)))
     }
 
     /// The vessel frame's pose now.
     pub fn vessel_pose(&self) -> Pose {
-        self.pose(self.vessel)
+        self.base.pose
     }
 
-    fn tool_point_world(&self) -> DVec3 {
-        self.pose(self.jib)
-            .transform_point(DVec3::new(self.tool_point_x_m, 0.0, 0.0))
-    }
-
-    fn pair(&self, pair: Pair) -> &[CylinderBodies] {
-        match pair {
-            Pair::Main => &self.main,
-            Pair::Knuckle => &self.knuckle,
-        }
+    /// The vessel's motion now (what the mechanics steps from).
+    pub fn vessel_motion(&self) -> &BaseMotion {
+        &self.base
     }
 
     /// Sets the forces for the next step, one per hydraulic unit: a cylinder's
     /// piston force (positive extending: pushes rod and barrel apart along the
-    /// axis) [N] or the slew torque about the king's z axis [N·m]. Units that
-    /// share a body add up.
+    /// axis, on every cylinder of the pair) [N] or the slew torque about the
+    /// king's z axis [N·m] or the winch torque at the drum [N·m].
     pub fn apply(&mut self, units: impl Iterator<Item = UnitModel>, forces: &[f64]) {
-        for h in self.masses.iter().map(|m| m.0) {
-            let b = &mut self.world.bodies[h];
-            b.reset_forces(false);
-            b.reset_torques(false);
-        }
+        let mut applied = Applied::default();
         let mut winch_torque = 0.0;
         for (unit, &force) in units.zip(forces) {
-            let pair = match unit.mechanism {
-                Mechanism::Cylinders(pair) => pair,
-                Mechanism::Slew => {
-                    let z = self.pose(self.king).rotation.mul_vec3(DVec3::Z);
-                    self.world.bodies[self.king].add_torque(z * force, false);
-                    continue;
-                }
-                Mechanism::Winch => {
-                    winch_torque = force;
-                    continue;
-                }
-            };
-            for i in 0..self.pair(pair).len() {
-                let bodies = self.pair(pair)[i];
-                let base = self.world.bodies[bodies.barrel].position().translation;
-                let tip = self.world.bodies[bodies.rod].position().translation;
-                let axis = (tip - base).normalize();
-                self.world.bodies[bodies.barrel].add_force(-axis * force, false);
-                self.world.bodies[bodies.rod].add_force(axis * force, false);
+            match unit.mechanism {
+                Mechanism::Cylinders(Pair::Main) => applied.main_n += force,
+                Mechanism::Cylinders(Pair::Knuckle) => applied.knuckle_n += force,
+                Mechanism::Slew => applied.slew_n_m += force,
+                Mechanism::Winch => winch_torque = force,
             }
         }
         if self.hoist.is_some() {
-            let tool = self.tool_point_world();
+            let tool = self.tool_point();
             if let Some(h) = self.hoist.as_mut() {
-                h.apply(&mut self.world, self.jib, tool, winch_torque);
+                applied.rope_n = h.hoist.apply(&mut h.world, tool.p, tool.v, winch_torque);
             }
         }
+        self.applied = applied;
     }
 
-    /// Advances one fixed mechanics step from time `t_s`.
+    /// The joint accelerations q̈ [rad/s²] at the current state under the
+    /// applied forces.
+    fn accelerations(&self, f: &Frames) -> [f64; 3] {
+        let (m, h) = self.chain.equations(f);
+        let a = &self.applied;
+        let tool = f.jib.point(self.chain.tool_point_m);
+        let n_main = self.chain.main.lateral_m.len() as f64;
+        let n_knuckle = self.chain.knuckle.lateral_m.len() as f64;
+        let mut q = [
+            a.slew_n_m,
+            n_main * a.main_n * f.main_loop.dlength_m,
+            n_knuckle * a.knuckle_n * f.knuckle_loop.dlength_m,
+        ];
+        for (j, qj) in q.iter_mut().enumerate() {
+            *qj += tool.jv[j].dot(a.rope_n) - h[j];
+        }
+        solve3(&m, &q)
+    }
+
+    /// Advances one fixed mechanics step from time `t_s` (semi-implicit
+    /// Euler: rates first, then angles with the new rates).
     pub fn step(&mut self, t_s: f64) {
-        let before = self.slew_wrapped();
-        match self.hoist.as_mut() {
-            Some(h) => h.step(&mut self.world, t_s, PhysicsWorld::step),
-            None => self.world.step(),
+        let f = self.frames();
+        let qdd = self.accelerations(&f);
+        for j in 0..3 {
+            self.qd[j] += self.dt_s * qdd[j];
+            self.q[j] += self.dt_s * self.qd[j];
         }
-        // unwrap the slew angle: the step changes it by far less than π
-        let mut delta = self.slew_wrapped() - before;
-        if delta > std::f64::consts::PI {
-            delta -= 2.0 * std::f64::consts::PI;
-        } else if delta < -std::f64::consts::PI {
-            delta += 2.0 * std::f64::consts::PI;
+        if let Some(next) = self.next_base.take() {
+            self.base = next;
         }
-        self.slew_unwrapped_rad += delta;
+        if let Some(h) = self.hoist.as_mut() {
+            let vessel = h.vessel;
+            let pose = self.base.pose;
+            h.world.bodies[vessel].set_next_kinematic_position(pose);
+            h.hoist.step(&mut h.world, t_s, PhysicsWorld::step);
+        }
     }
 
-    /// Moves the kinematic vessel to `pose` for the next step.
-    pub fn set_vessel_pose(&mut self, pose: Pose) {
-        self.world.bodies[self.vessel].set_next_kinematic_position(pose);
+    /// The vessel's motion at the end of the next step (the sea prescribes it).
+    pub fn set_vessel_motion(&mut self, motion: BaseMotion) {
+        self.next_base = Some(motion);
     }
 
     /// Moves the kinematic supply vessel (if any) to `pose` for the next step.
     pub fn set_supply_pose(&mut self, pose: Pose) {
-        if let Some(b) = self.hoist.as_ref().and_then(|h| h.supply) {
-            self.world.bodies[b].set_next_kinematic_position(pose);
+        if let Some(h) = self.hoist.as_mut()
+            && let Some(b) = h.hoist.supply
+        {
+            h.world.bodies[b].set_next_kinematic_position(pose);
         }
     }
 
     /// World poses of every body and the tool point (no controller target:
     /// the stepper adds it).
     pub fn poses(&self) -> CranePoses {
-        let pair = |c: &[CylinderBodies]| {
+        let f = self.frames();
+        let pair = |c: &[(Frame, Frame); MAX_PAIR_CYLINDERS], n: usize| {
             std::array::from_fn(|i| {
-                c.get(i).map_or((Pose::IDENTITY, Pose::IDENTITY), |b| {
-                    (self.pose(b.barrel), self.pose(b.rod))
-                })
+                if i < n {
+                    (c[i].0.pose(), c[i].1.pose())
+                } else {
+                    (Pose::IDENTITY, Pose::IDENTITY)
+                }
             })
         };
-        let jib = self.pose(self.jib);
+        let (n_main, n_knuckle) = (
+            self.chain.main.lateral_m.len(),
+            self.chain.knuckle.lateral_m.len(),
+        );
         CranePoses {
-            vessel: self.pose(self.vessel),
-            king: self.pose(self.king),
-            boom: self.pose(self.boom),
-            jib,
-            main: pair(&self.main),
-            knuckle: pair(&self.knuckle),
-            cylinder_counts: [self.main.len(), self.knuckle.len()],
-            tool_point_m: jib.transform_point(DVec3::new(self.tool_point_x_m, 0.0, 0.0)),
-            hook: self.hoist.as_ref().map(|h| self.pose(h.hook)),
+            vessel: self.base.pose,
+            king: f.king.pose(),
+            boom: f.boom.pose(),
+            jib: f.jib.pose(),
+            main: pair(&f.main, n_main),
+            knuckle: pair(&f.knuckle, n_knuckle),
+            cylinder_counts: [n_main, n_knuckle],
+            tool_point_m: f.jib.point(self.chain.tool_point_m).p,
+            hook: self
+                .hoist
+                .as_ref()
+                .map(|h| *h.world.bodies[h.hoist.hook].position()),
             supply: self
                 .hoist
                 .as_ref()
-                .and_then(|h| h.supply)
-                .map(|b| self.pose(b)),
+                .and_then(|h| h.hoist.supply)
+                .and_then(|b| self.hoist.as_ref().map(|h| *h.world.bodies[b].position())),
             target_m: None,
         }
     }
 
-    /// Potential energy of all moving bodies in gravity relative to world z = 0 [J],
-    /// from the model's masses (valid before the first step too).
+    /// Potential energy of the crane's bodies in gravity relative to world
+    /// z = 0 [J] (the hook and payload not included).
     pub fn potential_energy_j(&self) -> f64 {
-        self.masses
-            .iter()
-            .map(|(h, m, com)| m * 9.81 * self.pose(*h).transform_point(*com).z)
+        let f = self.frames();
+        self.chain
+            .bodies(&f)
+            .map(|(frame, b)| b.mass_kg * G * frame.point(b.com_m).p.z)
             .sum()
     }
 
-    /// Kinetic energy of all moving bodies [J] (rapier's, valid after a step).
+    /// Kinetic energy of the crane's bodies in the world frame [J].
     pub fn kinetic_energy_j(&self) -> f64 {
-        self.masses
-            .iter()
-            .map(|(h, _, _)| self.world.bodies[*h].kinetic_energy())
+        let f = self.frames();
+        self.chain
+            .bodies(&f)
+            .map(|(frame, b)| {
+                let v = frame.point(b.com_m).v;
+                0.5 * b.mass_kg * v.length_squared()
+                    + 0.5 * frame.w.dot(b.world(&frame.m) * frame.w)
+            })
             .sum()
     }
 
-    /// Largest separation of any pin's two halves [m]: how far the joints
-    /// (and so the closed loops) are from exact.
-    pub fn max_pin_error_m(&self) -> f64 {
-        self.pins
-            .iter()
-            .map(|(a, pa, b, pb)| {
-                (self.pose(*a).transform_point(*pa) - self.pose(*b).transform_point(*pb)).length()
-            })
-            .fold(0.0, f64::max)
+    /// The fastest joint rate [rad/s]: beyond [`DIVERGED_JOINT_RATE_RAD_S`]
+    /// the integration has diverged.
+    pub fn max_joint_rate_rad_s(&self) -> f64 {
+        self.qd.iter().fold(0.0, |m, r| m.max(r.abs()))
     }
 
-    /// The evolving part of the mechanics (rapier's sets, the unwrapped slew
-    /// angle) as bytes; [`Mechanics::restore`] on a crane built from the same
-    /// model brings it back exactly.
+    /// The evolving part of the mechanics (joints, vessel motion, the hoist's
+    /// rapier world and state) as bytes; [`Mechanics::restore`] on a crane
+    /// built from the same model brings it back exactly.
     pub fn save(&self) -> Result<Vec<u8>> {
         #[derive(serde::Serialize)]
         struct Saved<'a> {
-            world: &'a PhysicsWorld,
-            slew_unwrapped_rad: f64,
+            q: [f64; 3],
+            qd: [f64; 3],
+            base: Vec<f64>,
+            world: Option<&'a PhysicsWorld>,
             hoist: Option<&'a load::HoistState>,
         }
         postcard::to_allocvec(&Saved {
-            world: &self.world,
-            slew_unwrapped_rad: self.slew_unwrapped_rad,
-            hoist: self.hoist.as_ref().map(|h| &h.state),
+            q: self.q,
+            qd: self.qd,
+            base: self.base.to_array().to_vec(),
+            world: self.hoist.as_ref().map(|h| &h.world),
+            hoist: self.hoist.as_ref().map(|h| &h.hoist.state),
         })
         .map_err(|e| anyhow!("cannot encode the mechanics state: {e}"))
     }
 
     /// Restores what [`Mechanics::save`] wrote (the crane must have been built
-    /// from the same model: the body handles are those of its construction).
+    /// from the same model: the hoist's body handles are those of its construction).
     pub fn restore(&mut self, bytes: &[u8]) -> Result<()> {
         #[derive(serde::Deserialize)]
         struct Saved {
-            world: PhysicsWorld,
-            slew_unwrapped_rad: f64,
+            q: [f64; 3],
+            qd: [f64; 3],
+            base: Vec<f64>,
+            world: Option<PhysicsWorld>,
             hoist: Option<load::HoistState>,
         }
         let saved: Saved = postcard::from_bytes(bytes)
             .map_err(|e| anyhow!("the mechanics state does not decode: {e}"))?;
-        if saved.hoist.is_some() != self.hoist.is_some() {
+        if saved.hoist.is_some() != self.hoist.is_some() || saved.world.is_some() != saved.hoist.is_some() {
             return Err(anyhow!(
                 "the mechanics state is of another crane (the hoist differs)"
             ));
         }
-        let hoist_bodies: Vec<RigidBodyHandle> = self
-            .hoist
-            .iter()
-            .flat_map(|h| std::iter::once(h.hook).chain(h.supply))
-            .collect();
-        let handles = self
-            .masses
-            .iter()
-            .map(|m| m.0)
-            .chain([self.vessel])
-            .chain(hoist_bodies);
-        for h in handles {
-            if saved.world.bodies.get(h).is_none() {
-                return Err(anyhow!(
-                    "the mechanics state is of another crane (a body is missing)"
-                ));
+        let base: [f64; 22] = saved.base.as_slice().try_into().map_err(|_| {
+            anyhow!("the mechanics state's vessel motion has {} numbers, not 22", saved.base.len())
+        })?;
+        let finite = saved.q.iter().chain(&saved.qd).chain(&base).all(|v| v.is_finite());
+        if !finite {
+            return Err(anyhow!("the mechanics state has a non-finite joint or vessel value"));
+        }
+        if let (Some(h), Some(world), Some(state)) =
+            (self.hoist.as_mut(), saved.world, saved.hoist)
+        {
+            let handles = std::iter::once(h.hoist.hook)
+                .chain(h.hoist.supply)
+                .chain([h.vessel]);
+            for b in handles {
+                if world.bodies.get(b).is_none() {
+                    return Err(anyhow!(
+                        "the mechanics state is of another crane (a body is missing)"
+                    ));
+                }
             }
+            // the solver's settings are the model's, not the file's
+            let mut world = world;
+            world.integration_parameters = h.world.integration_parameters;
+            world.gravity = h.world.gravity;
+            h.world = world;
+            h.hoist.state = state;
         }
-        // the solver's settings are the model's, not the file's
-        let mut world = saved.world;
-        world.integration_parameters = self.world.integration_parameters;
-        world.gravity = self.world.gravity;
-        self.world = world;
-        self.slew_unwrapped_rad = saved.slew_unwrapped_rad;
-        if let (Some(h), Some(state)) = (self.hoist.as_mut(), saved.hoist) {
-            h.state = state;
-        }
+        self.q = saved.q;
+        self.qd = saved.qd;
+        self.base = BaseMotion::from_array(&base);
+        self.next_base = None;
         Ok(())
     }
 
-    /// True when every body's pose and velocity is finite.
+    /// True when the joints and every hoist body's pose and velocity are finite.
     pub fn is_finite(&self) -> bool {
-        self.world.bodies.iter().all(|(_, b)| {
-            b.position().is_finite() && b.linvel().is_finite() && b.angvel().is_finite()
-        })
+        self.q.iter().chain(&self.qd).all(|v| v.is_finite())
+            && self.hoist.as_ref().is_none_or(|h| {
+                h.world.bodies.iter().all(|(_, b)| {
+                    b.position().is_finite() && b.linvel().is_finite() && b.angvel().is_finite()
+                })
+            })
     }
 }

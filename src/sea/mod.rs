@@ -327,6 +327,37 @@ fn motion_of(compiled: &[ComponentResponse], ramp: f64, t_s: f64) -> VesselMotio
     }
 }
 
+/// A hull's motion and its first and second time derivatives at `t_s`, ramp
+/// included (the product rule through the ramp). The motion itself is
+/// [`motion_of`]'s, bit for bit; the derivatives cost no further sines.
+fn motion_rates_of(compiled: &[ComponentResponse], ramp: [f64; 3], t_s: f64) -> [VesselMotion; 3] {
+    let mut m = [[0.0; 3]; 3];
+    for c in compiled {
+        let (s, co) = (c.phase - c.omega * t_s).sin_cos();
+        let (w, w2) = (c.omega, c.omega * c.omega);
+        for (k, z) in [c.heave, c.roll, c.pitch].iter().enumerate() {
+            // x = z.re cos ψ − z.im sin ψ with ψ̇ = −ω
+            m[0][k] += z.0 * co - z.1 * s;
+            m[1][k] += w * (z.0 * s + z.1 * co);
+            m[2][k] -= w2 * (z.0 * co - z.1 * s);
+        }
+    }
+    let [r, r1, r2] = ramp;
+    let at = |k: usize| {
+        [
+            m[0][k] * r,
+            r1 * m[0][k] + r * m[1][k],
+            r2 * m[0][k] + 2.0 * r1 * m[1][k] + r * m[2][k],
+        ]
+    };
+    let (h, ro, p) = (at(0), at(1), at(2));
+    std::array::from_fn(|d| VesselMotion {
+        heave_m: h[d],
+        roll_rad: ro[d],
+        pitch_rad: p[d],
+    })
+}
+
 fn mul(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
     (a.0 * b.0 - a.1 * b.1, a.0 * b.1 + a.1 * b.0)
 }
@@ -410,6 +441,26 @@ impl SeaModel {
         } else {
             0.5 - 0.5 * (PI * t_s / self.ramp_s).cos()
         }
+    }
+
+    /// The ramp-in factor and its first two time derivatives at `t_s`.
+    pub fn ramp_rates(&self, t_s: f64) -> [f64; 3] {
+        if self.ramp_s <= 0.0 || t_s >= self.ramp_s {
+            [1.0, 0.0, 0.0]
+        } else if t_s <= 0.0 {
+            [0.0, 0.0, 0.0]
+        } else {
+            let w = PI / self.ramp_s;
+            let (s, c) = (w * t_s).sin_cos();
+            [self.ramp(t_s), 0.5 * w * s, 0.5 * w * w * c]
+        }
+    }
+
+    /// The vessel's motion at `t_s` with its rates and accelerations
+    /// (`[motion, rate, acceleration]`); the motion equals
+    /// [`SeaModel::vessel_motion`]'s bit for bit.
+    pub fn vessel_motion_rates(&self, t_s: f64) -> [VesselMotion; 3] {
+        motion_rates_of(&self.compiled, self.ramp_rates(t_s), t_s)
     }
 
     /// The vessel's motion at `t_s`.

@@ -23,8 +23,6 @@ use crate::model::{CraneModel, Model, UnitModel};
 
 /// A chamber pressure above this many times the supply means divergence.
 pub const DIVERGED_PRESSURE_FACTOR: f64 = 4.0;
-/// A pin separation above this means divergence [m].
-pub const DIVERGED_PIN_ERROR_M: f64 = 0.05;
 
 /// Everything of a crane run that changes while stepping: a value (the
 /// hydraulic task keeps nothing between steps).
@@ -45,7 +43,7 @@ impl CraneState {
         let mechanics = Mechanics::new(
             crane,
             model.solver.mechanics_step_s,
-            vessel_pose_at(model, 0.0),
+            vessel_motion_at(model, 0.0),
             model.sea.supply_pose(0.0),
         )?;
         let hydraulics = crane
@@ -146,8 +144,8 @@ fn task_config(model: &Model) -> TaskConfig {
 }
 
 /// The vessel's world pose at `t_s`, prescribed by the sea.
-fn vessel_pose_at(model: &Model, t_s: f64) -> crate::mechanics::Pose {
-    crate::sea::SeaModel::vessel_pose(&model.sea.vessel_motion(t_s))
+fn vessel_motion_at(model: &Model, t_s: f64) -> crate::mechanics::BaseMotion {
+    crate::mechanics::BaseMotion::from_motion(&model.sea.vessel_motion_rates(t_s))
 }
 
 /// What one step's exchange gave: the commands, the units' inputs and the
@@ -558,7 +556,7 @@ impl Stepper {
         // the vessels are kinematic: their poses at the end of the step are prescribed by the sea
         if !self.model.sea.is_still() {
             let t1 = (self.state.step + 1) as f64 * self.model.solver.mechanics_step_s;
-            m.set_vessel_pose(vessel_pose_at(&self.model, t1));
+            m.set_vessel_motion(vessel_motion_at(&self.model, t1));
             if let Some(pose) = self.model.sea.supply_pose(t1) {
                 m.set_supply_pose(pose);
             }
@@ -622,7 +620,7 @@ impl Stepper {
                 velocity: i.velocity,
             };
         }
-        let motion = self.model.sea.vessel_motion(ex.t_s);
+        let motion = m.vessel_motion().motion;
         obs.vessel_heave_m = motion.heave_m;
         obs.vessel_roll_rad = motion.roll_rad;
         obs.vessel_pitch_rad = motion.pitch_rad;
@@ -683,14 +681,12 @@ impl Stepper {
             }
         }
         let m = &self.state.mechanics;
-        let pin_error = m.max_pin_error_m();
-        if pin_error > DIVERGED_PIN_ERROR_M {
+        let rate = m.max_joint_rate_rad_s();
+        if rate > crate::mechanics::DIVERGED_JOINT_RATE_RAD_S {
             return Err(SimError::Diverged {
                 time_s: t,
                 step,
-                what: format!(
-                    "a pin's halves are {pin_error:.3} m apart (the joints no longer hold)"
-                ),
+                what: format!("a joint turns at {rate:.1} rad/s (no crane moves that fast)"),
                 cause: step_cause(self.model.solver.mechanics_step_s),
             });
         }
