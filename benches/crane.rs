@@ -1,5 +1,6 @@
 //! Real-time factor of crane scenes headless, and where the time goes:
-//! mechanics (rapier), hydraulics (the units' substeps) and the lockstep
+//! mechanics (the reduced chain, and the hoist's rapier world), the sea,
+//! hydraulics (the units' substeps) and the lockstep
 //! exchange, for the default scene (with its sea) and a Test #2 scene; then
 //! whether long runs keep their speed and whether runs side by side do.
 //!
@@ -11,7 +12,8 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use cranetwin::hydraulics::task::{HydraulicLink, Placement, TaskConfig, UnitInput};
-use cranetwin::model::{Model, Plant};
+use cranetwin::mechanics::{BaseMotion, Mechanics, still_vessel_pose};
+use cranetwin::model::{Mechanism, Model, Plant};
 use cranetwin::sim::RunOptions;
 use cranetwin::sim::crane::{StepIo, Stepper};
 
@@ -60,8 +62,8 @@ fn split(scene: &str, sim_s: f64) {
         dt * 1e3
     );
 
-    // mechanics: the crane's rapier steps along the run's own trajectory
-    // (forces and vessel motion from an inline run), timed alone
+    // the inline run: the whole step with the units computed in this thread
+    // (no exchange, no recording)
     let model_arc = Arc::new(model.clone());
     let mut stepper = Stepper::inline(Arc::clone(&model_arc)).expect("inline stepper");
     let t0 = Instant::now();
@@ -69,6 +71,52 @@ fn split(scene: &str, sim_s: f64) {
         stepper.step(&mut StepIo::default()).expect("steps");
     }
     let inline_s = t0.elapsed().as_secs_f64();
+
+    // mechanics alone: the chain (and hoist) stepped on the scene's moving
+    // vessel (its motion precomputed)
+    let motions: Vec<BaseMotion> = (0..=steps)
+        .map(|k| BaseMotion::from_motion(&model.sea.vessel_motion_rates(k as f64 * dt)))
+        .collect();
+    let supply: Vec<_> = (0..=steps)
+        .map(|k| model.sea.supply_pose(k as f64 * dt))
+        .collect();
+    let mut mech = Mechanics::new(crane_model, dt, motions[0], supply[0]).expect("mechanics");
+    let units: Vec<_> = crane_model.units().collect();
+    // stiff feedback holds the initial pose (the winch is left free)
+    let x0: Vec<f64> = units.iter().map(|u| mech.unit_kinematics(u).0).collect();
+    let t0 = Instant::now();
+    for k in 0..steps as usize {
+        let hold: Vec<f64> = units
+            .iter()
+            .enumerate()
+            .map(|(i, u)| match u.mechanism {
+                Mechanism::Winch => 0.0,
+                _ => {
+                    let (x, v) = mech.unit_kinematics(u);
+                    3.0e7 * (x0[i] - x) - 1.0e7 * v
+                }
+            })
+            .collect();
+        mech.apply(units.iter().copied(), &hold);
+        mech.set_vessel_motion(motions[k + 1]);
+        if let Some(p) = supply[k + 1] {
+            mech.set_supply_pose(p);
+        }
+        mech.step(k as f64 * dt);
+    }
+    let mech_s = t0.elapsed().as_secs_f64();
+
+    // the sea alone: the vessel's motion with its rates, once per step
+    let t0 = Instant::now();
+    let mut sink = 0.0;
+    for k in 0..steps {
+        sink += model.sea.vessel_motion_rates(k as f64 * dt)[0].heave_m;
+        if let Some(p) = model.sea.supply_pose(k as f64 * dt) {
+            sink += p.translation.z;
+        }
+    }
+    let sea_s = t0.elapsed().as_secs_f64();
+    assert!(sink.is_finite());
 
     // hydraulics alone: every unit's step from typical inputs (valve half open,
     // moving at 1 cm/s, 100/50 bar), as the task computes it
@@ -120,17 +168,28 @@ fn split(scene: &str, sim_s: f64) {
     let full_us = per_step_us(full_s, steps);
     let inline_us = per_step_us(inline_s, steps);
     let hyd_us = per_step_us(hyd_s, steps);
+    let mech_us = per_step_us(mech_s, steps);
+    let sea_us = per_step_us(sea_s, steps);
     println!(
         "  full run (task thread in lockstep, signals): {full_us:7.2} µs/step  real-time factor {:6.1}×",
         sim_s / full_s
     );
     println!(
-        "    mechanics and the rest of a step (inline run − hydraulics) {:7.2} µs",
-        inline_us - hyd_us
+        "  inline run (units in this thread, no signals): {inline_us:5.2} µs/step  real-time factor {:6.1}×",
+        sim_s / inline_s
     );
+    println!(
+        "    mechanics alone (chain{})                      {mech_us:7.2} µs",
+        if crane_model.load.is_some() { " + hoist's rapier world" } else { "" }
+    );
+    println!("    sea (vessel motion and rates)                             {sea_us:7.2} µs");
     println!(
         "    hydraulics alone ({} units)                               {hyd_us:7.2} µs",
         params.len()
+    );
+    println!(
+        "    the rest of a step (inline − mechanics − sea − hydraulics) {:7.2} µs",
+        inline_us - mech_us - sea_us - hyd_us
     );
     println!(
         "    exchange and recording (full − inline run)                {:7.2} µs  (empty round trip: {rt_shared:.2} µs one core, {rt_free:.2} µs two cores)",
@@ -138,9 +197,52 @@ fn split(scene: &str, sim_s: f64) {
     );
 }
 
-/// The alternative formulation measured: king, boom and jib as a rapier
-/// reduced-coordinate multibody chain (3 DOF, Featherstone), with no cylinder
-/// bodies (they would be force elements), driven by joint torques. Returns µs per step.
+/// The formulations measured on the same crane (the default scene's, no
+/// hoist, still water), each stepped under the same feedback forces on its
+/// own state: the reduced-coordinate chain the twin uses, the rapier
+/// impulse-joint crane it replaced (11 bodies) and a rapier multibody chain
+/// (king, boom, jib; Featherstone) with no cylinder bodies. µs per step each.
+fn formulations_us(steps: u64) -> (f64, f64, f64) {
+    use cranetwin::mechanics::reference::RapierCrane;
+    let model = load("scenes/default.toml");
+    let Plant::Crane(crane) = &model.plant else {
+        panic!("crane")
+    };
+    let mut crane = crane.clone();
+    crane.load = None;
+    crane.supply_deck = None;
+    crane.drives.retain(|d| d.mechanism != Mechanism::Winch);
+    let units: Vec<_> = crane.units().collect();
+    let mut chain = Mechanics::new(&crane, 1e-3, still_vessel_pose(), None).expect("chain");
+    let mut rapier = RapierCrane::new(&crane, 1e-3, still_vessel_pose()).expect("rapier");
+    let x0: Vec<f64> = units.iter().map(|u| chain.unit_kinematics(u).0).collect();
+    let law = |k: u64, i: usize, (x, v): (f64, f64)| {
+        3.0e7 * (x0[i] + 0.1 * (k as f64 * 1e-3).sin() - x) - 1.0e7 * v
+    };
+    let t0 = Instant::now();
+    for k in 0..steps {
+        let f: Vec<f64> = (0..units.len())
+            .map(|i| law(k, i, chain.unit_kinematics(&units[i])))
+            .collect();
+        chain.apply(units.iter().copied(), &f);
+        chain.step(k as f64 * 1e-3);
+    }
+    let chain_us = t0.elapsed().as_secs_f64() / steps as f64 * 1e6;
+    let t0 = Instant::now();
+    for k in 0..steps {
+        let f: Vec<f64> = (0..units.len())
+            .map(|i| law(k, i, rapier.unit_kinematics(&units[i])))
+            .collect();
+        rapier.apply(units.iter().copied(), &f);
+        rapier.step();
+    }
+    let rapier_us = t0.elapsed().as_secs_f64() / steps as f64 * 1e6;
+    (chain_us, rapier_us, multibody_chain_us(steps))
+}
+
+/// A rapier reduced-coordinate multibody chain (3 DOF, Featherstone), with no
+/// cylinder bodies (they would be force elements), driven by joint torques.
+/// Returns µs per step.
 fn multibody_chain_us(steps: u64) -> f64 {
     use rapier3d_f64::glamx::{DQuat, DVec3};
     use rapier3d_f64::prelude::*;
@@ -209,9 +311,9 @@ fn multibody_chain_us(steps: u64) -> f64 {
 }
 
 fn main() {
+    let (chain, rapier, multibody) = formulations_us(20_000);
     println!(
-        "alternative measured: rapier multibody chain king–boom–jib (3 DOF, no cylinder bodies): {:.2} µs/step",
-        multibody_chain_us(20_000)
+        "mechanics formulations, µs/step: reduced chain (the twin's) {chain:.2}, rapier impulse joints (11 bodies) {rapier:.2}, rapier multibody (3 DOF, no cylinder bodies) {multibody:.2}"
     );
     split("scenes/default.toml", 20.0);
     split("scenes/thesis_test2_main.toml", 20.0);

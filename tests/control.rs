@@ -9,6 +9,7 @@ mod common;
 use common::scene;
 use cranetwin::app::{RunRequest, run};
 use cranetwin::mechanics::kinematics;
+use cranetwin::mechanics::reference::RapierCrane;
 use cranetwin::mechanics::{Mechanics, geometry, still_vessel_pose};
 
 #[test]
@@ -26,10 +27,17 @@ fn kinematics_match_the_rapier_crane_within_a_millimetre() {
         c.initial_main_stroke_m = main;
         c.initial_knuckle_stroke_m = knuckle;
         c.initial_slew_rad = f64::to_radians(slew_deg);
-        let m = Mechanics::new(&c, 1e-3, still_vessel_pose(), None).expect("builds");
+        // the rapier crane closes its loops with joints: an independent
+        // construction of the same pins
+        let m = RapierCrane::new(&c, 1e-3, still_vessel_pose()).expect("builds");
         let q = [m.slew().0, m.boom_angle_rad(), m.jib_angle_rad()];
         let p = kinematics::tool_in_vessel(&c, &q);
         let r = m.poses().tool_point_m.to_array();
+        let d = (0..3).map(|k| (p[k] - r[k]).powi(2)).sum::<f64>().sqrt();
+        worst = worst.max(d);
+        // and the twin's chain puts its tool point there too
+        let chain = Mechanics::new(&c, 1e-3, still_vessel_pose(), None).expect("builds");
+        let r = chain.poses().tool_point_m.to_array();
         let d = (0..3).map(|k| (p[k] - r[k]).powi(2)).sum::<f64>().sqrt();
         worst = worst.max(d);
         // and the strokes through the same pins

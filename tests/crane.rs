@@ -1,6 +1,7 @@
 //! Guarantees the multibody crane moves by its hydraulics as a crane must:
 //! Test #2 reaches full stroke and then holds, the parked crane stays parked,
-//! a held pose balances gravity by virtual work, the loops stay closed, runs
+//! a held pose balances gravity by virtual work, the reduced chain follows the
+//! rapier impulse-joint crane it replaced on a moving vessel, runs
 //! are bit-identical (also side by side), and a divergent step is caught.
 
 use std::path::{Path, PathBuf};
@@ -10,7 +11,7 @@ use cranetwin::app::{RunRequest, run};
 use cranetwin::mechanics::{Mechanics, still_vessel_pose};
 use cranetwin::model::{CraneModel, Model, Plant};
 use cranetwin::sim::Signals;
-use cranetwin::sim::crane::{StepIo, Stepper};
+use cranetwin::sim::crane::Stepper;
 
 fn scene(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -235,19 +236,85 @@ points = [[1.0, 0.0], [2.0, 1.0], [29.0, 1.0], [30.0, 0.0]]
     assert!(rel < 0.03, "piston work {w} J vs ΔPE {d_pe} J ({rel})");
 }
 
-#[test]
-fn loops_stay_closed_through_the_working_cycle() {
-    let model: Model = cranetwin::scene::load(&scene("default.toml")).expect("valid");
-    let Plant::Crane(_) = &model.plant else {
+/// Steps the reduced-coordinate crane and the rapier impulse-joint reference
+/// (the formulation it replaced: 11 bodies, loops closed by joints) side by
+/// side on the same moving vessel, each under the same stiff feedback law on
+/// its own state (cylinder forces and slew torque tracking slow sines), and
+/// returns the largest joint-angle and tool-point differences [rad, m] and the
+/// largest excursion of the tool point the sea causes in the reduced crane [m].
+fn chain_against_rapier(sea_scene: &str, seconds: f64) -> (f64, f64, f64) {
+    use cranetwin::mechanics::BaseMotion;
+    use cranetwin::mechanics::reference::RapierCrane;
+    use cranetwin::model::{Mechanism, Pair};
+    let model: Model = cranetwin::scene::load(&scene(sea_scene)).expect("valid");
+    let Plant::Crane(crane) = &model.plant else {
         panic!("crane")
     };
-    let mut stepper = Stepper::new(std::sync::Arc::new(model.clone())).expect("starts");
-    let mut worst: f64 = 0.0;
-    for _ in 0..20_000 {
-        stepper.step(&mut StepIo::default()).expect("steps");
-        worst = worst.max(stepper.state().mechanics.max_pin_error_m());
+    let mut crane = crane.clone();
+    crane.load = None;
+    crane.supply_deck = None;
+    crane.drives.retain(|d| d.mechanism != Mechanism::Winch);
+    let dt = model.solver.mechanics_step_s;
+    let motion = |t: f64| BaseMotion::from_motion(&model.sea.vessel_motion_rates(t));
+    let mut chain = Mechanics::new(&crane, dt, motion(0.0), None).expect("chain");
+    let mut still = Mechanics::new(&crane, dt, still_vessel_pose(), None).expect("chain");
+    let mut rapier = RapierCrane::new(&crane, dt, motion(0.0).pose).expect("rapier");
+    let units: Vec<_> = crane.units().collect();
+    let x0: Vec<f64> = units.iter().map(|u| chain.unit_kinematics(u).0).collect();
+    // per cylinder N/m and N·s/m; slew N·m/rad and N·m·s/rad
+    let law = |u: &cranetwin::model::UnitModel, i: usize, t: f64, (x, v): (f64, f64)| {
+        let (k, c, amp, w) = match u.mechanism {
+            Mechanism::Cylinders(Pair::Main) => (4.0e7, 1.0e7, 0.15, 0.6),
+            Mechanism::Cylinders(Pair::Knuckle) => (2.0e7, 4.0e6, 0.12, 0.9),
+            _ => (2.0e7, 1.5e7, 0.3, 0.4),
+        };
+        k * (x0[i] + amp * (w * t).sin() - x) - c * v
+    };
+    let (mut worst_q, mut worst_tool, mut sea_effect) = (0.0f64, 0.0f64, 0.0f64);
+    let steps = (seconds / dt).round() as u64;
+    for k in 0..steps {
+        let t = k as f64 * dt;
+        let f = |m: &dyn Fn(&cranetwin::model::UnitModel) -> (f64, f64)| -> Vec<f64> {
+            units
+                .iter()
+                .enumerate()
+                .map(|(i, u)| law(u, i, t, m(u)))
+                .collect()
+        };
+        let fc = f(&|u| chain.unit_kinematics(u));
+        let fs = f(&|u| still.unit_kinematics(u));
+        let fr = f(&|u| rapier.unit_kinematics(u));
+        chain.apply(units.iter().copied(), &fc);
+        still.apply(units.iter().copied(), &fs);
+        rapier.apply(units.iter().copied(), &fr);
+        let next = motion(t + dt);
+        chain.set_vessel_motion(next);
+        rapier.set_vessel_pose(next.pose);
+        chain.step(t);
+        still.step(t);
+        rapier.step();
+        let (q, _) = chain.joints();
+        let qr = [rapier.slew().0, rapier.boom_angle_rad(), rapier.jib_angle_rad()];
+        for j in 0..3 {
+            worst_q = worst_q.max((q[j] - qr[j]).abs());
+        }
+        let (pc, pr) = (chain.poses(), rapier.poses());
+        worst_tool = worst_tool.max((pc.tool_point_m - pr.tool_point_m).length());
+        let in_vessel = pc.vessel.inverse_transform_point(pc.tool_point_m);
+        sea_effect = sea_effect.max((in_vessel - still.poses().tool_point_m).length());
     }
-    assert!(worst < 1e-3, "a pin opened by {worst} m");
+    (worst_q, worst_tool, sea_effect)
+}
+
+#[test]
+fn reduced_chain_follows_the_rapier_impulse_joint_crane_on_a_moving_vessel() {
+    // the heavy sea (Hs 6 m, beam): the vessel's motion moves the tool point by
+    // decimetres in the vessel frame, through inertia alone
+    let (dq, dtool, sea) = chain_against_rapier("heavy_sea.toml", 30.0);
+    assert!(sea > 0.05, "the sea must matter for this to test it: {sea} m");
+    eprintln!("joint angles differ by {dq} rad, tool points by {dtool} m, sea effect {sea} m");
+    assert!(dq < 1e-4, "joint angles differ by {dq} rad");
+    assert!(dtool < 2e-3, "tool points differ by {dtool} m (sea effect {sea} m)");
 }
 
 #[test]
