@@ -106,14 +106,14 @@ fn split(scene: &str, sim_s: f64) {
     }
     let mech_s = t0.elapsed().as_secs_f64();
 
-    // the sea alone: the vessel's motion with its rates, once per step
+    // the sea alone: both hulls' motions (the crane vessel's with its rates),
+    // once per step, as the stepper samples them
+    let mut sampler = model.sea.sampler(dt);
     let t0 = Instant::now();
     let mut sink = 0.0;
     for k in 0..steps {
-        sink += model.sea.vessel_motion_rates(k as f64 * dt)[0].heave_m;
-        if let Some(p) = model.sea.supply_pose(k as f64 * dt) {
-            sink += p.translation.z;
-        }
+        let s = sampler.at(&model.sea, k);
+        sink += s.vessel[0].heave_m + s.supply.map_or(0.0, |p| p.translation.z);
     }
     let sea_s = t0.elapsed().as_secs_f64();
     assert!(sink.is_finite());
@@ -180,7 +180,11 @@ fn split(scene: &str, sim_s: f64) {
     );
     println!(
         "    mechanics alone (chain{})                      {mech_us:7.2} µs",
-        if crane_model.load.is_some() { " + hoist's rapier world" } else { "" }
+        if crane_model.load.is_some() {
+            " + hoist's rapier world"
+        } else {
+            ""
+        }
     );
     println!("    sea (vessel motion and rates)                             {sea_us:7.2} µs");
     println!(

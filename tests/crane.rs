@@ -11,7 +11,6 @@ use cranetwin::app::{RunRequest, run};
 use cranetwin::mechanics::{Mechanics, still_vessel_pose};
 use cranetwin::model::{CraneModel, Model, Plant};
 use cranetwin::sim::Signals;
-use cranetwin::sim::crane::Stepper;
 
 fn scene(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -294,7 +293,11 @@ fn chain_against_rapier(sea_scene: &str, seconds: f64) -> (f64, f64, f64) {
         still.step(t);
         rapier.step();
         let (q, _) = chain.joints();
-        let qr = [rapier.slew().0, rapier.boom_angle_rad(), rapier.jib_angle_rad()];
+        let qr = [
+            rapier.slew().0,
+            rapier.boom_angle_rad(),
+            rapier.jib_angle_rad(),
+        ];
         for j in 0..3 {
             worst_q = worst_q.max((q[j] - qr[j]).abs());
         }
@@ -311,10 +314,16 @@ fn reduced_chain_follows_the_rapier_impulse_joint_crane_on_a_moving_vessel() {
     // the heavy sea (Hs 6 m, beam): the vessel's motion moves the tool point by
     // decimetres in the vessel frame, through inertia alone
     let (dq, dtool, sea) = chain_against_rapier("heavy_sea.toml", 30.0);
-    assert!(sea > 0.05, "the sea must matter for this to test it: {sea} m");
+    assert!(
+        sea > 0.05,
+        "the sea must matter for this to test it: {sea} m"
+    );
     eprintln!("joint angles differ by {dq} rad, tool points by {dtool} m, sea effect {sea} m");
     assert!(dq < 1e-4, "joint angles differ by {dq} rad");
-    assert!(dtool < 2e-3, "tool points differ by {dtool} m (sea effect {sea} m)");
+    assert!(
+        dtool < 2e-3,
+        "tool points differ by {dtool} m (sea effect {sea} m)"
+    );
 }
 
 #[test]

@@ -237,9 +237,12 @@ fn same_seed_same_signals_and_the_crane_feels_the_deck() {
 #[test]
 fn a_sea_without_ramp_in_starts_the_crane_on_the_moving_deck() {
     // regression: the vessel must start at the sea's pose at t = 0, not at rest
-    // (a jump of the kinematic vessel at step 1 tore the joints apart)
+    // (a jump of the kinematic vessel at step 1 tore the rapier crane's joints
+    // apart). The crane starts at rest relative to the deck. The slew has port
+    // reliefs: its lines start empty and the ~10° roll of this sea drives the
+    // locked motor past 4× the supply pressure (1000 bar at 1.76 s) without them.
     let text = format!(
-        "{CRANE}[sea]\nkind = \"regular\"\nheight_m = 4.0\nperiod_s = 9.0\nphase_deg = 90.0\ndirection_deg = 60.0\nramp_s = 0.0\n"
+        "{CRANE}[actuators.slew.relief]\n[sea]\nkind = \"regular\"\nheight_m = 4.0\nperiod_s = 9.0\nphase_deg = 90.0\ndirection_deg = 60.0\nramp_s = 0.0\n"
     );
     let s = run_text(&text, 2.0);
     assert_eq!(s.len(), 201, "ran to the end without diverging");

@@ -564,10 +564,14 @@ impl Chain {
                 .iter()
                 .flat_map(move |(b, r)| [(b, &g.barrel), (r, &g.rod)])
         };
-        [(&f.king, &self.king), (&f.boom, &self.boom), (&f.jib, &self.jib)]
-            .into_iter()
-            .chain(pair(&f.main, &self.main))
-            .chain(pair(&f.knuckle, &self.knuckle))
+        [
+            (&f.king, &self.king),
+            (&f.boom, &self.boom),
+            (&f.jib, &self.jib),
+        ]
+        .into_iter()
+        .chain(pair(&f.main, &self.main))
+        .chain(pair(&f.knuckle, &self.knuckle))
     }
 
     /// The mass matrix `M` and the bias `h` (everything but `M·q̈`: vessel
@@ -589,11 +593,8 @@ impl Chain {
                 }
             }
         }
-        for j in 0..3 {
-            for k in 0..j {
-                m[j][k] = m[k][j];
-            }
-        }
+        // the lower triangle mirrors the upper
+        (m[1][0], m[2][0], m[2][1]) = (m[0][1], m[0][2], m[1][2]);
         (m, h)
     }
 }
@@ -900,9 +901,9 @@ impl Mechanics {
     pub fn step(&mut self, t_s: f64) {
         let f = self.frames();
         let qdd = self.accelerations(&f);
-        for j in 0..3 {
-            self.qd[j] += self.dt_s * qdd[j];
-            self.q[j] += self.dt_s * self.qd[j];
+        for ((q, qd), a) in self.q.iter_mut().zip(&mut self.qd).zip(qdd) {
+            *qd += self.dt_s * a;
+            *q += self.dt_s * *qd;
         }
         if let Some(next) = self.next_base.take() {
             self.base = next;
@@ -1032,20 +1033,31 @@ impl Mechanics {
         }
         let saved: Saved = postcard::from_bytes(bytes)
             .map_err(|e| anyhow!("the mechanics state does not decode: {e}"))?;
-        if saved.hoist.is_some() != self.hoist.is_some() || saved.world.is_some() != saved.hoist.is_some() {
+        if saved.hoist.is_some() != self.hoist.is_some()
+            || saved.world.is_some() != saved.hoist.is_some()
+        {
             return Err(anyhow!(
                 "the mechanics state is of another crane (the hoist differs)"
             ));
         }
         let base: [f64; 22] = saved.base.as_slice().try_into().map_err(|_| {
-            anyhow!("the mechanics state's vessel motion has {} numbers, not 22", saved.base.len())
+            anyhow!(
+                "the mechanics state's vessel motion has {} numbers, not 22",
+                saved.base.len()
+            )
         })?;
-        let finite = saved.q.iter().chain(&saved.qd).chain(&base).all(|v| v.is_finite());
+        let finite = saved
+            .q
+            .iter()
+            .chain(&saved.qd)
+            .chain(&base)
+            .all(|v| v.is_finite());
         if !finite {
-            return Err(anyhow!("the mechanics state has a non-finite joint or vessel value"));
+            return Err(anyhow!(
+                "the mechanics state has a non-finite joint or vessel value"
+            ));
         }
-        if let (Some(h), Some(world), Some(state)) =
-            (self.hoist.as_mut(), saved.world, saved.hoist)
+        if let (Some(h), Some(world), Some(state)) = (self.hoist.as_mut(), saved.world, saved.hoist)
         {
             let handles = std::iter::once(h.hoist.hook)
                 .chain(h.hoist.supply)

@@ -273,6 +273,116 @@ struct SupplyHull {
     compiled: Vec<ComponentResponse>,
 }
 
+impl SupplyHull {
+    /// World pose for a motion in its own frame: at its placement, turned by
+    /// its heading, then heaved, pitched and rolled.
+    fn pose(&self, m: &VesselMotion) -> rapier3d_f64::math::Pose {
+        use rapier3d_f64::glamx::{DQuat, DVec3};
+        let place = rapier3d_f64::math::Pose::from_parts(
+            DVec3::new(
+                self.placement.position_m[0],
+                self.placement.position_m[1],
+                0.0,
+            ),
+            DQuat::from_rotation_z(self.placement.heading_rad),
+        );
+        place * SeaModel::vessel_pose(m)
+    }
+}
+
+/// Both hulls' motions at the steps `t = k·dt` of a run, cheaply: each
+/// component's phasor `e^{iψ}` advances by one step as a complex rotation
+/// (four products instead of a sine and cosine), re-anchored on exact sines
+/// every [`SeaSampler::ANCHOR_STEPS`] steps. The phasor at step k is the
+/// anchor's rotated `k mod ANCHOR_STEPS` times, so it depends on k alone, not
+/// on which steps were sampled before (a restored run gets the same bits);
+/// it differs from the exact sines by a few ulps times that count (< 1e-12).
+#[derive(Debug, Clone)]
+pub struct SeaSampler {
+    dt_s: f64,
+    /// Per hull (crane vessel, supply vessel) and component: (sin, cos) of `−ω·dt`.
+    rotation: [Vec<(f64, f64)>; 2],
+    /// The last sampled step and its phasors (sin ψ, cos ψ) per hull.
+    cached: Option<(u64, HullPhasors)>,
+}
+
+/// Per hull (crane vessel, supply vessel): each component's (sin ψ, cos ψ).
+type HullPhasors = [Vec<(f64, f64)>; 2];
+
+/// Both hulls at one step.
+#[derive(Debug, Clone, Copy)]
+pub struct SeaSample {
+    /// The crane vessel's motion, rates and accelerations.
+    pub vessel: [VesselMotion; 3],
+    /// The supply vessel's world pose, with one.
+    pub supply: Option<rapier3d_f64::math::Pose>,
+}
+
+impl SeaSampler {
+    /// Steps between exact anchors.
+    pub const ANCHOR_STEPS: u64 = 1000;
+
+    fn phasors(&mut self, sea: &SeaModel, k: u64) -> &HullPhasors {
+        let follows = matches!(&self.cached, Some((c, _)) if *c + 1 == k && !k.is_multiple_of(Self::ANCHOR_STEPS));
+        let fresh = !matches!(&self.cached, Some((c, _)) if *c == k);
+        if follows {
+            if let Some((c, phasors)) = self.cached.as_mut() {
+                for (hull, rot) in phasors.iter_mut().zip(&self.rotation) {
+                    for ((s, co), (rs, rc)) in hull.iter_mut().zip(rot) {
+                        let (s0, c0) = (*s, *co);
+                        *s = s0 * rc + c0 * rs;
+                        *co = c0 * rc - s0 * rs;
+                    }
+                }
+                *c = k;
+            }
+        } else if fresh {
+            let anchor = k - k % Self::ANCHOR_STEPS;
+            let t = anchor as f64 * self.dt_s;
+            let exact = |c: &[ComponentResponse]| -> Vec<(f64, f64)> {
+                c.iter()
+                    .map(|c| (c.phase - c.omega * t).sin_cos())
+                    .collect()
+            };
+            let supply = sea
+                .supply
+                .as_ref()
+                .map_or(Vec::new(), |s| exact(&s.compiled));
+            self.cached = Some((anchor, [exact(&sea.compiled), supply]));
+            for j in anchor + 1..=k {
+                // the same rotations a run stepping through would make
+                let _ = self.phasors(sea, j);
+            }
+        }
+        match &self.cached {
+            Some((_, p)) => p,
+            None => unreachable!("the phasors were just computed"),
+        }
+    }
+
+    /// Both hulls at step `k` (t = k·dt) of `sea` (the sea this sampler was made from).
+    pub fn at(&mut self, sea: &SeaModel, k: u64) -> SeaSample {
+        let t = k as f64 * self.dt_s;
+        let (ramp, ramp_rates) = (sea.ramp(t), sea.ramp_rates(t));
+        let phasors = self.phasors(sea, k);
+        let vessel = rates_from(&sea.compiled, &phasors[0], ramp_rates);
+        let supply = sea.supply.as_ref().map(|s| {
+            let mut m = VesselMotion::default();
+            for (c, (sn, co)) in s.compiled.iter().zip(&phasors[1]) {
+                m.heave_m += c.heave.0 * co - c.heave.1 * sn;
+                m.roll_rad += c.roll.0 * co - c.roll.1 * sn;
+                m.pitch_rad += c.pitch.0 * co - c.pitch.1 * sn;
+            }
+            s.pose(&VesselMotion {
+                heave_m: m.heave_m * ramp,
+                roll_rad: m.roll_rad * ramp,
+                pitch_rad: m.pitch_rad * ramp,
+            })
+        });
+        SeaSample { vessel, supply }
+    }
+}
+
 /// Compiles a hull's response coefficients (docs of [`SeaModel::new`]) for a
 /// hull at world `position_m` with `heading_rad`: each component's phase is
 /// taken at the hull's origin and its direction relative to the heading. The
@@ -331,9 +441,21 @@ fn motion_of(compiled: &[ComponentResponse], ramp: f64, t_s: f64) -> VesselMotio
 /// included (the product rule through the ramp). The motion itself is
 /// [`motion_of`]'s, bit for bit; the derivatives cost no further sines.
 fn motion_rates_of(compiled: &[ComponentResponse], ramp: [f64; 3], t_s: f64) -> [VesselMotion; 3] {
+    let phasors: Vec<(f64, f64)> = compiled
+        .iter()
+        .map(|c| (c.phase - c.omega * t_s).sin_cos())
+        .collect();
+    rates_from(compiled, &phasors, ramp)
+}
+
+/// [`motion_rates_of`] from each component's phasor (sin ψ, cos ψ).
+fn rates_from(
+    compiled: &[ComponentResponse],
+    phasors: &[(f64, f64)],
+    ramp: [f64; 3],
+) -> [VesselMotion; 3] {
     let mut m = [[0.0; 3]; 3];
-    for c in compiled {
-        let (s, co) = (c.phase - c.omega * t_s).sin_cos();
+    for (c, &(s, co)) in compiled.iter().zip(phasors) {
         let (w, w2) = (c.omega, c.omega * c.omega);
         for (k, z) in [c.heave, c.roll, c.pitch].iter().enumerate() {
             // x = z.re cos ψ − z.im sin ψ with ψ̇ = −ω
@@ -411,15 +533,25 @@ impl SeaModel {
     /// The supply vessel's world pose at `t_s`, if any: at its placement,
     /// turned by its heading, then heaved, pitched and rolled.
     pub fn supply_pose(&self, t_s: f64) -> Option<rapier3d_f64::math::Pose> {
-        use rapier3d_f64::glamx::{DQuat, DVec3};
         let s = self.supply.as_ref()?;
-        let m = motion_of(&s.compiled, self.ramp(t_s), t_s);
-        let local = Self::vessel_pose(&m);
-        let place = rapier3d_f64::math::Pose::from_parts(
-            DVec3::new(s.placement.position_m[0], s.placement.position_m[1], 0.0),
-            DQuat::from_rotation_z(s.placement.heading_rad),
-        );
-        Some(place * local)
+        Some(s.pose(&motion_of(&s.compiled, self.ramp(t_s), t_s)))
+    }
+
+    /// A sampler of both hulls' motions at the steps of `dt_s`.
+    pub fn sampler(&self, dt_s: f64) -> SeaSampler {
+        let rotation = |c: &[ComponentResponse]| -> Vec<(f64, f64)> {
+            c.iter().map(|c| (-c.omega * dt_s).sin_cos()).collect()
+        };
+        SeaSampler {
+            dt_s,
+            rotation: [
+                rotation(&self.compiled),
+                self.supply
+                    .as_ref()
+                    .map_or(Vec::new(), |s| rotation(&s.compiled)),
+            ],
+            cached: None,
+        }
     }
 
     /// A still sea.
@@ -486,6 +618,60 @@ impl SeaModel {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_sampler_is_the_exact_sea_and_a_function_of_the_step_alone() {
+        let field = WaveField::jonswap(&JonswapParams {
+            hs_m: 3.0,
+            tp_s: 8.0,
+            gamma: 3.3,
+            direction_rad: 0.5,
+            spreading_s: 4.0,
+            components: 64,
+            seed: 9,
+        });
+        let sea = SeaModel::new(field, VesselResponse::default(), 5.0).with_supply(
+            VesselResponse::default(),
+            HullPlacement {
+                position_m: [10.0, -30.0],
+                heading_rad: 0.3,
+            },
+        );
+        let dt = 1e-3;
+        let mut sequential = sea.sampler(dt);
+        let mut worst: f64 = 0.0;
+        let mut kept = Vec::new();
+        for k in 0..2600u64 {
+            let s = sequential.at(&sea, k);
+            let exact = sea.vessel_motion_rates(k as f64 * dt);
+            for (a, b) in s.vessel.iter().zip(&exact) {
+                worst = worst
+                    .max((a.heave_m - b.heave_m).abs())
+                    .max((a.roll_rad - b.roll_rad).abs())
+                    .max((a.pitch_rad - b.pitch_rad).abs());
+            }
+            let supply = sea.supply_pose(k as f64 * dt).expect("supply");
+            let got = s.supply.expect("supply");
+            worst = worst.max((got.translation - supply.translation).length());
+            if k % 613 == 0 {
+                kept.push((k, s.vessel[1].roll_rad, got.translation.z));
+            }
+        }
+        assert!(worst < 1e-11, "differs from the exact sea by {worst}");
+        // a fresh sampler jumping straight to a step gives the same bits
+        for (k, roll_rate, z) in kept {
+            let s = sea.sampler(dt).at(&sea, k);
+            assert_eq!(
+                s.vessel[1].roll_rad.to_bits(),
+                roll_rate.to_bits(),
+                "step {k}"
+            );
+            assert_eq!(
+                s.supply.expect("supply").translation.z.to_bits(),
+                z.to_bits()
+            );
+        }
+    }
 
     #[test]
     fn still_water_is_still() {

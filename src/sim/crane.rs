@@ -202,6 +202,8 @@ pub struct Stepper {
     fault_next: bool,
     controller: Option<crate::control::Controller>,
     control_obs: Option<crate::control::ControlObservation>,
+    /// The hulls' motions at the steps (a cache: a function of the step alone).
+    sea: crate::sea::SeaSampler,
 }
 
 impl Stepper {
@@ -249,7 +251,6 @@ impl Stepper {
             )
         });
         Ok(Self {
-            model,
             crane,
             units,
             state,
@@ -260,6 +261,8 @@ impl Stepper {
             fault_next: false,
             controller,
             control_obs: None,
+            sea: model.sea.sampler(model.solver.mechanics_step_s),
+            model,
         })
     }
 
@@ -555,9 +558,9 @@ impl Stepper {
         m.apply(self.units.iter().copied(), &f[..n]);
         // the vessels are kinematic: their poses at the end of the step are prescribed by the sea
         if !self.model.sea.is_still() {
-            let t1 = (self.state.step + 1) as f64 * self.model.solver.mechanics_step_s;
-            m.set_vessel_motion(vessel_motion_at(&self.model, t1));
-            if let Some(pose) = self.model.sea.supply_pose(t1) {
+            let next = self.sea.at(&self.model.sea, self.state.step + 1);
+            m.set_vessel_motion(crate::mechanics::BaseMotion::from_motion(&next.vessel));
+            if let Some(pose) = next.supply {
                 m.set_supply_pose(pose);
             }
         }
