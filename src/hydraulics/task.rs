@@ -246,7 +246,7 @@ pub struct HydraulicLink {
     /// Woken by the task when it has answered: the thread exchanging.
     sim_wake: Wake,
     /// How long the sim spins for an answer before parking.
-    sim_spin: Duration,
+    sim_spin: Waiting,
     /// The CPU both threads are pinned to (shared-core placement).
     cpu: Option<usize>,
 }
@@ -311,19 +311,26 @@ enum WaitEnd {
 /// is asked between parks; `timeout` bounds the whole wait.
 fn receive_waiting<T: std::fmt::Debug + Copy + ZeroCopySend>(
     sub: &Sub<T>,
-    spin: Duration,
+    wait: Waiting,
     timeout: Option<Duration>,
     mut give_up: impl FnMut() -> bool,
 ) -> Result<Result<T, WaitEnd>, LinkError> {
     let start = Instant::now();
     let mut tries = 0u32;
+    let mut yields = 0u32;
     loop {
         if let Some(sample) = sub.receive().map_err(ipc("receive"))? {
             return Ok(Ok(*sample));
         }
+        if yields < wait.yields {
+            // sharing a core: hand it to the peer, which is runnable there
+            yields += 1;
+            std::thread::yield_now();
+            continue;
+        }
         tries = tries.wrapping_add(1);
         // read the clock only every few tries: it costs more than a spin
-        if !tries.is_multiple_of(16) || start.elapsed() < spin {
+        if !tries.is_multiple_of(16) || start.elapsed() < wait.spin {
             std::hint::spin_loop();
             continue;
         }
@@ -340,6 +347,21 @@ fn receive_waiting<T: std::fmt::Debug + Copy + ZeroCopySend>(
         std::thread::park_timeout(left.min(PARK_AT_MOST));
     }
 }
+
+/// How a thread waits for its peer before it parks.
+#[derive(Debug, Clone, Copy)]
+struct Waiting {
+    /// Spin this long (peers on other cores answer within microseconds).
+    spin: Duration,
+    /// Yield the CPU this many times (a peer pinned to the same core runs
+    /// in between: one context switch per hand-over, no futex wake).
+    yields: u32,
+}
+
+/// Yields before parking on a shared core: the peer's compute is a few
+/// µs, during which the yielding thread is not scheduled (the peer holds the
+/// core); a long wait (a paused viewer, a peer that is gone) ends parked.
+const SHARED_CORE_YIELDS: u32 = 64;
 
 /// The longest one park lasts before the waiter looks again (liveness checks).
 const PARK_AT_MOST: Duration = Duration::from_millis(10);
@@ -510,8 +532,23 @@ impl HydraulicLink {
             Placement::Free => None,
         };
         let (sim_spin, task_spin) = match shared {
-            Some(_) => (Duration::ZERO, Duration::ZERO),
-            None => (SIM_SPIN, TASK_SPIN),
+            Some(_) => {
+                let w = Waiting {
+                    spin: Duration::ZERO,
+                    yields: SHARED_CORE_YIELDS,
+                };
+                (w, w)
+            }
+            None => (
+                Waiting {
+                    spin: SIM_SPIN,
+                    yields: 0,
+                },
+                Waiting {
+                    spin: TASK_SPIN,
+                    yields: 0,
+                },
+            ),
         };
         let thread = std::thread::Builder::new()
             .name("hydraulics".into())
@@ -653,7 +690,7 @@ fn task_loop(
     input: &Sub<KinematicsMsg>,
     output: &Pub<ForcesMsg>,
     sim: &Wake,
-    spin: Duration,
+    spin: Waiting,
 ) -> Result<(), LinkError> {
     let publish = |answer: ForcesMsg| {
         let sent = publish(output, answer);
