@@ -1,7 +1,8 @@
 //! Load handling against independent values: a hanging load's rope tension is
 //! its weight, a hook on a rope swings with the pendulum's period, a payload
 //! dropped onto a deck lands at the free-fall speed, a limited pump caps what
-//! all valves together can draw, and the lift scenes land the container.
+//! all valves together can draw, a payload on a tilted deck sticks or slides
+//! as Coulomb friction says, and the lift scenes land the container.
 
 mod common;
 
@@ -276,4 +277,63 @@ fn the_lift_lands_the_container_on_the_supply_vessel() {
     ] {
         assert!(s.column_index(c).is_some(), "{c} recorded");
     }
+}
+
+/// The payload on the crane vessel's deck tilted by `tilt_deg` (pitch), the
+/// rope slack: its displacement down the slope along the deck after 1 s and
+/// 2 s [m], stepped through the hoist alone.
+fn slide_on_a_tilted_deck(tilt_deg: f64) -> (f64, f64) {
+    use cranetwin::mechanics::Pose;
+    use cranetwin::mechanics::load::{Deck, Hoist};
+    use rapier3d_f64::glamx::{DQuat, DVec3};
+    let text = crane_with("[winch]\nstart = \"on_deck\"\nslack_m = 20.0\n[payload]\n");
+    let dir = tempfile::tempdir().expect("tmp");
+    let path = dir.path().join("s.toml");
+    std::fs::write(&path, text).expect("write");
+    let model = cranetwin::scene::load(&path).expect("valid");
+    let cranetwin::model::Plant::Crane(crane) = &model.plant else {
+        panic!("crane")
+    };
+    let deck_pose = Pose::from_rotation(DQuat::from_rotation_y(tilt_deg.to_radians()));
+    let tool = deck_pose.transform_point(DVec3::new(-20.0, 0.0, 30.0));
+    let load = crane.load.as_ref().expect("hoist");
+    let dt = 1e-3;
+    let mut hoist = Hoist::new(load, dt, tool, (deck_pose, &crane.deck), None);
+    let start = deck_pose.inverse_transform_point(hoist.hook_m());
+    let mut at = [0.0; 2];
+    for k in 0..2000 {
+        hoist.apply(tool, DVec3::ZERO, 0.0);
+        hoist.set_next_deck_pose(Deck::Own, deck_pose);
+        hoist.step(k as f64 * dt);
+        if k == 999 || k == 1999 {
+            let p = deck_pose.inverse_transform_point(hoist.hook_m());
+            at[(k / 1000) as usize] = p.x - start.x;
+        }
+    }
+    (at[0], at[1])
+}
+
+#[test]
+fn a_payload_sticks_or_slides_on_a_tilted_deck_as_coulomb_friction_says() {
+    // μ = 0.5 (the deck's friction): it holds at 20° (tan 20° = 0.36) and
+    // slides at 35° with a = g·(sin θ − μ·cos θ) = 1.609 m/s²
+    let (s1, s2) = slide_on_a_tilted_deck(20.0);
+    assert!(
+        s1.abs() < 5e-3 && s2.abs() < 5e-3,
+        "holds at 20°: {s1} m, {s2} m"
+    );
+    let (s1, s2) = slide_on_a_tilted_deck(35.0);
+    let theta = 35f64.to_radians();
+    let expected = G * (theta.sin() - 0.5 * theta.cos());
+    // s = a·t²/2 from rest: the 1 → 2 s difference is 1.5·a
+    let a = (s2 - s1) / 1.5;
+    eprintln!("slides: {s1} m at 1 s, {s2} m at 2 s, a = {a} vs {expected} m/s²");
+    assert!(
+        (a.abs() - expected).abs() < 0.03 * expected,
+        "a = {a} m/s² vs g·(sin θ − μ·cos θ) = {expected} m/s²"
+    );
+    assert!(
+        (s1.abs() - expected / 2.0).abs() < 0.05 * expected / 2.0,
+        "{s1} m after 1 s"
+    );
 }

@@ -1,10 +1,11 @@
 //! The hoist: winch drum (a 1-DOF state of ours), the elastic tension-only
 //! rope from the sheave at the tool point to the hook (a force element), the
-//! hook block with its payload (one free rapier body), the decks it can land
-//! on (colliders on the kinematic hulls) and the landing monitor.
+//! hook block with its payload (one free rigid body of ours), the decks it can
+//! land on (the top faces of the hulls' deck boxes, moving with the hulls),
+//! their contacts (speculative velocity-level impulses with Coulomb friction)
+//! and the landing monitor.
 
-use rapier3d_f64::glamx::DVec3;
-use rapier3d_f64::prelude::*;
+use rapier3d_f64::glamx::{DMat3, DQuat, DVec3};
 
 use crate::model::{DeckModel, HOOK_RADIUS_M, LoadModel, LoadStart};
 
@@ -73,6 +74,11 @@ pub struct HoistState {
     /// Per-0.1 s maxima of the rope tension over the last [`SNATCH_WINDOW_S`]:
     /// (bucket index, max) [N].
     pub recent_peaks: Vec<(u64, f64)>,
+    /// The hook body: hook-frame origin [m] and rotation (x, y, z, w) in the
+    /// world, CoM velocity [m/s] and angular velocity [rad/s].
+    pub body: [f64; 13],
+    /// The decks' world poses now (translation, rotation x, y, z, w).
+    pub decks: Vec<[f64; 7]>,
 }
 
 /// What the rope does at an instant.
@@ -88,36 +94,84 @@ pub struct RopeState {
     pub direction: DVec3,
 }
 
-/// The rapier handles and fixed numbers of the hoist.
+/// The hook body now (the evolving part of [`HoistState::body`], typed).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HookBody {
+    /// Hook-frame pose in the world (the origin is the rope's end).
+    pub pose: super::Pose,
+    /// Velocity of the CoM [m/s].
+    pub com_velocity_m_s: DVec3,
+    /// Angular velocity [rad/s].
+    pub angvel_rad_s: DVec3,
+}
+
+impl HookBody {
+    fn to_array(self) -> [f64; 13] {
+        let (t, r) = (self.pose.translation, self.pose.rotation);
+        let (v, w) = (self.com_velocity_m_s, self.angvel_rad_s);
+        [
+            t.x, t.y, t.z, r.x, r.y, r.z, r.w, v.x, v.y, v.z, w.x, w.y, w.z,
+        ]
+    }
+
+    fn from_array(a: &[f64; 13]) -> Self {
+        Self {
+            pose: super::Pose::from_parts(
+                DVec3::new(a[0], a[1], a[2]),
+                DQuat::from_xyzw(a[3], a[4], a[5], a[6]),
+            ),
+            com_velocity_m_s: DVec3::new(a[7], a[8], a[9]),
+            angvel_rad_s: DVec3::new(a[10], a[11], a[12]),
+        }
+    }
+}
+
+fn pose_to_array(p: &super::Pose) -> [f64; 7] {
+    let (t, r) = (p.translation, p.rotation);
+    [t.x, t.y, t.z, r.x, r.y, r.z, r.w]
+}
+
+fn pose_from_array(a: &[f64; 7]) -> super::Pose {
+    super::Pose::from_parts(
+        DVec3::new(a[0], a[1], a[2]),
+        DQuat::from_xyzw(a[3], a[4], a[5], a[6]),
+    )
+}
+
+/// Contact impulse iterations per step (projected Gauss–Seidel).
+pub const CONTACT_ITERATIONS: usize = 8;
+/// Penetration left uncorrected [m].
+const CONTACT_SLOP_M: f64 = 1e-3;
+/// The share of the penetration beyond the slop pushed out per step.
+const CONTACT_BIAS: f64 = 0.2;
+/// Most contact points of one step: the payload's eight corners and the
+/// hook's lowest point, on each deck.
+const MAX_CONTACTS: usize = 9 * MAX_DECKS;
+
+/// The hoist's fixed numbers and evolving state.
 #[derive(Debug, Clone)]
 pub struct Hoist {
     /// The model.
     pub model: LoadModel,
-    /// Hook block (+ payload): frame at the hook (the rope's end).
-    pub hook: RigidBodyHandle,
-    /// The hook's colliders (hook sphere, payload box).
-    pub contacts: Vec<ColliderHandle>,
-    /// The decks: which, their body and collider.
-    pub decks: Vec<(Deck, RigidBodyHandle, ColliderHandle)>,
-    /// The supply vessel's kinematic body.
-    pub supply: Option<RigidBodyHandle>,
+    /// The decks: which, and their model.
+    pub decks: Vec<(Deck, DeckModel)>,
     /// The hook frame's CoM [m].
     pub com_local_m: DVec3,
+    /// Mass of hook and payload [kg].
+    pub mass_kg: f64,
+    /// Principal inertia about the CoM along the hook frame's axes [kg·m²].
+    pub inertia_kg_m2: DVec3,
+    /// Contact points in the hook frame: the hook sphere's lowest point (taken
+    /// along each deck's normal), the payload's corners.
+    pub contact_points_m: Vec<DVec3>,
     /// Mechanics step [s].
     pub dt_s: f64,
     /// The state.
     pub state: HoistState,
+    /// The decks' poses at the end of the coming step (set before it).
+    pub next_decks: Vec<super::Pose>,
     /// Tension and winch torque applied for the current step [N, N·m].
     pub applied: (RopeState, f64),
-}
-
-/// The deck's collider: the hull as a box down to 1 m below the deck.
-fn deck_collider(deck: &DeckModel) -> Collider {
-    ColliderBuilder::cuboid(deck.length_m / 2.0, deck.beam_m / 2.0, 0.5)
-        .translation(DVec3::new(0.0, 0.0, deck.height_m - 0.5))
-        .friction(deck.friction)
-        .restitution(0.0)
-        .build()
 }
 
 /// The hook block and payload's mass properties in the hook frame: the hook a
@@ -149,31 +203,21 @@ fn hook_above_bottom_m(load: &LoadModel) -> f64 {
 }
 
 impl Hoist {
-    /// Builds the hook body and the deck colliders with the crane at its
-    /// initial pose (tool point at `tool_m`, world), the vessels at rest.
-    #[allow(clippy::too_many_arguments)] // reason: the parts of the world the hoist joins
+    /// Builds the hook body with the crane at its initial pose (tool point at
+    /// `tool_m`, world), the vessels at rest at their poses.
     pub fn new(
-        world: &mut PhysicsWorld,
         load: &LoadModel,
         dt_s: f64,
         tool_m: DVec3,
-        (vessel, vessel_pose, deck): (RigidBodyHandle, super::Pose, &DeckModel),
+        (vessel_pose, deck): (super::Pose, &DeckModel),
         supply: Option<(super::Pose, &DeckModel)>,
     ) -> Self {
-        let mut decks = vec![(
-            Deck::Own,
-            vessel,
-            world.insert_collider(deck_collider(deck), Some(vessel)),
-        )];
-        let supply = supply.map(|(pose, d)| {
-            let body = world.insert_body(RigidBodyBuilder::kinematic_position_based().pose(pose));
-            decks.push((
-                Deck::Supply,
-                body,
-                world.insert_collider(deck_collider(d), Some(body)),
-            ));
-            body
-        });
+        let mut decks = vec![(Deck::Own, *deck)];
+        let mut poses = vec![vessel_pose];
+        if let Some((pose, d)) = supply {
+            decks.push((Deck::Supply, *d));
+            poses.push(pose);
+        }
         let (com, mass, inertia) = hook_mass(load);
         let (hook_m, rope_length_m) = match load.start {
             LoadStart::Hanging => {
@@ -192,48 +236,34 @@ impl Hoist {
                 (hook, (tool_m - hook).length() + slack_m)
             }
         };
-        let hook = world.insert_body(
-            RigidBodyBuilder::dynamic()
-                .pose(super::Pose::from_translation(hook_m))
-                .can_sleep(false)
-                .additional_mass_properties(MassProperties::new(com, mass, inertia)),
-        );
-        let mut contacts = vec![
-            world.insert_collider(
-                ColliderBuilder::ball(HOOK_RADIUS_M)
-                    .density(0.0)
-                    .friction(deck.friction)
-                    .restitution(0.0),
-                Some(hook),
-            ),
-        ];
+        // the hook's lowest point, and the payload's corners
+        let mut contact_points_m = vec![DVec3::new(0.0, 0.0, -HOOK_RADIUS_M)];
         if let Some(p) = load.payload {
-            contacts.push(
-                world.insert_collider(
-                    ColliderBuilder::cuboid(
-                        p.size_m[0] / 2.0,
-                        p.size_m[1] / 2.0,
-                        p.size_m[2] / 2.0,
-                    )
-                    .translation(DVec3::new(
-                        0.0,
-                        0.0,
-                        -(p.sling_length_m + p.size_m[2] / 2.0),
-                    ))
-                    .density(0.0)
-                    .friction(deck.friction)
-                    .restitution(0.0),
-                    Some(hook),
-                ),
-            );
+            let (hx, hy) = (p.size_m[0] / 2.0, p.size_m[1] / 2.0);
+            let (top, bottom) = (-p.sling_length_m, -(p.sling_length_m + p.size_m[2]));
+            for z in [bottom, top] {
+                for (x, y) in [(-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy)] {
+                    contact_points_m.push(DVec3::new(x, y, z));
+                }
+            }
         }
+        // on a deck the load sits square on it; hanging, it hangs plumb
+        let rotation = match load.start {
+            LoadStart::Hanging => DQuat::IDENTITY,
+            LoadStart::UnderToolPoint { .. } => vessel_pose.rotation,
+        };
+        let body = HookBody {
+            pose: super::Pose::from_parts(hook_m, rotation),
+            com_velocity_m_s: DVec3::ZERO,
+            angvel_rad_s: DVec3::ZERO,
+        };
         Self {
             model: *load,
-            hook,
-            contacts,
             decks,
-            supply,
             com_local_m: com,
+            mass_kg: mass,
+            inertia_kg_m2: inertia,
+            contact_points_m,
             dt_s,
             state: HoistState {
                 rope_length_at_zero_m: rope_length_m,
@@ -242,10 +272,42 @@ impl Hoist {
                     load.start,
                     LoadStart::UnderToolPoint { clearance_m, .. } if clearance_m <= 0.0
                 ),
+                body: body.to_array(),
+                decks: poses.iter().map(pose_to_array).collect(),
                 ..HoistState::default()
             },
+            next_decks: poses,
             applied: (RopeState::default(), 0.0),
         }
+    }
+
+    /// The hook body now.
+    pub fn body(&self) -> HookBody {
+        HookBody::from_array(&self.state.body)
+    }
+
+    /// A deck's world pose now (the hull it is on).
+    pub fn deck_pose(&self, deck: Deck) -> Option<super::Pose> {
+        self.decks
+            .iter()
+            .position(|(d, _)| *d == deck)
+            .and_then(|i| self.state.decks.get(i))
+            .map(pose_from_array)
+    }
+
+    /// Moves a deck's hull to `pose` at the end of the coming step.
+    pub fn set_next_deck_pose(&mut self, deck: Deck, pose: super::Pose) {
+        if let Some(i) = self.decks.iter().position(|(d, _)| *d == deck) {
+            self.next_decks[i] = pose;
+        }
+    }
+
+    /// The hook (rope end) in the world and its velocity [m, m/s].
+    pub fn hook_motion(&self) -> (DVec3, DVec3) {
+        let b = self.body();
+        let p = b.pose.translation;
+        let com = b.pose.transform_point(self.com_local_m);
+        (p, b.com_velocity_m_s + b.angvel_rad_s.cross(p - com))
     }
 
     /// Unstretched rope length now [m].
@@ -256,9 +318,8 @@ impl Hoist {
 
     /// The rope between the sheave (at world `tool_m`, moving at `tool_m_s`)
     /// and the hook.
-    pub fn rope(&self, world: &PhysicsWorld, tool_m: DVec3, tool_m_s: DVec3) -> RopeState {
-        let hook_body = &world.bodies[self.hook];
-        let hook_m = hook_body.position().translation;
+    pub fn rope(&self, tool_m: DVec3, tool_m_s: DVec3) -> RopeState {
+        let (hook_m, hook_m_s) = self.hook_motion();
         let d_vec = hook_m - tool_m;
         let d = d_vec.length();
         let length_m = self.rope_length_m();
@@ -272,8 +333,7 @@ impl Hoist {
         if d <= length_m {
             return rope;
         }
-        let stretch_rate = (hook_body.velocity_at_point(hook_m) - tool_m_s).dot(direction)
-            - self.length_rate_m_s();
+        let stretch_rate = (hook_m_s - tool_m_s).dot(direction) - self.length_rate_m_s();
         let k = self.model.rope.axial_stiffness_n / length_m;
         let c = 2.0 * self.model.rope.damping_ratio * (k * self.model.total_mass_kg()).sqrt();
         rope.tension_n = (k * (d - length_m) + c * stretch_rate).max(0.0);
@@ -285,61 +345,50 @@ impl Hoist {
         -self.model.winch.drum_radius_m * self.state.drum_rate_rad_s
     }
 
-    /// Applies the rope's tension for the next step to the hook, keeps the
-    /// winch torque at the drum [N·m] and returns the rope's pull on the
-    /// sheave [N] (the crane applies it at its tool point).
-    pub fn apply(
-        &mut self,
-        world: &mut PhysicsWorld,
-        tool_m: DVec3,
-        tool_m_s: DVec3,
-        winch_torque_n_m: f64,
-    ) -> DVec3 {
-        let rope = self.rope(world, tool_m, tool_m_s);
-        let f = rope.direction * rope.tension_n;
-        let hook_m = world.bodies[self.hook].position().translation;
-        let hook = &mut world.bodies[self.hook];
-        hook.reset_forces(false);
-        hook.reset_torques(false);
-        hook.add_force_at_point(-f, hook_m, false);
+    /// Sets the rope's tension for the next step, keeps the winch torque at
+    /// the drum [N·m] and returns the rope's pull on the sheave [N] (the crane
+    /// applies it at its tool point).
+    pub fn apply(&mut self, tool_m: DVec3, tool_m_s: DVec3, winch_torque_n_m: f64) -> DVec3 {
+        let rope = self.rope(tool_m, tool_m_s);
         self.applied = (rope, winch_torque_n_m);
-        f
+        rope.direction * rope.tension_n
     }
 
     /// Approach speeds of the payload towards each deck along its normal
     /// (positive closing) [m/s], before a step.
-    fn approach_speeds(&self, world: &PhysicsWorld) -> [f64; MAX_DECKS] {
-        let hook = &world.bodies[self.hook];
-        let com = hook.position().transform_point(self.com_local_m);
-        let v = hook.velocity_at_point(com);
+    fn approach_speeds(&self, decks: &[DeckMotion]) -> [f64; MAX_DECKS] {
+        let b = self.body();
+        let com = b.pose.transform_point(self.com_local_m);
         let mut speeds = [0.0; MAX_DECKS];
-        for (s, (_, body, _)) in speeds.iter_mut().zip(&self.decks) {
-            let b = &world.bodies[*body];
-            let n = b.position().rotation.mul_vec3(DVec3::Z);
-            *s = -(v - b.velocity_at_point(com)).dot(n);
+        for (s, d) in speeds.iter_mut().zip(decks) {
+            *s = -(b.com_velocity_m_s - d.velocity_at(com)).dot(d.normal);
         }
         speeds
     }
 
-    /// Steps rapier and the drum one step, then updates contacts and landings.
-    /// `step_world` is the world's step (the caller's, so the slew unwrap
-    /// stays there); `t_s` is the time at the start of the step.
-    pub fn step(
-        &mut self,
-        world: &mut PhysicsWorld,
-        t_s: f64,
-        step_world: impl FnOnce(&mut PhysicsWorld),
-    ) {
-        let approach = self.approach_speeds(world);
-        step_world(world);
+    /// Steps the hook body (rope, gravity, deck contacts) and the drum one
+    /// step, then the contacts' and landings' bookkeeping. `t_s` is the time
+    /// at the start of the step.
+    pub fn step(&mut self, t_s: f64) {
+        let dt = self.dt_s;
+        let decks: Vec<DeckMotion> = self
+            .state
+            .decks
+            .iter()
+            .zip(&self.next_decks)
+            .map(|(now, next)| DeckMotion::new(&pose_from_array(now), next, dt))
+            .collect();
+        let approach = self.approach_speeds(&decks);
+        let (rope, torque) = self.applied;
+        let touching = self.advance_body(&decks, rope.direction * rope.tension_n);
+        self.state.decks = self.next_decks.iter().map(pose_to_array).collect();
         // the drum: J·θ̈ = τ_winch − r_d·T (semi-implicit Euler), with hard
         // end stops at the rope's length limits
-        let (rope, torque) = self.applied;
         let w = &self.model.winch;
         let s = &mut self.state;
         s.drum_rate_rad_s +=
-            self.dt_s * (torque - w.drum_radius_m * rope.tension_n) / w.drum_inertia_kg_m2;
-        s.drum_angle_rad += self.dt_s * s.drum_rate_rad_s;
+            dt * (torque - w.drum_radius_m * rope.tension_n) / w.drum_inertia_kg_m2;
+        s.drum_angle_rad += dt * s.drum_rate_rad_s;
         let angle_at = |l: f64| (s.rope_length_at_zero_m - l) / w.drum_radius_m;
         let length = s.rope_length_at_zero_m - w.drum_radius_m * s.drum_angle_rad;
         if length < w.min_rope_length_m {
@@ -350,17 +399,7 @@ impl Hoist {
             s.drum_rate_rad_s = s.drum_rate_rad_s.max(0.0);
         }
         // contacts and landings
-        // per step and without allocation: the hot path of a hoist scene
-        let mut touching = [false; MAX_DECKS];
-        for (t, (_, _, deck)) in touching.iter_mut().zip(&self.decks) {
-            *t = self.contacts.iter().any(|c| {
-                world
-                    .contact_pair(*c, *deck)
-                    .is_some_and(|p| p.has_any_active_contact())
-            });
-        }
-        let t1 = t_s + self.dt_s;
-        let s = &mut self.state;
+        let t1 = t_s + dt;
         let any = touching.iter().any(|&t| t);
         if any && !s.in_contact && s.clear_s >= CLEAR_BEFORE_LANDING_S {
             let i = touching.iter().position(|&t| t).unwrap_or(0);
@@ -375,7 +414,7 @@ impl Hoist {
             }
         }
         s.in_contact = any;
-        s.clear_s = if any { 0.0 } else { s.clear_s + self.dt_s };
+        s.clear_s = if any { 0.0 } else { s.clear_s + dt };
         // tension peaks: 0.1 s buckets over the window, and open landings' after-windows
         let bucket = (t_s * 10.0).floor() as u64;
         match s.recent_peaks.last_mut() {
@@ -391,8 +430,166 @@ impl Hoist {
         }
     }
 
+    /// One step of the free body under gravity and the rope's pull `rope_n`
+    /// (on the sheave; the hook gets −rope_n at its origin), with the decks'
+    /// contacts as velocity-level impulses: each contact point closer to a
+    /// deck's top face than it can travel in the step gets a non-negative
+    /// normal impulse that lets it close the gap and no more (speculative
+    /// contact: no tunnelling, no bounce), pushing out a fifth of any
+    /// penetration beyond 1 mm per step, and Coulomb friction (μ of the deck,
+    /// the two tangent directions clamped to the friction cone's square).
+    /// Semi-implicit Euler like the crane. Returns, per deck, whether a
+    /// contact carried load this step.
+    fn advance_body(&mut self, decks: &[DeckMotion], rope_n: DVec3) -> [bool; MAX_DECKS] {
+        let dt = self.dt_s;
+        let b = self.body();
+        let rot = DMat3::from_quat(b.pose.rotation);
+        let inertia = rot * DMat3::from_diagonal(self.inertia_kg_m2) * rot.transpose();
+        let inv_inertia = inertia.inverse();
+        let inv_mass = 1.0 / self.mass_kg;
+        let com = b.pose.transform_point(self.com_local_m);
+        let hook = b.pose.translation;
+        // free velocities: gravity at the CoM, the rope at the hook
+        let force = DVec3::new(0.0, 0.0, -G * self.mass_kg) - rope_n;
+        let torque = (hook - com).cross(-rope_n);
+        let mut v = b.com_velocity_m_s + dt * inv_mass * force;
+        let w0 = b.angvel_rad_s;
+        let mut w = w0 + dt * (inv_inertia * (torque - w0.cross(inertia * w0)));
+        // contact points
+        struct Contact {
+            deck: usize,
+            r: DVec3,
+            n: DVec3,
+            t: [DVec3; 2],
+            target_n: f64,
+            mass: [f64; 3],
+            impulse: [f64; 3],
+            mu: f64,
+            deck_velocity: DVec3,
+        }
+        let mut contacts: Vec<Contact> = Vec::with_capacity(MAX_CONTACTS);
+        for (i, (d, (_, model))) in decks.iter().zip(&self.decks).enumerate() {
+            for (k, local) in self.contact_points_m.iter().enumerate() {
+                // the hook sphere touches with its point nearest the deck
+                let p = if k == 0 {
+                    hook - d.normal * HOOK_RADIUS_M
+                } else {
+                    b.pose.transform_point(*local)
+                };
+                let q = d.pose.inverse_transform_point(p);
+                let (hx, hy) = (model.length_m / 2.0, model.beam_m / 2.0);
+                let gap = q.z - model.height_m;
+                // on the deck's top face, not below its box (1 m deep)
+                if q.x.abs() > hx || q.y.abs() > hy || gap < -1.0 {
+                    continue;
+                }
+                let r = p - com;
+                let deck_velocity = d.velocity_at(p);
+                let closing = -(v + w.cross(r) - deck_velocity).dot(d.normal);
+                if gap > closing.max(0.0) * dt + CONTACT_SLOP_M {
+                    continue;
+                }
+                let target_n = if gap >= 0.0 {
+                    -gap / dt
+                } else {
+                    CONTACT_BIAS * (-gap - CONTACT_SLOP_M).max(0.0) / dt
+                };
+                let t0 = d.tangent;
+                let t = [t0, d.normal.cross(t0)];
+                let mass_along = |dir: DVec3| {
+                    let rn = r.cross(dir);
+                    1.0 / (inv_mass + rn.dot(inv_inertia * rn))
+                };
+                contacts.push(Contact {
+                    deck: i,
+                    r,
+                    n: d.normal,
+                    t,
+                    target_n,
+                    mass: [mass_along(d.normal), mass_along(t[0]), mass_along(t[1])],
+                    impulse: [0.0; 3],
+                    mu: model.friction,
+                    deck_velocity,
+                });
+            }
+        }
+        for _ in 0..CONTACT_ITERATIONS {
+            for c in &mut contacts {
+                let rel = |v: DVec3, w: DVec3| v + w.cross(c.r) - c.deck_velocity;
+                // normal: the accumulated impulse stays ≥ 0
+                let vn = rel(v, w).dot(c.n);
+                let old = c.impulse[0];
+                c.impulse[0] = (old + c.mass[0] * (c.target_n - vn)).max(0.0);
+                let dp = c.n * (c.impulse[0] - old);
+                v += inv_mass * dp;
+                w += inv_inertia * c.r.cross(dp);
+                // friction in the two tangent directions
+                let limit = c.mu * c.impulse[0];
+                for k in 0..2 {
+                    let vt = rel(v, w).dot(c.t[k]);
+                    let old = c.impulse[k + 1];
+                    c.impulse[k + 1] = (old - c.mass[k + 1] * vt).clamp(-limit, limit);
+                    let dp = c.t[k] * (c.impulse[k + 1] - old);
+                    v += inv_mass * dp;
+                    w += inv_inertia * c.r.cross(dp);
+                }
+            }
+        }
+        let mut touching = [false; MAX_DECKS];
+        for c in &contacts {
+            if c.impulse[0] > 0.0 {
+                touching[c.deck] = true;
+            }
+        }
+        // positions with the new velocities
+        let com1 = com + dt * v;
+        let spin = DQuat::from_scaled_axis(w * dt);
+        let rotation = (spin * b.pose.rotation).normalize();
+        let hook1 = com1 + rotation.mul_vec3(-self.com_local_m);
+        self.state.body = HookBody {
+            pose: super::Pose::from_parts(hook1, rotation),
+            com_velocity_m_s: v,
+            angvel_rad_s: w,
+        }
+        .to_array();
+        touching
+    }
+
     /// The hook (rope end) in the world [m].
-    pub fn hook_m(&self, world: &PhysicsWorld) -> DVec3 {
-        world.bodies[self.hook].position().translation
+    pub fn hook_m(&self) -> DVec3 {
+        self.body().pose.translation
+    }
+
+    /// True when the hook body's state is finite.
+    pub fn is_finite(&self) -> bool {
+        self.state.body.iter().all(|v| v.is_finite())
+    }
+}
+
+/// A deck's motion over one step: its pose at the start, its top's normal
+/// and a tangent, and the hull's velocity (from the poses at both ends, as
+/// a kinematic body moves).
+struct DeckMotion {
+    pose: super::Pose,
+    normal: DVec3,
+    tangent: DVec3,
+    velocity_m_s: DVec3,
+    angvel_rad_s: DVec3,
+}
+
+impl DeckMotion {
+    fn new(now: &super::Pose, next: &super::Pose, dt_s: f64) -> Self {
+        let turn = (next.rotation * now.rotation.inverse()).normalize();
+        Self {
+            pose: *now,
+            normal: now.rotation.mul_vec3(DVec3::Z),
+            tangent: now.rotation.mul_vec3(DVec3::X),
+            velocity_m_s: (next.translation - now.translation) / dt_s,
+            angvel_rad_s: turn.to_scaled_axis() / dt_s,
+        }
+    }
+
+    fn velocity_at(&self, p: DVec3) -> DVec3 {
+        self.velocity_m_s + self.angvel_rad_s.cross(p - self.pose.translation)
     }
 }

@@ -20,7 +20,6 @@ pub mod reference;
 
 use anyhow::{Result, anyhow};
 use rapier3d_f64::glamx::{DMat3, DQuat, DVec3};
-use rapier3d_f64::prelude::*;
 
 use crate::model::{AxialBodyModel, BodyModel, CraneModel, CylinderPairModel};
 use crate::sea::VesselMotion;
@@ -616,14 +615,6 @@ fn solve3(m: &[[f64; 3]; 3], b: &[f64; 3]) -> [f64; 3] {
     [x0, x1, x2]
 }
 
-/// The hoist's rapier world: the vessels as kinematic bodies with their deck
-/// colliders, and the hook with its payload as the one dynamic body.
-struct HoistWorld {
-    world: PhysicsWorld,
-    vessel: RigidBodyHandle,
-    hoist: load::Hoist,
-}
-
 /// The generalized forces set for the next step.
 #[derive(Debug, Clone, Copy, Default)]
 struct Applied {
@@ -648,7 +639,7 @@ pub struct Mechanics {
     base: BaseMotion,
     next_base: Option<BaseMotion>,
     applied: Applied,
-    hoist: Option<HoistWorld>,
+    hoist: Option<load::Hoist>,
 }
 
 impl Mechanics {
@@ -716,15 +707,6 @@ impl Mechanics {
             hoist: None,
         };
         if let Some(load) = &crane.load {
-            let mut world = PhysicsWorld::new();
-            world.gravity = DVec3::new(0.0, 0.0, -G);
-            world.integration_parameters.dt = dt_s;
-            world.integration_parameters.num_solver_iterations = crane.solver_iterations.max(1);
-            let vessel = world.bodies.insert(
-                RigidBodyBuilder::kinematic_position_based()
-                    .pose(base.pose)
-                    .build(),
-            );
             let supply = match (&crane.supply_deck, supply_pose) {
                 (Some(deck), Some(pose)) => Some((pose, deck)),
                 (None, _) => None,
@@ -733,19 +715,13 @@ impl Mechanics {
                 }
             };
             let tool = mechanics.tool_point_world();
-            let hoist = load::Hoist::new(
-                &mut world,
+            mechanics.hoist = Some(load::Hoist::new(
                 load,
                 dt_s,
                 tool,
-                (vessel, base.pose, &crane.deck),
+                (base.pose, &crane.deck),
                 supply,
-            );
-            mechanics.hoist = Some(HoistWorld {
-                world,
-                vessel,
-                hoist,
-            });
+            ));
         }
         Ok(mechanics)
     }
@@ -810,14 +786,14 @@ impl Mechanics {
             }
             Mechanism::Slew => self.slew(),
             Mechanism::Winch => self.hoist.as_ref().map_or((0.0, 0.0), |h| {
-                (h.hoist.state.drum_angle_rad, h.hoist.state.drum_rate_rad_s)
+                (h.state.drum_angle_rad, h.state.drum_rate_rad_s)
             }),
         }
     }
 
     /// The hoist (winch, rope, hook), when the crane has one.
     pub fn hoist(&self) -> Option<&load::Hoist> {
-        self.hoist.as_ref().map(|h| &h.hoist)
+        self.hoist.as_ref()
     }
 
     fn tool_point(&self) -> Point {
@@ -832,15 +808,12 @@ impl Mechanics {
     pub fn rope(&self) -> Option<load::RopeState> {
         let h = self.hoist.as_ref()?;
         let tool = self.tool_point();
-        Some(h.hoist.rope(&h.world, tool.p, tool.v))
+        Some(h.rope(tool.p, tool.v))
     }
 
     /// The hook (rope end) in the world and its velocity [m, m/s], with a hoist.
     pub fn hook_motion(&self) -> Option<(DVec3, DVec3)> {
-        let h = self.hoist.as_ref()?;
-        let b = &h.world.bodies[h.hoist.hook];
-        let p = b.position().translation;
-        Some((p, b.velocity_at_point(p)))
+        self.hoist.as_ref().map(load::Hoist::hook_motion)
     }
 
     /// The vessel frame's pose now.
@@ -871,7 +844,7 @@ impl Mechanics {
         if self.hoist.is_some() {
             let tool = self.tool_point();
             if let Some(h) = self.hoist.as_mut() {
-                applied.rope_n = h.hoist.apply(&mut h.world, tool.p, tool.v, winch_torque);
+                applied.rope_n = h.apply(tool.p, tool.v, winch_torque);
             }
         }
         self.applied = applied;
@@ -909,10 +882,8 @@ impl Mechanics {
             self.base = next;
         }
         if let Some(h) = self.hoist.as_mut() {
-            let vessel = h.vessel;
-            let pose = self.base.pose;
-            h.world.bodies[vessel].set_next_kinematic_position(pose);
-            h.hoist.step(&mut h.world, t_s, PhysicsWorld::step);
+            h.set_next_deck_pose(load::Deck::Own, self.base.pose);
+            h.step(t_s);
         }
     }
 
@@ -923,10 +894,8 @@ impl Mechanics {
 
     /// Moves the kinematic supply vessel (if any) to `pose` for the next step.
     pub fn set_supply_pose(&mut self, pose: Pose) {
-        if let Some(h) = self.hoist.as_mut()
-            && let Some(b) = h.hoist.supply
-        {
-            h.world.bodies[b].set_next_kinematic_position(pose);
+        if let Some(h) = self.hoist.as_mut() {
+            h.set_next_deck_pose(load::Deck::Supply, pose);
         }
     }
 
@@ -956,15 +925,11 @@ impl Mechanics {
             knuckle: pair(&f.knuckle, n_knuckle),
             cylinder_counts: [n_main, n_knuckle],
             tool_point_m: f.jib.point(self.chain.tool_point_m).p,
-            hook: self
-                .hoist
-                .as_ref()
-                .map(|h| *h.world.bodies[h.hoist.hook].position()),
+            hook: self.hoist.as_ref().map(|h| h.body().pose),
             supply: self
                 .hoist
                 .as_ref()
-                .and_then(|h| h.hoist.supply)
-                .and_then(|b| self.hoist.as_ref().map(|h| *h.world.bodies[b].position())),
+                .and_then(|h| h.deck_pose(load::Deck::Supply)),
             target_m: None,
         }
     }
@@ -998,44 +963,39 @@ impl Mechanics {
         self.qd.iter().fold(0.0, |m, r| m.max(r.abs()))
     }
 
-    /// The evolving part of the mechanics (joints, vessel motion, the hoist's
-    /// rapier world and state) as bytes; [`Mechanics::restore`] on a crane
-    /// built from the same model brings it back exactly.
+    /// The evolving part of the mechanics (joints, vessel motion, the
+    /// hoist's state) as bytes; [`Mechanics::restore`] on a crane built from
+    /// the same model brings it back exactly.
     pub fn save(&self) -> Result<Vec<u8>> {
         #[derive(serde::Serialize)]
         struct Saved<'a> {
             q: [f64; 3],
             qd: [f64; 3],
             base: Vec<f64>,
-            world: Option<&'a PhysicsWorld>,
             hoist: Option<&'a load::HoistState>,
         }
         postcard::to_allocvec(&Saved {
             q: self.q,
             qd: self.qd,
             base: self.base.to_array().to_vec(),
-            world: self.hoist.as_ref().map(|h| &h.world),
-            hoist: self.hoist.as_ref().map(|h| &h.hoist.state),
+            hoist: self.hoist.as_ref().map(|h| &h.state),
         })
         .map_err(|e| anyhow!("cannot encode the mechanics state: {e}"))
     }
 
     /// Restores what [`Mechanics::save`] wrote (the crane must have been built
-    /// from the same model: the hoist's body handles are those of its construction).
+    /// from the same model).
     pub fn restore(&mut self, bytes: &[u8]) -> Result<()> {
         #[derive(serde::Deserialize)]
         struct Saved {
             q: [f64; 3],
             qd: [f64; 3],
             base: Vec<f64>,
-            world: Option<PhysicsWorld>,
             hoist: Option<load::HoistState>,
         }
         let saved: Saved = postcard::from_bytes(bytes)
             .map_err(|e| anyhow!("the mechanics state does not decode: {e}"))?;
-        if saved.hoist.is_some() != self.hoist.is_some()
-            || saved.world.is_some() != saved.hoist.is_some()
-        {
+        if saved.hoist.is_some() != self.hoist.is_some() {
             return Err(anyhow!(
                 "the mechanics state is of another crane (the hoist differs)"
             ));
@@ -1057,24 +1017,25 @@ impl Mechanics {
                 "the mechanics state has a non-finite joint or vessel value"
             ));
         }
-        if let (Some(h), Some(world), Some(state)) = (self.hoist.as_mut(), saved.world, saved.hoist)
-        {
-            let handles = std::iter::once(h.hoist.hook)
-                .chain(h.hoist.supply)
-                .chain([h.vessel]);
-            for b in handles {
-                if world.bodies.get(b).is_none() {
-                    return Err(anyhow!(
-                        "the mechanics state is of another crane (a body is missing)"
-                    ));
-                }
+        if let (Some(h), Some(state)) = (self.hoist.as_mut(), saved.hoist) {
+            if state.decks.len() != h.decks.len() {
+                return Err(anyhow!(
+                    "the mechanics state is of another crane ({} decks, the crane has {})",
+                    state.decks.len(),
+                    h.decks.len()
+                ));
             }
-            // the solver's settings are the model's, not the file's
-            let mut world = world;
-            world.integration_parameters = h.world.integration_parameters;
-            world.gravity = h.world.gravity;
-            h.world = world;
-            h.hoist.state = state;
+            h.next_decks = state
+                .decks
+                .iter()
+                .map(|d| {
+                    Pose::from_parts(
+                        DVec3::new(d[0], d[1], d[2]),
+                        DQuat::from_xyzw(d[3], d[4], d[5], d[6]),
+                    )
+                })
+                .collect();
+            h.state = state;
         }
         self.q = saved.q;
         self.qd = saved.qd;
@@ -1086,10 +1047,6 @@ impl Mechanics {
     /// True when the joints and every hoist body's pose and velocity are finite.
     pub fn is_finite(&self) -> bool {
         self.q.iter().chain(&self.qd).all(|v| v.is_finite())
-            && self.hoist.as_ref().is_none_or(|h| {
-                h.world.bodies.iter().all(|(_, b)| {
-                    b.position().is_finite() && b.linvel().is_finite() && b.angvel().is_finite()
-                })
-            })
+            && self.hoist.as_ref().is_none_or(load::Hoist::is_finite)
     }
 }
