@@ -337,10 +337,10 @@ fn main() {
     );
 
     // two runs side by side, each in its own thread: each keeps its solo speed?
-    let solo = full_run_s(&model, 30.0);
+    let solo = full_run_s(&model, 120.0);
     let pair: Vec<f64> = std::thread::scope(|s| {
-        let a = s.spawn(|| full_run_s(&model, 30.0));
-        let b = s.spawn(|| full_run_s(&model, 30.0));
+        let a = s.spawn(|| full_run_s(&model, 120.0));
+        let b = s.spawn(|| full_run_s(&model, 120.0));
         vec![a.join().expect("a"), b.join().expect("b")]
     });
     println!(

@@ -371,17 +371,23 @@ impl Hoist {
     /// at the start of the step.
     pub fn step(&mut self, t_s: f64) {
         let dt = self.dt_s;
-        let decks: Vec<DeckMotion> = self
-            .state
-            .decks
-            .iter()
+        // per step and without allocation: the hot path of a hoist scene
+        let mut decks = [DeckMotion::default(); MAX_DECKS];
+        let n = self.decks.len().min(MAX_DECKS);
+        for ((d, now), next) in decks
+            .iter_mut()
+            .zip(&self.state.decks)
             .zip(&self.next_decks)
-            .map(|(now, next)| DeckMotion::new(&pose_from_array(now), next, dt))
-            .collect();
-        let approach = self.approach_speeds(&decks);
+        {
+            *d = DeckMotion::new(&pose_from_array(now), next, dt);
+        }
+        let decks = &decks[..n];
+        let approach = self.approach_speeds(decks);
         let (rope, torque) = self.applied;
-        let touching = self.advance_body(&decks, rope.direction * rope.tension_n);
-        self.state.decks = self.next_decks.iter().map(pose_to_array).collect();
+        let touching = self.advance_body(decks, rope.direction * rope.tension_n);
+        for (now, next) in self.state.decks.iter_mut().zip(&self.next_decks) {
+            *now = pose_to_array(next);
+        }
         // the drum: J·θ̈ = τ_winch − r_d·T (semi-implicit Euler), with hard
         // end stops at the rope's length limits
         let w = &self.model.winch;
@@ -456,6 +462,7 @@ impl Hoist {
         let w0 = b.angvel_rad_s;
         let mut w = w0 + dt * (inv_inertia * (torque - w0.cross(inertia * w0)));
         // contact points
+        #[derive(Clone, Copy, Default)]
         struct Contact {
             deck: usize,
             r: DVec3,
@@ -467,7 +474,8 @@ impl Hoist {
             mu: f64,
             deck_velocity: DVec3,
         }
-        let mut contacts: Vec<Contact> = Vec::with_capacity(MAX_CONTACTS);
+        let mut contacts = [Contact::default(); MAX_CONTACTS];
+        let mut count = 0;
         for (i, (d, (_, model))) in decks.iter().zip(&self.decks).enumerate() {
             for (k, local) in self.contact_points_m.iter().enumerate() {
                 // the hook sphere touches with its point nearest the deck
@@ -500,7 +508,10 @@ impl Hoist {
                     let rn = r.cross(dir);
                     1.0 / (inv_mass + rn.dot(inv_inertia * rn))
                 };
-                contacts.push(Contact {
+                if count == MAX_CONTACTS {
+                    continue;
+                }
+                contacts[count] = Contact {
                     deck: i,
                     r,
                     n: d.normal,
@@ -510,11 +521,13 @@ impl Hoist {
                     impulse: [0.0; 3],
                     mu: model.friction,
                     deck_velocity,
-                });
+                };
+                count += 1;
             }
         }
+        let contacts = &mut contacts[..count];
         for _ in 0..CONTACT_ITERATIONS {
-            for c in &mut contacts {
+            for c in contacts.iter_mut() {
                 let rel = |v: DVec3, w: DVec3| v + w.cross(c.r) - c.deck_velocity;
                 // normal: the accumulated impulse stays ≥ 0
                 let vn = rel(v, w).dot(c.n);
@@ -536,7 +549,7 @@ impl Hoist {
             }
         }
         let mut touching = [false; MAX_DECKS];
-        for c in &contacts {
+        for c in contacts.iter() {
             if c.impulse[0] > 0.0 {
                 touching[c.deck] = true;
             }
@@ -569,6 +582,7 @@ impl Hoist {
 /// A deck's motion over one step: its pose at the start, its top's normal
 /// and a tangent, and the hull's velocity (from the poses at both ends, as
 /// a kinematic body moves).
+#[derive(Debug, Clone, Copy, Default)]
 struct DeckMotion {
     pose: super::Pose,
     normal: DVec3,

@@ -640,6 +640,8 @@ pub struct Mechanics {
     next_base: Option<BaseMotion>,
     applied: Applied,
     hoist: Option<load::Hoist>,
+    /// The frames of the current state, computed once between steps.
+    frames: std::cell::OnceCell<Frames>,
 }
 
 impl Mechanics {
@@ -705,6 +707,7 @@ impl Mechanics {
             next_base: None,
             applied: Applied::default(),
             hoist: None,
+            frames: std::cell::OnceCell::new(),
         };
         if let Some(load) = &crane.load {
             let supply = match (&crane.supply_deck, supply_pose) {
@@ -726,8 +729,9 @@ impl Mechanics {
         Ok(mechanics)
     }
 
-    fn frames(&self) -> Frames {
-        self.chain.frames(&self.base, &self.q, &self.qd)
+    fn frames(&self) -> &Frames {
+        self.frames
+            .get_or_init(|| self.chain.frames(&self.base, &self.q, &self.qd))
     }
 
     fn pair_loop(&self, pair: Pair) -> (LoopAt, f64, f64) {
@@ -872,8 +876,8 @@ impl Mechanics {
     /// Advances one fixed mechanics step from time `t_s` (semi-implicit
     /// Euler: rates first, then angles with the new rates).
     pub fn step(&mut self, t_s: f64) {
-        let f = self.frames();
-        let qdd = self.accelerations(&f);
+        let qdd = self.accelerations(self.frames());
+        self.frames = std::cell::OnceCell::new();
         for ((q, qd), a) in self.q.iter_mut().zip(&mut self.qd).zip(qdd) {
             *qd += self.dt_s * a;
             *q += self.dt_s * *qd;
@@ -1041,6 +1045,7 @@ impl Mechanics {
         self.qd = saved.qd;
         self.base = BaseMotion::from_array(&base);
         self.next_base = None;
+        self.frames = std::cell::OnceCell::new();
         Ok(())
     }
 
