@@ -1,5 +1,5 @@
 //! Real-time factor of crane scenes headless, and where the time goes:
-//! mechanics (the reduced chain, and the hoist's rapier world), the sea,
+//! mechanics (the reduced chain and the hoist), the sea,
 //! hydraulics (the units' substeps) and the lockstep
 //! exchange, for the default scene (with its sea) and a Test #2 scene; then
 //! whether long runs keep their speed and whether runs side by side do.
@@ -181,7 +181,7 @@ fn split(scene: &str, sim_s: f64) {
     println!(
         "    mechanics alone (chain{})                      {mech_us:7.2} µs",
         if crane_model.load.is_some() {
-            " + hoist's rapier world"
+            " + hoist"
         } else {
             ""
         }

@@ -298,7 +298,13 @@ fn slide_on_a_tilted_deck(tilt_deg: f64) -> (f64, f64) {
     let tool = deck_pose.transform_point(DVec3::new(-20.0, 0.0, 30.0));
     let load = crane.load.as_ref().expect("hoist");
     let dt = 1e-3;
-    let mut hoist = Hoist::new(load, dt, tool, (deck_pose, &crane.deck), None);
+    let mut hoist = Hoist::new(
+        load,
+        (dt, crane.solver_iterations),
+        tool,
+        (deck_pose, &crane.deck),
+        None,
+    );
     let start = deck_pose.inverse_transform_point(hoist.hook_m());
     let mut at = [0.0; 2];
     for k in 0..2000 {

@@ -138,8 +138,6 @@ fn pose_from_array(a: &[f64; 7]) -> super::Pose {
     )
 }
 
-/// Contact impulse iterations per step (projected Gauss–Seidel).
-pub const CONTACT_ITERATIONS: usize = 8;
 /// Penetration left uncorrected [m].
 const CONTACT_SLOP_M: f64 = 1e-3;
 /// The share of the penetration beyond the slop pushed out per step.
@@ -166,6 +164,10 @@ pub struct Hoist {
     pub contact_points_m: Vec<DVec3>,
     /// Mechanics step [s].
     pub dt_s: f64,
+    /// Contact impulse sweeps per step (projected Gauss–Seidel; the crane's
+    /// `solver_iterations`): a payload on a deck needs few (the friction
+    /// test's slide is within 0.05 % at 4); 8 cost 1.2 µs more per resting step.
+    pub contact_iterations: usize,
     /// The state.
     pub state: HoistState,
     /// The decks' poses at the end of the coming step (set before it).
@@ -204,10 +206,11 @@ fn hook_above_bottom_m(load: &LoadModel) -> f64 {
 
 impl Hoist {
     /// Builds the hook body with the crane at its initial pose (tool point at
-    /// `tool_m`, world), the vessels at rest at their poses.
+    /// `tool_m`, world), the vessels at rest at their poses; `dt_s` the
+    /// mechanics step, `contact_iterations` the contact sweeps per step.
     pub fn new(
         load: &LoadModel,
-        dt_s: f64,
+        (dt_s, contact_iterations): (f64, usize),
         tool_m: DVec3,
         (vessel_pose, deck): (super::Pose, &DeckModel),
         supply: Option<(super::Pose, &DeckModel)>,
@@ -265,6 +268,7 @@ impl Hoist {
             inertia_kg_m2: inertia,
             contact_points_m,
             dt_s,
+            contact_iterations: contact_iterations.max(1),
             state: HoistState {
                 rope_length_at_zero_m: rope_length_m,
                 clear_s: 0.0,
@@ -526,7 +530,7 @@ impl Hoist {
             }
         }
         let contacts = &mut contacts[..count];
-        for _ in 0..CONTACT_ITERATIONS {
+        for _ in 0..self.contact_iterations {
             for c in contacts.iter_mut() {
                 let rel = |v: DVec3, w: DVec3| v + w.cross(c.r) - c.deck_velocity;
                 // normal: the accumulated impulse stays ≥ 0

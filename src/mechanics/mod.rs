@@ -720,7 +720,7 @@ impl Mechanics {
             let tool = mechanics.tool_point_world();
             mechanics.hoist = Some(load::Hoist::new(
                 load,
-                dt_s,
+                (dt_s, crane.solver_iterations),
                 tool,
                 (base.pose, &crane.deck),
                 supply,
@@ -943,7 +943,7 @@ impl Mechanics {
     pub fn potential_energy_j(&self) -> f64 {
         let f = self.frames();
         self.chain
-            .bodies(&f)
+            .bodies(f)
             .map(|(frame, b)| b.mass_kg * G * frame.point(b.com_m).p.z)
             .sum()
     }
@@ -952,7 +952,7 @@ impl Mechanics {
     pub fn kinetic_energy_j(&self) -> f64 {
         let f = self.frames();
         self.chain
-            .bodies(&f)
+            .bodies(f)
             .map(|(frame, b)| {
                 let v = frame.point(b.com_m).v;
                 0.5 * b.mass_kg * v.length_squared()
