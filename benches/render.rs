@@ -17,7 +17,8 @@ fn main() {
     let Plant::Crane(crane) = &model.plant else {
         panic!("crane scene")
     };
-    let mechanics = Mechanics::new(crane, 1e-3, still_vessel_pose(), None).expect("builds");
+    let mechanics = Mechanics::new(crane, 1e-3, still_vessel_pose(), model.sea.supply_pose(0.0))
+        .expect("builds");
     let poses = mechanics.poses();
     for (w, h) in [(1280, 720), (1920, 1080)] {
         let mut r = Renderer::new(w, h, &asset_files(&default_assets_dir())).expect("renderer");
