@@ -162,6 +162,8 @@ pub struct Hoist {
     /// Contact points in the hook frame: the hook sphere's lowest point (taken
     /// along each deck's normal), the payload's corners.
     pub contact_points_m: Vec<DVec3>,
+    /// The farthest contact point from the CoM [m] (culls decks out of reach).
+    pub reach_m: f64,
     /// Mechanics step [s].
     pub dt_s: f64,
     /// Contact impulse sweeps per step (projected Gauss–Seidel; the crane's
@@ -260,9 +262,15 @@ impl Hoist {
             com_velocity_m_s: DVec3::ZERO,
             angvel_rad_s: DVec3::ZERO,
         };
+        let reach_m = contact_points_m
+            .iter()
+            .map(|p| (*p - com).length())
+            .fold(HOOK_RADIUS_M, f64::max)
+            + HOOK_RADIUS_M;
         Self {
             model: *load,
             decks,
+            reach_m,
             com_local_m: com,
             mass_kg: mass,
             inertia_kg_m2: inertia,
@@ -480,16 +488,34 @@ impl Hoist {
         }
         let mut contacts = [Contact::default(); MAX_CONTACTS];
         let mut count = 0;
+        // the points in the world once, and a sphere around them all
+        let mut points = [DVec3::ZERO; MAX_CONTACTS / MAX_DECKS];
+        for (p, local) in points.iter_mut().zip(&self.contact_points_m) {
+            *p = hook + rot * *local;
+        }
+        let n_points = self.contact_points_m.len().min(points.len());
+        let reach = self.reach_m + (v.length() + w.length() * self.reach_m) * dt;
         for (i, (d, (_, model))) in decks.iter().zip(&self.decks).enumerate() {
-            for (k, local) in self.contact_points_m.iter().enumerate() {
+            let (hx, hy) = (model.length_m / 2.0, model.beam_m / 2.0);
+            // a deck the whole body is far from (it cannot reach it this step) is skipped
+            let c = d.pose.inverse_transform_point(com);
+            let far = reach + d.velocity_at(com).length() * dt + CONTACT_SLOP_M;
+            if c.z - model.height_m > far
+                || c.x.abs() > hx + far
+                || c.y.abs() > hy + far
+                || c.z - model.height_m < -1.0 - far
+            {
+                continue;
+            }
+            let to_deck = DMat3::from_quat(d.pose.rotation).transpose();
+            for (k, world) in points[..n_points].iter().enumerate() {
                 // the hook sphere touches with its point nearest the deck
                 let p = if k == 0 {
                     hook - d.normal * HOOK_RADIUS_M
                 } else {
-                    b.pose.transform_point(*local)
+                    *world
                 };
-                let q = d.pose.inverse_transform_point(p);
-                let (hx, hy) = (model.length_m / 2.0, model.beam_m / 2.0);
+                let q = to_deck * (p - d.pose.translation);
                 let gap = q.z - model.height_m;
                 // on the deck's top face, not below its box (1 m deep)
                 if q.x.abs() > hx || q.y.abs() > hy || gap < -1.0 {

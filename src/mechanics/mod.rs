@@ -422,11 +422,29 @@ impl Inertia {
 
 /// One cylinder pair: its loop, the cylinders' lateral positions and bodies.
 #[derive(Debug, Clone)]
+/// The pair's cylinders move alike, offset along the pin axis and symmetric
+/// about the luffing plane, so their barrels (and their rods) are one body in
+/// the plane: n times the mass, n times the inertia plus `m·Σy²` about the two
+/// axes across the pin axis (the offsets' first moments cancel). Exact for the
+/// dynamics; [`Mechanics::poses`] places each cylinder at its own offset.
 struct PairGeometry {
     pin_loop: PinLoop,
     lateral_m: Vec<f64>,
     barrel: Inertia,
     rod: Inertia,
+}
+
+impl Inertia {
+    /// `count` copies of this body at the lateral offsets `y` along the frame's y.
+    fn spread(&self, y: &[f64]) -> Self {
+        let n = y.len() as f64;
+        let second = self.mass_kg * y.iter().map(|y| y * y).sum::<f64>();
+        Self {
+            mass_kg: n * self.mass_kg,
+            com_m: self.com_m,
+            principal_kg_m2: n * self.principal_kg_m2 + DVec3::new(second, 0.0, second),
+        }
+    }
 }
 
 impl PairGeometry {
@@ -439,6 +457,9 @@ impl PairGeometry {
                 -1.0 + 2.0 * i as f64 / (count - 1) as f64
             }
         };
+        let lateral: Vec<f64> = (0..count)
+            .map(|i| side(i) * model.lateral_offset_m)
+            .collect();
         Self {
             pin_loop: PinLoop {
                 joint,
@@ -446,17 +467,15 @@ impl PairGeometry {
                 base_pin: model.base_pin_m,
                 closed_m: model.closed_length_m,
             },
-            lateral_m: (0..count)
-                .map(|i| side(i) * model.lateral_offset_m)
-                .collect(),
-            barrel: Inertia::axial(&model.barrel, 1.0),
-            rod: Inertia::axial(&model.rod, -1.0),
+            barrel: Inertia::axial(&model.barrel, 1.0).spread(&lateral),
+            rod: Inertia::axial(&model.rod, -1.0).spread(&lateral),
+            lateral_m: lateral,
         }
     }
 
-    /// The barrel and rod frames of every cylinder of the pair, whose parent
-    /// is `parent` and child `child`, for the loop at joint angle state `at`,
-    /// the joint being q's `joint` component moving at `rate`.
+    /// The barrel and rod frames of the pair (in the luffing plane), whose
+    /// parent is `parent` and child `child`, for the loop at joint angle state
+    /// `at`, the joint being q's `joint` component moving at `rate`.
     fn frames(
         &self,
         parent: &Frame,
@@ -464,24 +483,33 @@ impl PairGeometry {
         at: &LoopAt,
         joint: usize,
         rate: f64,
-    ) -> [(Frame, Frame); MAX_PAIR_CYLINDERS] {
+    ) -> (Frame, Frame) {
         let mut partial = [0.0; 3];
         partial[joint] = at.dangle;
         let (b, r) = (self.pin_loop.base_pin, self.pin_loop.rod_pin);
-        let mut out = [(*parent, *parent); MAX_PAIR_CYLINDERS];
-        for (o, &y) in out.iter_mut().zip(&self.lateral_m) {
-            let barrel = parent.revolute(
-                DVec3::new(b[0], y, b[1]),
-                elevation(at.angle_rad),
-                -DVec3::Y,
-                partial,
-                at.dangle * rate,
-                at.ddangle * rate * rate,
-            );
-            let pin = child.point(DVec3::new(r[0], y, r[1]));
-            *o = (barrel, Frame::riding(&barrel, &pin));
-        }
-        out
+        let barrel = parent.revolute(
+            DVec3::new(b[0], 0.0, b[1]),
+            elevation(at.angle_rad),
+            -DVec3::Y,
+            partial,
+            at.dangle * rate,
+            at.ddangle * rate * rate,
+        );
+        let pin = child.point(DVec3::new(r[0], 0.0, r[1]));
+        let rod = Frame::riding(&barrel, &pin);
+        (barrel, rod)
+    }
+
+    /// Each cylinder's (barrel, rod) poses, at its offset along the pin axis.
+    fn poses(&self, (barrel, rod): &(Frame, Frame)) -> [(Pose, Pose); MAX_PAIR_CYLINDERS] {
+        let across = barrel.m * DVec3::Y;
+        std::array::from_fn(|i| match self.lateral_m.get(i) {
+            Some(&y) => (
+                Pose::from_parts(barrel.o + across * y, barrel.rot),
+                Pose::from_parts(rod.o + across * y, rod.rot),
+            ),
+            None => (Pose::IDENTITY, Pose::IDENTITY),
+        })
     }
 }
 
@@ -491,8 +519,8 @@ struct Frames {
     king: Frame,
     boom: Frame,
     jib: Frame,
-    main: [(Frame, Frame); MAX_PAIR_CYLINDERS],
-    knuckle: [(Frame, Frame); MAX_PAIR_CYLINDERS],
+    main: (Frame, Frame),
+    knuckle: (Frame, Frame),
     main_loop: LoopAt,
     knuckle_loop: LoopAt,
 }
@@ -558,19 +586,16 @@ impl Chain {
 
     /// Every body with its frame.
     fn bodies<'a>(&'a self, f: &'a Frames) -> impl Iterator<Item = (&'a Frame, &'a Inertia)> {
-        let pair = |frames: &'a [(Frame, Frame); MAX_PAIR_CYLINDERS], g: &'a PairGeometry| {
-            frames[..g.lateral_m.len()]
-                .iter()
-                .flat_map(move |(b, r)| [(b, &g.barrel), (r, &g.rod)])
-        };
         [
             (&f.king, &self.king),
             (&f.boom, &self.boom),
             (&f.jib, &self.jib),
+            (&f.main.0, &self.main.barrel),
+            (&f.main.1, &self.main.rod),
+            (&f.knuckle.0, &self.knuckle.barrel),
+            (&f.knuckle.1, &self.knuckle.rod),
         ]
         .into_iter()
-        .chain(pair(&f.main, &self.main))
-        .chain(pair(&f.knuckle, &self.knuckle))
     }
 
     /// The mass matrix `M` and the bias `h` (everything but `M·q̈`: vessel
@@ -907,15 +932,6 @@ impl Mechanics {
     /// the stepper adds it).
     pub fn poses(&self) -> CranePoses {
         let f = self.frames();
-        let pair = |c: &[(Frame, Frame); MAX_PAIR_CYLINDERS], n: usize| {
-            std::array::from_fn(|i| {
-                if i < n {
-                    (c[i].0.pose(), c[i].1.pose())
-                } else {
-                    (Pose::IDENTITY, Pose::IDENTITY)
-                }
-            })
-        };
         let (n_main, n_knuckle) = (
             self.chain.main.lateral_m.len(),
             self.chain.knuckle.lateral_m.len(),
@@ -925,8 +941,8 @@ impl Mechanics {
             king: f.king.pose(),
             boom: f.boom.pose(),
             jib: f.jib.pose(),
-            main: pair(&f.main, n_main),
-            knuckle: pair(&f.knuckle, n_knuckle),
+            main: self.chain.main.poses(&f.main),
+            knuckle: self.chain.knuckle.poses(&f.knuckle),
             cylinder_counts: [n_main, n_knuckle],
             tool_point_m: f.jib.point(self.chain.tool_point_m).p,
             hook: self.hoist.as_ref().map(|h| h.body().pose),
