@@ -62,6 +62,10 @@ pub struct ControlModel {
     /// The path (piecewise linear, held before the first and after the last
     /// point); empty: the tool point where it starts.
     pub path: Vec<Waypoint>,
+    /// With a value, each path segment is traversed rest to rest at this
+    /// acceleration [m/s²] (a hydraulic crane cannot step its speed at a
+    /// corner); without, at constant speed.
+    pub path_accel_m_s2: Option<f64>,
     /// Position gain K_p [1/s].
     pub position_gain_per_s: f64,
     /// Base damping of the least squares [m].
@@ -172,8 +176,37 @@ pub struct Measured<'a> {
     pub supply_pa: f64,
 }
 
-/// The path's point and velocity at `t` in its own frame.
-fn path_at(path: &[Waypoint], t: f64) -> ([f64; 3], [f64; 3]) {
+/// The share of a segment covered and its rate [1/s] at `tau` of `span`
+/// seconds: uniform without an acceleration limit; with one, rest to rest
+/// (accelerate at `a`, cruise, decelerate at `a`) over the same time, the
+/// cruise speed `v = (a·T − √(a²·T² − 4·a·L))/2` for the segment's length L.
+/// A limit the segment cannot meet in its time (`a·T² < 4·L`, refused by the
+/// scene compiler) falls back to the triangle of `4·L/T²`.
+fn segment_progress(length_m: f64, span: f64, tau: f64, accel: Option<f64>) -> (f64, f64) {
+    let uniform = (tau / span, 1.0 / span);
+    let Some(a) = accel else {
+        return uniform;
+    };
+    if length_m <= 0.0 {
+        return uniform;
+    }
+    let a = a.max(4.0 * length_m / (span * span));
+    let v = (a * span - (a * a * span * span - 4.0 * a * length_m).max(0.0).sqrt()) / 2.0;
+    let ramp = v / a;
+    let (s, rate) = if tau < ramp {
+        (0.5 * a * tau * tau, a * tau)
+    } else if tau <= span - ramp {
+        (v * (tau - 0.5 * ramp), v)
+    } else {
+        let left = span - tau;
+        (length_m - 0.5 * a * left * left, a * left)
+    };
+    (s / length_m, rate / length_m)
+}
+
+/// The path's point and velocity at `t` in its own frame: piecewise linear,
+/// each segment at constant speed or, with `accel` [m/s²], rest to rest.
+fn path_at(path: &[Waypoint], t: f64, accel: Option<f64>) -> ([f64; 3], [f64; 3]) {
     let Some(first) = path.first() else {
         return ([0.0; 3], [0.0; 3]);
     };
@@ -184,14 +217,22 @@ fn path_at(path: &[Waypoint], t: f64) -> ([f64; 3], [f64; 3]) {
         let (a, b) = (w[0], w[1]);
         if t <= b.t_s {
             let span = (b.t_s - a.t_s).max(1e-12);
-            let f = (t - a.t_s) / span;
+            let d: [f64; 3] = std::array::from_fn(|k| b.position_m[k] - a.position_m[k]);
+            let length = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+            let (f, rate) = segment_progress(length, span, t - a.t_s, accel);
             return (
-                std::array::from_fn(|k| a.position_m[k] + f * (b.position_m[k] - a.position_m[k])),
-                std::array::from_fn(|k| (b.position_m[k] - a.position_m[k]) / span),
+                std::array::from_fn(|k| a.position_m[k] + f * d[k]),
+                std::array::from_fn(|k| rate * d[k]),
             );
         }
     }
     (path[path.len() - 1].position_m, [0.0; 3])
+}
+
+/// The acceleration a path segment of `length_m` needs at least to be
+/// covered rest to rest in `span_s` [m/s²].
+pub fn segment_min_accel_m_s2(length_m: f64, span_s: f64) -> f64 {
+    4.0 * length_m / (span_s * span_s)
 }
 
 /// Time constant of the load-pressure low-pass of the dynamic pressure
@@ -336,7 +377,7 @@ impl Controller {
     fn target(&self, model: &Model, t: f64, latency: f64, noise: [f64; 3]) -> (DVec3, DVec3) {
         let p = match self.fixed {
             Some(f) => f.at(t),
-            None => path_at(&self.path, t).0,
+            None => path_at(&self.path, t, self.model.path_accel_m_s2).0,
         };
         let p = DVec3::from_array(p);
         let vessel = mru_pose_noisy(model, t, latency, noise);
@@ -485,7 +526,7 @@ impl Controller {
     pub fn target_at(&self, t: f64) -> [f64; 3] {
         match self.fixed {
             Some(f) => f.at(t),
-            None => path_at(&self.path, t).0,
+            None => path_at(&self.path, t, self.model.path_accel_m_s2).0,
         }
     }
 
@@ -581,6 +622,7 @@ mod tests {
             mode: Mode::Compensate,
             frame: Frame::World,
             path: Vec::new(),
+            path_accel_m_s2: None,
             position_gain_per_s: 1.0,
             damping_m: 0.05,
             mru_latency_s: 0.01,
@@ -668,10 +710,43 @@ mod tests {
                 position_m: [2.0, -4.0, 1.0],
             },
         ];
-        assert_eq!(path_at(&path, 0.0), ([0.0; 3], [0.0; 3]));
-        let (p, v) = path_at(&path, 2.0);
+        assert_eq!(path_at(&path, 0.0, None), ([0.0; 3], [0.0; 3]));
+        let (p, v) = path_at(&path, 2.0, None);
         assert_eq!(p, [1.0, -2.0, 0.5]);
         assert_eq!(v, [1.0, -2.0, 0.5]);
-        assert_eq!(path_at(&path, 9.0), ([2.0, -4.0, 1.0], [0.0; 3]));
+        assert_eq!(path_at(&path, 9.0, None), ([2.0, -4.0, 1.0], [0.0; 3]));
+    }
+
+    #[test]
+    fn an_acceleration_limited_segment_goes_rest_to_rest_in_its_time() {
+        // 10 m in 20 s at 0.5 m/s²: cruise (10 − √80)/2 = 0.5279 m/s after 1.056 s
+        let path = [
+            Waypoint {
+                t_s: 0.0,
+                position_m: [0.0; 3],
+            },
+            Waypoint {
+                t_s: 20.0,
+                position_m: [10.0, 0.0, 0.0],
+            },
+        ];
+        let at = |t: f64| path_at(&path, t, Some(0.5));
+        let cruise = (10.0 - 80f64.sqrt()) / 2.0;
+        let ramp = cruise / 0.5;
+        assert!((at(10.0).1[0] - cruise).abs() < 1e-12);
+        assert!(
+            (at(0.5).1[0] - 0.25).abs() < 1e-12,
+            "accelerating at 0.5 m/s²"
+        );
+        assert!((at(0.5).0[0] - 0.0625).abs() < 1e-12, "s = a·t²/2");
+        assert!((at(ramp).0[0] - cruise * ramp / 2.0).abs() < 1e-9);
+        assert!((at(20.0).0[0] - 10.0).abs() < 1e-12 && at(20.0).1[0].abs() < 1e-12);
+        assert!((at(19.5).1[0] - 0.25).abs() < 1e-12, "decelerating");
+        // the speed never jumps: finite differences of the position match it
+        for k in 1..2000 {
+            let t = k as f64 * 0.01;
+            let fd = (at(t + 1e-6).0[0] - at(t - 1e-6).0[0]) / 2e-6;
+            assert!((fd - at(t).1[0]).abs() < 1e-5, "t = {t}");
+        }
     }
 }

@@ -58,28 +58,34 @@ fn run_scene(name: &str, duration_s: f64) -> cranetwin::app::RunOutcome {
 
 #[test]
 fn the_tool_point_follows_the_square_within_centimetres() {
-    // the first edge and a half (5 … 35 s): along the vessel by slewing, then up
-    let out = run_scene("tool_point_square.toml", 35.0);
+    // the whole square: along the vessel by slewing, up by luffing, back, down
+    let out = run_scene("tool_point_square.toml", 100.0);
     let t = out.signals.tracking.expect("tracking");
     eprintln!("square: RMS {} m, max {} m", t.rms_norm_m(), t.max_m);
-    // (the first 35 s are mostly the slew edge, the worst axis: 9.2 cm here, 6.8 cm over the square)
-    assert!(t.rms_norm_m() < 0.12, "RMS {} m", t.rms_norm_m());
-    assert!(t.max_m < 0.4, "max {} m", t.max_m);
+    // the bar: RMS ≤ 5 cm (3.2 cm here; max 12.5 cm as the slew starts)
+    assert!(t.rms_norm_m() <= 0.05, "RMS {} m", t.rms_norm_m());
+    assert!(t.max_m < 0.2, "max {} m", t.max_m);
     // the commands stay within the valves' range
     for c in ["main_u_cmd", "knuckle_u_cmd", "slew_u_cmd"] {
         let s = out.signals.stats(c).expect("command");
         assert!(s.min >= -1.0 && s.max <= 1.0, "{c}: {s:?}");
     }
-    // the target column is the path: at t = 25 s the second corner
+    // the target column is the path: the second corner at 27.5 s, and
+    // mid-edge at 0.5 m/s (16.25 s: 2.5 s of acceleration at 0.2 m/s² done)
+    let time = out.signals.column("t").expect("t");
     let target = out.signals.column("target_x_m").expect("target");
-    let i = out
-        .signals
-        .column("t")
-        .expect("t")
-        .iter()
-        .position(|&t| t >= 25.0)
-        .expect("row");
-    assert!((target[i] - -20.0).abs() < 1e-9, "{}", target[i]);
+    let at = |s: f64| time.iter().position(|&t| t >= s - 1e-9).expect("row");
+    assert!(
+        (target[at(27.5)] - -20.0).abs() < 1e-9,
+        "{}",
+        target[at(27.5)]
+    );
+    let speed = (target[at(16.3)] - target[at(16.2)]) / 0.1;
+    assert!((speed - 0.5).abs() < 1e-6, "cruise {speed} m/s");
+    assert!(
+        (target[at(6.0)] - (-30.0 + 0.1)).abs() < 1e-9,
+        "a·t²/2 after 1 s"
+    );
 }
 
 #[test]

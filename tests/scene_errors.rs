@@ -356,3 +356,25 @@ fn sea_table_errors_are_located() {
         "> 0",
     );
 }
+
+#[test]
+fn a_path_too_fast_for_its_acceleration_limit_is_located() {
+    let scene = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/tool_point_square.toml"),
+    )
+    .expect("scene readable");
+    // the second edge in 5 s instead of 22.5: 10 m needs 4·10/5² = 1.6 m/s²
+    let text = scene.replace(
+        "  [50.0, -20.0, -27.5, 24.0],",
+        "  [32.5, -20.0, -27.5, 24.0],",
+    );
+    assert_ne!(text, scene, "the edge was changed");
+    let err = run_fails(&text);
+    let line = line_of(&text, "[32.5, -20.0");
+    assert!(
+        err.contains(&format!("bad.toml:{line}:"))
+            && err.contains("needs an acceleration of at least 1.600 m/s²")
+            && err.contains("path_accel_m_s2 is 0.2"),
+        "{err}"
+    );
+}

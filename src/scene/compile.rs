@@ -209,6 +209,7 @@ pub const BOUNDS: &[(&str, f64, f64, &str)] = &[
         1.0e6,
         "times 0 to 1e6 s, positions within 1000 km",
     ),
+    ("path_accel_m_s2", 1.0e-3, 100.0, "1 mm/s² to 100 m/s²"),
     ("position_gain_per_s", 0.0, 100.0, "0 to 100 /s"),
     ("damping_m", 1.0e-6, 10.0, "1 µm to 10 m"),
     ("mru_latency_s", 0.0, 1.0, "0 to 1 s"),
@@ -1352,10 +1353,32 @@ fn control(
             });
         }
     }
+    let path_accel_m_s2 = s
+        .path_accel_m_s2
+        .map(|a| c.positive(cp("path_accel_m_s2"), Some(a), 1.0));
+    if let Some(a) = path_accel_m_s2 {
+        for (i, w) in path.windows(2).enumerate() {
+            let d: f64 = (0..3)
+                .map(|k| (w[1].position_m[k] - w[0].position_m[k]).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            let span = w[1].t_s - w[0].t_s;
+            let need = crate::control::segment_min_accel_m_s2(d, span);
+            if d > 0.0 && (span <= 0.0 || need > a) {
+                c.error(
+                    key_path!["control", "path", i + 1],
+                    format!(
+                        "this segment ({d:.3} m in {span} s) needs an acceleration of at least {need:.3} m/s² to go rest to rest; path_accel_m_s2 is {a}"
+                    ),
+                );
+            }
+        }
+    }
     Some(ControlModel {
         mode,
         frame,
         path,
+        path_accel_m_s2,
         position_gain_per_s: c.non_negative(cp("position_gain_per_s"), s.position_gain_per_s, 0.8),
         damping_m: c.positive(cp("damping_m"), s.damping_m, 0.05),
         mru_latency_s: c.non_negative(cp("mru_latency_s"), s.mru_latency_s, 0.01),

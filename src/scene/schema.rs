@@ -118,6 +118,9 @@ pub struct ControlSpec {
     /// Tool-point path `[[t_s, x_m, y_m, z_m], …]` in the frame; absent: where it starts.
     #[serde(default, deserialize_with = "exact::rows")]
     pub path: Option<Vec<[f64; 4]>>,
+    /// Each path segment rest to rest at this acceleration [m/s²]; absent:
+    /// constant speed per segment.
+    pub path_accel_m_s2: Option<f64>,
     /// Position gain [1/s], default 0.8.
     pub position_gain_per_s: Option<f64>,
     /// Least-squares damping [m], default 0.05.
