@@ -343,3 +343,51 @@ fn a_payload_sticks_or_slides_on_a_tilted_deck_as_coulomb_friction_says() {
         "{s1} m after 1 s"
     );
 }
+
+#[test]
+fn a_deep_penetration_is_pushed_out_gently_not_launched() {
+    // the container put 0.5 m into the deck (as a corner entering the deck's
+    // box from its side would be): it rises out at the push-out limit of
+    // 0.5 m/s and comes to rest on the deck, never flying off
+    use cranetwin::mechanics::Pose;
+    use cranetwin::mechanics::load::{Deck, Hoist};
+    use rapier3d_f64::glamx::DVec3;
+    let text = crane_with("[winch]\nstart = \"on_deck\"\nslack_m = 20.0\n[payload]\n");
+    let dir = tempfile::tempdir().expect("tmp");
+    let path = dir.path().join("s.toml");
+    std::fs::write(&path, text).expect("write");
+    let model = cranetwin::scene::load(&path).expect("valid");
+    let cranetwin::model::Plant::Crane(crane) = &model.plant else {
+        panic!("crane")
+    };
+    let deck = Pose::IDENTITY;
+    let tool = DVec3::new(-20.0, 0.0, 30.0);
+    let load = crane.load.as_ref().expect("hoist");
+    let dt = 1e-3;
+    let mut hoist = Hoist::new(
+        load,
+        (dt, crane.solver_iterations),
+        tool,
+        (deck, &crane.deck),
+        None,
+    );
+    let rest_z = hoist.hook_m().z;
+    hoist.state.body[2] -= 0.5;
+    let mut fastest: f64 = 0.0;
+    for k in 0..2000 {
+        hoist.apply(tool, DVec3::ZERO, 0.0);
+        hoist.set_next_deck_pose(Deck::Own, deck);
+        hoist.step(k as f64 * dt);
+        fastest = fastest.max(hoist.hook_motion().1.z);
+    }
+    assert!(
+        fastest < 0.52,
+        "rose at most at the push-out limit: {fastest} m/s"
+    );
+    let z = hoist.hook_m().z;
+    assert!(
+        (z - rest_z).abs() < 3e-3,
+        "back on the deck: {z} vs {rest_z} m"
+    );
+    assert!(hoist.hook_motion().1.length() < 1e-2, "at rest");
+}

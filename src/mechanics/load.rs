@@ -142,6 +142,11 @@ fn pose_from_array(a: &[f64; 7]) -> super::Pose {
 const CONTACT_SLOP_M: f64 = 1e-3;
 /// The share of the penetration beyond the slop pushed out per step.
 const CONTACT_BIAS: f64 = 0.2;
+/// The fastest a penetration is pushed out [m/s]: a corner that enters the
+/// deck's box from its side (the hull's sides are not modelled) is lifted
+/// out at this speed, not launched (0.2 of a 0.5 m penetration per 1 ms step
+/// would be 100 m/s).
+const CONTACT_MAX_PUSH_M_S: f64 = 0.5;
 /// Most contact points of one step: the payload's eight corners and the
 /// hook's lowest point, on each deck.
 const MAX_CONTACTS: usize = 9 * MAX_DECKS;
@@ -530,7 +535,7 @@ impl Hoist {
                 let target_n = if gap >= 0.0 {
                     -gap / dt
                 } else {
-                    CONTACT_BIAS * (-gap - CONTACT_SLOP_M).max(0.0) / dt
+                    (CONTACT_BIAS * (-gap - CONTACT_SLOP_M).max(0.0) / dt).min(CONTACT_MAX_PUSH_M_S)
                 };
                 let t0 = d.tangent;
                 let t = [t0, d.normal.cross(t0)];
