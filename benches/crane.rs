@@ -212,10 +212,7 @@ fn formulations_us(steps: u64) -> (f64, f64, f64) {
     let Plant::Crane(crane) = &model.plant else {
         panic!("crane")
     };
-    let mut crane = crane.clone();
-    crane.load = None;
-    crane.supply_deck = None;
-    crane.drives.retain(|d| d.mechanism != Mechanism::Winch);
+    let crane = crane.without_hoist();
     let units: Vec<_> = crane.units().collect();
     let mut chain = Mechanics::new(&crane, 1e-3, still_vessel_pose(), None).expect("chain");
     let mut rapier = RapierCrane::new(&crane, 1e-3, still_vessel_pose()).expect("rapier");

@@ -278,6 +278,16 @@ impl LoadModel {
 pub const HOOK_RADIUS_M: f64 = 0.3;
 
 impl CraneModel {
+    /// The same crane with no winch, rope, payload or supply deck (the
+    /// luffing and slewing mechanism alone: comparisons of formulations).
+    pub fn without_hoist(&self) -> CraneModel {
+        let mut crane = self.clone();
+        crane.load = None;
+        crane.supply_deck = None;
+        crane.drives.retain(|d| d.mechanism != Mechanism::Winch);
+        crane
+    }
+
     /// The drive moving `mechanism`.
     pub fn drive(&self, mechanism: Mechanism) -> Option<&DriveModel> {
         self.drives.iter().find(|d| d.mechanism == mechanism)

@@ -249,10 +249,7 @@ fn chain_against_rapier(sea_scene: &str, seconds: f64) -> (f64, f64, f64) {
     let Plant::Crane(crane) = &model.plant else {
         panic!("crane")
     };
-    let mut crane = crane.clone();
-    crane.load = None;
-    crane.supply_deck = None;
-    crane.drives.retain(|d| d.mechanism != Mechanism::Winch);
+    let crane = crane.without_hoist();
     let dt = model.solver.mechanics_step_s;
     let motion = |t: f64| BaseMotion::from_motion(&model.sea.vessel_motion_rates(t));
     let mut chain = Mechanics::new(&crane, dt, motion(0.0), None).expect("chain");

@@ -279,13 +279,18 @@ fn the_lift_lands_the_container_on_the_supply_vessel() {
     }
 }
 
-/// The payload on the crane vessel's deck tilted by `tilt_deg` (pitch), the
-/// rope slack: its displacement down the slope along the deck after 1 s and
-/// 2 s [m], stepped through the hoist alone.
-fn slide_on_a_tilted_deck(tilt_deg: f64) -> (f64, f64) {
-    use cranetwin::mechanics::Pose;
-    use cranetwin::mechanics::load::{Deck, Hoist};
-    use rapier3d_f64::glamx::{DQuat, DVec3};
+/// The container on the slack rope of the test crane's hoist, sitting on the
+/// crane vessel's deck at `deck` (the hoist alone, no crane), the sheave at
+/// `tool` in the deck's frame; returns the hoist, the sheave in the world and
+/// the step [s].
+fn hoist_on_deck(
+    deck: cranetwin::mechanics::Pose,
+    tool_in_deck: rapier3d_f64::glamx::DVec3,
+) -> (
+    cranetwin::mechanics::load::Hoist,
+    rapier3d_f64::glamx::DVec3,
+    f64,
+) {
     let text = crane_with("[winch]\nstart = \"on_deck\"\nslack_m = 20.0\n[payload]\n");
     let dir = tempfile::tempdir().expect("tmp");
     let path = dir.path().join("s.toml");
@@ -294,17 +299,28 @@ fn slide_on_a_tilted_deck(tilt_deg: f64) -> (f64, f64) {
     let cranetwin::model::Plant::Crane(crane) = &model.plant else {
         panic!("crane")
     };
-    let deck_pose = Pose::from_rotation(DQuat::from_rotation_y(tilt_deg.to_radians()));
-    let tool = deck_pose.transform_point(DVec3::new(-20.0, 0.0, 30.0));
+    let tool = deck.transform_point(tool_in_deck);
     let load = crane.load.as_ref().expect("hoist");
-    let dt = 1e-3;
-    let mut hoist = Hoist::new(
+    let dt = model.solver.mechanics_step_s;
+    let hoist = cranetwin::mechanics::load::Hoist::new(
         load,
         (dt, crane.solver_iterations),
         tool,
-        (deck_pose, &crane.deck),
+        (deck, &crane.deck),
         None,
     );
+    (hoist, tool, dt)
+}
+
+/// The payload on the crane vessel's deck tilted by `tilt_deg` (pitch), the
+/// rope slack: its displacement down the slope along the deck after 1 s and
+/// 2 s [m], stepped through the hoist alone.
+fn slide_on_a_tilted_deck(tilt_deg: f64) -> (f64, f64) {
+    use cranetwin::mechanics::Pose;
+    use cranetwin::mechanics::load::Deck;
+    use rapier3d_f64::glamx::{DQuat, DVec3};
+    let deck_pose = Pose::from_rotation(DQuat::from_rotation_y(tilt_deg.to_radians()));
+    let (mut hoist, tool, dt) = hoist_on_deck(deck_pose, DVec3::new(-20.0, 0.0, 30.0));
     let start = deck_pose.inverse_transform_point(hoist.hook_m());
     let mut at = [0.0; 2];
     for k in 0..2000 {
@@ -350,27 +366,10 @@ fn a_deep_penetration_is_pushed_out_gently_not_launched() {
     // box from its side would be): it rises out at the push-out limit of
     // 0.5 m/s and comes to rest on the deck, never flying off
     use cranetwin::mechanics::Pose;
-    use cranetwin::mechanics::load::{Deck, Hoist};
+    use cranetwin::mechanics::load::Deck;
     use rapier3d_f64::glamx::DVec3;
-    let text = crane_with("[winch]\nstart = \"on_deck\"\nslack_m = 20.0\n[payload]\n");
-    let dir = tempfile::tempdir().expect("tmp");
-    let path = dir.path().join("s.toml");
-    std::fs::write(&path, text).expect("write");
-    let model = cranetwin::scene::load(&path).expect("valid");
-    let cranetwin::model::Plant::Crane(crane) = &model.plant else {
-        panic!("crane")
-    };
     let deck = Pose::IDENTITY;
-    let tool = DVec3::new(-20.0, 0.0, 30.0);
-    let load = crane.load.as_ref().expect("hoist");
-    let dt = 1e-3;
-    let mut hoist = Hoist::new(
-        load,
-        (dt, crane.solver_iterations),
-        tool,
-        (deck, &crane.deck),
-        None,
-    );
+    let (mut hoist, tool, dt) = hoist_on_deck(deck, DVec3::new(-20.0, 0.0, 30.0));
     let rest_z = hoist.hook_m().z;
     hoist.state.body[2] -= 0.5;
     let mut fastest: f64 = 0.0;

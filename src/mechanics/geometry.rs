@@ -30,6 +30,24 @@ pub fn knuckle_cylinder_length_m(crane: &CraneModel, jib_angle_rad: f64) -> f64 
     distance([crane.knuckle_pin_x_m + r[0], r[1]], p.base_pin_m)
 }
 
+/// The boom and jib angles of the crane's initial strokes, or which stroke
+/// the mechanism cannot reach.
+pub fn initial_angles(crane: &CraneModel) -> anyhow::Result<(f64, f64)> {
+    let theta = boom_angle_for_stroke(crane, crane.initial_main_stroke_m).ok_or_else(|| {
+        anyhow::anyhow!(
+            "initial main stroke {} m is out of the mechanism's reach",
+            crane.initial_main_stroke_m
+        )
+    })?;
+    let phi = jib_angle_for_stroke(crane, crane.initial_knuckle_stroke_m).ok_or_else(|| {
+        anyhow::anyhow!(
+            "initial knuckle stroke {} m is out of the mechanism's reach",
+            crane.initial_knuckle_stroke_m
+        )
+    })?;
+    Ok((theta, phi))
+}
+
 /// The angle in `[lo, hi]` at which `length(angle) = target` (bisection; the
 /// length is monotonic over a cylinder's working range). `None` if out of reach.
 pub fn solve_angle(length: impl Fn(f64) -> f64, target_m: f64, lo: f64, hi: f64) -> Option<f64> {

@@ -37,6 +37,24 @@ pub const DIVERGED_JOINT_RATE_RAD_S: f64 = 20.0;
 /// A rigid transform (rapier's f64 pose).
 pub type Pose = rapier3d_f64::math::Pose;
 
+/// Cylinders per pair (main, knuckle), from the drive table (2 without a row).
+pub fn cylinder_counts(crane: &CraneModel) -> Result<(usize, usize)> {
+    let count = |p: Pair| {
+        crane
+            .drive(Mechanism::Cylinders(p))
+            .map_or(2, |d| d.count as usize)
+    };
+    let (main_count, knuckle_count) = (count(Pair::Main), count(Pair::Knuckle));
+    if !(1..=MAX_PAIR_CYLINDERS).contains(&main_count)
+        || !(1..=MAX_PAIR_CYLINDERS).contains(&knuckle_count)
+    {
+        return Err(anyhow!(
+            "a cylinder drive has 1 to {MAX_PAIR_CYLINDERS} cylinders (main {main_count}, knuckle {knuckle_count})"
+        ));
+    }
+    Ok((main_count, knuckle_count))
+}
+
 /// The vessel pose in still water: the vessel frame is the world frame.
 pub fn still_vessel_pose() -> Pose {
     Pose::IDENTITY
@@ -680,33 +698,8 @@ impl Mechanics {
         supply_pose: Option<Pose>,
     ) -> Result<Self> {
         let base = vessel.into();
-        let theta = geometry::boom_angle_for_stroke(crane, crane.initial_main_stroke_m)
-            .ok_or_else(|| {
-                anyhow!(
-                    "initial main stroke {} m is out of the mechanism's reach",
-                    crane.initial_main_stroke_m
-                )
-            })?;
-        let phi = geometry::jib_angle_for_stroke(crane, crane.initial_knuckle_stroke_m)
-            .ok_or_else(|| {
-                anyhow!(
-                    "initial knuckle stroke {} m is out of the mechanism's reach",
-                    crane.initial_knuckle_stroke_m
-                )
-            })?;
-        let count = |p: Pair| {
-            crane
-                .drive(Mechanism::Cylinders(p))
-                .map_or(2, |d| d.count as usize)
-        };
-        let (main_count, knuckle_count) = (count(Pair::Main), count(Pair::Knuckle));
-        if !(1..=MAX_PAIR_CYLINDERS).contains(&main_count)
-            || !(1..=MAX_PAIR_CYLINDERS).contains(&knuckle_count)
-        {
-            return Err(anyhow!(
-                "a cylinder drive has 1 to {MAX_PAIR_CYLINDERS} cylinders (main {main_count}, knuckle {knuckle_count})"
-            ));
-        }
+        let (theta, phi) = geometry::initial_angles(crane)?;
+        let (main_count, knuckle_count) = cylinder_counts(crane)?;
         let chain = Chain {
             base_in_vessel_m: DVec3::from_array(crane.base_in_vessel_m),
             main_pin_m: DVec3::new(crane.main_pin_m[0], 0.0, crane.main_pin_m[1]),

@@ -5,11 +5,11 @@
 //! between their pins, so the luffing loops close through rapier's impulse
 //! joints and the cylinder masses are real bodies. No hoist.
 
-use anyhow::{Result, anyhow};
+use anyhow::Result;
 use rapier3d_f64::glamx::{DQuat, DVec3};
 use rapier3d_f64::prelude::*;
 
-use super::{CranePoses, MAX_PAIR_CYLINDERS, Pose, StrokeState, geometry};
+use super::{CranePoses, Pose, StrokeState, geometry};
 use crate::model::{AxialBodyModel, BodyModel, CraneModel, CylinderPairModel, Pair};
 use crate::model::{Mechanism, UnitModel};
 
@@ -95,20 +95,7 @@ impl RapierCrane {
         world.integration_parameters.dt = dt_s;
         world.integration_parameters.num_solver_iterations = crane.solver_iterations.max(1);
 
-        let theta = geometry::boom_angle_for_stroke(crane, crane.initial_main_stroke_m)
-            .ok_or_else(|| {
-                anyhow!(
-                    "initial main stroke {} m is out of the mechanism's reach",
-                    crane.initial_main_stroke_m
-                )
-            })?;
-        let phi = geometry::jib_angle_for_stroke(crane, crane.initial_knuckle_stroke_m)
-            .ok_or_else(|| {
-                anyhow!(
-                    "initial knuckle stroke {} m is out of the mechanism's reach",
-                    crane.initial_knuckle_stroke_m
-                )
-            })?;
+        let (theta, phi) = geometry::initial_angles(crane)?;
 
         // vessel (kinematic) and the crane base frame on it
         let vessel = world.bodies.insert(
@@ -163,19 +150,7 @@ impl RapierCrane {
             (jib, crane.jib.mass_kg, DVec3::from_array(crane.jib.com_m)),
         ];
         // cylinder pairs, as many cylinders as the drive has units
-        let count = |p: Pair| {
-            crane
-                .drive(Mechanism::Cylinders(p))
-                .map_or(2, |d| d.count as usize)
-        };
-        let (main_count, knuckle_count) = (count(Pair::Main), count(Pair::Knuckle));
-        if !(1..=MAX_PAIR_CYLINDERS).contains(&main_count)
-            || !(1..=MAX_PAIR_CYLINDERS).contains(&knuckle_count)
-        {
-            return Err(anyhow!(
-                "a cylinder drive has 1 to {MAX_PAIR_CYLINDERS} cylinders (main {main_count}, knuckle {knuckle_count})"
-            ));
-        }
+        let (main_count, knuckle_count) = super::cylinder_counts(crane)?;
         let main = Self::cylinder_pair(
             &mut world,
             &mut pins,
