@@ -150,7 +150,7 @@ enum Command {
         /// Replay the valve commands a viewer session logged (`cranetwin view --log-commands`).
         #[arg(long, value_name = "FILE.csv")]
         replay: Option<PathBuf>,
-        /// Save the twin's state (rapier sets, hydraulic states, step) to FILE at `--at T`.
+        /// Save the twin's state (joints, vessel motion, hoist, hydraulic states, step) to FILE at `--at T`.
         #[arg(long, value_name = "FILE", requires = "at")]
         save_state: Option<PathBuf>,
         /// Simulated time of `--save-state` [s], a whole number of output intervals.

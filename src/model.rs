@@ -172,7 +172,8 @@ pub struct CraneModel {
     pub initial_knuckle_stroke_m: f64,
     /// Initial slew angle [rad].
     pub initial_slew_rad: f64,
-    /// Velocity solver iterations of rapier per step.
+    /// Contact solver sweeps per step of the hoist (and the rapier reference
+    /// crane's velocity iterations).
     pub solver_iterations: usize,
     /// The drives in command order (the unit table): each names its actuator,
     /// what it moves and how many hydraulic units act in parallel.

@@ -1,7 +1,7 @@
 //! Tool-point kinematics of the knuckle-boom crane in joint coordinates
 //! `q = (ψ slew, θ1 boom, φ jib)`: forward kinematics, the analytic Jacobian
 //! and the cylinders' stroke rates per joint rate, from the same pins and
-//! lengths the rapier crane is built from (one source of truth:
+//! lengths the mechanics are built from (one source of truth:
 //! [`crate::model::CraneModel`] and [`super::geometry`]).
 
 use super::geometry::{knuckle_cylinder_length_m, main_cylinder_length_m, rotate};

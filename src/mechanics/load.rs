@@ -56,7 +56,7 @@ pub struct Landing {
     pub peak_tension_n: f64,
 }
 
-/// The hoist's evolving state besides rapier's (saved with the mechanics).
+/// The hoist's evolving state (saved with the mechanics).
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct HoistState {
     /// Drum angle hauled in since t = 0 [rad].

@@ -8,8 +8,8 @@
 //! hold it together. The equations are Kane's (projected Newton–Euler):
 //! `M(q)·q̈ = Q − h(q, q̇, vessel)`, stepped semi-implicitly. Cylinder forces
 //! enter by virtual work (`Q = F·dL/dq`), the rope by the tool point's
-//! Jacobian. The hoist's hook and payload are a free rapier body with the
-//! decks' colliders ([`load`]). Knows nothing of hydraulics: it reports
+//! Jacobian. The hoist's hook and payload are a free body of ours with the
+//! decks' contacts ([`load`]). Knows nothing of hydraulics: it reports
 //! strokes and rates and applies the forces it is given. [`reference`] keeps
 //! the rapier impulse-joint crane this replaced, for tests and benchmarks.
 
@@ -671,7 +671,7 @@ struct Applied {
 
 /// Everything of the mechanics that changes while stepping: the joint
 /// coordinates and rates, the vessel's motion, the forces set for the step
-/// and the hoist's rapier world.
+/// and the hoist.
 pub struct Mechanics {
     chain: Chain,
     dt_s: f64,

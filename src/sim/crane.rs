@@ -1,4 +1,4 @@
-//! The crane loop: a fixed mechanics step (rapier) in this thread, the
+//! The crane loop: a fixed mechanics step (the reduced-coordinate chain) in this thread, the
 //! hydraulics in their own task thread, exchanging in lockstep once per step.
 //! Time is `step · dt`; nothing here reads a clock.
 //!
@@ -29,7 +29,7 @@ pub const DIVERGED_PRESSURE_FACTOR: f64 = 4.0;
 pub struct CraneState {
     /// Mechanics steps taken.
     pub step: u64,
-    /// The rapier crane.
+    /// The crane's mechanics.
     pub mechanics: Mechanics,
     /// Each hydraulic unit's `[y, ẏ, p_A, p_B]`, in [`CraneModel::units`] order.
     pub hydraulics: Vec<[f64; 4]>,
