@@ -24,6 +24,15 @@ impl Drop for KillOnDrop {
     }
 }
 
+/// `cranetwin run SCENE --control external --instance INSTANCE`, to add to.
+fn external_twin(scene: impl AsRef<std::ffi::OsStr>, instance: &str) -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_cranetwin"));
+    c.arg("run")
+        .arg(scene)
+        .args(["--control", "external", "--instance", instance]);
+    c
+}
+
 #[test]
 fn an_external_controller_drives_the_twin_and_the_watchdog_catches_its_silence() {
     let instance = format!("test{}", std::process::id());
@@ -33,18 +42,8 @@ fn an_external_controller_drives_the_twin_and_the_watchdog_catches_its_silence()
 
     let ctl = Controller::connect(&instance).expect("controller");
 
-    let twin = Command::new(env!("CARGO_BIN_EXE_cranetwin"))
-        .arg("run")
-        .arg(&scene)
-        .args([
-            "--control",
-            "external",
-            "--instance",
-            &instance,
-            "--realtime",
-            "--duration",
-            "4",
-        ])
+    let twin = external_twin(&scene, &instance)
+        .args(["--realtime", "--duration", "4"])
         .args(["--watchdog-ms", "100", "--state-every", "10", "--signals"])
         .arg(&csv)
         .stdout(Stdio::null())
@@ -185,18 +184,8 @@ fn lockstep_run(tag: &str, n: u64, late: Duration, watchdog_ms: &str) -> String 
     let csv = dir.path().join("s.csv");
     let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/default.toml");
     let duration = format!("{}", n as f64 * 0.01);
-    let mut twin = Command::new(env!("CARGO_BIN_EXE_cranetwin"))
-        .arg("run")
-        .arg(&scene)
-        .args([
-            "--control",
-            "external",
-            "--instance",
-            &instance,
-            "--lockstep",
-            "--duration",
-            &duration,
-        ])
+    let mut twin = external_twin(&scene, &instance)
+        .args(["--lockstep", "--duration", &duration])
         .args([
             "--watchdog-ms",
             watchdog_ms,
@@ -295,10 +284,7 @@ fn a_second_twin_on_a_live_instance_is_refused() {
     let instance = format!("dup{}", std::process::id());
     let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/default.toml");
     let twin = |extra: &[&str]| {
-        Command::new(env!("CARGO_BIN_EXE_cranetwin"))
-            .arg("run")
-            .arg(&scene)
-            .args(["--control", "external", "--instance", &instance])
+        external_twin(&scene, &instance)
             .args(extra)
             .stdout(Stdio::null())
             .stderr(Stdio::piped())
@@ -345,18 +331,8 @@ fn the_python_client_drives_the_twin() {
     let dir = tempfile::tempdir().expect("tmp");
     let csv = dir.path().join("s.csv");
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let twin = Command::new(env!("CARGO_BIN_EXE_cranetwin"))
-        .arg("run")
-        .arg(root.join("scenes/default.toml"))
-        .args([
-            "--control",
-            "external",
-            "--instance",
-            &instance,
-            "--realtime",
-            "--duration",
-            "5",
-        ])
+    let twin = external_twin(root.join("scenes/default.toml"), &instance)
+        .args(["--realtime", "--duration", "5"])
         .args(["--watchdog-ms", "200", "--signals"])
         .arg(&csv)
         .stdout(Stdio::null())
@@ -413,14 +389,8 @@ fn the_python_square_client_draws_a_square_through_the_tool_point_service() {
     let dir = tempfile::tempdir().expect("tmp");
     let csv = dir.path().join("s.csv");
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let twin = Command::new(env!("CARGO_BIN_EXE_cranetwin"))
-        .arg("run")
-        .arg(root.join("scenes/tool_point_square.toml"))
+    let twin = external_twin(root.join("scenes/tool_point_square.toml"), &instance)
         .args([
-            "--control",
-            "external",
-            "--instance",
-            &instance,
             "--lockstep",
             "--duration",
             "50",
