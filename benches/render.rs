@@ -1,61 +1,197 @@
-//! Offscreen frames per second: render + readback alone at 1280×720 and
-//! 1920×1080, and the whole clip pipeline (simulation, render, readback, PNG
-//! and MP4 encoding overlapped on the encoder thread and ffmpeg).
+//! Offscreen frames per second and anti-aliasing quality.
+//!
+//! - render + readback alone at 1280×720 for every anti-aliasing choice, and
+//!   at 1920×1080 for the default one;
+//! - each choice's FLIP score (mean, 99th percentile) against a 3×3
+//!   supersampled reference (9 samples per pixel, box-filtered in linear light)
+//!   of the same default-scene frame;
+//! - the whole clip pipeline (simulation, render, readback, PNG and MP4
+//!   encoding overlapped on the encoder thread and ffmpeg), with and without
+//!   PNG frames.
+//!
+//! `CRANETWIN_BENCH_FRAMES=N` sets the frames per timing (default 60);
+//! `CRANETWIN_BENCH_DUMP=DIR` writes the reference and each choice's frame
+//! there as PNG.
 
 use std::path::Path;
 use std::time::Instant;
 
 use cranetwin::app::clip::{asset_files, frame_desc};
-use cranetwin::app::{RunRequest, default_assets_dir, run};
+use cranetwin::app::default_assets_dir;
 use cranetwin::mechanics::{Mechanics, still_vessel_pose};
-use cranetwin::model::Plant;
-use cranetwin::render::Renderer;
+use cranetwin::model::{Model, Plant};
+use cranetwin::render::{Antialiasing, FrameDesc, Renderer};
+
+const SSAA: u32 = 3;
+
+fn frames_per_timing() -> usize {
+    std::env::var("CRANETWIN_BENCH_FRAMES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(60)
+}
+
+/// Frames per second of `r` rendering the default scene's first camera.
+fn render_fps(r: &mut Renderer, desc: &dyn Fn(f64) -> FrameDesc) -> f64 {
+    r.render(&desc(0.0)).expect("warm-up");
+    let n = frames_per_timing();
+    let t0 = Instant::now();
+    for k in 0..n {
+        r.render(&desc(k as f64 / 30.0)).expect("render");
+    }
+    n as f64 / t0.elapsed().as_secs_f64()
+}
+
+fn srgb_to_linear(c: u8) -> f32 {
+    let c = f32::from(c) / 255.0;
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+fn linear_to_srgb(c: f32) -> u8 {
+    let c = if c <= 0.003_130_8 {
+        c * 12.92
+    } else {
+        1.055 * c.powf(1.0 / 2.4) - 0.055
+    };
+    (c * 255.0).round().clamp(0.0, 255.0) as u8
+}
+
+/// RGB8 of an RGBA8 frame.
+fn rgb(rgba: &[u8]) -> Vec<u8> {
+    rgba.chunks_exact(4)
+        .flat_map(|p| [p[0], p[1], p[2]])
+        .collect()
+}
+
+/// A `w×h` RGB8 frame from a `(SSAA·w)×(SSAA·h)` RGBA8 one, each pixel the
+/// mean of its SSAA×SSAA samples in linear light.
+fn downsample(big: &[u8], w: u32, h: u32) -> Vec<u8> {
+    let (w, h, s) = (w as usize, h as usize, SSAA as usize);
+    let mut out = Vec::with_capacity(w * h * 3);
+    for y in 0..h {
+        for x in 0..w {
+            for ch in 0..3 {
+                let mut sum = 0.0;
+                for dy in 0..s {
+                    for dx in 0..s {
+                        let i = ((y * s + dy) * w * s + x * s + dx) * 4 + ch;
+                        sum += srgb_to_linear(big[i]);
+                    }
+                }
+                out.push(linear_to_srgb(sum / (s * s) as f32));
+            }
+        }
+    }
+    out
+}
+
+/// FLIP mean and 99th percentile of `actual` against `reference` (RGB8),
+/// and the error map (magma colours, RGB8).
+fn flip(reference: &[u8], actual: &[u8], w: u32, h: u32) -> (f32, f32, Vec<u8>) {
+    let r = nv_flip::FlipImageRgb8::with_data(w, h, reference);
+    let a = nv_flip::FlipImageRgb8::with_data(w, h, actual);
+    let err = nv_flip::flip(r, a, nv_flip::DEFAULT_PIXELS_PER_DEGREE);
+    let mut pool = nv_flip::FlipPool::from_image(&err);
+    let map = err.apply_color_lut(&nv_flip::magma_lut()).to_vec();
+    (pool.mean(), pool.get_percentile(0.99, true), map)
+}
+
+/// The clip pipeline as `make demo` runs it: the command line in its own
+/// process (a process's first renderer; later ones in the same process were
+/// measured up to 25 % slower, see docs/rendering.md).
+fn clip_fps(scene: &Path, frames_too: bool) -> f64 {
+    let dir = tempfile::tempdir().expect("tmp");
+    let seconds = 4.0;
+    let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_cranetwin"));
+    cmd.arg("run")
+        .arg(scene)
+        .args(["--duration", &seconds.to_string()])
+        .arg("--video")
+        .arg(dir.path().join("clip.mp4"))
+        .args(["--fps", "30", "--size", "1280x720"])
+        .stdout(std::process::Stdio::null());
+    if frames_too {
+        cmd.arg("--frames").arg(dir.path().join("frames"));
+    }
+    let t0 = Instant::now();
+    let status = cmd.status().expect("cranetwin runs");
+    assert!(status.success(), "the clip failed");
+    (seconds * 30.0 + 1.0) / t0.elapsed().as_secs_f64()
+}
 
 fn main() {
+    // SAFETY: first thing in main, before any thread exists.
+    #[allow(unsafe_code)]
+    unsafe {
+        cranetwin::render::quiet_window_system_probe();
+    }
     let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/default.toml");
-    let model = cranetwin::scene::load(&scene).expect("valid scene");
+    let model: Model = cranetwin::scene::load(&scene).expect("valid scene");
     let Plant::Crane(crane) = &model.plant else {
         panic!("crane scene")
     };
     let mechanics = Mechanics::new(crane, 1e-3, still_vessel_pose(), model.sea.supply_pose(0.0))
         .expect("builds");
     let poses = mechanics.poses();
-    for (w, h) in [(1280, 720), (1920, 1080)] {
-        let mut r = Renderer::new(w, h, &asset_files(&default_assets_dir())).expect("renderer");
-        let cam = &model.render.cameras[0];
-        let n = 30;
-        r.render(&frame_desc(&model, &poses, 0.0, cam))
-            .expect("warm-up");
-        let t0 = Instant::now();
-        for k in 0..n {
-            r.render(&frame_desc(&model, &poses, k as f64 / 30.0, cam))
-                .expect("render");
+    let cam = &model.render.cameras[0];
+    let desc = |t: f64| frame_desc(&model, &poses, t, cam);
+    let files = asset_files(&default_assets_dir());
+    let (w, h) = (1280, 720);
+
+    let mut reference = Renderer::new((SSAA * w, SSAA * h), &files, Antialiasing::None)
+        .expect("reference renderer");
+    let adapter = reference.adapter_name();
+    let reference = downsample(&reference.render(&desc(0.0)).expect("reference"), w, h);
+    let dump = std::env::var_os("CRANETWIN_BENCH_DUMP").map(std::path::PathBuf::from);
+    let save = |name: &str, rgb: &[u8]| {
+        if let Some(dir) = &dump {
+            std::fs::create_dir_all(dir).expect("dump folder");
+            image::save_buffer(
+                dir.join(format!("{name}.png")),
+                rgb,
+                w,
+                h,
+                image::ExtendedColorType::Rgb8,
+            )
+            .expect("dump");
         }
-        let fps = n as f64 / t0.elapsed().as_secs_f64();
+    };
+    save("reference", &reference);
+    println!("on {adapter}, default scene, camera `{}`", cam.name);
+    for aa in Antialiasing::ALL {
+        let mut r = Renderer::new((w, h), &files, aa).expect("renderer");
+        let frame = rgb(&r.render(&desc(0.0)).expect("frame"));
+        save(aa.name(), &frame);
+        let (mean, p99, map) = flip(&reference, &frame, w, h);
+        save(&format!("{}-flip", aa.name()), &map);
+        let fps = render_fps(&mut r, &desc);
+        let default = if aa == Antialiasing::default() {
+            " (default)"
+        } else {
+            ""
+        };
         println!(
-            "render + readback {w}×{h} on {}: {fps:.1} frames/s",
-            r.adapter_name()
+            "render + readback {w}×{h}, {:>5}{default}: {fps:5.1} frames/s; FLIP vs {SSAA}×{SSAA} supersampled: mean {mean:.4}, p99 {p99:.3}",
+            aa.name()
         );
     }
-    {
-        let (w, h) = (1280, 720);
-        let dir = tempfile::tempdir().expect("tmp");
-        let seconds = 2.0;
-        let t0 = Instant::now();
-        run(&RunRequest {
-            scene: scene.clone(),
-            duration_s: Some(seconds),
-            frames: Some(dir.path().join("frames")),
-            video: Some(dir.path().join("clip.mp4")),
-            fps: Some(30),
-            size: Some((w, h)),
-            ..RunRequest::default()
-        })
-        .expect("clip");
-        let frames = seconds * 30.0 + 1.0;
-        println!(
-            "whole clip pipeline {w}×{h} (sim + render + PNG + MP4): {:.1} frames/s",
-            frames / t0.elapsed().as_secs_f64()
-        );
-    }
+    let mut r = Renderer::new((1920, 1080), &files, Antialiasing::default()).expect("renderer");
+    println!(
+        "render + readback 1920×1080, {}: {:.1} frames/s",
+        Antialiasing::default().name(),
+        render_fps(&mut r, &desc)
+    );
+    drop(r);
+    println!(
+        "whole clip pipeline {w}×{h} (sim + render + PNG + MP4): {:.1} frames/s",
+        clip_fps(&scene, true)
+    );
+    println!(
+        "whole clip pipeline {w}×{h} (sim + render + MP4): {:.1} frames/s",
+        clip_fps(&scene, false)
+    );
 }

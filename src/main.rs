@@ -293,39 +293,12 @@ fn sweep_command(
 /// Exit status of a run stopped by SIGINT or SIGTERM (its outputs were kept).
 const EXIT_INTERRUPTED: u8 = 130;
 
-/// Gives the process a private runtime directory when `XDG_RUNTIME_DIR` is
-/// unset or not a directory (a headless shell, a container, CI): Mesa's Vulkan
-/// window-system layer, which wgpu's instance always loads, otherwise prints
-/// `error: XDG_RUNTIME_DIR is invalid or not set` twice on every render,
-/// although an offscreen render never uses a window system. A directory of
-/// ours (mode 0700, owned by us) under the temporary directory is set;
-/// anything else is left alone.
-fn ensure_runtime_dir() {
-    use std::os::unix::fs::{DirBuilderExt, MetadataExt, PermissionsExt};
-    let valid =
-        std::env::var_os("XDG_RUNTIME_DIR").is_some_and(|d| std::path::Path::new(&d).is_dir());
-    if valid {
-        return;
-    }
-    let Ok(me) = std::fs::metadata("/proc/self") else {
-        return;
-    };
-    let dir = std::env::temp_dir().join(format!("cranetwin-runtime-{}", me.uid()));
-    let _ = std::fs::DirBuilder::new().mode(0o700).create(&dir);
-    let ours = std::fs::symlink_metadata(&dir)
-        .is_ok_and(|m| m.is_dir() && m.uid() == me.uid() && m.permissions().mode() & 0o077 == 0);
-    if ours {
-        // SAFETY: called first thing in `main`, before any thread exists, so
-        // nothing reads the environment concurrently.
-        #[allow(unsafe_code)]
-        unsafe {
-            std::env::set_var("XDG_RUNTIME_DIR", &dir);
-        }
-    }
-}
-
 fn main() -> ExitCode {
-    ensure_runtime_dir();
+    // SAFETY: first thing in `main`, before any thread exists.
+    #[allow(unsafe_code)]
+    unsafe {
+        cranetwin::render::quiet_window_system_probe();
+    }
     tracing_subscriber::fmt()
         .with_env_filter(
             tracing_subscriber::EnvFilter::try_from_env("CRANETWIN_LOG")

@@ -1,12 +1,13 @@
 //! Offscreen clips: builds a frame description from the crane's poses, renders
-//! it, and hands the pixels to an encoder thread that writes PNG frames
-//! (atomically) and pipes them into ffmpeg (H.264, yuv420p, bit-exact flags,
-//! one thread). Rendering the next frame overlaps encoding the last one.
+//! it, and hands the pixels to two writer threads through bounded queues: one
+//! writes PNG frames (atomically), one pipes them into ffmpeg (H.264, yuv420p,
+//! bit-exact flags, one thread). Rendering the next frame overlaps writing
+//! the last ones.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Child, ChildStdin, Command, Stdio};
-use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
+use std::sync::mpsc::{SyncSender, sync_channel};
 use std::thread::JoinHandle;
 
 use anyhow::{Context, Result, anyhow, bail};
@@ -99,6 +100,7 @@ pub fn frame_desc(model: &Model, poses: &CranePoses, t_s: f64, cam: &CameraModel
     let instance = |mesh: usize, pose: &rapier3d_f64::math::Pose| Instance {
         mesh,
         world_from_mesh: pose_matrix(pose),
+        line: false,
     };
     let mut instances = vec![
         instance(VESSEL, &poses.vessel),
@@ -124,6 +126,7 @@ pub fn frame_desc(model: &Model, poses: &CranePoses, t_s: f64, cam: &CameraModel
         instances.push(Instance {
             mesh: MARKER,
             world_from_mesh: Mat4::from_translation(Vec3::new(t.x as f32, t.y as f32, t.z as f32)),
+            line: false,
         });
     }
     let base = poses.king.translation;
@@ -155,6 +158,7 @@ fn rope_instance(a: Vec3, b: Vec3) -> Option<Instance> {
             rotation,
             a,
         ),
+        line: true,
     })
 }
 
@@ -179,6 +183,7 @@ fn load_instances(crane: &crate::model::CraneModel, poses: &CranePoses, out: &mu
                     (deck.beam_m / b) as f32,
                     1.0,
                 )),
+            line: false,
         });
     }
     let (Some(hook), Some(load)) = (poses.hook, crane.load) else {
@@ -187,6 +192,7 @@ fn load_instances(crane: &crate::model::CraneModel, poses: &CranePoses, out: &mu
     out.push(Instance {
         mesh: HOOK,
         world_from_mesh: pose_matrix(&hook),
+        line: false,
     });
     out.extend(rope_instance(f(poses.tool_point_m), f(hook.translation)));
     if let Some(p) = load.payload {
@@ -205,6 +211,7 @@ fn load_instances(crane: &crate::model::CraneModel, poses: &CranePoses, out: &mu
                     (p.size_m[1] / s[1]) as f32,
                     (p.size_m[2] / s[2]) as f32,
                 )),
+            line: false,
         });
         // four sling legs from the hook's eye to the top corners
         let eye = hook.transform_point(rapier3d_f64::glamx::DVec3::new(0.0, 0.0, -1.0));
@@ -263,47 +270,91 @@ pub struct ClipRequest {
     pub width: u32,
     /// Size [px].
     pub height: u32,
+    /// Anti-aliasing.
+    pub antialiasing: crate::render::Antialiasing,
 }
 
+/// A rendered frame on its way to the writers (shared: PNG and MP4 read the
+/// same pixels).
 struct Encoded {
     index: u64,
     rgba: Vec<u8>,
 }
 
-/// The encoder thread's state: PNG frames and the ffmpeg pipe.
-struct Encoder {
-    frames_dir: Option<PathBuf>,
-    width: u32,
-    height: u32,
-    ffmpeg: Option<(Child, ChildStdin)>,
+/// The writer threads' results: the ffmpeg child to wait for, if any.
+type WriterResult = Result<Option<Child>>;
+
+/// One writer on its own thread, fed through a bounded queue.
+struct Writer {
+    to: SyncSender<std::sync::Arc<Encoded>>,
+    thread: JoinHandle<WriterResult>,
 }
 
-impl Encoder {
-    fn handle(&mut self, frame: Encoded) -> Result<()> {
-        if let Some(dir) = &self.frames_dir {
+impl Writer {
+    /// A thread named `name` owning `state`, running `each` on every frame,
+    /// then `last` once the queue closes.
+    fn spawn<S: Send + 'static>(
+        name: &str,
+        mut state: S,
+        each: impl Fn(&mut S, &Encoded) -> Result<()> + Send + 'static,
+        last: impl FnOnce(S) -> WriterResult + Send + 'static,
+    ) -> Result<Self> {
+        // bounded: the renderer runs at most two frames ahead of a writer
+        let (to, rx) = sync_channel::<std::sync::Arc<Encoded>>(2);
+        let thread = std::thread::Builder::new()
+            .name(name.into())
+            .spawn(move || {
+                for frame in rx {
+                    each(&mut state, &frame)?;
+                }
+                last(state)
+            })
+            .with_context(|| format!("cannot start the {name} thread"))?;
+        Ok(Self { to, thread })
+    }
+}
+
+/// PNG frames, atomically, one file each.
+fn png_writer(dir: PathBuf, width: u32, height: u32) -> Result<Writer> {
+    Writer::spawn(
+        "clip-png",
+        (),
+        move |(), frame| {
             let rgb: Vec<u8> = frame
                 .rgba
                 .chunks_exact(4)
                 .flat_map(|p| [p[0], p[1], p[2]])
                 .collect();
             let path = dir.join(format!("frame_{:06}.png", frame.index));
-            crate::output::write_png_rgb(&path, self.width, self.height, &rgb)?;
-        }
-        if let Some((_, stdin)) = &mut self.ffmpeg {
-            stdin
-                .write_all(&frame.rgba)
-                .context("ffmpeg stopped reading frames")?;
-        }
-        Ok(())
-    }
+            crate::output::write_png_rgb(&path, width, height, &rgb)
+        },
+        |()| Ok(None),
+    )
 }
 
-/// A running clip: the renderer here, the encoder in its own thread.
+/// Raw frames into ffmpeg's stdin; closing it ends the stream.
+fn ffmpeg_writer(child: Child, stdin: ChildStdin) -> Result<Writer> {
+    Writer::spawn(
+        "clip-ffmpeg",
+        (child, stdin),
+        |(_, stdin), frame| {
+            stdin
+                .write_all(&frame.rgba)
+                .context("ffmpeg stopped reading frames")
+        },
+        |(child, stdin)| {
+            drop(stdin);
+            Ok(Some(child))
+        },
+    )
+}
+
+/// A running clip: the renderer here, PNG frames and the MP4 pipe each on
+/// their own thread (ffmpeg encodes in its own process).
 pub struct ClipSink {
     renderer: Renderer,
     camera: CameraModel,
-    to_encoder: Option<SyncSender<Encoded>>,
-    encoder: Option<JoinHandle<Result<Option<Child>>>>,
+    writers: Vec<Writer>,
     video_part: Option<PathBuf>,
     video: Option<PathBuf>,
     ffmpeg_missing: bool,
@@ -364,21 +415,14 @@ fn spawn_ffmpeg(req: &ClipRequest, part: &Path) -> Result<(Child, ChildStdin)> {
     Ok((child, stdin))
 }
 
-fn encoder_loop(mut enc: Encoder, rx: Receiver<Encoded>) -> Result<Option<Child>> {
-    for frame in rx {
-        enc.handle(frame)?;
-    }
-    // closing stdin ends the stream
-    Ok(enc.ffmpeg.take().map(|(child, stdin)| {
-        drop(stdin);
-        child
-    }))
-}
-
 impl ClipSink {
     /// Opens the renderer and the encoder for a clip of `model` with `camera`.
     pub fn start(camera: &CameraModel, req: &ClipRequest, assets_dir: &Path) -> Result<Self> {
-        let renderer = Renderer::new(req.width, req.height, &asset_files(assets_dir))?;
+        let renderer = Renderer::new(
+            (req.width, req.height),
+            &asset_files(assets_dir),
+            req.antialiasing,
+        )?;
         tracing::info!("rendering on {}", renderer.adapter_name());
         if let Some(dir) = &req.frames_dir {
             std::fs::create_dir_all(dir)
@@ -405,23 +449,17 @@ impl ClipSink {
                 }
             }
         }
-        let enc = Encoder {
-            frames_dir: req.frames_dir.clone(),
-            width: req.width,
-            height: req.height,
-            ffmpeg,
-        };
-        // bounded: the renderer runs at most two frames ahead of the encoder
-        let (tx, rx) = sync_channel::<Encoded>(2);
-        let encoder = std::thread::Builder::new()
-            .name("clip-encoder".into())
-            .spawn(move || encoder_loop(enc, rx))
-            .context("cannot start the encoder thread")?;
+        let mut writers = Vec::new();
+        if let Some(dir) = &req.frames_dir {
+            writers.push(png_writer(dir.clone(), req.width, req.height)?);
+        }
+        if let Some((child, stdin)) = ffmpeg {
+            writers.push(ffmpeg_writer(child, stdin)?);
+        }
         Ok(Self {
             renderer,
             camera: camera.clone(),
-            to_encoder: Some(tx),
-            encoder: Some(encoder),
+            writers,
             video_part,
             video: req.video.clone(),
             ffmpeg_missing,
@@ -446,13 +484,12 @@ impl ClipSink {
     ) -> Result<()> {
         let desc = frame_desc(model, poses, t_s, camera);
         let rgba = self.renderer.render(&desc)?;
-        let tx = self
-            .to_encoder
-            .as_ref()
-            .ok_or_else(|| anyhow!("clip already finished"))?;
-        if tx.send(Encoded { index, rgba }).is_err() {
-            // the encoder stopped: its error is reported by finish()
-            return self.finish().and(Err(anyhow!("the clip encoder stopped")));
+        let frame = std::sync::Arc::new(Encoded { index, rgba });
+        for w in &self.writers {
+            if w.to.send(frame.clone()).is_err() {
+                // a writer stopped: its error is reported by finish()
+                return self.finish().and(Err(anyhow!("the clip writer stopped")));
+            }
         }
         self.frames += 1;
         Ok(())
@@ -460,13 +497,27 @@ impl ClipSink {
 
     /// Waits for the encoder and ffmpeg, then moves the video into place.
     pub fn finish(&mut self) -> Result<()> {
-        drop(self.to_encoder.take());
-        let child = match self.encoder.take() {
-            Some(h) => h
-                .join()
-                .map_err(|_| anyhow!("the clip encoder panicked"))??,
-            None => None,
-        };
+        // every writer is joined (closing its queue first) before an error is
+        // reported, so ffmpeg's stdin is closed whatever failed
+        let mut child = None;
+        let mut first_error = None;
+        for w in std::mem::take(&mut self.writers) {
+            drop(w.to);
+            match w.thread.join() {
+                Ok(Ok(c)) => child = child.or(c),
+                Ok(Err(e)) => first_error = first_error.or(Some(e)),
+                Err(_) => first_error = first_error.or(Some(anyhow!("a clip writer panicked"))),
+            }
+        }
+        if let Some(e) = first_error {
+            if let Some(mut c) = child {
+                let _ = c.wait();
+            }
+            if let Some(p) = self.video_part.take() {
+                let _ = std::fs::remove_file(p);
+            }
+            return Err(e);
+        }
         if let Some(mut child) = child {
             let status = child.wait().context("ffmpeg did not finish")?;
             let part = self.video_part.take();
@@ -501,11 +552,11 @@ impl ClipSink {
 impl Drop for ClipSink {
     fn drop(&mut self) {
         // an unfinished clip leaves no half-written video behind
-        drop(self.to_encoder.take());
-        if let Some(h) = self.encoder.take()
-            && let Ok(Ok(Some(mut child))) = h.join()
-        {
-            let _ = child.wait();
+        for w in std::mem::take(&mut self.writers) {
+            drop(w.to);
+            if let Ok(Ok(Some(mut child))) = w.thread.join() {
+                let _ = child.wait();
+            }
         }
         if let Some(p) = self.video_part.take() {
             let _ = std::fs::remove_file(p);
@@ -552,6 +603,10 @@ pub fn render_still(
             controller.target_world_at(model, 0.0),
         ));
     }
-    let mut renderer = Renderer::new(width, height, &asset_files(assets_dir))?;
+    let mut renderer = Renderer::new(
+        (width, height),
+        &asset_files(assets_dir),
+        model.render.antialiasing,
+    )?;
     renderer.render(&frame_desc(model, &poses, 0.0, cam))
 }

@@ -989,20 +989,20 @@ impl Viewer {
                 .first()
                 .copied()
                 .unwrap_or(wgpu::CompositeAlphaMode::Auto),
-            view_formats: vec![],
+            // the renderer encodes sRGB itself and draws into a plain view
+            view_formats: vec![format.remove_srgb_suffix()],
             color_space: wgpu::SurfaceColorSpace::Auto,
         };
         surface.configure(&device, &config);
+        let view_format = format.remove_srgb_suffix();
         let egui_renderer =
-            egui_wgpu::Renderer::new(&device, format, egui_wgpu::RendererOptions::default());
+            egui_wgpu::Renderer::new(&device, view_format, egui_wgpu::RendererOptions::default());
         let renderer = Renderer::with_device(
-            device,
-            queue,
-            adapter.get_info(),
-            config.width,
-            config.height,
+            (device, queue, adapter.get_info()),
+            (config.width, config.height),
             &asset_files(&self.req.assets),
-            format,
+            view_format,
+            self.model.render.antialiasing,
         )?;
         tracing::info!("viewer on {}", renderer.adapter_name());
         let egui_state = egui_winit::State::new(
@@ -1084,7 +1084,10 @@ impl Viewer {
                 return Ok(());
             }
         };
-        let view = frame.texture.create_view(&Default::default());
+        let view = frame.texture.create_view(&wgpu::TextureViewDescriptor {
+            format: Some(gpu.config.format.remove_srgb_suffix()),
+            ..Default::default()
+        });
         let mut enc = device.create_command_encoder(&Default::default());
         gpu.renderer.encode(&desc, &mut enc, &view)?;
         let screen = egui_wgpu::ScreenDescriptor {
@@ -1308,6 +1311,7 @@ pub fn view(req: ViewRequest) -> Result<()> {
             fps: RECORD_FPS,
             width: w - w % 2,
             height: h - h % 2,
+            antialiasing: viewer.model.render.antialiasing,
         };
         viewer.recorder = Some(super::clip::ClipSink::start(
             &cam,

@@ -127,6 +127,18 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     Box::new(file).finish()
 }
 
+/// [`write_atomic`] without flushing the data to the disk before the rename:
+/// for the thousands of frames of a clip, where a flush per frame cost more
+/// than encoding it. A frame is still never seen half-written under its name;
+/// only a machine crash can lose frames the kernel had not written yet.
+pub fn write_atomic_unsynced(path: &Path, bytes: &[u8]) -> Result<()> {
+    use crate::sim::signals::RowSink;
+    let mut file = StreamFile::create(path)?;
+    file.sync = false;
+    file.write_bytes(bytes)?;
+    Box::new(file).finish()
+}
+
 /// A file written as a run goes: to a temporary file beside its target,
 /// renamed into place by [`crate::sim::signals::RowSink::finish`] (a device or
 /// FIFO is written directly). Dropped unfinished, the temporary file goes.
@@ -135,6 +147,8 @@ pub struct StreamFile {
     path: std::path::PathBuf,
     writer: std::io::BufWriter<std::fs::File>,
     temp: Option<tempfile::TempPath>,
+    /// Flush the data to the disk before the rename.
+    sync: bool,
 }
 
 impl StreamFile {
@@ -149,6 +163,7 @@ impl StreamFile {
                 path: path.to_path_buf(),
                 writer: std::io::BufWriter::with_capacity(1 << 16, f),
                 temp: None,
+                sync: false,
             });
         }
         let dir = match path.parent() {
@@ -175,6 +190,7 @@ impl StreamFile {
             path: path.to_path_buf(),
             writer: std::io::BufWriter::with_capacity(1 << 16, file),
             temp: Some(temp),
+            sync: true,
         })
     }
 }
@@ -194,13 +210,20 @@ impl crate::sim::signals::RowSink for StreamFile {
     }
 
     fn finish(self: Box<Self>) -> Result<()> {
-        let Self { path, writer, temp } = *self;
+        let Self {
+            path,
+            writer,
+            temp,
+            sync,
+        } = *self;
         let file = writer
             .into_inner()
             .map_err(|e| anyhow::anyhow!("cannot write {}: {}", path.display(), e.error()))?;
         if let Some(temp) = temp {
-            file.sync_data()
-                .with_context(|| format!("cannot write {}", path.display()))?;
+            if sync {
+                file.sync_data()
+                    .with_context(|| format!("cannot write {}", path.display()))?;
+            }
             temp.persist(&path)
                 .map_err(|e| e.error)
                 .with_context(|| format!("cannot move the finished file to {}", path.display()))?;
@@ -209,18 +232,21 @@ impl crate::sim::signals::RowSink for StreamFile {
     }
 }
 
-/// Encodes an RGB8 buffer as PNG and writes it atomically.
+/// Encodes an RGB8 buffer as a clip frame's PNG and writes it atomically
+/// (unsynced: [`write_atomic_unsynced`]).
 pub fn write_png_rgb(path: &Path, width: u32, height: u32, rgb: &[u8]) -> Result<()> {
     let mut png = Vec::new();
-    // fast deflate: clips write thousands of frames; the bytes stay deterministic
+    // fast deflate and the Sub filter: clips write thousands of frames (a
+    // 1280×720 frame in ~4 ms, the adaptive filter's size for 3/4 of its
+    // time); the bytes stay deterministic
     let encoder = image::codecs::png::PngEncoder::new_with_quality(
         &mut png,
         image::codecs::png::CompressionType::Fast,
-        image::codecs::png::FilterType::Adaptive,
+        image::codecs::png::FilterType::Sub,
     );
     image::ImageEncoder::write_image(encoder, rgb, width, height, image::ExtendedColorType::Rgb8)
         .with_context(|| format!("cannot encode {}", path.display()))?;
-    write_atomic(path, &png)
+    write_atomic_unsynced(path, &png)
 }
 
 /// Text from a file or the command line made safe to print: control

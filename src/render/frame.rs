@@ -10,6 +10,10 @@ pub struct Instance {
     pub mesh: usize,
     /// world_from_mesh transform.
     pub world_from_mesh: Mat4,
+    /// A line along the mesh's x axis (a rope): the renderer widens its
+    /// cross-section (y, z) so that it is at least one pixel wide on screen,
+    /// as a thinner one would break up into dots or vanish between pixels.
+    pub line: bool,
 }
 
 /// A perspective camera, z up.

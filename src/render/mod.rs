@@ -14,12 +14,17 @@ pub use frame::{CameraDesc, FrameDesc, Instance};
 
 /// The scene shader, validated by the tests with naga.
 pub const SCENE_WGSL: &str = include_str!("../../shaders/scene.wgsl");
+/// The post pass's shader (FXAA).
+pub const POST_WGSL: &str = include_str!("../../shaders/post.wgsl");
 
-const COLOUR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+/// Offscreen frames: 8-bit RGBA holding sRGB-encoded values, which the
+/// shaders encode themselves (`encode_srgb` in `shaders/scene.wgsl`).
+const COLOUR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
-const SHADOW_SIZE: u32 = 2048;
-const MSAA: u32 = 4;
+const SHADOW_SIZE: u32 = 1024;
 const MAX_INSTANCES: usize = 64;
+/// Meshes larger than this (the hulls) are drawn after the others.
+const LARGE_MESH_RADIUS_M: f32 = 20.0;
 /// Waves the sea surface is displaced with.
 pub const MAX_WAVES: usize = 32;
 
@@ -81,24 +86,91 @@ pub struct Renderer {
     mesh_pipeline: wgpu::RenderPipeline,
     sea_pipeline: wgpu::RenderPipeline,
     sky_pipeline: wgpu::RenderPipeline,
+    post: Option<PostPass>,
     shadow_view: wgpu::TextureView,
     targets: Targets,
     format: wgpu::TextureFormat,
+    antialiasing: Antialiasing,
+    /// Each mesh's bounding radius about its origin [m] (draw order).
+    radii_m: Vec<f32>,
+    /// Each mesh's radius about its x axis [m] (lines' widening).
+    cross_radii_m: Vec<f32>,
+}
+
+/// How the frame's edges are anti-aliased: chosen by measured cost for equal
+/// quality (docs/rendering.md gives the FLIP scores against a supersampled
+/// reference and the frame rates on lavapipe).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Antialiasing {
+    /// One sample per pixel: geometric edges are stair-stepped, while the
+    /// shading is prefiltered (the sea's ripples fade below a pixel) and ropes
+    /// are drawn at least a pixel wide. FLIP rates it as close to the
+    /// supersampled frame as four-sample MSAA at half the cost: the default.
+    #[default]
+    None,
+    /// One sample per pixel, then FXAA's edge-directed blend (`shaders/post.wgsl`).
+    Fxaa,
+    /// Four samples per pixel, resolved.
+    Msaa4,
+}
+
+impl Antialiasing {
+    /// Every choice, in the order the scene key documents them.
+    pub const ALL: [Antialiasing; 3] = [Self::None, Self::Fxaa, Self::Msaa4];
+
+    /// The scene key's value.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::None => "none",
+            Self::Fxaa => "fxaa",
+            Self::Msaa4 => "msaa4",
+        }
+    }
+
+    /// The choice named `name` (a scene key's value).
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|a| a.name() == name)
+    }
+
+    fn samples(self) -> u32 {
+        match self {
+            Self::Msaa4 => 4,
+            Self::None | Self::Fxaa => 1,
+        }
+    }
+}
+
+/// The FXAA pass's pipeline and the layout its frame texture binds with.
+struct PostPass {
+    layout: wgpu::BindGroupLayout,
+    sampler: wgpu::Sampler,
+    pipeline: wgpu::RenderPipeline,
 }
 
 /// The size-dependent render targets.
 struct Targets {
     width: u32,
     height: u32,
-    msaa_view: wgpu::TextureView,
+    /// Where the main pass draws when that is not the output itself: the
+    /// multisampled colour (resolved into the output) or FXAA's input frame.
+    colour_view: Option<wgpu::TextureView>,
+    /// FXAA's input frame, bound for the post pass.
+    post_bind: Option<wgpu::BindGroup>,
     depth_view: wgpu::TextureView,
-    resolve: wgpu::Texture,
+    /// The offscreen output, copied into `readback`.
+    output: wgpu::Texture,
     readback: wgpu::Buffer,
     padded_row_bytes: u32,
 }
 
 impl Targets {
-    fn new(device: &wgpu::Device, width: u32, height: u32, format: wgpu::TextureFormat) -> Self {
+    fn new(
+        device: &wgpu::Device,
+        (width, height): (u32, u32),
+        format: wgpu::TextureFormat,
+        aa: Antialiasing,
+        post: Option<&PostPass>,
+    ) -> Self {
         let texture = |label, format, samples, usage| {
             device.create_texture(&wgpu::TextureDescriptor {
                 label: Some(label),
@@ -115,22 +187,54 @@ impl Targets {
                 view_formats: &[],
             })
         };
-        let msaa_view = texture(
-            "msaa colour",
-            format,
-            MSAA,
-            wgpu::TextureUsages::RENDER_ATTACHMENT,
-        )
-        .create_view(&Default::default());
+        let (colour_view, post_bind) = match (aa, post) {
+            (Antialiasing::Msaa4, _) => (
+                Some(
+                    texture(
+                        "msaa colour",
+                        format,
+                        aa.samples(),
+                        wgpu::TextureUsages::RENDER_ATTACHMENT,
+                    )
+                    .create_view(&Default::default()),
+                ),
+                None,
+            ),
+            (Antialiasing::Fxaa, Some(post)) => {
+                let view = texture(
+                    "fxaa input",
+                    format,
+                    1,
+                    wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+                )
+                .create_view(&Default::default());
+                let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("fxaa input"),
+                    layout: &post.layout,
+                    entries: &[
+                        wgpu::BindGroupEntry {
+                            binding: 0,
+                            resource: wgpu::BindingResource::TextureView(&view),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 1,
+                            resource: wgpu::BindingResource::Sampler(&post.sampler),
+                        },
+                    ],
+                });
+                (Some(view), Some(bind))
+            }
+            _ => (None, None),
+        };
         let depth_view = texture(
             "depth",
             DEPTH_FORMAT,
-            MSAA,
+            aa.samples(),
             wgpu::TextureUsages::RENDER_ATTACHMENT,
         )
         .create_view(&Default::default());
-        let resolve = texture(
-            "resolved colour",
+        let output = texture(
+            "output colour",
             format,
             1,
             wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
@@ -147,12 +251,35 @@ impl Targets {
         Self {
             width,
             height,
-            msaa_view,
+            colour_view,
+            post_bind,
             depth_view,
-            resolve,
+            output,
             readback,
             padded_row_bytes,
         }
+    }
+}
+
+/// Keeps Mesa's device-selection layer from probing window systems in a
+/// process without a usable one: with `XDG_RUNTIME_DIR` unset or not a
+/// directory (a headless shell, a container, CI), that implicit Vulkan layer
+/// connects to Wayland while wgpu's instance starts, and libwayland prints
+/// `error: XDG_RUNTIME_DIR is invalid or not set in the environment.` twice,
+/// although an offscreen render never uses a window system. The layer only
+/// orders GPUs for a display; it is switched off (`NODEVICE_SELECT=1`) there
+/// and nowhere else, and an explicit `NODEVICE_SELECT` is left alone.
+///
+/// # Safety
+/// Sets an environment variable: call it before any other thread exists
+/// (first thing in `main`), as [`std::env::set_var`] requires.
+#[allow(unsafe_code)]
+pub unsafe fn quiet_window_system_probe() {
+    let runtime_dir_ok =
+        std::env::var_os("XDG_RUNTIME_DIR").is_some_and(|d| Path::new(&d).is_dir());
+    if !runtime_dir_ok && std::env::var_os("NODEVICE_SELECT").is_none() {
+        // SAFETY: the caller guarantees no other thread exists.
+        unsafe { std::env::set_var("NODEVICE_SELECT", "1") };
     }
 }
 
@@ -229,22 +356,30 @@ pub fn load_glb(path: &Path) -> Result<Vec<[f32; 12]>> {
     Ok(out)
 }
 
-/// The sea grid: (2N+1)² vertices at x = 5·i + c·i³ (fine, ~5 m, near the
-/// vessel, growing to 3 km at the edge), and its triangle indices.
+/// Columns and rows of the sea's screen-space grid.
+const SEA_GRID: (u32, u32) = (128, 80);
+
+/// The sea grid, in screen space (a projected grid): vertices at normalised
+/// device coordinates a little beyond the screen (waves near the bottom edge
+/// are not cut), which the vertex shader casts onto the sea plane and
+/// displaces. Triangles of even size on screen: a software rasteriser shades
+/// each 4×4 block once per triangle touching it, so the world-space grid's
+/// slivers near the horizon cost more than all the rest of the sea.
 fn sea_grid() -> (Vec<[f32; 3]>, Vec<u32>) {
-    let n: i32 = 64;
-    let c = (3000.0 - 5.0 * n as f32) / (n as f32).powi(3);
-    let coord = |i: i32| 5.0 * i as f32 + c * (i as f32).powi(3);
-    let side = (2 * n + 1) as u32;
-    let mut v = Vec::with_capacity((side * side) as usize);
-    for j in -n..=n {
-        for i in -n..=n {
-            v.push([coord(i), coord(j), 0.0]);
+    let (nx, ny) = SEA_GRID;
+    let (x_range, y_range) = ((-1.15_f32, 1.15_f32), (-1.4_f32, 1.0_f32));
+    let mut v = Vec::with_capacity(((nx + 1) * (ny + 1)) as usize);
+    for j in 0..=ny {
+        for i in 0..=nx {
+            let x = x_range.0 + (x_range.1 - x_range.0) * i as f32 / nx as f32;
+            let y = y_range.0 + (y_range.1 - y_range.0) * j as f32 / ny as f32;
+            v.push([x, y, 0.0]);
         }
     }
-    let mut idx = Vec::with_capacity(((side - 1) * (side - 1) * 6) as usize);
-    for j in 0..side - 1 {
-        for i in 0..side - 1 {
+    let side = nx + 1;
+    let mut idx = Vec::with_capacity((nx * ny * 6) as usize);
+    for j in 0..ny {
+        for i in 0..nx {
             let a = j * side + i;
             let (b, cc, d) = (a + 1, a + side + 1, a + side);
             idx.extend_from_slice(&[a, b, cc, a, cc, d]);
@@ -253,42 +388,129 @@ fn sea_grid() -> (Vec<[f32; 3]>, Vec<u32>) {
     (v, idx)
 }
 
+/// The FXAA pass: a screen triangle sampling the one-sample frame.
+fn post_pass(device: &wgpu::Device, format: wgpu::TextureFormat) -> PostPass {
+    let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("fxaa"),
+        entries: &[
+            wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                    view_dimension: wgpu::TextureViewDimension::D2,
+                    multisampled: false,
+                },
+                count: None,
+            },
+            wgpu::BindGroupLayoutEntry {
+                binding: 1,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                count: None,
+            },
+        ],
+    });
+    let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+        label: Some("fxaa"),
+        address_mode_u: wgpu::AddressMode::ClampToEdge,
+        address_mode_v: wgpu::AddressMode::ClampToEdge,
+        mag_filter: wgpu::FilterMode::Linear,
+        min_filter: wgpu::FilterMode::Linear,
+        ..Default::default()
+    });
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("post.wgsl"),
+        source: wgpu::ShaderSource::Wgsl(POST_WGSL.into()),
+    });
+    let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some("fxaa"),
+        bind_group_layouts: &[Some(&layout)],
+        immediate_size: 0,
+    });
+    let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("fxaa"),
+        layout: Some(&pipeline_layout),
+        vertex: wgpu::VertexState {
+            module: &module,
+            entry_point: Some("vs_post"),
+            compilation_options: Default::default(),
+            buffers: &[],
+        },
+        primitive: Default::default(),
+        depth_stencil: None,
+        multisample: Default::default(),
+        fragment: Some(wgpu::FragmentState {
+            module: &module,
+            entry_point: Some("fs_fxaa"),
+            compilation_options: Default::default(),
+            targets: &[Some(wgpu::ColorTargetState {
+                format,
+                blend: None,
+                write_mask: wgpu::ColorWrites::ALL,
+            })],
+        }),
+        multiview_mask: None,
+        cache: None,
+    });
+    PostPass {
+        layout,
+        sampler,
+        pipeline,
+    }
+}
+
 impl Renderer {
     /// A renderer for `width × height` offscreen frames with the meshes of
-    /// `mesh_files` (mesh id = index). Fails with a clear message when no GPU
-    /// or software (lavapipe) adapter is available.
-    pub fn new(width: u32, height: u32, mesh_files: &[std::path::PathBuf]) -> Result<Self> {
+    /// `mesh_files` (mesh id = index), anti-aliased by `antialiasing`. Fails
+    /// with a clear message when no GPU or software (lavapipe) adapter is
+    /// available.
+    pub fn new(
+        (width, height): (u32, u32),
+        mesh_files: &[std::path::PathBuf],
+        antialiasing: Antialiasing,
+    ) -> Result<Self> {
         let (adapter, device, queue) = open_device(&headless_instance(), None)?;
         Self::with_device(
-            device,
-            queue,
-            adapter.get_info(),
-            width,
-            height,
+            (device, queue, adapter.get_info()),
+            (width, height),
             mesh_files,
             COLOUR_FORMAT,
+            antialiasing,
         )
     }
 
     /// A renderer on an existing device drawing into targets of `format`
     /// (a window's surface format, say).
     pub fn with_device(
-        device: wgpu::Device,
-        queue: wgpu::Queue,
-        adapter_info: wgpu::AdapterInfo,
-        width: u32,
-        height: u32,
+        (device, queue, adapter_info): (wgpu::Device, wgpu::Queue, wgpu::AdapterInfo),
+        (width, height): (u32, u32),
         mesh_files: &[std::path::PathBuf],
         format: wgpu::TextureFormat,
+        antialiasing: Antialiasing,
     ) -> Result<Self> {
         if width == 0 || height == 0 || width > 8192 || height > 8192 {
             bail!("frame size {width}×{height} must be within 1..=8192 on each side");
         }
+        if format.is_srgb() {
+            bail!(
+                "the renderer encodes sRGB itself: give it the plain view format {:?}, not {format:?}",
+                format.remove_srgb_suffix()
+            );
+        }
         // meshes
         let mut all = Vec::new();
         let mut meshes = Vec::new();
+        let mut radii_m = Vec::new();
+        let mut cross_radii_m = Vec::new();
         for f in mesh_files {
             let v = load_glb(f)?;
+            radii_m.push(
+                v.iter()
+                    .map(|a| Vec3::new(a[0], a[1], a[2]).length())
+                    .fold(0.0, f32::max),
+            );
+            cross_radii_m.push(v.iter().map(|a| a[1].hypot(a[2])).fold(0.0, f32::max));
             meshes.push(MeshRange {
                 first: all.len() as u32,
                 count: v.len() as u32,
@@ -336,7 +558,6 @@ impl Renderer {
             mapped_at_creation: false,
         });
 
-        let targets = Targets::new(&device, width, height, format);
         let shadow = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("shadow map"),
             size: wgpu::Extent3d {
@@ -503,7 +724,7 @@ impl Renderer {
             write_mask: wgpu::ColorWrites::ALL,
         })];
         let msaa = wgpu::MultisampleState {
-            count: MSAA,
+            count: antialiasing.samples(),
             ..Default::default()
         };
         let pipeline = |label: &str,
@@ -574,6 +795,14 @@ impl Renderer {
             depth(false, wgpu::CompareFunction::LessEqual),
             msaa,
         );
+        let post = (antialiasing == Antialiasing::Fxaa).then(|| post_pass(&device, format));
+        let targets = Targets::new(
+            &device,
+            (width, height),
+            format,
+            antialiasing,
+            post.as_ref(),
+        );
         Ok(Self {
             device,
             queue,
@@ -592,9 +821,13 @@ impl Renderer {
             mesh_pipeline,
             sea_pipeline,
             sky_pipeline,
+            post,
             shadow_view,
             targets,
             format,
+            antialiasing,
+            radii_m,
+            cross_radii_m,
         })
     }
 
@@ -628,13 +861,32 @@ impl Renderer {
             view_proj: view_proj.to_cols_array_2d(),
             inv_view_proj: view_proj.inverse().to_cols_array_2d(),
             light_view_proj: (light_proj * light_view).to_cols_array_2d(),
-            camera_pos: cam.eye_m.extend(1.0).to_array(),
+            // w: one pixel's angle [rad] (the sea's ripples fade below it)
+            camera_pos: cam
+                .eye_m
+                .extend(2.0 * (cam.vertical_fov_rad / 2.0).tan() / self.targets.height as f32)
+                .to_array(),
             sun_dir: sun.extend(frame.time_s as f32).to_array(),
             sun_colour: [2.6, 2.45, 2.25, 1.0],
             sky_zenith: [0.16, 0.32, 0.62, 1.0],
             sky_horizon: [0.62, 0.70, 0.78, 1.0],
             water_deep: [0.008, 0.035, 0.055, 1.0 / SHADOW_SIZE as f32],
         }
+    }
+
+    /// An instance's transform as drawn: a line widened to one pixel at its
+    /// far end's distance from the eye (the mesh's own radius when wider).
+    fn on_screen(&self, inst: &Instance, camera: &frame::CameraDesc) -> glam::Mat4 {
+        let m = inst.world_from_mesh;
+        let Some(&radius_m) = self.cross_radii_m.get(inst.mesh).filter(|_| inst.line) else {
+            return m;
+        };
+        let (a, b) = (m.w_axis.truncate(), (m.x_axis + m.w_axis).truncate());
+        let distance_m = a.distance(camera.eye_m).max(b.distance(camera.eye_m));
+        let pixel_m =
+            distance_m * 2.0 * (camera.vertical_fov_rad / 2.0).tan() / self.targets.height as f32;
+        let scale = (0.5 * pixel_m / radius_m.max(1e-6)).max(1.0);
+        m * glam::Mat4::from_scale(Vec3::new(1.0, scale, scale))
     }
 
     /// Records the frame's passes into `enc`: the shadow map, then sky, sea and
@@ -667,17 +919,33 @@ impl Renderer {
         let matrices: Vec<[[f32; 4]; 4]> = frame
             .instances
             .iter()
-            .map(|i| i.world_from_mesh.to_cols_array_2d())
+            .map(|i| self.on_screen(i, &frame.camera).to_cols_array_2d())
             .collect();
         if !matrices.is_empty() {
             self.queue
                 .write_buffer(&self.models, 0, bytemuck::cast_slice(&matrices));
         }
-        let draws: Vec<(MeshRange, u32)> = frame
+        // front to back, hulls last: the depth test then rejects hidden
+        // fragments before they are shaded (a software rasteriser's main cost)
+        let mut order: Vec<(bool, f32, u32)> = frame
             .instances
             .iter()
             .enumerate()
-            .filter_map(|(k, inst)| self.meshes.get(inst.mesh).map(|m| (*m, k as u32)))
+            .filter(|(_, inst)| inst.mesh < self.meshes.len())
+            .map(|(k, inst)| {
+                let origin = inst.world_from_mesh.w_axis.truncate();
+                let large = self.radii_m[inst.mesh] > LARGE_MESH_RADIUS_M;
+                (large, origin.distance(frame.camera.eye_m), k as u32)
+            })
+            .collect();
+        order.sort_by(|a, b| {
+            (a.0, a.1, a.2)
+                .partial_cmp(&(b.0, b.1, b.2))
+                .unwrap_or(std::cmp::Ordering::Equal)
+        });
+        let draws: Vec<(MeshRange, u32)> = order
+            .iter()
+            .map(|&(_, _, k)| (self.meshes[frame.instances[k as usize].mesh], k))
             .collect();
 
         {
@@ -703,16 +971,23 @@ impl Renderer {
             }
         }
         {
-            // sky, sea and meshes, multisampled, resolved into the target
+            // meshes, sea and sky: into the target, or multisampled and
+            // resolved into it, or into FXAA's input
+            let (view, resolve_target, store) = match (self.antialiasing, &self.targets.colour_view)
+            {
+                (Antialiasing::Msaa4, Some(v)) => (v, Some(target), wgpu::StoreOp::Discard),
+                (Antialiasing::Fxaa, Some(v)) => (v, None, wgpu::StoreOp::Store),
+                _ => (target, None, wgpu::StoreOp::Store),
+            };
             let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("main"),
                 color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &self.targets.msaa_view,
+                    view,
                     depth_slice: None,
-                    resolve_target: Some(target),
+                    resolve_target,
                     ops: wgpu::Operations {
                         load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
-                        store: wgpu::StoreOp::Discard,
+                        store,
                     },
                 })],
                 depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
@@ -738,6 +1013,25 @@ impl Renderer {
             pass.set_pipeline(&self.sky_pipeline);
             pass.draw(0..3, 0..1);
         }
+        if let (Some(post), Some(bind)) = (&self.post, &self.targets.post_bind) {
+            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("fxaa"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: target,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        // every pixel is written: nothing to clear
+                        load: wgpu::LoadOp::Load,
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                ..Default::default()
+            });
+            pass.set_pipeline(&post.pipeline);
+            pass.set_bind_group(0, bind, &[]);
+            pass.draw(0..3, 0..1);
+        }
         Ok(())
     }
 
@@ -745,12 +1039,12 @@ impl Renderer {
     /// row, top first.
     pub fn render(&mut self, frame: &FrameDesc) -> Result<Vec<u8>> {
         let mut enc = self.device.create_command_encoder(&Default::default());
-        let resolve_view = self.targets.resolve.create_view(&Default::default());
-        self.encode(frame, &mut enc, &resolve_view)?;
+        let output_view = self.targets.output.create_view(&Default::default());
+        self.encode(frame, &mut enc, &output_view)?;
         let t = &self.targets;
         enc.copy_texture_to_buffer(
             wgpu::TexelCopyTextureInfo {
-                texture: &t.resolve,
+                texture: &t.output,
                 mip_level: 0,
                 origin: wgpu::Origin3d::ZERO,
                 aspect: wgpu::TextureAspect::All,
@@ -792,7 +1086,13 @@ impl Renderer {
     /// Resizes the targets (a window's new size).
     pub fn resize(&mut self, width: u32, height: u32) {
         if (width, height) != (self.targets.width, self.targets.height) && width > 0 && height > 0 {
-            self.targets = Targets::new(&self.device, width, height, self.format);
+            self.targets = Targets::new(
+                &self.device,
+                (width, height),
+                self.format,
+                self.antialiasing,
+                self.post.as_ref(),
+            );
         }
     }
 

@@ -1780,6 +1780,12 @@ fn render(c: &mut Checker<'_, '_>, file: &SceneFile) -> RenderModel {
         cameras,
         sun_direction,
         overlays: file.render.overlays.unwrap_or(true),
+        antialiasing: match file.render.antialiasing {
+            None => crate::render::Antialiasing::default(),
+            Some(super::schema::AntialiasingSpec::None) => crate::render::Antialiasing::None,
+            Some(super::schema::AntialiasingSpec::Fxaa) => crate::render::Antialiasing::Fxaa,
+            Some(super::schema::AntialiasingSpec::Msaa4) => crate::render::Antialiasing::Msaa4,
+        },
     }
 }
 

@@ -518,6 +518,20 @@ pub struct RenderSpec {
     pub sun_azimuth_deg: Option<f64>,
     /// Draw overlays (the tool-point controller's target), default true.
     pub overlays: Option<bool>,
+    /// Anti-aliasing of clips and stills: `none` (default), `fxaa` or `msaa4`.
+    pub antialiasing: Option<AntialiasingSpec>,
+}
+
+/// Anti-aliasing choices.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum AntialiasingSpec {
+    /// One sample per pixel.
+    None,
+    /// One sample per pixel, then FXAA.
+    Fxaa,
+    /// Four samples per pixel.
+    Msaa4,
 }
 
 /// Camera kinds.
