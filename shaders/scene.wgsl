@@ -12,6 +12,8 @@ struct Globals {
     sky_zenith: vec4<f32>,
     sky_horizon: vec4<f32>,
     water_deep: vec4<f32>,   // rgb: deep water colour; w: shadow map texel size
+    // per hull: (centre x, y, cos heading, sin heading), (half length, half beam, bow length, 0)
+    waterlines: array<vec4<f32>, 4>,
 };
 
 @group(0) @binding(0) var<uniform> globals: Globals;
@@ -198,6 +200,7 @@ struct SeaOut {
     @location(2) shadow: vec3<f32>,
     @location(3) fog: f32,
     @location(4) ripples: vec4<f32>,
+    @location(5) foam: f32,
 };
 
 // The sea reaches this far from the camera [m]; beyond it (and above the
@@ -218,6 +221,31 @@ fn sea_plane_point(ndc: vec2<f32>) -> vec2<f32> {
     }
     let hit = near.xy - d.xy * (near.z / d.z);
     return select(hit, far_point, length(hit - eye.xy) > SEA_REACH_M);
+}
+
+// Distance [m] from `p` to a hull's waterline: straight sides and a square
+// stern up to where the bow starts, then an elliptical bow (mapped onto a
+// circle of the half beam). `size`: half length, half beam, bow length.
+fn waterline_distance(p: vec2<f32>, pose: vec4<f32>, size: vec4<f32>) -> f32 {
+    let d = p - pose.xy;
+    let lx = dot(d, pose.zw);
+    let ly = abs(dot(d, vec2<f32>(-pose.w, pose.z)));
+    let hb = size.y;
+    let bow_start = size.x - size.z;
+    let bow = length(vec2<f32>((lx - bow_start) * hb / max(size.z, 1e-3), ly)) - hb;
+    let centre = 0.5 * (bow_start - size.x);
+    let q = abs(vec2<f32>(lx - centre, ly)) - vec2<f32>(0.5 * (bow_start + size.x), hb);
+    let body = length(max(q, vec2<f32>(0.0))) + min(max(q.x, q.y), 0.0);
+    return select(select(body, bow, lx > bow_start), 1e6, size.x <= 0.0);
+}
+
+// Foam where a hull meets the water: strongest at the hull, gone 2.5 m out.
+fn foam_amount(p: vec2<f32>) -> f32 {
+    let d = min(
+        waterline_distance(p, globals.waterlines[0], globals.waterlines[1]),
+        waterline_distance(p, globals.waterlines[2], globals.waterlines[3]),
+    );
+    return 1.0 - smoothstep(0.0, 2.5, d);
 }
 
 @vertex
@@ -242,6 +270,7 @@ fn vs_sea(@location(0) ndc: vec3<f32>) -> SeaOut {
     out.shadow = shadow_coords(p, vec3<f32>(0.0, 0.0, 1.0));
     out.fog = fog_amount(p);
     out.ripples = ripple_detail(p);
+    out.foam = foam_amount(p.xy);
     return out;
 }
 
@@ -298,6 +327,13 @@ fn fs_sea(in: SeaOut) -> @location(0) vec4<f32> {
     let body = globals.water_deep.rgb * (0.35 + 0.65 * shadow) + globals.water_deep.rgb * 0.6 * max(dot(n, l), 0.0);
     var colour = mix(body, refl, fresnel);
     colour += ggx_specular(n, v, l, 0.08, vec3<f32>(0.02)) * max(dot(n, l), 0.0) * globals.sun_colour.rgb * shadow;
+    // foam: a rough white film, broken into patches that drift with time
+    let q = in.world.xy;
+    let t = globals.sun_dir.w;
+    let patches = cos_approx(1.3 * q.x + 0.7 * q.y + 0.9 * t) * cos_approx(-0.6 * q.x + 1.7 * q.y - 0.6 * t);
+    let streaks = clamp((in.foam - 0.45 + 0.4 * patches) * 2.5, 0.0, 1.0);
+    let lit = (0.35 + 0.65 * shadow) * max(dot(n, l), 0.0) * globals.sun_colour.rgb + globals.sky_zenith.rgb * 0.6;
+    colour = mix(colour, vec3<f32>(0.72, 0.76, 0.78) * lit, streaks * 0.85);
     return output(fog(colour, in.fog));
 }
 

@@ -138,7 +138,32 @@ pub fn frame_desc(model: &Model, poses: &CranePoses, t_s: f64, cam: &CameraModel
         shadow_radius_m: 62.0,
         instances,
         waves: sea_waves(model, t_s),
+        waterlines: waterlines(model, poses),
     }
+}
+
+/// The hulls' waterlines (the crane vessel's, the supply vessel's) for the
+/// sea's foam band.
+fn waterlines(model: &Model, poses: &CranePoses) -> Vec<crate::render::Waterline> {
+    let line = |pose: &rapier3d_f64::math::Pose, [half_length_m, half_beam_m, bow_m]: [f64; 3]| {
+        let x = pose.rotation * rapier3d_f64::glamx::DVec3::X;
+        crate::render::Waterline {
+            centre_m: glam::Vec2::new(pose.translation.x as f32, pose.translation.y as f32),
+            heading_rad: x.y.atan2(x.x) as f32,
+            half_size_m: glam::Vec2::new(half_length_m as f32, half_beam_m as f32),
+            bow_length_m: bow_m as f32,
+        }
+    };
+    let [l, b, bow] = crate::assets::VESSEL_WATERLINE_M;
+    let mut out = vec![line(&poses.vessel, [l / 2.0, b / 2.0, bow])];
+    if let (Some(pose), crate::model::Plant::Crane(crane)) = (poses.supply, &model.plant)
+        && let Some(deck) = crane.supply_deck
+    {
+        let [sl, _] = crate::assets::SUPPLY_VESSEL_SIZE_M;
+        let bow = crate::assets::SUPPLY_VESSEL_BOW_M * deck.length_m / sl;
+        out.push(line(&pose, [deck.length_m / 2.0, deck.beam_m / 2.0, bow]));
+    }
+    out
 }
 
 /// A rope (or sling leg) from `a` to `b` [m]: the unit rope mesh turned onto

@@ -34,6 +34,11 @@ pub const ASSET_NAMES: [&str; 13] = [
 /// The container asset's size (a 20 ft ISO container) [m]; other payload
 /// sizes scale its instance.
 pub const CONTAINER_SIZE_M: [f64; 3] = [6.06, 2.44, 2.59];
+/// The crane vessel's waterline length, beam and bow taper length [m] (its
+/// hull's stations, [`hull_half_beam`]).
+pub const VESSEL_WATERLINE_M: [f64; 3] = [90.0, 20.0, 33.0];
+/// The supply vessel asset's bow taper length [m].
+pub const SUPPLY_VESSEL_BOW_M: f64 = 14.0;
 /// The supply vessel asset's length and beam [m]; others scale its instance.
 pub const SUPPLY_VESSEL_SIZE_M: [f64; 2] = [80.0, 18.0];
 
@@ -107,12 +112,98 @@ const GLASS: Material = Material {
     roughness: 0.1,
 };
 
+const CONTAINER_RED: Material = Material {
+    name: "container_red",
+    base_colour: [0.42, 0.05, 0.03, 1.0],
+    metallic: 0.3,
+    roughness: 0.6,
+};
+const CONTAINER_GREEN: Material = Material {
+    name: "container_green",
+    base_colour: [0.05, 0.2, 0.09, 1.0],
+    metallic: 0.3,
+    roughness: 0.6,
+};
+const SAFETY_YELLOW: Material = Material {
+    name: "safety_yellow",
+    base_colour: [0.75, 0.6, 0.03, 1.0],
+    metallic: 0.1,
+    roughness: 0.6,
+};
+
+/// A deck railing along the polyline `points` (x, y at height `z` [m]): posts
+/// every ~2.5 m and a top rail 1.1 m up, 8 cm members (a rail that looks
+/// like one from 60 m away, a pixel or two wide at 720 p).
+fn railing(m: &mut Mesh, points: &[[f64; 2]], z: f64) {
+    const HEIGHT_M: f64 = 1.1;
+    const MEMBER_M: f64 = 0.08;
+    let p = m.part(SAFETY_YELLOW);
+    for w in points.windows(2) {
+        let ([x0, y0], [x1, y1]) = (w[0], w[1]);
+        let length = (x1 - x0).hypot(y1 - y0);
+        let posts = (length / 2.5).ceil().max(1.0) as usize;
+        for i in 0..=posts {
+            let u = i as f64 / posts as f64;
+            let (x, y) = (x0 + u * (x1 - x0), y0 + u * (y1 - y0));
+            let h = MEMBER_M / 2.0;
+            p.cuboid([x - h, y - h, z], [x + h, y + h, z + HEIGHT_M]);
+        }
+        // top and knee rails: boxes along the segment (axis-aligned segments only)
+        for rail_z in [z + HEIGHT_M - MEMBER_M, z + HEIGHT_M / 2.0] {
+            let h = MEMBER_M / 2.0;
+            p.cuboid(
+                [x0.min(x1) - h, y0.min(y1) - h, rail_z],
+                [x0.max(x1) + h, y0.max(y1) + h, rail_z + MEMBER_M],
+            );
+        }
+    }
+}
+
+/// A pair of mooring bollards on a base plate at (x, y), deck height `z` [m].
+fn bollards(m: &mut Mesh, x: f64, y: f64, z: f64) {
+    m.part(DARK_STEEL)
+        .cuboid([x - 0.9, y - 0.4, z], [x + 0.9, y + 0.4, z + 0.08]);
+    let p = m.part(DARK_STEEL);
+    for dx in [-0.5, 0.5] {
+        p.cylinder_z(z, z + 0.7, [x + dx, y], 0.22, 10);
+        p.cylinder_z(z + 0.7, z + 0.78, [x + dx, y], 0.3, 10);
+    }
+}
+
+/// A stack of 20 ft containers, `rows × tiers` (along y, up), from the corner
+/// (x, y, z) [m], end doors towards −x.
+fn container_stack(m: &mut Mesh, [x, y, z]: [f64; 3], rows: usize, tiers: usize) {
+    let [l, w, h] = CONTAINER_SIZE_M;
+    let colours = [CONTAINER_RED, CONTAINER_BLUE, CONTAINER_GREEN, WHITE_PAINT];
+    for row in 0..rows {
+        for tier in 0..tiers {
+            let (y0, z0) = (y + row as f64 * (w + 0.05), z + tier as f64 * h);
+            let c = colours[(row * 3 + tier * 5) % colours.len()];
+            m.part(c).cuboid([x, y0, z0], [x + l, y0 + w, z0 + h - 0.02]);
+            // door bars and corner posts read as a container, not a box
+            let d = m.part(DARK_STEEL);
+            for k in 1..4 {
+                let yy = y0 + w * k as f64 / 4.0;
+                d.cuboid([x - 0.03, yy - 0.04, z0 + 0.1], [x, yy + 0.04, z0 + h - 0.12]);
+            }
+            for (cx, cy) in [(x, y0), (x + l, y0), (x, y0 + w), (x + l, y0 + w)] {
+                d.cuboid(
+                    [cx - 0.09, cy - 0.09, z0],
+                    [cx + 0.09, cy + 0.09, z0 + h - 0.02],
+                );
+            }
+        }
+    }
+}
+
 fn hull_half_beam(x: f64) -> f64 {
-    if x <= 12.0 {
-        10.0
+    let [length, beam, bow] = VESSEL_WATERLINE_M;
+    let bow_start = length / 2.0 - bow;
+    if x <= bow_start {
+        beam / 2.0
     } else {
-        let u = ((x - 12.0) / 33.0).min(1.0);
-        (10.0 * (1.0 - u * u).max(0.0).sqrt()).max(0.25)
+        let u = ((x - bow_start) / bow).min(1.0);
+        (beam / 2.0 * (1.0 - u * u).max(0.0).sqrt()).max(0.25)
     }
 }
 
@@ -216,6 +307,23 @@ pub fn vessel() -> Mesh {
     // boom rest, aft of the pedestal on deck
     m.part(CRANE_YELLOW)
         .cuboid([px - 2.0, py - 0.4, 2.0], [px - 1.6, py + 0.4, 3.2]);
+    // deck cargo for scale: six 20 ft containers on the port quarter, clear of
+    // the crane's working area on the starboard side
+    container_stack(&mut m, [-43.0, 2.2, 2.02], 3, 2);
+    // bollards along both sides, railings on the superstructure's decks and
+    // across the stern above the bulwark
+    for x in [-42.0, -28.0, -12.0, 4.0] {
+        for side in [-1.0, 1.0] {
+            bollards(&mut m, x, side * 8.9, 2.02);
+        }
+    }
+    railing(&mut m, &[[-44.8, -9.9], [-44.8, 9.9]], 3.0);
+    railing(&mut m, &[[14.0, -8.9], [14.0, 8.9]], 8.0);
+    railing(&mut m, &[[14.0, 8.9], [18.0, 8.9]], 8.0);
+    railing(&mut m, &[[14.0, -8.9], [18.0, -8.9]], 8.0);
+    railing(&mut m, &[[18.0, -7.4], [18.0, 7.4]], 11.0);
+    railing(&mut m, &[[18.0, 7.4], [25.0, 7.4]], 11.0);
+    railing(&mut m, &[[18.0, -7.4], [25.0, -7.4]], 11.0);
     m
 }
 
@@ -452,11 +560,11 @@ pub fn supply_vessel() -> Mesh {
     let deck = 1.5;
     let stations: Vec<f64> = (0..=32).map(|i| -half + length * i as f64 / 32.0).collect();
     let half_beam = |x: f64| {
-        let bow = half - 14.0;
+        let bow = half - SUPPLY_VESSEL_BOW_M;
         if x <= bow {
             b
         } else {
-            let u = ((x - bow) / 14.0).min(1.0);
+            let u = ((x - bow) / SUPPLY_VESSEL_BOW_M).min(1.0);
             (b * (1.0 - u * u).max(0.0).sqrt()).max(0.25)
         }
     };
@@ -509,6 +617,12 @@ pub fn supply_vessel() -> Mesh {
         [half - 12.0, b - 1.5, deck + 9.0],
     );
     ws.cylinder_z(deck + 9.0, deck + 15.0, [half - 18.0, 0.0], 0.2, 8);
+    for x in [-half + 3.0, -half + 25.0, half - 30.0] {
+        for side in [-1.0, 1.0] {
+            bollards(&mut m, x, side * (b - 1.2), deck);
+        }
+    }
+    railing(&mut m, &[[half - 26.0, -b + 0.6], [half - 26.0, b - 0.6]], deck + 6.0);
     m.part(GLASS).cuboid(
         [half - 12.1, -b + 1.6, deck + 7.0],
         [half - 11.9, b - 1.6, deck + 8.5],

@@ -27,6 +27,20 @@ pub struct CameraDesc {
     pub vertical_fov_rad: f32,
 }
 
+/// Where a hull meets the water, for the foam band drawn around it: a
+/// rounded rectangle on the sea plane.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Waterline {
+    /// Centre [m] (world x, y).
+    pub centre_m: glam::Vec2,
+    /// Heading: the hull's x axis from world x towards world y [rad].
+    pub heading_rad: f32,
+    /// Half length and half beam at the waterline [m].
+    pub half_size_m: glam::Vec2,
+    /// Length of the bow's elliptical taper [m] (the stern is square).
+    pub bow_length_m: f32,
+}
+
 /// Everything one frame shows.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FrameDesc {
@@ -46,4 +60,7 @@ pub struct FrameDesc {
     /// (1/m, 1/m, rad/s, m, rad); the renderer displaces the sea with the
     /// first [`MAX_WAVES`](super::MAX_WAVES).
     pub waves: Vec<[f32; 5]>,
+    /// Hulls in the water (the first [`MAX_WATERLINES`](super::MAX_WATERLINES)
+    /// get a foam band).
+    pub waterlines: Vec<Waterline>,
 }

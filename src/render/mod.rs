@@ -10,7 +10,7 @@ use anyhow::{Context, Result, anyhow, bail};
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 
-pub use frame::{CameraDesc, FrameDesc, Instance};
+pub use frame::{CameraDesc, FrameDesc, Instance, Waterline};
 
 /// The scene shader, validated by the tests with naga.
 pub const SCENE_WGSL: &str = include_str!("../../shaders/scene.wgsl");
@@ -27,6 +27,8 @@ const MAX_INSTANCES: usize = 64;
 const LARGE_MESH_RADIUS_M: f32 = 20.0;
 /// Waves the sea surface is displaced with.
 pub const MAX_WAVES: usize = 32;
+/// Hulls with a foam band.
+pub const MAX_WATERLINES: usize = 2;
 
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
@@ -58,6 +60,9 @@ struct Globals {
     sky_zenith: [f32; 4],
     sky_horizon: [f32; 4],
     water_deep: [f32; 4],
+    /// Per hull: (centre x, centre y, cos heading, sin heading), then (half
+    /// length, half beam, bow length, 0); a zero half length is no hull.
+    waterlines: [[f32; 4]; 2 * MAX_WATERLINES],
 }
 
 /// Where a mesh's vertices are in the shared vertex buffer.
@@ -871,6 +876,15 @@ impl Renderer {
             sky_zenith: [0.16, 0.32, 0.62, 1.0],
             sky_horizon: [0.62, 0.70, 0.78, 1.0],
             water_deep: [0.008, 0.035, 0.055, 1.0 / SHADOW_SIZE as f32],
+            waterlines: {
+                let mut w = [[0.0; 4]; 2 * MAX_WATERLINES];
+                for (k, l) in frame.waterlines.iter().take(MAX_WATERLINES).enumerate() {
+                    let (s, c) = l.heading_rad.sin_cos();
+                    w[2 * k] = [l.centre_m.x, l.centre_m.y, c, s];
+                    w[2 * k + 1] = [l.half_size_m.x, l.half_size_m.y, l.bow_length_m, 0.0];
+                }
+                w
+            },
         }
     }
 
