@@ -209,3 +209,92 @@ fn the_controller_target_is_drawn_as_an_overlay() {
         "tool",
     );
 }
+
+/// The still of `model` at `SSAA`× the golden size with one sample per
+/// pixel, box-filtered in linear light down to the golden size (RGB8).
+fn supersampled(model: &Model, camera: &str) -> Vec<u8> {
+    const SSAA: usize = 3;
+    let big = render_still(
+        model,
+        camera,
+        WIDTH * SSAA as u32,
+        HEIGHT * SSAA as u32,
+        &default_assets_dir(),
+    )
+    .expect("renders");
+    let to_linear = |c: u8| {
+        let c = f32::from(c) / 255.0;
+        if c <= 0.04045 {
+            c / 12.92
+        } else {
+            ((c + 0.055) / 1.055).powf(2.4)
+        }
+    };
+    let to_srgb = |c: f32| {
+        let c = if c <= 0.003_130_8 {
+            c * 12.92
+        } else {
+            1.055 * c.powf(1.0 / 2.4) - 0.055
+        };
+        (c * 255.0).round().clamp(0.0, 255.0) as u8
+    };
+    let (w, h) = (WIDTH as usize, HEIGHT as usize);
+    let mut out = Vec::with_capacity(w * h * 3);
+    for y in 0..h {
+        for x in 0..w {
+            for ch in 0..3 {
+                let mut sum = 0.0;
+                for dy in 0..SSAA {
+                    for dx in 0..SSAA {
+                        sum += to_linear(big[((y * SSAA + dy) * w * SSAA + x * SSAA + dx) * 4 + ch]);
+                    }
+                }
+                out.push(to_srgb(sum / (SSAA * SSAA) as f32));
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn each_antialiasing_choice_does_its_job() {
+    let with = |aa: &str| scene("", &format!("[render]\nantialiasing = \"{aa}\""));
+    let still = |aa: &str| {
+        rgb(&render_still(&with(aa), "overview", WIDTH, HEIGHT, &default_assets_dir())
+            .expect("renders"))
+    };
+    let (none, fxaa, msaa) = (still("none"), still("fxaa"), still("msaa4"));
+    let reference = supersampled(&with("none"), "overview");
+    // four samples per pixel bring the edges closer to the supersampled frame
+    let (_, p99_none, _) = flip_stats(&reference, &none);
+    let (_, p99_msaa, _) = flip_stats(&reference, &msaa);
+    assert!(
+        p99_msaa < 0.95 * p99_none,
+        "MSAA's edges are no closer to the 3×3 supersampled frame: FLIP p99 {p99_msaa:.3} vs {p99_none:.3} with one sample"
+    );
+    // FXAA blends edges and leaves flat neighbourhoods exactly as they were
+    let luma = |p: &[u8], x: usize, y: usize| {
+        let i = (y * WIDTH as usize + x) * 3;
+        (0.299 * f32::from(p[i]) + 0.587 * f32::from(p[i + 1]) + 0.114 * f32::from(p[i + 2]))
+            / 255.0
+    };
+    let (mut flat_changed, mut edges_changed) = (0, 0);
+    for y in 1..HEIGHT as usize - 1 {
+        for x in 1..WIDTH as usize - 1 {
+            let around = [(0, 0), (-1, -1), (1, -1), (-1, 1), (1, 1)]
+                .map(|(dx, dy)| luma(&none, (x as i64 + dx) as usize, (y as i64 + dy) as usize));
+            let range = around.iter().copied().fold(f32::MIN, f32::max)
+                - around.iter().copied().fold(f32::MAX, f32::min);
+            let i = (y * WIDTH as usize + x) * 3;
+            let changed = none[i..i + 3] != fxaa[i..i + 3];
+            if range < 0.02 && changed {
+                flat_changed += 1;
+            }
+            if range > 0.25 && changed {
+                edges_changed += 1;
+            }
+        }
+    }
+    assert_eq!(flat_changed, 0, "FXAA changed pixels of flat neighbourhoods");
+    assert!(edges_changed > 500, "FXAA blended only {edges_changed} edge pixels");
+}

@@ -302,6 +302,12 @@ fn camera_and_render_table_errors_are_located() {
         "16..=8192",
     );
     fails_at(
+        &format!("{CRANE_SCENE}[render]\nantialiasing = \"msaa8\"\n"),
+        "antialiasing",
+        "antialiasing",
+        "expected one of `none`, `fxaa`, `msaa4`",
+    );
+    fails_at(
         &format!(
             "{CRANE_SCENE}[cameras.wide]\nkind = \"orbit\"\ntarget_m = [0.0, 0.0, 5.0]\ndistance_m = -5.0\n"
         ),
