@@ -246,7 +246,8 @@ fn supersampled(model: &Model, camera: &str) -> Vec<u8> {
                 let mut sum = 0.0;
                 for dy in 0..SSAA {
                     for dx in 0..SSAA {
-                        sum += to_linear(big[((y * SSAA + dy) * w * SSAA + x * SSAA + dx) * 4 + ch]);
+                        sum +=
+                            to_linear(big[((y * SSAA + dy) * w * SSAA + x * SSAA + dx) * 4 + ch]);
                     }
                 }
                 out.push(to_srgb(sum / (SSAA * SSAA) as f32));
@@ -260,8 +261,10 @@ fn supersampled(model: &Model, camera: &str) -> Vec<u8> {
 fn each_antialiasing_choice_does_its_job() {
     let with = |aa: &str| scene("", &format!("[render]\nantialiasing = \"{aa}\""));
     let still = |aa: &str| {
-        rgb(&render_still(&with(aa), "overview", WIDTH, HEIGHT, &default_assets_dir())
-            .expect("renders"))
+        rgb(
+            &render_still(&with(aa), "overview", WIDTH, HEIGHT, &default_assets_dir())
+                .expect("renders"),
+        )
     };
     let (none, fxaa, msaa) = (still("none"), still("fxaa"), still("msaa4"));
     let reference = supersampled(&with("none"), "overview");
@@ -295,6 +298,12 @@ fn each_antialiasing_choice_does_its_job() {
             }
         }
     }
-    assert_eq!(flat_changed, 0, "FXAA changed pixels of flat neighbourhoods");
-    assert!(edges_changed > 500, "FXAA blended only {edges_changed} edge pixels");
+    assert_eq!(
+        flat_changed, 0,
+        "FXAA changed pixels of flat neighbourhoods"
+    );
+    assert!(
+        edges_changed > 500,
+        "FXAA blended only {edges_changed} edge pixels"
+    );
 }

@@ -383,6 +383,8 @@ pub struct ClipSink {
     video_part: Option<PathBuf>,
     video: Option<PathBuf>,
     ffmpeg_missing: bool,
+    /// Frame indices submitted to the renderer and not yet handed on.
+    in_flight: std::collections::VecDeque<u64>,
     /// Frames rendered so far.
     pub frames: u64,
 }
@@ -488,6 +490,7 @@ impl ClipSink {
             video_part,
             video: req.video.clone(),
             ffmpeg_missing,
+            in_flight: Default::default(),
             frames: 0,
         })
     }
@@ -507,25 +510,49 @@ impl ClipSink {
         poses: &CranePoses,
         camera: &CameraModel,
     ) -> Result<()> {
+        // the next frame renders while the last is read back and written
+        if self.in_flight.len() >= crate::render::FRAMES_IN_FLIGHT
+            && let Err(e) = self.hand_on_oldest()
+        {
+            // a writer's own error (reported by finish) says more
+            return self.finish().and(Err(e));
+        }
         let desc = frame_desc(model, poses, t_s, camera);
-        let rgba = self.renderer.render(&desc)?;
+        self.renderer.submit(&desc)?;
+        self.in_flight.push_back(index);
+        self.frames += 1;
+        Ok(())
+    }
+
+    /// Reads the oldest frame in flight back and queues it for the writers.
+    fn hand_on_oldest(&mut self) -> Result<()> {
+        let (Some(index), Some(rgba)) = (self.in_flight.pop_front(), self.renderer.collect()?)
+        else {
+            return Ok(());
+        };
         let frame = std::sync::Arc::new(Encoded { index, rgba });
         for w in &self.writers {
             if w.to.send(frame.clone()).is_err() {
-                // a writer stopped: its error is reported by finish()
-                return self.finish().and(Err(anyhow!("the clip writer stopped")));
+                bail!("the clip writer stopped");
             }
         }
-        self.frames += 1;
         Ok(())
     }
 
     /// Waits for the encoder and ffmpeg, then moves the video into place.
     pub fn finish(&mut self) -> Result<()> {
+        let mut handoff_error = None;
+        while !self.in_flight.is_empty() && !self.writers.is_empty() {
+            if let Err(e) = self.hand_on_oldest() {
+                handoff_error = Some(e);
+                break;
+            }
+        }
+        self.in_flight.clear();
+        let mut first_error = None;
         // every writer is joined (closing its queue first) before an error is
         // reported, so ffmpeg's stdin is closed whatever failed
         let mut child = None;
-        let mut first_error = None;
         for w in std::mem::take(&mut self.writers) {
             drop(w.to);
             match w.thread.join() {
@@ -534,7 +561,7 @@ impl ClipSink {
                 Err(_) => first_error = first_error.or(Some(anyhow!("a clip writer panicked"))),
             }
         }
-        if let Some(e) = first_error {
+        if let Some(e) = first_error.or(handoff_error) {
             if let Some(mut c) = child {
                 let _ = c.wait();
             }

@@ -179,12 +179,16 @@ fn container_stack(m: &mut Mesh, [x, y, z]: [f64; 3], rows: usize, tiers: usize)
         for tier in 0..tiers {
             let (y0, z0) = (y + row as f64 * (w + 0.05), z + tier as f64 * h);
             let c = colours[(row * 3 + tier * 5) % colours.len()];
-            m.part(c).cuboid([x, y0, z0], [x + l, y0 + w, z0 + h - 0.02]);
+            m.part(c)
+                .cuboid([x, y0, z0], [x + l, y0 + w, z0 + h - 0.02]);
             // door bars and corner posts read as a container, not a box
             let d = m.part(DARK_STEEL);
             for k in 1..4 {
                 let yy = y0 + w * k as f64 / 4.0;
-                d.cuboid([x - 0.03, yy - 0.04, z0 + 0.1], [x, yy + 0.04, z0 + h - 0.12]);
+                d.cuboid(
+                    [x - 0.03, yy - 0.04, z0 + 0.1],
+                    [x, yy + 0.04, z0 + h - 0.12],
+                );
             }
             for (cx, cy) in [(x, y0), (x + l, y0), (x, y0 + w), (x + l, y0 + w)] {
                 d.cuboid(
@@ -622,7 +626,11 @@ pub fn supply_vessel() -> Mesh {
             bollards(&mut m, x, side * (b - 1.2), deck);
         }
     }
-    railing(&mut m, &[[half - 26.0, -b + 0.6], [half - 26.0, b - 0.6]], deck + 6.0);
+    railing(
+        &mut m,
+        &[[half - 26.0, -b + 0.6], [half - 26.0, b - 0.6]],
+        deck + 6.0,
+    );
     m.part(GLASS).cuboid(
         [half - 12.1, -b + 1.6, deck + 7.0],
         [half - 11.9, b - 1.6, deck + 8.5],

@@ -100,6 +100,11 @@ pub struct Renderer {
     radii_m: Vec<f32>,
     /// Each mesh's radius about its x axis [m] (lines' widening).
     cross_radii_m: Vec<f32>,
+    /// Offscreen frames submitted and not yet collected: readback slot and
+    /// submission, oldest first.
+    in_flight: std::collections::VecDeque<(usize, wgpu::SubmissionIndex)>,
+    /// The readback slot of the next submission.
+    next_slot: usize,
 }
 
 /// How the frame's edges are anti-aliased: chosen by measured cost for equal
@@ -162,11 +167,15 @@ struct Targets {
     /// FXAA's input frame, bound for the post pass.
     post_bind: Option<wgpu::BindGroup>,
     depth_view: wgpu::TextureView,
-    /// The offscreen output, copied into `readback`.
+    /// The offscreen output, copied into a readback buffer.
     output: wgpu::Texture,
-    readback: wgpu::Buffer,
+    /// Two, so that a frame renders while the last one is read back.
+    readbacks: [wgpu::Buffer; FRAMES_IN_FLIGHT],
     padded_row_bytes: u32,
 }
+
+/// Offscreen frames submitted before the oldest is read back.
+pub const FRAMES_IN_FLIGHT: usize = 2;
 
 impl Targets {
     fn new(
@@ -247,11 +256,13 @@ impl Targets {
         // bytes_per_row padded to 256 for the copy into the readback buffer
         let padded_row_bytes = (width * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
             * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
-        let readback = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("readback"),
-            size: u64::from(padded_row_bytes) * u64::from(height),
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
+        let readbacks = std::array::from_fn(|_| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("readback"),
+                size: u64::from(padded_row_bytes) * u64::from(height),
+                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
         });
         Self {
             width,
@@ -260,7 +271,7 @@ impl Targets {
             post_bind,
             depth_view,
             output,
-            readback,
+            readbacks,
             padded_row_bytes,
         }
     }
@@ -833,6 +844,8 @@ impl Renderer {
             antialiasing,
             radii_m,
             cross_radii_m,
+            in_flight: Default::default(),
+            next_slot: 0,
         })
     }
 
@@ -1049,9 +1062,27 @@ impl Renderer {
         Ok(())
     }
 
-    /// Renders a frame offscreen and returns its RGBA8 (sRGB) pixels, row by
-    /// row, top first.
+    /// Renders a frame offscreen and returns its RGBA8 (sRGB-encoded)
+    /// pixels, row by row, top first. Frames still in flight from
+    /// [`submit`](Self::submit) must be collected first.
     pub fn render(&mut self, frame: &FrameDesc) -> Result<Vec<u8>> {
+        if !self.in_flight.is_empty() {
+            bail!("collect the frames in flight before rendering a still");
+        }
+        self.submit(frame)?;
+        self.collect()?
+            .ok_or_else(|| anyhow!("the frame just submitted is not in flight"))
+    }
+
+    /// Starts rendering a frame offscreen without waiting for it: up to
+    /// [`FRAMES_IN_FLIGHT`] frames are in flight, so a clip renders one
+    /// while the last is read back and encoded. [`collect`](Self::collect)
+    /// returns them in order.
+    pub fn submit(&mut self, frame: &FrameDesc) -> Result<()> {
+        if self.in_flight.len() >= FRAMES_IN_FLIGHT {
+            bail!("{FRAMES_IN_FLIGHT} frames are in flight: collect one first");
+        }
+        let slot = self.next_slot;
         let mut enc = self.device.create_command_encoder(&Default::default());
         let output_view = self.targets.output.create_view(&Default::default());
         self.encode(frame, &mut enc, &output_view)?;
@@ -1064,7 +1095,7 @@ impl Renderer {
                 aspect: wgpu::TextureAspect::All,
             },
             wgpu::TexelCopyBufferInfo {
-                buffer: &t.readback,
+                buffer: &t.readbacks[slot],
                 layout: wgpu::TexelCopyBufferLayout {
                     offset: 0,
                     bytes_per_row: Some(t.padded_row_bytes),
@@ -1077,15 +1108,34 @@ impl Renderer {
                 depth_or_array_layers: 1,
             },
         );
-        self.queue.submit([enc.finish()]);
-        let slice = t.readback.slice(..);
-        slice.map_async(wgpu::MapMode::Read, |_| {});
+        let index = self.queue.submit([enc.finish()]);
+        // mapped once the submission is done
+        t.readbacks[slot]
+            .slice(..)
+            .map_async(wgpu::MapMode::Read, |_| {});
+        self.in_flight.push_back((slot, index));
+        self.next_slot = (slot + 1) % FRAMES_IN_FLIGHT;
+        Ok(())
+    }
+
+    /// Waits for the oldest frame in flight and returns its pixels (as
+    /// [`render`](Self::render) does), or `None` when none is in flight.
+    pub fn collect(&mut self) -> Result<Option<Vec<u8>>> {
+        let Some((slot, index)) = self.in_flight.pop_front() else {
+            return Ok(None);
+        };
         self.device
-            .poll(wgpu::PollType::wait_indefinitely())
+            .poll(wgpu::PollType::Wait {
+                submission_index: Some(index),
+                timeout: None,
+            })
             .map_err(|e| anyhow!("GPU did not finish the frame: {e}"))?;
+        let t = &self.targets;
+        let buffer = &t.readbacks[slot];
         let mut pixels = Vec::with_capacity((t.width * t.height * 4) as usize);
         {
-            let data = slice
+            let data = buffer
+                .slice(..)
                 .get_mapped_range()
                 .map_err(|e| anyhow!("cannot read the frame back: {e}"))?;
             for row in 0..t.height as usize {
@@ -1093,13 +1143,15 @@ impl Renderer {
                 pixels.extend_from_slice(&data[start..start + t.width as usize * 4]);
             }
         }
-        t.readback.unmap();
-        Ok(pixels)
+        buffer.unmap();
+        Ok(Some(pixels))
     }
 
     /// Resizes the targets (a window's new size).
+    /// Frames still in flight are dropped.
     pub fn resize(&mut self, width: u32, height: u32) {
         if (width, height) != (self.targets.width, self.targets.height) && width > 0 && height > 0 {
+            self.in_flight.clear();
             self.targets = Targets::new(
                 &self.device,
                 (width, height),
