@@ -304,6 +304,16 @@ pub struct ClipRequest {
 struct Encoded {
     index: u64,
     rgba: Vec<u8>,
+    /// Where the pixel buffer goes back once every writer is done with it.
+    recycle: std::sync::mpsc::Sender<Vec<u8>>,
+}
+
+impl Drop for Encoded {
+    fn drop(&mut self) {
+        // buffers are reused: a fresh 3.7 MB buffer per frame costs page
+        // faults and zeroing on every frame
+        let _ = self.recycle.send(std::mem::take(&mut self.rgba));
+    }
 }
 
 /// The writer threads' results: the ffmpeg child to wait for, if any.
@@ -343,17 +353,14 @@ impl Writer {
 fn png_writer(dir: PathBuf, width: u32, height: u32) -> Result<Writer> {
     Writer::spawn(
         "clip-png",
-        (),
-        move |(), frame| {
-            let rgb: Vec<u8> = frame
-                .rgba
-                .chunks_exact(4)
-                .flat_map(|p| [p[0], p[1], p[2]])
-                .collect();
+        Vec::new(),
+        move |rgb: &mut Vec<u8>, frame| {
+            rgb.clear();
+            rgb.extend(frame.rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]));
             let path = dir.join(format!("frame_{:06}.png", frame.index));
-            crate::output::write_png_rgb(&path, width, height, &rgb)
+            crate::output::write_png_rgb(&path, width, height, rgb)
         },
-        |()| Ok(None),
+        |_| Ok(None),
     )
 }
 
@@ -385,6 +392,11 @@ pub struct ClipSink {
     ffmpeg_missing: bool,
     /// Frame indices submitted to the renderer and not yet handed on.
     in_flight: std::collections::VecDeque<u64>,
+    /// Pixel buffers the writers are done with, for the next frames.
+    spare: (
+        std::sync::mpsc::Sender<Vec<u8>>,
+        std::sync::mpsc::Receiver<Vec<u8>>,
+    ),
     /// Frames rendered so far.
     pub frames: u64,
 }
@@ -491,6 +503,7 @@ impl ClipSink {
             video: req.video.clone(),
             ffmpeg_missing,
             in_flight: Default::default(),
+            spare: std::sync::mpsc::channel(),
             frames: 0,
         })
     }
@@ -526,11 +539,18 @@ impl ClipSink {
 
     /// Reads the oldest frame in flight back and queues it for the writers.
     fn hand_on_oldest(&mut self) -> Result<()> {
-        let (Some(index), Some(rgba)) = (self.in_flight.pop_front(), self.renderer.collect()?)
-        else {
+        let Some(index) = self.in_flight.pop_front() else {
             return Ok(());
         };
-        let frame = std::sync::Arc::new(Encoded { index, rgba });
+        let mut rgba = self.spare.1.try_recv().unwrap_or_default();
+        if !self.renderer.collect_into(&mut rgba)? {
+            return Ok(());
+        }
+        let frame = std::sync::Arc::new(Encoded {
+            index,
+            rgba,
+            recycle: self.spare.0.clone(),
+        });
         for w in &self.writers {
             if w.to.send(frame.clone()).is_err() {
                 bail!("the clip writer stopped");

@@ -1121,8 +1121,15 @@ impl Renderer {
     /// Waits for the oldest frame in flight and returns its pixels (as
     /// [`render`](Self::render) does), or `None` when none is in flight.
     pub fn collect(&mut self) -> Result<Option<Vec<u8>>> {
+        let mut pixels = Vec::new();
+        Ok(self.collect_into(&mut pixels)?.then_some(pixels))
+    }
+
+    /// [`collect`](Self::collect) into `pixels` (replacing its contents,
+    /// reusing its allocation); false when no frame is in flight.
+    pub fn collect_into(&mut self, pixels: &mut Vec<u8>) -> Result<bool> {
         let Some((slot, index)) = self.in_flight.pop_front() else {
-            return Ok(None);
+            return Ok(false);
         };
         self.device
             .poll(wgpu::PollType::Wait {
@@ -1132,7 +1139,8 @@ impl Renderer {
             .map_err(|e| anyhow!("GPU did not finish the frame: {e}"))?;
         let t = &self.targets;
         let buffer = &t.readbacks[slot];
-        let mut pixels = Vec::with_capacity((t.width * t.height * 4) as usize);
+        pixels.clear();
+        pixels.reserve((t.width * t.height * 4) as usize);
         {
             let data = buffer
                 .slice(..)
@@ -1144,7 +1152,7 @@ impl Renderer {
             }
         }
         buffer.unmap();
-        Ok(Some(pixels))
+        Ok(true)
     }
 
     /// Resizes the targets (a window's new size).
