@@ -210,6 +210,15 @@ fn the_controller_target_is_drawn_as_an_overlay() {
     );
 }
 
+#[test]
+fn the_tool_point_path_is_drawn_as_an_overlay() {
+    // the square scene at t = 0: the 10 m square in the vessel frame as a
+    // magenta polyline, the target marker at its first corner
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/tool_point_square.toml");
+    let model = cranetwin::scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    check("tool_point_path", &model, "square");
+}
+
 /// The still of `model` at `SSAA`× the golden size with one sample per
 /// pixel, box-filtered in linear light down to the golden size (RGB8).
 fn supersampled(model: &Model, camera: &str) -> Vec<u8> {

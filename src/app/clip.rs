@@ -121,6 +121,7 @@ pub fn frame_desc(model: &Model, poses: &CranePoses, t_s: f64, cam: &CameraModel
     if let crate::model::Plant::Crane(crane) = &model.plant {
         load_instances(crane, poses, &mut instances);
     }
+    path_instances(model, poses, &mut instances);
     if let Some(t) = poses.target_m.filter(|_| model.render.overlays) {
         const MARKER: usize = mesh_id("marker");
         instances.push(Instance {
@@ -166,10 +167,49 @@ fn waterlines(model: &Model, poses: &CranePoses) -> Vec<crate::render::Waterline
     out
 }
 
+/// The controller's path as a magenta polyline through its waypoints, in
+/// its frame as that frame is now (the vessel's, the supply deck's, or the
+/// world), while the controller drives and overlays are on.
+fn path_instances(model: &Model, poses: &CranePoses, out: &mut Vec<Instance>) {
+    const PATH: usize = mesh_id("path");
+    let Some(control) = model.control.as_ref() else {
+        return;
+    };
+    if !model.render.overlays || poses.target_m.is_none() || control.path.len() < 2 {
+        return;
+    }
+    let frame = match control.frame {
+        crate::control::Frame::Vessel => Some(poses.vessel),
+        crate::control::Frame::World => Some(rapier3d_f64::math::Pose::IDENTITY),
+        crate::control::Frame::SupplyDeck => poses.supply,
+    };
+    let Some(frame) = frame else {
+        return;
+    };
+    let points: Vec<Vec3> = control
+        .path
+        .iter()
+        .map(|w| {
+            let p = frame.transform_point(rapier3d_f64::glamx::DVec3::from_array(w.position_m));
+            Vec3::new(p.x as f32, p.y as f32, p.z as f32)
+        })
+        .collect();
+    for pair in points.windows(2) {
+        if out.len() + 1 >= crate::render::MAX_INSTANCES {
+            break;
+        }
+        out.extend(line_instance(PATH, pair[0], pair[1]));
+    }
+}
+
 /// A rope (or sling leg) from `a` to `b` [m]: the unit rope mesh turned onto
 /// the segment and stretched along it.
 fn rope_instance(a: Vec3, b: Vec3) -> Option<Instance> {
-    const ROPE: usize = mesh_id("rope");
+    line_instance(mesh_id("rope"), a, b)
+}
+
+/// A line of the unit-length mesh `mesh` (along its x) from `a` to `b` [m].
+fn line_instance(mesh: usize, a: Vec3, b: Vec3) -> Option<Instance> {
     let d = b - a;
     let length = d.length();
     if length < 1e-4 {
@@ -177,7 +217,7 @@ fn rope_instance(a: Vec3, b: Vec3) -> Option<Instance> {
     }
     let rotation = Quat::from_rotation_arc(Vec3::X, d / length);
     Some(Instance {
-        mesh: ROPE,
+        mesh,
         world_from_mesh: Mat4::from_scale_rotation_translation(
             Vec3::new(length, 1.0, 1.0),
             rotation,

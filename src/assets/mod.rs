@@ -15,7 +15,7 @@ use crate::mechanics::geometry::{
 use mesh::{Material, Mesh};
 
 /// Every asset file name, in the order the renderer loads them.
-pub const ASSET_NAMES: [&str; 13] = [
+pub const ASSET_NAMES: [&str; 14] = [
     "vessel",
     "king",
     "boom",
@@ -29,6 +29,7 @@ pub const ASSET_NAMES: [&str; 13] = [
     "container",
     "supply_vessel",
     "marker",
+    "path",
 ];
 
 /// The container asset's size (a 20 ft ISO container) [m]; other payload
@@ -548,6 +549,14 @@ pub fn marker() -> Mesh {
     m
 }
 
+/// One metre of the controller's path overlay along +x (a line instance,
+/// like the rope).
+pub fn path() -> Mesh {
+    let mut m = Mesh::default();
+    m.part(MARKER).cylinder_x(0.0, 1.0, [0.0, 0.0], 0.05, 6);
+    m
+}
+
 const MARKER: Material = Material {
     name: "overlay_magenta",
     base_colour: [0.9, 0.02, 0.55, 1.0],
@@ -667,6 +676,7 @@ pub fn all() -> Vec<(&'static str, Mesh)> {
         ("container", container()),
         ("supply_vessel", supply_vessel()),
         ("marker", marker()),
+        ("path", path()),
     ]
 }
 

@@ -22,7 +22,8 @@ pub const POST_WGSL: &str = include_str!("../../shaders/post.wgsl");
 const COLOUR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 const SHADOW_SIZE: u32 = 1024;
-const MAX_INSTANCES: usize = 64;
+/// Instances one frame may draw.
+pub const MAX_INSTANCES: usize = 64;
 /// Meshes larger than this (the hulls) are drawn after the others.
 const LARGE_MESH_RADIUS_M: f32 = 20.0;
 /// Waves the sea surface is displaced with.
