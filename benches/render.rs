@@ -42,51 +42,11 @@ fn render_fps(r: &mut Renderer, desc: &dyn Fn(f64) -> FrameDesc) -> f64 {
     n as f64 / t0.elapsed().as_secs_f64()
 }
 
-fn srgb_to_linear(c: u8) -> f32 {
-    let c = f32::from(c) / 255.0;
-    if c <= 0.04045 {
-        c / 12.92
-    } else {
-        ((c + 0.055) / 1.055).powf(2.4)
-    }
-}
-
-fn linear_to_srgb(c: f32) -> u8 {
-    let c = if c <= 0.003_130_8 {
-        c * 12.92
-    } else {
-        1.055 * c.powf(1.0 / 2.4) - 0.055
-    };
-    (c * 255.0).round().clamp(0.0, 255.0) as u8
-}
-
 /// RGB8 of an RGBA8 frame.
 fn rgb(rgba: &[u8]) -> Vec<u8> {
     rgba.chunks_exact(4)
         .flat_map(|p| [p[0], p[1], p[2]])
         .collect()
-}
-
-/// A `w×h` RGB8 frame from a `(SSAA·w)×(SSAA·h)` RGBA8 one, each pixel the
-/// mean of its SSAA×SSAA samples in linear light.
-fn downsample(big: &[u8], w: u32, h: u32) -> Vec<u8> {
-    let (w, h, s) = (w as usize, h as usize, SSAA as usize);
-    let mut out = Vec::with_capacity(w * h * 3);
-    for y in 0..h {
-        for x in 0..w {
-            for ch in 0..3 {
-                let mut sum = 0.0;
-                for dy in 0..s {
-                    for dx in 0..s {
-                        let i = ((y * s + dy) * w * s + x * s + dx) * 4 + ch;
-                        sum += srgb_to_linear(big[i]);
-                    }
-                }
-                out.push(linear_to_srgb(sum / (s * s) as f32));
-            }
-        }
-    }
-    out
 }
 
 /// FLIP mean and 99th percentile of `actual` against `reference` (RGB8),
@@ -145,7 +105,11 @@ fn main() {
     let mut reference = Renderer::new((SSAA * w, SSAA * h), &files, Antialiasing::None)
         .expect("reference renderer");
     let adapter = reference.adapter_name();
-    let reference = downsample(&reference.render(&desc(0.0)).expect("reference"), w, h);
+    let reference = cranetwin::render::downsample_srgb(
+        &reference.render(&desc(0.0)).expect("reference"),
+        (w, h),
+        SSAA,
+    );
     let dump = std::env::var_os("CRANETWIN_BENCH_DUMP").map(std::path::PathBuf::from);
     let save = |name: &str, rgb: &[u8]| {
         if let Some(dir) = &dump {

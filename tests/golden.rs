@@ -231,39 +231,7 @@ fn supersampled(model: &Model, camera: &str) -> Vec<u8> {
         &default_assets_dir(),
     )
     .expect("renders");
-    let to_linear = |c: u8| {
-        let c = f32::from(c) / 255.0;
-        if c <= 0.04045 {
-            c / 12.92
-        } else {
-            ((c + 0.055) / 1.055).powf(2.4)
-        }
-    };
-    let to_srgb = |c: f32| {
-        let c = if c <= 0.003_130_8 {
-            c * 12.92
-        } else {
-            1.055 * c.powf(1.0 / 2.4) - 0.055
-        };
-        (c * 255.0).round().clamp(0.0, 255.0) as u8
-    };
-    let (w, h) = (WIDTH as usize, HEIGHT as usize);
-    let mut out = Vec::with_capacity(w * h * 3);
-    for y in 0..h {
-        for x in 0..w {
-            for ch in 0..3 {
-                let mut sum = 0.0;
-                for dy in 0..SSAA {
-                    for dx in 0..SSAA {
-                        sum +=
-                            to_linear(big[((y * SSAA + dy) * w * SSAA + x * SSAA + dx) * 4 + ch]);
-                    }
-                }
-                out.push(to_srgb(sum / (SSAA * SSAA) as f32));
-            }
-        }
-    }
-    out
+    cranetwin::render::downsample_srgb(&big, (WIDTH, HEIGHT), SSAA as u32)
 }
 
 #[test]

@@ -278,6 +278,47 @@ impl Targets {
     }
 }
 
+/// A supersampled RGBA8 frame (sRGB-encoded) of `factor`·`width` ×
+/// `factor`·`height` pixels box-filtered in linear light down to `width` ×
+/// `height`, as RGB8: the reference anti-aliasing is judged against (the
+/// render bench, the golden tests).
+pub fn downsample_srgb(rgba: &[u8], (width, height): (u32, u32), factor: u32) -> Vec<u8> {
+    let to_linear = |c: u8| {
+        let c = f32::from(c) / 255.0;
+        if c <= 0.04045 {
+            c / 12.92
+        } else {
+            ((c + 0.055) / 1.055).powf(2.4)
+        }
+    };
+    let to_srgb = |c: f32| {
+        let c = if c <= 0.003_130_8 {
+            c * 12.92
+        } else {
+            1.055 * c.powf(1.0 / 2.4) - 0.055
+        };
+        (c * 255.0).round().clamp(0.0, 255.0) as u8
+    };
+    let (w, h, s) = (width as usize, height as usize, factor as usize);
+    let mut out = Vec::with_capacity(w * h * 3);
+    for y in 0..h {
+        for x in 0..w {
+            for ch in 0..3 {
+                let mut sum = 0.0;
+                for dy in 0..s {
+                    for dx in 0..s {
+                        sum += rgba
+                            .get(((y * s + dy) * w * s + x * s + dx) * 4 + ch)
+                            .map_or(0.0, |&c| to_linear(c));
+                    }
+                }
+                out.push(to_srgb(sum / (s * s) as f32));
+            }
+        }
+    }
+    out
+}
+
 /// Keeps Mesa's device-selection layer from probing window systems in a
 /// process without a usable one: with `XDG_RUNTIME_DIR` unset or not a
 /// directory (a headless shell, a container, CI), that implicit Vulkan layer
