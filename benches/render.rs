@@ -1,10 +1,10 @@
 //! Offscreen frames per second and anti-aliasing quality.
 //!
-//! - render + readback alone at 1280×720 for every anti-aliasing choice, and
-//!   at 1920×1080 for the default one;
-//! - each choice's FLIP score (mean, 99th percentile) against a 3×3
-//!   supersampled reference (9 samples per pixel, box-filtered in linear light)
-//!   of the same default-scene frame;
+//! - render + readback alone at 1280×720 for every anti-aliasing choice and
+//!   shadow map size, and at 1920×1080 for the default quality;
+//! - each one's FLIP score (mean, 99th percentile) against a 3×3 supersampled
+//!   reference (9 samples per pixel, box-filtered in linear light, the finest
+//!   shadow map) of the same default-scene frame;
 //! - the whole clip pipeline (simulation, render, readback, PNG and MP4
 //!   encoding overlapped on the encoder thread and ffmpeg), with and without
 //!   PNG frames.
@@ -20,7 +20,7 @@ use cranetwin::app::clip::{asset_files, frame_desc};
 use cranetwin::app::default_assets_dir;
 use cranetwin::mechanics::{Mechanics, still_vessel_pose};
 use cranetwin::model::{Model, Plant};
-use cranetwin::render::{Antialiasing, FrameDesc, Renderer};
+use cranetwin::render::{Antialiasing, FrameDesc, Quality, Renderer};
 
 const SSAA: u32 = 3;
 
@@ -102,8 +102,13 @@ fn main() {
     let files = asset_files(&default_assets_dir());
     let (w, h) = (1280, 720);
 
-    let mut reference = Renderer::new((SSAA * w, SSAA * h), &files, Antialiasing::None)
-        .expect("reference renderer");
+    // the reference: 3×3 supersampled, with the finest shadow map
+    let best = Quality {
+        antialiasing: Antialiasing::None,
+        shadow_map_px: *cranetwin::render::SHADOW_MAP_PX.end(),
+    };
+    let mut reference =
+        Renderer::new((SSAA * w, SSAA * h), &files, best).expect("reference renderer");
     let adapter = reference.adapter_name();
     let reference = cranetwin::render::downsample_srgb(
         &reference.render(&desc(0.0)).expect("reference"),
@@ -126,27 +131,37 @@ fn main() {
     };
     save("reference", &reference);
     println!("on {adapter}, default scene, camera `{}`", cam.name);
-    for aa in Antialiasing::ALL {
-        let mut r = Renderer::new((w, h), &files, aa).expect("renderer");
+    let default = Quality::default();
+    let measure = |q: Quality| {
+        let mut r = Renderer::new((w, h), &files, q).expect("renderer");
         let frame = rgb(&r.render(&desc(0.0)).expect("frame"));
-        save(aa.name(), &frame);
+        let name = format!("{}-{}", q.antialiasing.name(), q.shadow_map_px);
+        save(&name, &frame);
         let (mean, p99, map) = flip(&reference, &frame, w, h);
-        save(&format!("{}-flip", aa.name()), &map);
+        save(&format!("{name}-flip"), &map);
         let fps = render_fps(&mut r, &desc);
-        let default = if aa == Antialiasing::default() {
-            " (default)"
-        } else {
-            ""
-        };
+        let mark = if q == default { " (default)" } else { "" };
         println!(
-            "render + readback {w}×{h}, {:>5}{default}: {fps:5.1} frames/s; FLIP vs {SSAA}×{SSAA} supersampled: mean {mean:.4}, p99 {p99:.3}",
-            aa.name()
+            "render + readback {w}×{h}, {:>5}, shadow map {:>4}²{mark}: {fps:5.1} frames/s; FLIP vs {SSAA}×{SSAA} supersampled: mean {mean:.4}, p99 {p99:.3}",
+            q.antialiasing.name(),
+            q.shadow_map_px
         );
+    };
+    for antialiasing in Antialiasing::ALL {
+        measure(Quality {
+            antialiasing,
+            ..default
+        });
     }
-    let mut r = Renderer::new((1920, 1080), &files, Antialiasing::default()).expect("renderer");
+    for shadow_map_px in [512, 2048, 4096] {
+        measure(Quality {
+            shadow_map_px,
+            ..default
+        });
+    }
+    let mut r = Renderer::new((1920, 1080), &files, default).expect("renderer");
     println!(
-        "render + readback 1920×1080, {}: {:.1} frames/s",
-        Antialiasing::default().name(),
+        "render + readback 1920×1080, default quality: {:.1} frames/s",
         render_fps(&mut r, &desc)
     );
     drop(r);

@@ -11,7 +11,7 @@ struct Globals {
     sun_colour: vec4<f32>,   // rgb: irradiance scale
     sky_zenith: vec4<f32>,
     sky_horizon: vec4<f32>,
-    water_deep: vec4<f32>,   // rgb: deep water colour; w: shadow map texel size
+    water_deep: vec4<f32>,   // rgb: deep water colour; w: unused
     // per hull: (centre x, y, cos heading, sin heading), (half length, half beam, bow length, 0)
     waterlines: array<vec4<f32>, 4>,
 };

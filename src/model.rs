@@ -483,6 +483,6 @@ pub struct RenderModel {
     pub sun_direction: [f64; 3],
     /// Draw overlays: the tool-point controller's target while it drives.
     pub overlays: bool,
-    /// Anti-aliasing of clips, stills and the viewer.
-    pub antialiasing: crate::render::Antialiasing,
+    /// Anti-aliasing and shadow map of clips, stills and the viewer.
+    pub quality: crate::render::Quality,
 }

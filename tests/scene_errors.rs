@@ -308,6 +308,12 @@ fn camera_and_render_table_errors_are_located() {
         "expected one of `none`, `fxaa`, `msaa4`",
     );
     fails_at(
+        &format!("{CRANE_SCENE}[render]\nshadow_map_px = 1000\n"),
+        "shadow_map_px",
+        "render.shadow_map_px",
+        "power of two in 256..=4096",
+    );
+    fails_at(
         &format!(
             "{CRANE_SCENE}[cameras.wide]\nkind = \"orbit\"\ntarget_m = [0.0, 0.0, 5.0]\ndistance_m = -5.0\n"
         ),

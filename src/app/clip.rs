@@ -335,8 +335,8 @@ pub struct ClipRequest {
     pub width: u32,
     /// Size [px].
     pub height: u32,
-    /// Anti-aliasing.
-    pub antialiasing: crate::render::Antialiasing,
+    /// Anti-aliasing and shadow map.
+    pub quality: crate::render::Quality,
 }
 
 /// A rendered frame on its way to the writers (shared: PNG and MP4 read the
@@ -500,7 +500,7 @@ impl ClipSink {
         let renderer = Renderer::new(
             (req.width, req.height),
             &asset_files(assets_dir),
-            req.antialiasing,
+            req.quality,
         )?;
         tracing::info!("rendering on {}", renderer.adapter_name());
         if let Some(dir) = &req.frames_dir {
@@ -718,7 +718,7 @@ pub fn render_still(
     let mut renderer = Renderer::new(
         (width, height),
         &asset_files(assets_dir),
-        model.render.antialiasing,
+        model.render.quality,
     )?;
     renderer.render(&frame_desc(model, &poses, 0.0, cam))
 }

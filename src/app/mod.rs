@@ -280,7 +280,7 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
             fps,
             width,
             height,
-            antialiasing: model.render.antialiasing,
+            quality: model.render.quality,
         };
         let assets = req.assets.clone().unwrap_or_else(default_assets_dir);
         sink = Some(clip::ClipSink::start(&camera, &clip_req, &assets)?);

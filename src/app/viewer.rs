@@ -1002,7 +1002,7 @@ impl Viewer {
             (config.width, config.height),
             &asset_files(&self.req.assets),
             view_format,
-            self.model.render.antialiasing,
+            self.model.render.quality,
         )?;
         tracing::info!("viewer on {}", renderer.adapter_name());
         let egui_state = egui_winit::State::new(
@@ -1311,7 +1311,7 @@ pub fn view(req: ViewRequest) -> Result<()> {
             fps: RECORD_FPS,
             width: w - w % 2,
             height: h - h % 2,
-            antialiasing: viewer.model.render.antialiasing,
+            quality: viewer.model.render.quality,
         };
         viewer.recorder = Some(super::clip::ClipSink::start(
             &cam,

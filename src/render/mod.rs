@@ -21,7 +21,8 @@ pub const POST_WGSL: &str = include_str!("../../shaders/post.wgsl");
 /// shaders encode themselves (`encode_srgb` in `shaders/scene.wgsl`).
 const COLOUR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
-const SHADOW_SIZE: u32 = 1024;
+/// Shadow map sizes a renderer accepts [px per side].
+pub const SHADOW_MAP_PX: std::ops::RangeInclusive<u32> = 256..=4096;
 /// Instances one frame may draw.
 pub const MAX_INSTANCES: usize = 64;
 /// Meshes larger than this (the hulls) are drawn after the others.
@@ -123,6 +124,26 @@ pub enum Antialiasing {
     Fxaa,
     /// Four samples per pixel, resolved.
     Msaa4,
+}
+
+/// The renderer's quality settings: what they cost and what they look like
+/// is measured by `cargo bench --bench render` (docs/rendering.md).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Quality {
+    /// Anti-aliasing.
+    pub antialiasing: Antialiasing,
+    /// The sun's shadow map, pixels per side (a power of two in
+    /// [`SHADOW_MAP_PX`]); it covers ±62 m around the crane.
+    pub shadow_map_px: u32,
+}
+
+impl Default for Quality {
+    fn default() -> Self {
+        Self {
+            antialiasing: Antialiasing::default(),
+            shadow_map_px: 1024,
+        }
+    }
 }
 
 impl Antialiasing {
@@ -520,13 +541,13 @@ fn post_pass(device: &wgpu::Device, format: wgpu::TextureFormat) -> PostPass {
 
 impl Renderer {
     /// A renderer for `width × height` offscreen frames with the meshes of
-    /// `mesh_files` (mesh id = index), anti-aliased by `antialiasing`. Fails
+    /// `mesh_files` (mesh id = index), at `quality`. Fails
     /// with a clear message when no GPU or software (lavapipe) adapter is
     /// available.
     pub fn new(
         (width, height): (u32, u32),
         mesh_files: &[std::path::PathBuf],
-        antialiasing: Antialiasing,
+        quality: Quality,
     ) -> Result<Self> {
         let (adapter, device, queue) = open_device(&headless_instance(), None)?;
         Self::with_device(
@@ -534,7 +555,7 @@ impl Renderer {
             (width, height),
             mesh_files,
             COLOUR_FORMAT,
-            antialiasing,
+            quality,
         )
     }
 
@@ -545,8 +566,17 @@ impl Renderer {
         (width, height): (u32, u32),
         mesh_files: &[std::path::PathBuf],
         format: wgpu::TextureFormat,
-        antialiasing: Antialiasing,
+        quality: Quality,
     ) -> Result<Self> {
+        let antialiasing = quality.antialiasing;
+        let shadow_px = quality.shadow_map_px;
+        if !SHADOW_MAP_PX.contains(&shadow_px) || !shadow_px.is_power_of_two() {
+            bail!(
+                "shadow map of {shadow_px} px: a power of two within {}..={} is needed",
+                SHADOW_MAP_PX.start(),
+                SHADOW_MAP_PX.end()
+            );
+        }
         if width == 0 || height == 0 || width > 8192 || height > 8192 {
             bail!("frame size {width}×{height} must be within 1..=8192 on each side");
         }
@@ -619,8 +649,8 @@ impl Renderer {
         let shadow = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("shadow map"),
             size: wgpu::Extent3d {
-                width: SHADOW_SIZE,
-                height: SHADOW_SIZE,
+                width: shadow_px,
+                height: shadow_px,
                 depth_or_array_layers: 1,
             },
             mip_level_count: 1,
@@ -930,7 +960,7 @@ impl Renderer {
             sun_colour: [2.6, 2.45, 2.25, 1.0],
             sky_zenith: [0.16, 0.32, 0.62, 1.0],
             sky_horizon: [0.62, 0.70, 0.78, 1.0],
-            water_deep: [0.008, 0.035, 0.055, 1.0 / SHADOW_SIZE as f32],
+            water_deep: [0.008, 0.035, 0.055, 0.0],
             waterlines: {
                 let mut w = [[0.0; 4]; 2 * MAX_WATERLINES];
                 for (k, l) in frame.waterlines.iter().take(MAX_WATERLINES).enumerate() {

@@ -1633,6 +1633,29 @@ fn render(c: &mut Checker<'_, '_>, file: &SceneFile) -> RenderModel {
             c.error(rp(k), format!("{k} must be in 16..=8192 pixels, got {v}"));
         }
     }
+    let shadow_map_px = r
+        .shadow_map_px
+        .unwrap_or(crate::render::Quality::default().shadow_map_px);
+    let range = crate::render::SHADOW_MAP_PX;
+    if !range.contains(&shadow_map_px) || !shadow_map_px.is_power_of_two() {
+        c.error(
+            rp("shadow_map_px"),
+            format!(
+                "shadow_map_px must be a power of two in {}..={}, got {shadow_map_px}",
+                range.start(),
+                range.end()
+            ),
+        );
+    }
+    let quality = crate::render::Quality {
+        antialiasing: match r.antialiasing {
+            None => crate::render::Antialiasing::default(),
+            Some(super::schema::AntialiasingSpec::None) => crate::render::Antialiasing::None,
+            Some(super::schema::AntialiasingSpec::Fxaa) => crate::render::Antialiasing::Fxaa,
+            Some(super::schema::AntialiasingSpec::Msaa4) => crate::render::Antialiasing::Msaa4,
+        },
+        shadow_map_px,
+    };
     let elevation = c
         .finite(rp("sun_elevation_deg"), r.sun_elevation_deg, 35.0)
         .to_radians();
@@ -1780,12 +1803,7 @@ fn render(c: &mut Checker<'_, '_>, file: &SceneFile) -> RenderModel {
         cameras,
         sun_direction,
         overlays: file.render.overlays.unwrap_or(true),
-        antialiasing: match file.render.antialiasing {
-            None => crate::render::Antialiasing::default(),
-            Some(super::schema::AntialiasingSpec::None) => crate::render::Antialiasing::None,
-            Some(super::schema::AntialiasingSpec::Fxaa) => crate::render::Antialiasing::Fxaa,
-            Some(super::schema::AntialiasingSpec::Msaa4) => crate::render::Antialiasing::Msaa4,
-        },
+        quality,
     }
 }
 

@@ -520,6 +520,8 @@ pub struct RenderSpec {
     pub overlays: Option<bool>,
     /// Anti-aliasing of clips and stills: `none` (default), `fxaa` or `msaa4`.
     pub antialiasing: Option<AntialiasingSpec>,
+    /// The sun's shadow map [px per side], a power of two in 256..=4096, default 1024.
+    pub shadow_map_px: Option<u32>,
 }
 
 /// Anti-aliasing choices.
