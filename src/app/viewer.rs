@@ -124,7 +124,7 @@ pub struct Viewer {
     jog_keys: [f64; 3],
     /// The controller switched on (its scene mode) or off by the operator.
     control_on: bool,
-    /// Draw the overlays (the controller's target).
+    /// Draw the overlays (the controller's target and path).
     overlays: bool,
     orbit: Orbit,
     presets: Vec<CameraModel>,
@@ -815,7 +815,7 @@ impl Viewer {
                 ui.label(egui::RichText::new("tool-point control").strong());
                 ui.horizontal(|ui| {
                     ui.checkbox(&mut self.control_on, "controller on");
-                    ui.checkbox(&mut self.overlays, "show the target");
+                    ui.checkbox(&mut self.overlays, "show the target and path");
                     ui.checkbox(
                         &mut self.jog,
                         "jog the target (arrows: x, y; PgUp/PgDn: z; 0.5 m/s in the control frame)",
