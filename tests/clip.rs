@@ -219,11 +219,13 @@ fn bench_scenes_and_bad_clip_options_are_refused() {
 
 #[test]
 fn a_headless_render_prints_no_errors() {
-    // without XDG_RUNTIME_DIR (a headless shell, CI) Mesa's window-system layer
-    // used to print `error: XDG_RUNTIME_DIR is invalid or not set` twice
+    // without XDG_RUNTIME_DIR (a headless shell, CI) Mesa's device-selection
+    // layer used to print `error: XDG_RUNTIME_DIR is invalid or not set` twice;
+    // the command line itself must keep it quiet, so no NODEVICE_SELECT is given
     let dir = tempfile::tempdir().expect("tmp");
     let out = Command::new(BIN)
         .env_remove("XDG_RUNTIME_DIR")
+        .env_remove("NODEVICE_SELECT")
         .args([
             "run",
             default_scene().to_str().expect("utf8"),
