@@ -107,14 +107,14 @@ fn main() {
         antialiasing: Antialiasing::None,
         shadow_map_px: *cranetwin::render::SHADOW_MAP_PX.end(),
     };
-    let mut reference =
-        Renderer::new((SSAA * w, SSAA * h), &files, best).expect("reference renderer");
-    let adapter = reference.adapter_name();
-    let reference = cranetwin::render::downsample_srgb(
-        &reference.render(&desc(0.0)).expect("reference"),
-        (w, h),
-        SSAA,
-    );
+    let (adapter, reference) = {
+        let mut r = Renderer::new((SSAA * w, SSAA * h), &files, best).expect("reference renderer");
+        let big = r.render(&desc(0.0)).expect("reference");
+        (
+            r.adapter_name(),
+            cranetwin::render::downsample_srgb(&big, (w, h), SSAA),
+        )
+    };
     let dump = std::env::var_os("CRANETWIN_BENCH_DUMP").map(std::path::PathBuf::from);
     let save = |name: &str, rgb: &[u8]| {
         if let Some(dir) = &dump {
