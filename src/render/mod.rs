@@ -159,11 +159,6 @@ impl Antialiasing {
         }
     }
 
-    /// The choice named `name` (a scene key's value).
-    pub fn from_name(name: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|a| a.name() == name)
-    }
-
     fn samples(self) -> u32 {
         match self {
             Self::Msaa4 => 4,
