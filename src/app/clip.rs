@@ -380,7 +380,14 @@ impl Writer {
             .name(name.into())
             .spawn(move || {
                 for frame in rx {
-                    each(&mut state, &frame)?;
+                    if let Err(e) = each(&mut state, &frame) {
+                        // finish what the writer started (ffmpeg: its stdin
+                        // closed, the process reaped) before reporting
+                        if let Ok(Some(mut child)) = last(state) {
+                            let _ = child.wait();
+                        }
+                        return Err(e);
+                    }
                 }
                 last(state)
             })
