@@ -67,11 +67,15 @@ struct Globals {
     waterlines: [[f32; 4]; 2 * MAX_WATERLINES],
 }
 
-/// Where a mesh's vertices are in the shared vertex buffer.
+/// Where a mesh's vertices are in the shared vertex buffer, and its extent.
 #[derive(Debug, Clone, Copy)]
 struct MeshRange {
     first: u32,
     count: u32,
+    /// Bounding radius about the mesh's origin [m] (draw order).
+    radius_m: f32,
+    /// Radius about the mesh's x axis [m] (a line's widening).
+    cross_radius_m: f32,
 }
 
 /// The GPU device, pipelines, meshes and targets of one output size.
@@ -98,10 +102,6 @@ pub struct Renderer {
     targets: Targets,
     format: wgpu::TextureFormat,
     antialiasing: Antialiasing,
-    /// Each mesh's bounding radius about its origin [m] (draw order).
-    radii_m: Vec<f32>,
-    /// Each mesh's radius about its x axis [m] (lines' widening).
-    cross_radii_m: Vec<f32>,
     /// Offscreen frames submitted and not yet collected: readback slot and
     /// submission, oldest first.
     in_flight: std::collections::VecDeque<(usize, wgpu::SubmissionIndex)>,
@@ -584,19 +584,16 @@ impl Renderer {
         // meshes
         let mut all = Vec::new();
         let mut meshes = Vec::new();
-        let mut radii_m = Vec::new();
-        let mut cross_radii_m = Vec::new();
         for f in mesh_files {
             let v = load_glb(f)?;
-            radii_m.push(
-                v.iter()
-                    .map(|a| Vec3::new(a[0], a[1], a[2]).length())
-                    .fold(0.0, f32::max),
-            );
-            cross_radii_m.push(v.iter().map(|a| a[1].hypot(a[2])).fold(0.0, f32::max));
             meshes.push(MeshRange {
                 first: all.len() as u32,
                 count: v.len() as u32,
+                radius_m: v
+                    .iter()
+                    .map(|a| Vec3::new(a[0], a[1], a[2]).length())
+                    .fold(0.0, f32::max),
+                cross_radius_m: v.iter().map(|a| a[1].hypot(a[2])).fold(0.0, f32::max),
             });
             all.extend(v.into_iter().map(|a| Vertex {
                 position: [a[0], a[1], a[2]],
@@ -909,8 +906,6 @@ impl Renderer {
             targets,
             format,
             antialiasing,
-            radii_m,
-            cross_radii_m,
             in_flight: Default::default(),
             next_slot: 0,
         })
@@ -972,7 +967,12 @@ impl Renderer {
     /// far end's distance from the eye (the mesh's own radius when wider).
     fn on_screen(&self, inst: &Instance, camera: &frame::CameraDesc) -> glam::Mat4 {
         let m = inst.world_from_mesh;
-        let Some(&radius_m) = self.cross_radii_m.get(inst.mesh).filter(|_| inst.line) else {
+        let Some(radius_m) = self
+            .meshes
+            .get(inst.mesh)
+            .filter(|_| inst.line)
+            .map(|r| r.cross_radius_m)
+        else {
             return m;
         };
         let (a, b) = (m.w_axis.truncate(), (m.x_axis + m.w_axis).truncate());
@@ -1021,26 +1021,20 @@ impl Renderer {
         }
         // front to back, hulls last: the depth test then rejects hidden
         // fragments before they are shaded (a software rasteriser's main cost)
-        let mut order: Vec<(bool, f32, u32)> = frame
+        let mut draws: Vec<(bool, f32, MeshRange, u32)> = frame
             .instances
             .iter()
             .enumerate()
-            .filter(|(_, inst)| inst.mesh < self.meshes.len())
-            .map(|(k, inst)| {
+            .filter_map(|(k, inst)| {
+                let mesh = *self.meshes.get(inst.mesh)?;
                 let origin = inst.world_from_mesh.w_axis.truncate();
-                let large = self.radii_m[inst.mesh] > LARGE_MESH_RADIUS_M;
-                (large, origin.distance(frame.camera.eye_m), k as u32)
+                let large = mesh.radius_m > LARGE_MESH_RADIUS_M;
+                Some((large, origin.distance(frame.camera.eye_m), mesh, k as u32))
             })
             .collect();
-        order.sort_by(|a, b| {
-            (a.0, a.1, a.2)
-                .partial_cmp(&(b.0, b.1, b.2))
-                .unwrap_or(std::cmp::Ordering::Equal)
-        });
-        let draws: Vec<(MeshRange, u32)> = order
-            .iter()
-            .map(|&(_, _, k)| (self.meshes[frame.instances[k as usize].mesh], k))
-            .collect();
+        // a total order (NaN distances included), the instance index last
+        draws.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)).then(a.3.cmp(&b.3)));
+        let draws: Vec<(MeshRange, u32)> = draws.into_iter().map(|d| (d.2, d.3)).collect();
 
         {
             // shadow map from the sun
