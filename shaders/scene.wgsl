@@ -164,11 +164,9 @@ fn vs_mesh(v: VertexIn, @builtin(instance_index) instance: u32) -> VertexOut {
 }
 
 @fragment
-fn fs_mesh(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
-    var n = normalize(in.normal);
-    if !front {
-        n = -n;
-    }
+fn fs_mesh(in: VertexOut) -> @location(0) vec4<f32> {
+    // front faces only: the pipeline culls back faces
+    let n = normalize(in.normal);
     let v = normalize(globals.camera_pos.xyz - in.world);
     let l = globals.sun_dir.xyz;
     let base = in.colour.rgb;

@@ -99,3 +99,83 @@ fn every_wgsl_shader_validates_on_the_device_the_renderer_opens() {
     }
     assert!(count >= 1, "no shader found");
 }
+
+/// Positions of `verts` quantised to 0.1 mm, so that coincident corners of
+/// neighbouring triangles compare equal.
+fn corner_keys(verts: &[[f32; 12]]) -> Vec<[i64; 3]> {
+    verts
+        .iter()
+        .map(|v| [0, 1, 2].map(|k| (f64::from(v[k]) * 1e4).round() as i64))
+        .collect()
+}
+
+fn find(parent: &mut [usize], mut i: usize) -> usize {
+    while parent[i] != i {
+        parent[i] = parent[parent[i]];
+        i = parent[i];
+    }
+    i
+}
+
+#[test]
+fn every_mesh_is_wound_outward_so_back_faces_can_be_culled() {
+    // The renderer culls back faces. That is invisible only if every
+    // triangle is counter-clockwise seen from outside: where two triangles
+    // share an edge they run it in opposite directions, and no connected
+    // piece encloses a negative volume (an inside-out box would; a two-sided
+    // sheet — a bulwark of two opposite quads — encloses none). Open edges are allowed only on the hulls' deck plates,
+    // whose undersides lie inside the hull.
+    use std::collections::BTreeMap;
+    for name in ASSET_NAMES {
+        let verts =
+            cranetwin::render::load_glb(&assets_dir().join(format!("{name}.glb"))).expect("loads");
+        let keys = corner_keys(&verts);
+        let mut ids: BTreeMap<[i64; 3], usize> = BTreeMap::new();
+        for k in &keys {
+            let n = ids.len();
+            ids.entry(*k).or_insert(n);
+        }
+        let mut parent: Vec<usize> = (0..ids.len()).collect();
+        // per directed edge: how many triangles run it, and the lowest
+        // upward component of their normals
+        let mut edges: BTreeMap<(usize, usize), (u32, f32)> = BTreeMap::new();
+        for (tri, v) in keys.chunks_exact(3).zip(verts.chunks_exact(3)) {
+            let c = [ids[&tri[0]], ids[&tri[1]], ids[&tri[2]]];
+            for (a, b) in [(c[0], c[1]), (c[1], c[2]), (c[2], c[0])] {
+                let e = edges.entry((a, b)).or_insert((0, 1.0));
+                e.0 += 1;
+                e.1 = e.1.min(v[0][5]);
+                let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
+                parent[ra] = rb;
+            }
+        }
+        let hull = name == "vessel" || name == "supply_vessel";
+        for (&(a, b), &(n, up)) in &edges {
+            let back = edges.get(&(b, a)).map_or(0, |e| e.0);
+            assert!(
+                n == 1 || n <= back,
+                "{name}: the edge {a}->{b} is run the same way by {n} triangles (one is wound inside out)"
+            );
+            // an open edge shows a culled inside through the hole, except at
+            // a hull's deck plate: it faces up and its underside is inside the hull
+            assert!(
+                n == back || (hull && up > 0.9),
+                "{name}: the edge {a}->{b} is open (run {n} times, back {back} times)"
+            );
+        }
+        // signed volume per connected piece (divergence theorem about the origin)
+        let mut volume: BTreeMap<usize, f64> = BTreeMap::new();
+        for tri in verts.chunks_exact(3) {
+            let p = |v: &[f32; 12]| glam::DVec3::new(v[0].into(), v[1].into(), v[2].into());
+            let (a, b, c) = (p(&tri[0]), p(&tri[1]), p(&tri[2]));
+            let root = find(&mut parent, ids[&corner_keys(&tri[..1])[0]]);
+            *volume.entry(root).or_default() += a.dot(b.cross(c)) / 6.0;
+        }
+        for (piece, v) in &volume {
+            assert!(
+                *v > -1e-9,
+                "{name}: a piece (corner {piece}) encloses {v} m³: wound inside out"
+            );
+        }
+    }
+}

@@ -8,7 +8,9 @@ use glam::{Mat4, Vec3};
 pub struct Instance {
     /// Index of the mesh in the renderer's mesh list.
     pub mesh: usize,
-    /// world_from_mesh transform.
+    /// world_from_mesh transform. It must keep the mesh's handedness (a
+    /// positive determinant: rotations, translations, positive scales): back
+    /// faces are culled, so a mirrored mesh would show its inside.
     pub world_from_mesh: Mat4,
     /// A line along the mesh's x axis (a rope): the renderer widens its
     /// cross-section (y, z) so that it is at least one pixel wide on screen,

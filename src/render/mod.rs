@@ -431,7 +431,7 @@ pub fn load_glb(path: &Path) -> Result<Vec<[f32; 12]>> {
 }
 
 /// Columns and rows of the sea's screen-space grid.
-const SEA_GRID: (u32, u32) = (128, 80);
+const SEA_GRID: (u32, u32) = (64, 40);
 
 /// The sea grid, in screen space (a projected grid): vertices at normalised
 /// device coordinates a little beyond the screen (waves near the bottom edge
@@ -813,7 +813,8 @@ impl Renderer {
                         fs: Option<&str>,
                         buffers: &[Option<wgpu::VertexBufferLayout<'_>>],
                         depth_stencil: Option<wgpu::DepthStencilState>,
-                        multisample: wgpu::MultisampleState| {
+                        multisample: wgpu::MultisampleState,
+                        cull_mode: Option<wgpu::Face>| {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some(label),
                 layout: Some(layout),
@@ -824,7 +825,7 @@ impl Renderer {
                     buffers,
                 },
                 primitive: wgpu::PrimitiveState {
-                    cull_mode: None,
+                    cull_mode,
                     ..Default::default()
                 },
                 depth_stencil,
@@ -847,6 +848,8 @@ impl Renderer {
             &[Some(mesh_layout.clone())],
             depth(true, wgpu::CompareFunction::LessEqual),
             wgpu::MultisampleState::default(),
+            // both faces cast: a deck plate is open underneath
+            None,
         );
         let mesh_pipeline = pipeline(
             "meshes",
@@ -856,6 +859,10 @@ impl Renderer {
             &[Some(mesh_layout.clone())],
             depth(true, wgpu::CompareFunction::Less),
             msaa,
+            // every mesh is wound outward (tests/assets_and_shaders.rs): back
+            // faces are hidden anyway, and a software rasteriser would still
+            // bin, rasterise and depth-test each of them
+            Some(wgpu::Face::Back),
         );
         let sea_pipeline = pipeline(
             "sea",
@@ -865,6 +872,7 @@ impl Renderer {
             &[Some(sea_layout.clone())],
             depth(true, wgpu::CompareFunction::Less),
             msaa,
+            None,
         );
         let sky_pipeline = pipeline(
             "sky",
@@ -874,6 +882,7 @@ impl Renderer {
             &[],
             depth(false, wgpu::CompareFunction::LessEqual),
             msaa,
+            None,
         );
         let post = (antialiasing == Antialiasing::Fxaa).then(|| post_pass(&device, format));
         let targets = Targets::new(
