@@ -86,6 +86,9 @@ pub struct ControlModel {
     /// Dynamic pressure feedback gain: command per load-pressure deviation
     /// from its low-passed value, as a share of the supply pressure [-].
     pub pressure_feedback: f64,
+    /// Share of the slew motor's oil compression flow the feedforward
+    /// supplies, from the measured rate of its chamber pressures [-] (0: none).
+    pub slew_compression_feedforward: f64,
 }
 
 impl ControlModel {
@@ -240,14 +243,52 @@ pub fn segment_min_accel_m_s2(length_m: f64, span_s: f64) -> f64 {
 /// so the feedback damps them and leaves the steady load alone.
 pub const PRESSURE_FILTER_S: f64 = 2.0;
 
-/// The controller: settings, its load-pressure filters and its statistics.
+/// Time constant of the low-pass on the chamber pressures' rate that the
+/// compression feedforward uses [s]: a transducer's rate, differentiated at
+/// the mechanics step, smoothed well above the oil column's periods.
+pub const PRESSURE_RATE_FILTER_S: f64 = 0.02;
+
+/// A drive's chamber-pressure filters.
+#[derive(Debug, Clone, Copy)]
+struct PressureFilters {
+    /// Low-passed (p_A, p_B) at [`PRESSURE_FILTER_S`] [Pa].
+    slow_pa: (f64, f64),
+    /// The last measured (p_A, p_B) [Pa].
+    last_pa: (f64, f64),
+    /// Low-passed rates (ṗ_A, ṗ_B) at [`PRESSURE_RATE_FILTER_S`] [Pa/s].
+    rate_pa_s: (f64, f64),
+}
+
+impl PressureFilters {
+    fn new(p: (f64, f64)) -> Self {
+        Self {
+            slow_pa: p,
+            last_pa: p,
+            rate_pa_s: (0.0, 0.0),
+        }
+    }
+
+    /// Takes one measurement `dt` after the last.
+    fn update(&mut self, (p_a, p_b): (f64, f64), dt: f64) {
+        let slow = dt / (PRESSURE_FILTER_S + dt);
+        self.slow_pa.0 += slow * (p_a - self.slow_pa.0);
+        self.slow_pa.1 += slow * (p_b - self.slow_pa.1);
+        let fast = dt / (PRESSURE_RATE_FILTER_S + dt);
+        let (ra, rb) = ((p_a - self.last_pa.0) / dt, (p_b - self.last_pa.1) / dt);
+        self.rate_pa_s.0 += fast * (ra - self.rate_pa_s.0);
+        self.rate_pa_s.1 += fast * (rb - self.rate_pa_s.1);
+        self.last_pa = (p_a, p_b);
+    }
+}
+
+/// The controller: settings, its pressure filters and its statistics.
 #[derive(Debug, Clone)]
 pub struct Controller {
     model: ControlModel,
     /// The path's points where the scene gives none: where the tool point starts.
     path: Vec<Waypoint>,
-    /// Per drive: the low-passed chamber pressures (p_A, p_B) [Pa] (None: not yet seen).
-    filtered_pa: Vec<Option<(f64, f64)>>,
+    /// Per drive: its chamber-pressure filters (None: not yet seen).
+    filters: Vec<Option<PressureFilters>>,
     /// The tracking statistics so far.
     pub stats: TrackingStats,
     /// The target is still to be taken from the tool point at `engage_s`.
@@ -351,7 +392,7 @@ impl Controller {
         Self {
             model: control.clone(),
             path,
-            filtered_pa: Vec::new(),
+            filters: Vec::new(),
             stats: TrackingStats::default(),
             capture: control.path.is_empty() && control.engage_s > 0.0,
             fixed: None,
@@ -458,17 +499,15 @@ impl Controller {
         let j = kinematics::jacobian(crane, &m.joints);
         let qd = kinematics::damped_least_squares(&j, v.to_array(), lambda);
         let mut u = vec![None; crane.drives.len()];
-        self.filtered_pa.resize(crane.drives.len(), None);
-        let alpha = dt / (PRESSURE_FILTER_S + dt);
+        self.filters.resize(crane.drives.len(), None);
         for (i, d) in crane.drives.iter().enumerate() {
             let (x, _, p_a, p_b) = m.drives[i];
             // dynamic pressure feedback: the load pressure's deviation from its
             // low-passed value bleeds flow off the command, damping the oil
             // column's resonance (a closed-centre valve adds none)
-            let f = self.filtered_pa[i].get_or_insert((p_a, p_b));
-            f.0 += alpha * (p_a - f.0);
-            f.1 += alpha * (p_b - f.1);
-            let filtered = *f;
+            let f = self.filters[i].get_or_insert(PressureFilters::new((p_a, p_b)));
+            f.update((p_a, p_b), dt);
+            let (filtered, pressure_rate) = (f.slow_pa, f.rate_pa_s);
             let swing = (p_a - p_b) - (filtered.0 - filtered.1);
             let u_pf = -self.model.pressure_feedback * swing / m.supply_pa.max(1.0);
             let params = &model.actuators[d.actuator].params;
@@ -479,7 +518,11 @@ impl Controller {
                 Mechanism::Cylinders(Pair::Knuckle) => {
                     kinematics::knuckle_stroke_per_rad(crane, m.joints[2]) * qd[2]
                 }
-                Mechanism::Slew => qd[0],
+                Mechanism::Slew => {
+                    qd[0]
+                        + self.model.slew_compression_feedforward
+                            * compression_rate(params, pressure_rate)
+                }
                 Mechanism::Winch => continue,
             };
             let pressures = (m.supply_pa, model.hpu.tank_pressure_pa);
@@ -561,6 +604,24 @@ impl Controller {
     }
 }
 
+/// The motor rate [rad/s at the slew] whose flow equals the oil's compression
+/// flow at the measured pressure rates: `(V/β)·ṗ_A` into A and `(V/β)·ṗ_B`
+/// out of B, averaged over both edges, through the displacement D (gear
+/// included). At the wave periods the slew's load pressure swings tens of bar
+/// on a stiff inertia: the flow that builds that pressure is several times the
+/// flow that moves it, and a rate-only feedforward lags by it. Zero for a
+/// cylinder (its oil columns are stiffer and gravity-loaded; measured: the
+/// same feedforward on the boom destabilises it, docs/control.md).
+fn compression_rate(params: &ActuatorParams, (rate_a, rate_b): (f64, f64)) -> f64 {
+    match params {
+        ActuatorParams::Motor(mo) => {
+            let d = mo.displacement_m3_per_rad() * mo.gear_ratio;
+            0.5 * mo.line_volume_m3 * (rate_a - rate_b) / (mo.bulk_modulus_pa * d.max(1e-12))
+        }
+        ActuatorParams::Cylinder(_) => 0.0,
+    }
+}
+
 /// The smallest share of its unloaded value the feedforward's metering
 /// pressure may fall to: bounds its gain to √(1/0.3) ≈ 1.8× the unloaded one, so
 /// a load near what the supply can move (or a pressure peak of the oil
@@ -631,6 +692,7 @@ mod tests {
             measure_from_s: 0.0,
             engage_s: 0.0,
             pressure_feedback: 0.02,
+            slew_compression_feedforward: 0.0,
         }
     }
 
@@ -668,7 +730,7 @@ mod tests {
                 t_s: 0.0,
                 position_m: [1.0, 2.0, 3.0],
             }],
-            filtered_pa: Vec::new(),
+            filters: Vec::new(),
             stats: TrackingStats::default(),
             capture: false,
             fixed: None,

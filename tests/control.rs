@@ -99,8 +99,31 @@ fn compensation_cancels_most_of_the_vessel_motion_and_the_thesis_valves_saturate
     eprintln!("operations valves: η_v {v}, η_h {h}");
     // the uncompensated tool point moves by decimetres; compensated far less
     assert!(r.rms_m()[2] > 0.3, "uncompensated heave {} m", r.rms_m()[2]);
-    assert!(v > 0.95 && h > 0.75, "η_v {v}, η_h {h}");
+    assert!(v > 0.95 && h > 0.90, "η_v {v}, η_h {h}");
     assert!(t.saturated == 0, "saturated {} steps", t.saturated);
+    // the slew's compression feedforward is what holds it horizontally: the
+    // same scene without it lags the slew's load pressure (η_h ≈ 0.85)
+    let text = std::fs::read_to_string(scene("compensation.toml")).expect("scene");
+    let without = text.replace(
+        "slew_compression_feedforward = 0.7",
+        "slew_compression_feedforward = 0.0",
+    );
+    assert_ne!(without, text, "the scene sets the feedforward");
+    let dir = tempfile::tempdir().expect("tmp");
+    let path = dir.path().join("compensation_without.toml");
+    std::fs::write(&path, without).expect("write");
+    let lagging = run(&RunRequest {
+        scene: path,
+        duration_s: Some(40.0),
+        ..RunRequest::default()
+    })
+    .unwrap_or_else(|e| panic!("{e:#}"));
+    let (lv, lh) = cranetwin::control::efficiency(
+        &lagging.signals.tracking.expect("tracking"),
+        &lagging.reference_tracking.expect("reference"),
+    );
+    eprintln!("without the compression feedforward: η_v {lv}, η_h {lh}");
+    assert!(h > lh + 0.04 && lh < 0.88, "η_h {h} with, {lh} without");
     let thesis = run_scene("compensation_thesis_valves.toml", 40.0);
     let tt = thesis.signals.tracking.expect("tracking");
     let (tv, th) =

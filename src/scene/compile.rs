@@ -218,6 +218,7 @@ pub const BOUNDS: &[(&str, f64, f64, &str)] = &[
     ("measure_from_s", 0.0, 1.0e6, "0 to 1e6 s"),
     ("engage_s", 0.0, 1.0e6, "0 to 1e6 s"),
     ("pressure_feedback", 0.0, 100.0, "0 to 100"),
+    ("slew_compression_feedforward", 0.0, 1.0, "0 to 1"),
 ];
 
 /// The bounds of the key a path ends in (its last key segment).
@@ -1389,6 +1390,11 @@ fn control(
         measure_from_s: c.non_negative(cp("measure_from_s"), s.measure_from_s, ramp_s),
         engage_s: c.non_negative(cp("engage_s"), s.engage_s, 0.0),
         pressure_feedback: c.non_negative(cp("pressure_feedback"), s.pressure_feedback, 0.02),
+        slew_compression_feedforward: c.non_negative(
+            cp("slew_compression_feedforward"),
+            s.slew_compression_feedforward,
+            0.0,
+        ),
     })
 }
 

@@ -138,6 +138,8 @@ pub struct ControlSpec {
     pub engage_s: Option<f64>,
     /// Dynamic pressure feedback gain [-], default 0.02.
     pub pressure_feedback: Option<f64>,
+    /// Share of the slew's oil compression flow fed forward [-], default 0.
+    pub slew_compression_feedforward: Option<f64>,
 }
 
 /// HPU models.
