@@ -41,6 +41,23 @@ pub enum Frame {
     World,
     /// The supply vessel's frame (a point on its deck).
     SupplyDeck,
+    /// The world horizontally, riding the supply deck vertically: a path
+    /// point `p` (world coordinates, the supply vessel in calm water) is
+    /// targeted at `p + ẑ·h`, `h` the height the supply vessel's motion gives
+    /// the point of its frame that lies at `p` in calm water. For a set-down:
+    /// the load follows the deck's heave under it without chasing the deck's
+    /// sway and surge (which would ask the slew and the pump for far more).
+    SupplyHeave,
+}
+
+/// A change of the controller's frame during a run: from `t_s` on it holds
+/// where its target then is, in `frame`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrameSwitch {
+    /// When [s].
+    pub t_s: f64,
+    /// The frame from then on.
+    pub frame: Frame,
 }
 
 /// A point of the tool-point path at a time [s, m].
@@ -79,6 +96,11 @@ pub struct ControlModel {
     /// Tracking statistics count from this time on (after the ramp-in), and
     /// never before `engage_s` [s].
     pub measure_from_s: f64,
+    /// ... and until this time [s] (infinite: to the end).
+    pub measure_until_s: f64,
+    /// A change of frame during the run (hold in the world, then land
+    /// relative to the supply deck).
+    pub switch: Option<FrameSwitch>,
     /// The controller takes the valves from this time on [s]; before it the
     /// other command sources drive them (a lift's programs). Without a path,
     /// the target is where the tool point is at this time.
@@ -377,6 +399,13 @@ fn supply_pose(model: &Model, t: f64, latency: f64) -> Pose {
         .unwrap_or(Pose::IDENTITY)
 }
 
+/// [`Frame::SupplyHeave`]: the height the supply vessel's pose `supply`
+/// gives the point of its frame that lies at `p` (world) in calm water.
+fn supply_heave_m(model: &Model, supply: &Pose, p: DVec3) -> f64 {
+    let calm = model.sea.supply_calm_pose().unwrap_or(Pose::IDENTITY);
+    supply.transform_point(calm.inverse_transform_point(p)).z - p.z
+}
+
 impl Controller {
     /// A controller for `control`, the tool point starting at `tool_vessel_m`
     /// (vessel frame) at t = 0.
@@ -401,16 +430,28 @@ impl Controller {
 
     /// A tool point given in the vessel frame at `t`, in `frame` (true poses).
     fn held_point(model: &Model, frame: Frame, t: f64, tool_vessel_m: [f64; 3]) -> [f64; 3] {
-        let v = DVec3::from_array(tool_vessel_m);
-        let p = match frame {
-            Frame::Vessel => v,
-            Frame::World => mru_pose(model, t, 0.0).transform_point(v),
-            Frame::SupplyDeck => {
-                let w = mru_pose(model, t, 0.0).transform_point(v);
-                supply_pose(model, t, 0.0).inverse_transform_point(w)
+        let w = mru_pose(model, t, 0.0).transform_point(DVec3::from_array(tool_vessel_m));
+        Self::world_to_frame(model, frame, t, w).to_array()
+    }
+
+    /// The path point in `frame` that is targeted at the world point `w` at
+    /// `t` (true poses).
+    fn world_to_frame(model: &Model, frame: Frame, t: f64, w: DVec3) -> DVec3 {
+        match frame {
+            Frame::Vessel => mru_pose(model, t, 0.0).inverse_transform_point(w),
+            Frame::World => w,
+            Frame::SupplyDeck => supply_pose(model, t, 0.0).inverse_transform_point(w),
+            Frame::SupplyHeave => {
+                // p + ẑ·h(p) = w: h hardly depends on p.z (a roll or pitch
+                // of a few degrees), so a few fixed-point steps are exact
+                let s = supply_pose(model, t, 0.0);
+                let mut p = w;
+                for _ in 0..4 {
+                    p.z = w.z - supply_heave_m(model, &s, p);
+                }
+                p
             }
-        };
-        p.to_array()
+        }
     }
 
     /// The target in the vessel frame at `t` as the MRU sees it (with its
@@ -426,6 +467,10 @@ impl Controller {
             Frame::Vessel => vessel.transform_point(p),
             Frame::World => p,
             Frame::SupplyDeck => supply_pose(model, t, latency).transform_point(p),
+            Frame::SupplyHeave => {
+                let s = supply_pose(model, t, latency);
+                p + DVec3::Z * supply_heave_m(model, &s, p)
+            }
         };
         (vessel.inverse_transform_point(world), world)
     }
@@ -437,7 +482,7 @@ impl Controller {
         let e = tool_world - world;
         let e = match self.model.frame {
             Frame::Vessel => mru_pose(model, t, 0.0).rotation.inverse() * e,
-            Frame::World => e,
+            Frame::World | Frame::SupplyHeave => e,
             Frame::SupplyDeck => supply_pose(model, t, 0.0).rotation.inverse() * e,
         };
         (world.to_array(), e.to_array())
@@ -454,6 +499,18 @@ impl Controller {
         tool_world: DVec3,
         commands: &mut [f64],
     ) -> ControlObservation {
+        if let Some(s) = self.model.switch.filter(|s| m.t_s >= s.t_s) {
+            // hold where the target is now, in the new frame
+            let (_, world) = self.target(model, m.t_s, 0.0, [0.0; 3]);
+            let p = Self::world_to_frame(model, s.frame, m.t_s, world);
+            self.path = vec![Waypoint {
+                t_s: 0.0,
+                position_m: p.to_array(),
+            }];
+            self.fixed = None;
+            self.model.frame = s.frame;
+            self.model.switch = None;
+        }
         let engaged = m.t_s >= self.model.engage_s;
         if engaged && self.capture {
             // the target: where the tool point is as the controller engages
@@ -470,7 +527,7 @@ impl Controller {
         if self.model.mode != Mode::Off && engaged {
             obs.scale = self.command(model, crane, m, commands);
         }
-        if engaged && m.t_s >= self.model.measure_from_s {
+        if engaged && m.t_s >= self.model.measure_from_s && m.t_s < self.model.measure_until_s {
             self.stats.add(&obs);
         }
         obs
@@ -693,6 +750,8 @@ mod tests {
             engage_s: 0.0,
             pressure_feedback: 0.02,
             slew_compression_feedforward: 0.0,
+            measure_until_s: f64::INFINITY,
+            switch: None,
         }
     }
 

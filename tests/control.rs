@@ -88,46 +88,101 @@ fn the_tool_point_follows_the_square_within_centimetres() {
     );
 }
 
+/// A variant of the scene `name`: its text with each `(from, to)` replaced
+/// (each must occur), run for `duration_s`.
+fn run_variant(name: &str, edits: &[(&str, &str)], duration_s: f64) -> cranetwin::app::RunOutcome {
+    let mut text = std::fs::read_to_string(scene(name)).expect("scene");
+    for (from, to) in edits {
+        assert!(text.contains(from), "{name} has `{from}`");
+        text = text.replace(from, to);
+    }
+    let dir = tempfile::tempdir().expect("tmp");
+    let path = dir.path().join(name);
+    std::fs::write(&path, text).expect("write");
+    run(&RunRequest {
+        scene: path,
+        duration_s: Some(duration_s),
+        ..RunRequest::default()
+    })
+    .unwrap_or_else(|e| panic!("{e:#}"))
+}
+
+fn efficiency(run: &cranetwin::app::RunOutcome) -> (f64, f64) {
+    cranetwin::control::efficiency(
+        run.signals.tracking.as_ref().expect("tracking"),
+        run.reference_tracking.as_ref().expect("reference"),
+    )
+}
+
 #[test]
-fn compensation_cancels_most_of_the_vessel_motion_and_the_thesis_valves_saturate() {
-    let ops = run_scene("compensation.toml", 40.0);
+fn the_tool_point_is_held_in_the_world_against_the_sea() {
+    let ops = run_scene("compensation_tool_point.toml", 40.0);
     let (t, r) = (
-        ops.signals.tracking.expect("tracking"),
-        ops.reference_tracking.expect("reference"),
+        ops.signals.tracking.as_ref().expect("tracking"),
+        ops.reference_tracking.as_ref().expect("reference"),
     );
-    let (v, h) = cranetwin::control::efficiency(&t, &r);
-    eprintln!("operations valves: η_v {v}, η_h {h}");
+    let (v, h) = efficiency(&ops);
+    eprintln!("tool point: η_v {v}, η_h {h}");
     // the uncompensated tool point moves by decimetres; compensated far less
     assert!(r.rms_m()[2] > 0.3, "uncompensated heave {} m", r.rms_m()[2]);
     assert!(v > 0.95 && h > 0.90, "η_v {v}, η_h {h}");
     assert!(t.saturated == 0, "saturated {} steps", t.saturated);
     // the slew's compression feedforward is what holds it horizontally: the
     // same scene without it lags the slew's load pressure (η_h ≈ 0.85)
-    let text = std::fs::read_to_string(scene("compensation.toml")).expect("scene");
-    let without = text.replace(
-        "slew_compression_feedforward = 0.7",
-        "slew_compression_feedforward = 0.0",
+    let lagging = run_variant(
+        "compensation_tool_point.toml",
+        &[(
+            "slew_compression_feedforward = 0.7",
+            "slew_compression_feedforward = 0.0",
+        )],
+        40.0,
     );
-    assert_ne!(without, text, "the scene sets the feedforward");
-    let dir = tempfile::tempdir().expect("tmp");
-    let path = dir.path().join("compensation_without.toml");
-    std::fs::write(&path, without).expect("write");
-    let lagging = run(&RunRequest {
-        scene: path,
-        duration_s: Some(40.0),
-        ..RunRequest::default()
-    })
-    .unwrap_or_else(|e| panic!("{e:#}"));
-    let (lv, lh) = cranetwin::control::efficiency(
-        &lagging.signals.tracking.expect("tracking"),
-        &lagging.reference_tracking.expect("reference"),
-    );
-    eprintln!("without the compression feedforward: η_v {lv}, η_h {lh}");
+    let (_, lh) = efficiency(&lagging);
+    eprintln!("without the compression feedforward: η_h {lh}");
     assert!(h > lh + 0.04 && lh < 0.88, "η_h {h} with, {lh} without");
-    let thesis = run_scene("compensation_thesis_valves.toml", 40.0);
-    let tt = thesis.signals.tracking.expect("tracking");
-    let (tv, th) =
-        cranetwin::control::efficiency(&tt, &thesis.reference_tracking.expect("reference"));
+}
+
+#[test]
+fn the_container_is_held_then_set_down_softly_riding_the_supply_decks_heave() {
+    let ops = run_scene("compensation.toml", 80.0);
+    let (v, h) = efficiency(&ops);
+    let landings = &ops.signals.landings;
+    eprintln!("container: η_v {v}, η_h {h}, landings {landings:?}");
+    // held in the world from 15 to 40 s (the load's swing costs the slew: η_h
+    // ≈ 0.85, short of the 0.90 goal), then lowered onto the supply deck
+    assert!(v > 0.95 && h > 0.80, "η_v {v}, η_h {h}");
+    let first = landings.first().expect("the container lands");
+    assert!(
+        first.deck == cranetwin::mechanics::load::Deck::Supply && first.t_s > 60.0,
+        "{first:?}"
+    );
+    assert!(
+        first.normal_speed_m_s < 0.2,
+        "landing at {} m/s",
+        first.normal_speed_m_s
+    );
+    // riding the deck's heave is what makes it soft: held in the world the same
+    // descent meets the heaving deck at its heave velocity
+    let world = run_variant(
+        "compensation.toml",
+        &[(
+            "switch_frame = \"supply_heave\"",
+            "switch_frame = \"world\"",
+        )],
+        80.0,
+    );
+    let hard = world
+        .signals
+        .landings
+        .first()
+        .expect("lands")
+        .normal_speed_m_s;
+    eprintln!("held in the world: landing at {hard} m/s");
+    assert!(hard > 0.3, "landing at {hard} m/s held in the world");
+    // the thesis valves pass a tenth of what this needs: saturated, and said so
+    let thesis = run_scene("compensation_thesis_valves.toml", 80.0);
+    let tt = thesis.signals.tracking.as_ref().expect("tracking");
+    let (tv, th) = efficiency(&thesis);
     eprintln!(
         "thesis valves: η_v {tv}, η_h {th}, saturated {}",
         tt.saturated

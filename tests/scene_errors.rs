@@ -390,3 +390,44 @@ fn a_path_too_fast_for_its_acceleration_limit_is_located() {
         "{err}"
     );
 }
+
+#[test]
+fn control_frame_switch_and_window_errors_are_located() {
+    let control = "[control]\nmode = \"compensate\"\n";
+    fails_at(
+        &format!("{CRANE_SCENE}{control}switch_s = 10.0\n"),
+        "switch_s = 10.0",
+        "control.switch_s",
+        "needs switch_frame",
+    );
+    fails_at(
+        &format!("{CRANE_SCENE}{control}switch_frame = \"world\"\n"),
+        "switch_frame",
+        "control.switch_frame",
+        "needs switch_s",
+    );
+    fails_at(
+        &format!("{CRANE_SCENE}{control}switch_s = 10.0\nswitch_frame = \"supply_heave\"\n"),
+        "switch_frame",
+        "control.switch_frame",
+        "needs a [supply_vessel]",
+    );
+    fails_at(
+        &format!("{CRANE_SCENE}{control}frame = \"supply_heave\"\n"),
+        "frame = \"supply_heave\"",
+        "control.frame",
+        "needs a [supply_vessel]",
+    );
+    fails_at(
+        &format!("{CRANE_SCENE}{control}measure_from_s = 20.0\nmeasure_until_s = 15.0\n"),
+        "measure_until_s",
+        "control.measure_until_s",
+        "later than measure_from_s",
+    );
+    fails_at(
+        &format!("{CRANE_SCENE}{control}slew_compression_feedforward = 1.5\n"),
+        "slew_compression_feedforward",
+        "control.slew_compression_feedforward",
+        "0 to 1",
+    );
+}

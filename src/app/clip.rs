@@ -180,7 +180,10 @@ fn path_instances(model: &Model, poses: &CranePoses, out: &mut Vec<Instance>) {
     }
     let frame = match control.frame {
         crate::control::Frame::Vessel => Some(poses.vessel),
-        crate::control::Frame::World => Some(rapier3d_f64::math::Pose::IDENTITY),
+        // a heave-riding path is drawn where it lies in calm water
+        crate::control::Frame::World | crate::control::Frame::SupplyHeave => {
+            Some(rapier3d_f64::math::Pose::IDENTITY)
+        }
         crate::control::Frame::SupplyDeck => poses.supply,
     };
     let Some(frame) = frame else {

@@ -238,9 +238,17 @@ fn control_summary(
     reference: Option<&crate::control::TrackingStats>,
 ) {
     let r = t.rms_m();
+    let until = if c.measure_until_s.is_finite() {
+        format!(" to {} s", c.measure_until_s)
+    } else {
+        String::new()
+    };
+    let switch = c.switch.map_or(String::new(), |w| {
+        format!(", then the {:?} frame from {} s", w.frame, w.t_s)
+    });
     let _ = writeln!(
         s,
-        "  tracking error: RMS {:.1} cm, max {:.1} cm (x {:.1}, y {:.1}, z {:.1} cm RMS in the {:?} frame, from t = {} s; {:?} mode)",
+        "  tracking error: RMS {:.1} cm, max {:.1} cm (x {:.1}, y {:.1}, z {:.1} cm RMS in the {:?} frame, from t = {} s{until}; {:?} mode{switch})",
         t.rms_norm_m() * 100.0,
         t.max_m * 100.0,
         r[0] * 100.0,

@@ -838,7 +838,7 @@ impl Instance {
         let mode = match (value, frame) {
             (0, _) => Mode::Off,
             (1, Some(Frame::Vessel)) => Mode::Hold,
-            (2, Some(Frame::World | Frame::SupplyDeck)) => Mode::Compensate,
+            (2, Some(Frame::World | Frame::SupplyDeck | Frame::SupplyHeave)) => Mode::Compensate,
             (1 | 2, f) => bail!(
                 "control_mode {value}: the scene's control frame is {f:?} (hold is for the vessel frame, compensate for the world or the supply deck)"
             ),

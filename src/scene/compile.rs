@@ -219,6 +219,8 @@ pub const BOUNDS: &[(&str, f64, f64, &str)] = &[
     ("engage_s", 0.0, 1.0e6, "0 to 1e6 s"),
     ("pressure_feedback", 0.0, 100.0, "0 to 100"),
     ("slew_compression_feedforward", 0.0, 1.0, "0 to 1"),
+    ("measure_until_s", 0.0, 1.0e6, "0 to 1e6 s"),
+    ("switch_s", 0.0, 1.0e6, "0 to 1e6 s"),
 ];
 
 /// The bounds of the key a path ends in (its last key segment).
@@ -1313,10 +1315,14 @@ fn control(
         ControlModeSpec::Hold => Mode::Hold,
         ControlModeSpec::Compensate => Mode::Compensate,
     };
+    let of = |f: FrameSpec| match f {
+        FrameSpec::Vessel => Frame::Vessel,
+        FrameSpec::World => Frame::World,
+        FrameSpec::SupplyDeck => Frame::SupplyDeck,
+        FrameSpec::SupplyHeave => Frame::SupplyHeave,
+    };
     let frame = match (s.frame, mode) {
-        (Some(FrameSpec::Vessel), _) => Frame::Vessel,
-        (Some(FrameSpec::World), _) => Frame::World,
-        (Some(FrameSpec::SupplyDeck), _) => Frame::SupplyDeck,
+        (Some(f), _) => of(f),
         (None, Mode::Compensate) => Frame::World,
         (None, _) => Frame::Vessel,
     };
@@ -1326,12 +1332,43 @@ fn control(
             "hold keeps the tool point in the vessel frame; use mode = \"compensate\" for the world or the supply deck",
         );
     }
-    if frame == Frame::SupplyDeck && file.supply_vessel.is_none() {
+    let needs_supply = |f: Frame| matches!(f, Frame::SupplyDeck | Frame::SupplyHeave);
+    if needs_supply(frame) && file.supply_vessel.is_none() {
         c.error(
             cp("frame"),
-            "frame = \"supply_deck\" needs a [supply_vessel]",
+            "frame = \"supply_deck\" or \"supply_heave\" needs a [supply_vessel]",
         );
     }
+    let switch = match (s.switch_s, s.switch_frame) {
+        (None, None) => None,
+        (Some(_), None) => {
+            c.error(
+                cp("switch_s"),
+                "switch_s needs switch_frame (the frame from then on)",
+            );
+            None
+        }
+        (None, Some(_)) => {
+            c.error(cp("switch_frame"), "switch_frame needs switch_s (when)");
+            None
+        }
+        (Some(t), Some(f)) => {
+            let f = of(f);
+            if mode != Mode::Compensate || f == Frame::Vessel {
+                c.error(
+                    cp("switch_frame"),
+                    "a frame switch is for mode = \"compensate\", to the world, the supply deck or its heave",
+                );
+            }
+            if needs_supply(f) && file.supply_vessel.is_none() {
+                c.error(cp("switch_frame"), "this frame needs a [supply_vessel]");
+            }
+            Some(crate::control::FrameSwitch {
+                t_s: c.non_negative(cp("switch_s"), Some(t), 0.0),
+                frame: f,
+            })
+        }
+    };
     let mut path = Vec::new();
     if let Some(rows) = &s.path {
         if rows.len() > MAX_TABLE_POINTS {
@@ -1375,6 +1412,20 @@ fn control(
             }
         }
     }
+    let measure_from_s = c.non_negative(cp("measure_from_s"), s.measure_from_s, ramp_s);
+    let measure_until_s = match s.measure_until_s {
+        None => f64::INFINITY,
+        Some(v) => {
+            let v = c.non_negative(cp("measure_until_s"), Some(v), f64::INFINITY);
+            if v <= measure_from_s {
+                c.error(
+                    cp("measure_until_s"),
+                    format!("must be later than measure_from_s ({measure_from_s} s)"),
+                );
+            }
+            v
+        }
+    };
     Some(ControlModel {
         mode,
         frame,
@@ -1387,7 +1438,9 @@ fn control(
         mru_noise_rad: c
             .non_negative(cp("mru_noise_deg"), s.mru_noise_deg, 0.0)
             .to_radians(),
-        measure_from_s: c.non_negative(cp("measure_from_s"), s.measure_from_s, ramp_s),
+        measure_from_s,
+        measure_until_s,
+        switch,
         engage_s: c.non_negative(cp("engage_s"), s.engage_s, 0.0),
         pressure_feedback: c.non_negative(cp("pressure_feedback"), s.pressure_feedback, 0.02),
         slew_compression_feedforward: c.non_negative(

@@ -105,6 +105,8 @@ pub enum FrameSpec {
     World,
     /// The supply vessel.
     SupplyDeck,
+    /// The world horizontally, the supply deck's heave vertically.
+    SupplyHeave,
 }
 
 /// `[control]`.
@@ -140,6 +142,12 @@ pub struct ControlSpec {
     pub pressure_feedback: Option<f64>,
     /// Share of the slew's oil compression flow fed forward [-], default 0.
     pub slew_compression_feedforward: Option<f64>,
+    /// Statistics until this time [s], default: the end.
+    pub measure_until_s: Option<f64>,
+    /// From this time on [s] the controller holds in `switch_frame`.
+    pub switch_s: Option<f64>,
+    /// The frame after `switch_s`.
+    pub switch_frame: Option<FrameSpec>,
 }
 
 /// HPU models.

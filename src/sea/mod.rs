@@ -537,6 +537,12 @@ impl SeaModel {
         Some(s.pose(&motion_of(&s.compiled, self.ramp(t_s), t_s)))
     }
 
+    /// The supply vessel's world pose in calm water (its placement), if any.
+    pub fn supply_calm_pose(&self) -> Option<rapier3d_f64::math::Pose> {
+        let s = self.supply.as_ref()?;
+        Some(s.pose(&VesselMotion::default()))
+    }
+
     /// A sampler of both hulls' motions at the steps of `dt_s`.
     pub fn sampler(&self, dt_s: f64) -> SeaSampler {
         let rotation = |c: &[ComponentResponse]| -> Vec<(f64, f64)> {
