@@ -108,6 +108,10 @@ struct Sim {
     warning: Option<String>,
     signals: crate::sim::Signals,
     command_log: ReplayLog,
+    /// In compensate mode: the same scene with the controller off, stepped
+    /// beside it with the same operator commands (the live efficiency's
+    /// uncompensated reference).
+    reference: Option<Stepper>,
 }
 
 /// The viewer application.
@@ -148,12 +152,33 @@ pub struct Viewer {
     recorder: Option<super::clip::ClipSink>,
 }
 
+/// The compensation efficiency (vertical, horizontal) so far against the
+/// reference stepped beside the session, once both have statistics.
+fn live_efficiency(sim: &Sim) -> Option<(f64, f64)> {
+    let t = sim.stepper.tracking()?;
+    let r = sim.reference.as_ref()?.tracking()?;
+    (t.samples > 0 && r.samples > 0).then(|| crate::control::efficiency(&t, &r))
+}
+
 fn new_sim(model: &Arc<Model>) -> Result<Sim> {
     let stepper = Stepper::new(Arc::clone(model))?;
     let poses = stepper.state().mechanics.poses();
     let initial = stepper.snapshot()?;
     let command_log = ReplayLog::for_crane(stepper.crane());
+    let reference = match model
+        .control
+        .as_ref()
+        .filter(|c| c.mode == crate::control::Mode::Compensate)
+    {
+        Some(c) => {
+            let mut off = (**model).clone();
+            off.control = Some(c.off());
+            Some(Stepper::new(Arc::new(off))?)
+        }
+        None => None,
+    };
     Ok(Sim {
+        reference,
         stepper,
         initial,
         bookmark: None,
@@ -368,6 +393,18 @@ impl Viewer {
                 observe: true,
             };
             sim.stepper.step(&mut io)?;
+            if let Some(r) = sim.reference.as_mut() {
+                r.step(&mut StepIo {
+                    sources: CommandSources {
+                        overrides: Some(overrides),
+                        ..CommandSources::default()
+                    },
+                    signals: None,
+                    frames: None,
+                    last: false,
+                    observe: false,
+                })?;
+            }
             sim.command_log.record(step, sim.stepper.last_commands());
             sim.previous = sim.current;
             sim.current = sim.stepper.frame_poses();
@@ -591,6 +628,17 @@ impl Viewer {
 
     fn jump_to(&mut self, snap: &Snapshot) -> Result<()> {
         self.sim.stepper.restore(snap)?;
+        // the statistics (and the live efficiency) start again from here, the
+        // reference from the same state
+        if let Some(c) = self.sim.stepper.controller_mut() {
+            c.stats = crate::control::TrackingStats::default();
+        }
+        if let Some(r) = self.sim.reference.as_mut() {
+            r.restore(snap)?;
+            if let Some(c) = r.controller_mut() {
+                c.stats = crate::control::TrackingStats::default();
+            }
+        }
         if self.recorder.is_some() {
             self.with_record_hook(|sim, hook| sim.stepper.begin_frames(hook))?;
         }
@@ -847,6 +895,13 @@ impl Viewer {
                         "so far: RMS {:.1} cm, max {:.1} cm",
                         t.rms_norm_m() * 100.0,
                         t.max_m * 100.0
+                    ));
+                }
+                if let Some((v, h)) = live_efficiency(&self.sim) {
+                    ui.label(format!(
+                        "compensation efficiency so far: vertical {:.1} %, horizontal {:.1} % (against the same session with the controller off)",
+                        v * 100.0,
+                        h * 100.0
                     ));
                 }
             }
@@ -1400,4 +1455,47 @@ pub fn parse_valves(text: &str) -> Result<Vec<(usize, f64)>> {
         out.push((index, u));
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_live_efficiency_is_the_headless_runs() {
+        // the viewer's session stepped without a window and without operator
+        // input: its live efficiency must be what `cranetwin run` reports for
+        // the same scene and duration (computed there by a reference run on
+        // its own thread through sim::run)
+        let scene = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("scenes/compensation_tool_point.toml");
+        let model = Arc::new(crate::scene::load(&scene).expect("scene"));
+        let mut sim = new_sim(&model).expect("sim");
+        let mut on_frame = |_: u64, _: f64, _: &CranePoses| -> Result<()> { Ok(()) };
+        let mut hook = crate::sim::FrameHook {
+            fps: RECORD_FPS,
+            on_frame: &mut on_frame,
+        };
+        let overrides = vec![None; sim.stepper.crane().drives.len()];
+        let steps = 20_000;
+        Viewer::run_steps(&mut sim, &mut hook, &overrides, steps).expect("steps");
+        let (v, h) = live_efficiency(&sim).expect("efficiency");
+        let run = crate::app::run(&crate::app::RunRequest {
+            scene,
+            duration_s: Some(steps as f64 * model.solver.mechanics_step_s),
+            ..crate::app::RunRequest::default()
+        })
+        .expect("run");
+        let (rv, rh) = crate::control::efficiency(
+            run.signals.tracking.as_ref().expect("tracking"),
+            run.reference_tracking.as_ref().expect("reference"),
+        );
+        // (the headless run also counts its final row's step: ≈ 4e-6 apart)
+        assert!(
+            (v - rv).abs() < 1e-4 && (h - rh).abs() < 1e-4,
+            "live {v} {h}, headless {rv} {rh}"
+        );
+        // and it is an efficiency, not a constant: the sea is being cancelled
+        assert!(v > 0.9 && h > 0.8, "{v} {h}");
+    }
 }
