@@ -275,31 +275,40 @@ pub const PRESSURE_RATE_FILTER_S: f64 = 0.02;
 struct PressureFilters {
     /// Low-passed (p_A, p_B) at [`PRESSURE_FILTER_S`] [Pa].
     slow_pa: (f64, f64),
-    /// The last measured (p_A, p_B) [Pa].
+    /// The last measured (p_A, p_B) [Pa] and when [s].
     last_pa: (f64, f64),
+    last_t_s: f64,
     /// Low-passed rates (ṗ_A, ṗ_B) at [`PRESSURE_RATE_FILTER_S`] [Pa/s].
     rate_pa_s: (f64, f64),
 }
 
 impl PressureFilters {
-    fn new(p: (f64, f64)) -> Self {
+    fn new(p: (f64, f64), t_s: f64) -> Self {
         Self {
             slow_pa: p,
             last_pa: p,
+            last_t_s: t_s,
             rate_pa_s: (0.0, 0.0),
         }
     }
 
-    /// Takes one measurement `dt` after the last.
-    fn update(&mut self, (p_a, p_b): (f64, f64), dt: f64) {
+    /// Takes the measurement `p` at `t_s`, one mechanics step `dt` after the
+    /// last. After a gap (the controller was switched off) the rate starts
+    /// again from zero rather than from the difference across the gap.
+    fn update(&mut self, (p_a, p_b): (f64, f64), t_s: f64, dt: f64) {
         let slow = dt / (PRESSURE_FILTER_S + dt);
         self.slow_pa.0 += slow * (p_a - self.slow_pa.0);
         self.slow_pa.1 += slow * (p_b - self.slow_pa.1);
-        let fast = dt / (PRESSURE_RATE_FILTER_S + dt);
-        let (ra, rb) = ((p_a - self.last_pa.0) / dt, (p_b - self.last_pa.1) / dt);
-        self.rate_pa_s.0 += fast * (ra - self.rate_pa_s.0);
-        self.rate_pa_s.1 += fast * (rb - self.rate_pa_s.1);
+        if t_s - self.last_t_s > 1.5 * dt {
+            self.rate_pa_s = (0.0, 0.0);
+        } else {
+            let fast = dt / (PRESSURE_RATE_FILTER_S + dt);
+            let (ra, rb) = ((p_a - self.last_pa.0) / dt, (p_b - self.last_pa.1) / dt);
+            self.rate_pa_s.0 += fast * (ra - self.rate_pa_s.0);
+            self.rate_pa_s.1 += fast * (rb - self.rate_pa_s.1);
+        }
         self.last_pa = (p_a, p_b);
+        self.last_t_s = t_s;
     }
 }
 
@@ -562,8 +571,8 @@ impl Controller {
             // dynamic pressure feedback: the load pressure's deviation from its
             // low-passed value bleeds flow off the command, damping the oil
             // column's resonance (a closed-centre valve adds none)
-            let f = self.filters[i].get_or_insert(PressureFilters::new((p_a, p_b)));
-            f.update((p_a, p_b), dt);
+            let f = self.filters[i].get_or_insert(PressureFilters::new((p_a, p_b), m.t_s));
+            f.update((p_a, p_b), m.t_s, dt);
             let (filtered, pressure_rate) = (f.slow_pa, f.rate_pa_s);
             let swing = (p_a - p_b) - (filtered.0 - filtered.1);
             let u_pf = -self.model.pressure_feedback * swing / m.supply_pa.max(1.0);
@@ -734,6 +743,34 @@ fn feedforward(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_pressure_rate_follows_a_ramp_and_restarts_after_a_gap() {
+        // p_A rising at 50 bar/s, p_B falling at 20 bar/s, sampled at 1 ms
+        let (dt, ra, rb) = (1e-3, 50e5, -20e5);
+        let p = |t: f64| (100e5 + ra * t, 80e5 + rb * t);
+        let mut f = PressureFilters::new(p(0.0), 0.0);
+        for k in 0..=500 {
+            let t = k as f64 * dt;
+            f.update(p(t), t, dt);
+        }
+        // a first-order low-pass of a constant rate: within e^(−0.5/0.02) of it
+        let tol = 1e-9 * ra.abs();
+        assert!((f.rate_pa_s.0 - ra).abs() < tol && (f.rate_pa_s.1 - rb).abs() < tol);
+        // and the 2 s low-pass lags a ramp by its time constant (minus the
+        // ramp's start-up, e^(−0.5/2) of it)
+        let lag = ra * (PRESSURE_FILTER_S - PRESSURE_FILTER_S * (-0.5 / PRESSURE_FILTER_S).exp());
+        assert!(
+            (p(0.5).0 - f.slow_pa.0 - lag).abs() < 0.01 * lag.abs(),
+            "{}",
+            p(0.5).0 - f.slow_pa.0
+        );
+        // 3 s later (the controller was off): no spike of the jump across the gap
+        f.update(p(3.5), 3.5, dt);
+        assert_eq!(f.rate_pa_s, (0.0, 0.0));
+        f.update(p(3.501), 3.501, dt);
+        assert!(f.rate_pa_s.0 > 0.0 && f.rate_pa_s.0 < ra);
+    }
 
     fn model(noise_m: f64, noise_rad: f64) -> ControlModel {
         ControlModel {
