@@ -97,6 +97,18 @@ impl Model {
     pub fn output_rows_for(&self, duration_s: f64) -> u64 {
         (duration_s / self.solver.output_interval_s).round() as u64
     }
+
+    /// The uncompensated reference of a compensating scene: the same model
+    /// with the controller off (None: the scene does not compensate).
+    pub fn uncompensated(&self) -> Option<Model> {
+        let c = self
+            .control
+            .as_ref()
+            .filter(|c| c.mode == crate::control::Mode::Compensate)?;
+        let mut off = self.clone();
+        off.control = Some(c.off());
+        Some(off)
+    }
 }
 
 /// Mass properties of a rigid body in its own frame.

@@ -418,13 +418,11 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
     };
     // the uncompensated reference: the same scene with the controller off,
     // run beside it on the other core (a run pins itself to one)
-    let reference = model
-        .control
-        .as_ref()
-        .filter(|c| c.mode == crate::control::Mode::Compensate && from_state.is_none())
-        .map(|c| {
-            let mut off = model.clone();
-            off.control = Some(c.off());
+    let reference = from_state
+        .is_none()
+        .then(|| model.uncompensated())
+        .flatten()
+        .map(|off| {
             let keep_rows = req.plots.is_some();
             std::thread::Builder::new()
                 .name("reference".into())

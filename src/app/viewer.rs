@@ -165,16 +165,8 @@ fn new_sim(model: &Arc<Model>) -> Result<Sim> {
     let poses = stepper.state().mechanics.poses();
     let initial = stepper.snapshot()?;
     let command_log = ReplayLog::for_crane(stepper.crane());
-    let reference = match model
-        .control
-        .as_ref()
-        .filter(|c| c.mode == crate::control::Mode::Compensate)
-    {
-        Some(c) => {
-            let mut off = (**model).clone();
-            off.control = Some(c.off());
-            Some(Stepper::new(Arc::new(off))?)
-        }
+    let reference = match model.uncompensated() {
+        Some(off) => Some(Stepper::new(Arc::new(off))?),
         None => None,
     };
     Ok(Sim {
