@@ -622,14 +622,10 @@ impl Viewer {
         self.sim.stepper.restore(snap)?;
         // the statistics (and the live efficiency) start again from here, the
         // reference from the same state
-        if let Some(c) = self.sim.stepper.controller_mut() {
-            c.stats = crate::control::TrackingStats::default();
-        }
+        self.sim.stepper.restart_tracking();
         if let Some(r) = self.sim.reference.as_mut() {
             r.restore(snap)?;
-            if let Some(c) = r.controller_mut() {
-                c.stats = crate::control::TrackingStats::default();
-            }
+            r.restart_tracking();
         }
         if self.recorder.is_some() {
             self.with_record_hook(|sim, hook| sim.stepper.begin_frames(hook))?;

@@ -314,6 +314,13 @@ impl Stepper {
         self.controller.as_ref().map(|c| c.stats)
     }
 
+    /// Starts the controller's statistics again (after a jump in time).
+    pub fn restart_tracking(&mut self) {
+        if let Some(c) = self.controller.as_mut() {
+            c.stats = crate::control::TrackingStats::default();
+        }
+    }
+
     /// The payload's landings so far (none without a hoist).
     pub fn landings(&self) -> &[crate::mechanics::load::Landing] {
         self.state
