@@ -162,7 +162,7 @@ fn split(scene: &str, sim_s: f64) {
         t0.elapsed().as_secs_f64() / n as f64 * 1e6
     };
     let rt_shared = round_trip(Placement::SharedCore);
-    let rt_free = round_trip(Placement::Free);
+    let rt_apart = round_trip(Placement::Adaptive);
 
     let full_s = full_run_s(&model, sim_s);
     let full_us = per_step_us(full_s, steps);
@@ -196,7 +196,7 @@ fn split(scene: &str, sim_s: f64) {
         inline_us - mech_us - sea_us - hyd_us
     );
     println!(
-        "    exchange and recording (full − inline run)                {:7.2} µs  (empty round trip: {rt_shared:.2} µs one core, {rt_free:.2} µs two cores)",
+        "    exchange and recording (full − inline run)                {:7.2} µs  (empty round trip: {rt_shared:.2} µs sharing one core, {rt_apart:.2} µs on two)",
         full_us - inline_us
     );
 }
@@ -341,10 +341,11 @@ fn main() {
         vec![a.join().expect("a"), b.join().expect("b")]
     });
     println!(
-        "side by side: solo {solo:.2} s, two at once {:.2} s and {:.2} s ({:.0} % and {:.0} % of solo speed)",
+        "side by side: solo {solo:.2} s (sim and task on a core each), two at once {:.2} s and {:.2} s ({:.0} % and {:.0} % of solo speed, {:.0} % of it together; each run then on one core)",
         pair[0],
         pair[1],
         100.0 * solo / pair[0],
-        100.0 * solo / pair[1]
+        100.0 * solo / pair[1],
+        100.0 * (solo / pair[0] + solo / pair[1])
     );
 }

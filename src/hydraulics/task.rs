@@ -54,9 +54,17 @@ pub struct KinematicsMsg {
     /// Supply-line pressure at the start of the step [Pa] (the pump's state;
     /// the ideal supply ignores it).
     pub supply_pressure_pa: f64,
+    /// The CPU the task is to run on from this step ([`NO_PIN`]: wherever it is).
+    pub pin_cpu: u32,
+    /// 1 when the task shares that CPU with the sim (it waits by yielding,
+    /// not spinning), 0 when it has a CPU of its own.
+    pub shared_core: u32,
     /// Per-unit inputs.
     pub units: [UnitInput; MAX_UNITS],
 }
+
+/// [`KinematicsMsg::pin_cpu`]: leave the task where it is.
+pub const NO_PIN: u32 = u32::MAX;
 
 /// [`KinematicsMsg::op`]: advance the units one mechanics step.
 pub const OP_STEP: u32 = 0;
@@ -245,10 +253,8 @@ pub struct HydraulicLink {
     unit_count: usize,
     /// Woken by the task when it has answered: the thread exchanging.
     sim_wake: Wake,
-    /// How long the sim spins for an answer before parking.
-    sim_spin: Waiting,
-    /// The CPU both threads are pinned to (shared-core placement).
-    cpu: Option<usize>,
+    /// Where the two threads run.
+    placer: Placer,
 }
 
 /// The message of a finished thread's panic, or that it simply ended.
@@ -308,19 +314,21 @@ enum WaitEnd {
 /// within microseconds is taken without a context switch), then parks the
 /// thread until its peer unparks it after publishing ([`Wake`]), so a long wait
 /// (a paused viewer, a second run on the same cores) costs no CPU. `give_up`
-/// is asked between parks; `timeout` bounds the whole wait.
+/// is asked between parks; `timeout` bounds the whole wait. With the sample
+/// comes whether the wait parked.
 fn receive_waiting<T: std::fmt::Debug + Copy + ZeroCopySend>(
     sub: &Sub<T>,
     wait: Waiting,
     timeout: Option<Duration>,
     mut give_up: impl FnMut() -> bool,
-) -> Result<Result<T, WaitEnd>, LinkError> {
+) -> Result<Result<(T, bool), WaitEnd>, LinkError> {
     let start = Instant::now();
     let mut tries = 0u32;
     let mut yields = 0u32;
+    let mut parked = false;
     loop {
         if let Some(sample) = sub.receive().map_err(ipc("receive"))? {
-            return Ok(Ok(*sample));
+            return Ok(Ok((*sample, parked)));
         }
         if yields < wait.yields {
             // sharing a core: hand it to the peer, which is runnable there
@@ -344,18 +352,37 @@ fn receive_waiting<T: std::fmt::Debug + Copy + ZeroCopySend>(
             },
             None => PARK_AT_MOST,
         };
+        parked = true;
         std::thread::park_timeout(left.min(PARK_AT_MOST));
     }
 }
 
 /// How a thread waits for its peer before it parks.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 struct Waiting {
     /// Spin this long (peers on other cores answer within microseconds).
     spin: Duration,
     /// Yield the CPU this many times (a peer pinned to the same core runs
     /// in between: one context switch per hand-over, no futex wake).
     yields: u32,
+}
+
+impl Waiting {
+    /// Sharing a core with the peer: yield to it, then park.
+    const SHARED_CORE: Self = Self {
+        spin: Duration::ZERO,
+        yields: SHARED_CORE_YIELDS,
+    };
+    /// The sim on a core of its own: spin for the task's answer, then park.
+    const SIM_SPIN: Self = Self {
+        spin: SIM_SPIN,
+        yields: 0,
+    };
+    /// The task on a core of its own.
+    const TASK_SPIN: Self = Self {
+        spin: TASK_SPIN,
+        yields: 0,
+    };
 }
 
 /// Yields before parking on a shared core: the peer's compute is a few
@@ -366,69 +393,135 @@ const SHARED_CORE_YIELDS: u32 = 64;
 /// The longest one park lasts before the waiter looks again (liveness checks).
 const PARK_AT_MOST: Duration = Duration::from_millis(10);
 /// How long the sim spins for the task's answer before parking: the task
-/// computes a step in about 10 µs.
+/// computes a step in a few µs.
 const SIM_SPIN: Duration = Duration::from_micros(30);
 /// How long the task spins for the next step before parking: the mechanics
-/// step takes about 25 µs.
+/// and recording of a step take a few µs.
 const TASK_SPIN: Duration = Duration::from_micros(40);
 
-/// The CPU the calling thread runs on now (Linux), read from procfs.
+/// The CPU the calling thread runs on now.
 fn current_cpu() -> Option<usize> {
-    let stat = std::fs::read_to_string("/proc/thread-self/stat").ok()?;
-    // fields after the command name (which may hold spaces): field 39 is the CPU
-    let rest = &stat[stat.rfind(')')? + 1..];
-    rest.split_whitespace().nth(36)?.parse().ok()
+    nix::sched::sched_getcpu().ok()
+}
+
+/// The calling thread's CPU set.
+fn cpu_set() -> Option<nix::sched::CpuSet> {
+    nix::sched::sched_getaffinity(nix::unistd::Pid::from_raw(0)).ok()
+}
+
+/// Lets the calling thread run on `cpus`; false when not possible.
+fn set_cpus(cpus: impl IntoIterator<Item = usize>) -> bool {
+    let mut set = nix::sched::CpuSet::new();
+    for cpu in cpus {
+        if set.set(cpu).is_err() {
+            return false;
+        }
+    }
+    nix::sched::sched_setaffinity(nix::unistd::Pid::from_raw(0), &set).is_ok()
 }
 
 /// Pins the calling thread to `cpu`; false when not possible.
-fn pin_current(cpu: usize) -> bool {
-    core_affinity::set_for_current(core_affinity::CoreId { id: cpu })
+pub fn pin_current(cpu: usize) -> bool {
+    set_cpus([cpu])
 }
 
-/// Links of this process pinned per CPU (`SharedCore`), so runs in threads of
-/// one process (sweeps, tests) spread over the CPUs rather than share one.
-static PINNED: std::sync::Mutex<Vec<usize>> = std::sync::Mutex::new(Vec::new());
+/// The CPUs in `set`.
+fn cpus_in(set: &nix::sched::CpuSet) -> Vec<usize> {
+    (0..nix::sched::CpuSet::count())
+        .filter(|&c| set.is_set(c).unwrap_or(false))
+        .collect()
+}
 
-/// Chooses the CPU for a shared-core link: the calling thread's own, unless
-/// another link of this process already uses it and a less used one exists.
-/// Counted until [`release_cpu`].
-fn claim_cpu() -> Option<usize> {
-    // the CPUs the process may use, read once before anything of ours is
-    // pinned (a pinned thread's own set is just its CPU, and threads inherit it)
+/// The CPUs the process may use, read once before anything of ours is pinned
+/// (a pinned thread's own set is just its CPU, and threads inherit it).
+fn usable_cpus() -> &'static [usize] {
     static CPUS: std::sync::OnceLock<Vec<usize>> = std::sync::OnceLock::new();
-    let ids = CPUS.get_or_init(|| {
-        core_affinity::get_core_ids()
-            .unwrap_or_default()
-            .into_iter()
-            .map(|c| c.id)
-            .collect()
-    });
-    let here = current_cpu().filter(|c| ids.contains(c))?;
-    let mut pinned = PINNED.lock().ok()?;
-    let max = ids.iter().copied().max()?;
-    if pinned.len() <= max {
-        pinned.resize(max + 1, 0);
-    }
-    let least = ids
-        .iter()
-        .copied()
-        .min_by_key(|&c| (pinned[c], c != here))?;
-    let cpu = if pinned[here] <= pinned[least] {
-        here
-    } else {
-        least
-    };
-    pinned[cpu] += 1;
-    Some(cpu)
+    CPUS.get_or_init(|| cpu_set().map(|s| cpus_in(&s)).unwrap_or_default())
 }
 
-/// Gives back a CPU claimed by [`claim_cpu`].
-fn release_cpu(cpu: usize) {
-    if let Ok(mut pinned) = PINNED.lock()
-        && let Some(n) = pinned.get_mut(cpu)
-    {
-        *n = n.saturating_sub(1);
+/// How many CPUs the process may use.
+pub fn usable_cpu_count() -> usize {
+    usable_cpus().len()
+}
+
+/// Claims of a CPU per shared-core link, one level after another: a link takes
+/// the first free slot of level 0 on any CPU before any of level 1, so links
+/// spread over the CPUs.
+const CLAIM_LEVELS: usize = 8;
+
+/// A shared-core link's claim on its CPU, visible to every process of this
+/// user: an exclusive `flock` on `$TMPDIR/cranetwin-cpus-UID/cpuN.L`, released
+/// when dropped or when the process ends (however it ends). Runs side by side,
+/// in one process (sweeps, tests) or in several, so take different CPUs.
+#[derive(Debug)]
+struct CpuClaim {
+    cpu: usize,
+    _lock: Option<std::fs::File>,
+}
+
+fn claim_dir() -> Option<std::path::PathBuf> {
+    use std::os::unix::fs::MetadataExt;
+    let uid = std::fs::metadata("/proc/self").ok()?.uid();
+    let dir = std::env::temp_dir().join(format!("cranetwin-cpus-{uid}"));
+    std::fs::create_dir_all(&dir).ok()?;
+    Some(dir)
+}
+
+/// Tries the lock of one slot; the file while held.
+fn try_slot(dir: &std::path::Path, cpu: usize, level: usize) -> Option<std::fs::File> {
+    let file = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(dir.join(format!("cpu{cpu}.{level}")))
+        .ok()?;
+    file.try_lock().ok()?;
+    Some(file)
+}
+
+impl CpuClaim {
+    /// The least claimed usable CPU, `prefer` first among equals. Without a
+    /// usable temporary directory, or with every slot taken, `prefer` unclaimed.
+    fn take(prefer: usize) -> Self {
+        match claim_dir() {
+            Some(dir) => Self::take_in(&dir, usable_cpus(), prefer),
+            None => Self {
+                cpu: prefer,
+                _lock: None,
+            },
+        }
     }
+
+    /// [`CpuClaim::take`] among `cpus` with the lock files in `dir`.
+    fn take_in(dir: &std::path::Path, cpus: &[usize], prefer: usize) -> Self {
+        let order = std::iter::once(prefer).chain(cpus.iter().copied().filter(|&c| c != prefer));
+        for level in 0..CLAIM_LEVELS {
+            for cpu in order.clone() {
+                if let Some(lock) = try_slot(dir, cpu, level) {
+                    return Self {
+                        cpu,
+                        _lock: Some(lock),
+                    };
+                }
+            }
+        }
+        Self {
+            cpu: prefer,
+            _lock: None,
+        }
+    }
+}
+
+/// Whether some usable CPU other than `cpu` has no shared-core link on it
+/// (its level-0 slot is free: taken and given back at once).
+fn another_cpu_unclaimed(cpu: usize) -> bool {
+    let Some(dir) = claim_dir() else {
+        return false;
+    };
+    usable_cpus()
+        .iter()
+        .filter(|&&c| c != cpu)
+        .any(|&c| try_slot(&dir, c, 0).is_some())
 }
 
 /// How the two threads of a link share the machine.
@@ -436,11 +529,243 @@ fn release_cpu(cpu: usize) {
 pub enum Placement {
     /// Anywhere: each waits spinning briefly, then parks (the viewer, real time).
     Free,
-    /// Both on the CPU the sim runs on when the link starts, handing the core
-    /// to each other with no spinning. Lockstep never runs the two at once, so
-    /// one core is all a run needs, and runs side by side do not slow each
-    /// other (headless and batch runs).
+    /// Both on one CPU, handing the core to each other with no spinning.
+    /// Lockstep never runs the two at once, so one core is all a run needs,
+    /// and runs side by side do not slow each other (a run beside a lockstep
+    /// controller, which spins on a core of its own).
     SharedCore,
+    /// Each thread on a CPU of its own while the machine has one to spare
+    /// (a hand-over is then a spin of well under a µs, not a context switch);
+    /// on one shared CPU while it does not: when more than 1 in 16 of the
+    /// last exchanges waited past the spin, something else wants those CPUs.
+    /// A shared link tries spreading again when another CPU has no
+    /// shared-core link on it, less often after each try that failed
+    /// (headless and batch runs).
+    Adaptive,
+}
+
+/// Where the threads of a link run now.
+#[derive(Debug)]
+enum Spread {
+    /// Unpinned ([`Placement::Free`]).
+    Free,
+    /// Sim on its CPU, the task on `task_cpu`, each spinning for the other.
+    Apart { task_cpu: usize },
+    /// Both on the claimed CPU.
+    Shared(CpuClaim),
+}
+
+/// Exchanges over which an adaptive link counts the waits that parked and
+/// the time its sim thread waited for a CPU.
+const ADAPT_WINDOW: u32 = 2048;
+/// Parked waits in a window that make an adaptive link share one core.
+const ADAPT_MISSES: u32 = ADAPT_WINDOW / 16;
+/// The share of a window's wall time the sim thread may wait for a CPU before
+/// the link shares one core. Spread threads run on as long as their peer does
+/// (a spin does not give the CPU up), so two spread runs on two CPUs do not
+/// miss: the scheduler runs each pair in turn, and each run gets half the
+/// time it would get on a core of its own; the waiting for a CPU shows it.
+const ADAPT_RUNQUEUE_SHARE: f64 = 0.1;
+
+/// The calling thread's time on a CPU and waiting for one [ns] (Linux
+/// schedstat); None where the kernel does not say.
+fn sched_times_ns() -> Option<(u64, u64)> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let mut f = s.split_whitespace().map(str::parse::<u64>);
+    Some((f.next()?.ok()?, f.next()?.ok()?))
+}
+/// Exchanges a shared adaptive link waits before it first tries spreading
+/// again (doubled after each try that failed, up to [`PROBE_AT_MOST`]).
+const PROBE_FIRST: u64 = 1 << 14;
+const PROBE_AT_MOST: u64 = 1 << 22;
+
+/// The placement state of a link: where the threads are and, for an
+/// adaptive link, the counts that decide where they go next.
+#[derive(Debug)]
+struct Placer {
+    adaptive: bool,
+    /// The thread that made the link and its CPU set then, given back when
+    /// the link ends (threads it starts later would inherit a pin).
+    made_by: (std::thread::ThreadId, Option<Box<nix::sched::CpuSet>>),
+    now: Spread,
+    /// Exchanges and parked waits in the current window, when it began
+    /// and the sim thread's wait for a CPU then.
+    window: u32,
+    misses: u32,
+    window_start: Option<(Instant, u64)>,
+    /// Exchanges since the link last moved, and how many it waits before
+    /// trying to spread again.
+    since_move: u64,
+    probe_after: u64,
+}
+
+impl Placer {
+    fn new(placement: Placement) -> Self {
+        let made_by = (std::thread::current().id(), cpu_set().map(Box::new));
+        let now = match placement {
+            Placement::Free => Spread::Free,
+            Placement::SharedCore => Self::share(),
+            Placement::Adaptive => Self::apart().unwrap_or_else(Self::share),
+        };
+        Self {
+            adaptive: placement == Placement::Adaptive,
+            made_by,
+            now,
+            window: 0,
+            misses: 0,
+            window_start: None,
+            since_move: 0,
+            probe_after: PROBE_FIRST,
+        }
+    }
+
+    /// Both threads on the least claimed CPU, the sim's own first; the sim
+    /// thread is moved there now.
+    fn share() -> Spread {
+        let here = current_cpu().unwrap_or(0);
+        let claim = CpuClaim::take(here);
+        if pin_current(claim.cpu) {
+            Spread::Shared(claim)
+        } else {
+            Spread::Free
+        }
+    }
+
+    /// The sim on its CPU, the task on another (one without a shared link if
+    /// there is one); None on a machine with one usable CPU.
+    fn apart() -> Option<Spread> {
+        let cpus = usable_cpus();
+        let sim_cpu = current_cpu().filter(|c| cpus.contains(c))?;
+        let dir = claim_dir();
+        let others = || cpus.iter().copied().filter(|&c| c != sim_cpu);
+        let unclaimed =
+            others().find(|&c| dir.as_deref().is_some_and(|d| try_slot(d, c, 0).is_some()));
+        let task_cpu = unclaimed.or_else(|| others().next())?;
+        pin_current(sim_cpu).then_some(Spread::Apart { task_cpu })
+    }
+
+    /// What the task is told: its CPU and whether it shares it.
+    fn task_pin(&self) -> (u32, u32) {
+        match &self.now {
+            Spread::Free => (NO_PIN, 0),
+            Spread::Apart { task_cpu, .. } => (*task_cpu as u32, 0),
+            Spread::Shared(claim) => (claim.cpu as u32, 1),
+        }
+    }
+
+    /// How the sim waits for the task's answer.
+    fn sim_waiting(&self) -> Waiting {
+        match self.now {
+            Spread::Shared(_) => Waiting::SHARED_CORE,
+            _ => Waiting::SIM_SPIN,
+        }
+    }
+
+    /// Counts one exchange (`parked`: its wait went past the spin) and moves
+    /// the threads when an adaptive link should.
+    fn after_exchange(&mut self, parked: bool) {
+        if !self.adaptive {
+            return;
+        }
+        self.since_move += 1;
+        match &self.now {
+            Spread::Apart { .. } => {
+                if self.window == 0 {
+                    self.window_start = sched_times_ns().map(|(_, wait)| (Instant::now(), wait));
+                }
+                self.window += 1;
+                self.misses += u32::from(parked);
+                let crowded = self.window >= ADAPT_WINDOW
+                    && self.window_start.zip(sched_times_ns()).is_some_and(
+                        |((t0, wait0), (_, wait))| {
+                            let waited_s = wait.saturating_sub(wait0) as f64 * 1e-9;
+                            waited_s > ADAPT_RUNQUEUE_SHARE * t0.elapsed().as_secs_f64()
+                        },
+                    );
+                if self.misses > ADAPT_MISSES || crowded {
+                    tracing::debug!(
+                        "hydraulic link: onto one core after {} exchanges apart ({} of {} waits parked{})",
+                        self.since_move,
+                        self.misses,
+                        self.window,
+                        if crowded {
+                            ", the sim waited for a CPU"
+                        } else {
+                            ""
+                        }
+                    );
+                    // a try that failed soon after moving apart: wait longer next time
+                    if self.since_move <= u64::from(ADAPT_WINDOW) {
+                        self.probe_after = (self.probe_after * 2).min(PROBE_AT_MOST);
+                    }
+                    self.now = Self::share();
+                    self.since_move = 0;
+                    self.window = 0;
+                    self.misses = 0;
+                }
+                if self.window >= ADAPT_WINDOW {
+                    self.window = 0;
+                    self.misses = 0;
+                }
+            }
+            Spread::Shared(claim) => {
+                if self.since_move >= self.probe_after && another_cpu_unclaimed(claim.cpu) {
+                    // the claim is given back before the other CPU is looked at
+                    self.now = Spread::Free;
+                    if let Some(apart) = Self::apart() {
+                        tracing::debug!(
+                            "hydraulic link: apart again after {} exchanges on one core",
+                            self.since_move
+                        );
+                        self.now = apart;
+                        self.window = 0;
+                        self.misses = 0;
+                    } else {
+                        self.now = Self::share();
+                    }
+                    self.since_move = 0;
+                } else if self.since_move >= self.probe_after {
+                    self.since_move = 0;
+                }
+            }
+            Spread::Free => {}
+        }
+    }
+}
+
+impl Placer {
+    /// Moves the threads to the other placement (apart ↔ shared), as an
+    /// adaptive link does when the machine's load changes.
+    fn switch(&mut self) {
+        self.now = match self.now {
+            Spread::Shared(_) => {
+                self.now = Spread::Free;
+                Self::apart().unwrap_or_else(Self::share)
+            }
+            _ => Self::share(),
+        };
+        self.since_move = 0;
+    }
+
+    /// Where the threads are: "free", "apart" or "shared".
+    fn describe(&self) -> &'static str {
+        match self.now {
+            Spread::Free => "free",
+            Spread::Apart { .. } => "apart",
+            Spread::Shared(_) => "shared",
+        }
+    }
+}
+
+impl Drop for Placer {
+    fn drop(&mut self) {
+        if let (id, Some(set)) = &self.made_by
+            && *id == std::thread::current().id()
+            && !matches!(self.now, Spread::Free)
+        {
+            let _ = nix::sched::sched_setaffinity(nix::unistd::Pid::from_raw(0), set);
+        }
+    }
 }
 
 /// The thread to wake after publishing to it.
@@ -520,51 +845,12 @@ impl HydraulicLink {
         let unit_count = units.len();
         let sim_wake = Wake::default();
         let task_sim_wake = sim_wake.clone();
-        // sharing a core: both threads pinned to the sim's CPU, no spinning
-        let shared = match placement {
-            Placement::SharedCore => claim_cpu().filter(|&cpu| {
-                let pinned = pin_current(cpu);
-                if !pinned {
-                    release_cpu(cpu);
-                }
-                pinned
-            }),
-            Placement::Free => None,
-        };
-        let (sim_spin, task_spin) = match shared {
-            Some(_) => {
-                let w = Waiting {
-                    spin: Duration::ZERO,
-                    yields: SHARED_CORE_YIELDS,
-                };
-                (w, w)
-            }
-            None => (
-                Waiting {
-                    spin: SIM_SPIN,
-                    yields: 0,
-                },
-                Waiting {
-                    spin: TASK_SPIN,
-                    yields: 0,
-                },
-            ),
-        };
+        let placer = Placer::new(placement);
         let thread = std::thread::Builder::new()
             .name("hydraulics".into())
             .spawn(move || {
                 let _node = task_node;
-                if let Some(cpu) = shared {
-                    pin_current(cpu);
-                }
-                if let Err(e) = task_loop(
-                    config,
-                    units,
-                    &task_in,
-                    &task_out,
-                    &task_sim_wake,
-                    task_spin,
-                ) {
+                if let Err(e) = task_loop(config, units, &task_in, &task_out, &task_sim_wake) {
                     tracing::error!("{e}");
                 }
             })
@@ -576,8 +862,7 @@ impl HydraulicLink {
             thread: Some(thread),
             unit_count,
             sim_wake,
-            sim_spin,
-            cpu: shared,
+            placer,
         })
     }
 
@@ -590,6 +875,19 @@ impl HydraulicLink {
         supply_pressure_pa: f64,
     ) -> Result<ForcesMsg, LinkError> {
         self.exchange_op(step, inputs, supply_pressure_pa, OP_STEP)
+    }
+
+    /// Where the two threads run now: "free", "apart" (each on a CPU of its
+    /// own) or "shared" (one CPU).
+    pub fn placement(&self) -> &'static str {
+        self.placer.describe()
+    }
+
+    /// Moves the threads apart or onto one CPU, as an adaptive link does when
+    /// the machine's load changes. For tests.
+    #[doc(hidden)]
+    pub fn switch_placement(&mut self) {
+        self.placer.switch();
     }
 
     /// Makes the task fail mid-step (it panics), as a dead PLC task would: the
@@ -623,11 +921,14 @@ impl HydraulicLink {
         if self.thread.as_ref().is_none_or(|t| t.is_finished()) {
             return Err(gone(&mut self.thread));
         }
+        let (pin_cpu, shared_core) = self.placer.task_pin();
         let mut msg = KinematicsMsg {
             step,
             op,
             unit_count: self.unit_count as u32,
             supply_pressure_pa,
+            pin_cpu,
+            shared_core,
             units: [UnitInput::default(); MAX_UNITS],
         };
         msg.units[..inputs.len()].copy_from_slice(inputs);
@@ -635,23 +936,26 @@ impl HydraulicLink {
         publish(&self.to_task, msg)?;
         self.wake_task();
         let thread = &self.thread;
-        let answer =
-            match receive_waiting(&self.from_task, self.sim_spin, Some(ANSWER_TIMEOUT), || {
-                thread.as_ref().is_none_or(|t| t.is_finished())
-            })? {
-                Ok(a) => a,
-                // the task may have answered just before it ended
-                Err(WaitEnd::GaveUp) => match self.from_task.receive().map_err(ipc("receive"))? {
-                    Some(sample) => *sample,
-                    None => return Err(gone(&mut self.thread)),
-                },
-                Err(WaitEnd::TimedOut) => {
-                    return Err(LinkError::Timeout {
-                        step,
-                        timeout_s: ANSWER_TIMEOUT.as_secs_f64(),
-                    });
-                }
-            };
+        let waiting = self.placer.sim_waiting();
+        let answer = match receive_waiting(&self.from_task, waiting, Some(ANSWER_TIMEOUT), || {
+            thread.as_ref().is_none_or(|t| t.is_finished())
+        })? {
+            Ok((a, parked)) => {
+                self.placer.after_exchange(parked);
+                a
+            }
+            // the task may have answered just before it ended
+            Err(WaitEnd::GaveUp) => match self.from_task.receive().map_err(ipc("receive"))? {
+                Some(sample) => *sample,
+                None => return Err(gone(&mut self.thread)),
+            },
+            Err(WaitEnd::TimedOut) => {
+                return Err(LinkError::Timeout {
+                    step,
+                    timeout_s: ANSWER_TIMEOUT.as_secs_f64(),
+                });
+            }
+        };
         if answer.step != step || answer.status != 0 {
             return Err(LinkError::OutOfStep {
                 expected: step,
@@ -678,9 +982,6 @@ impl Drop for HydraulicLink {
         {
             let _ = t.join();
         }
-        if let Some(cpu) = self.cpu.take() {
-            release_cpu(cpu);
-        }
     }
 }
 
@@ -690,17 +991,27 @@ fn task_loop(
     input: &Sub<KinematicsMsg>,
     output: &Pub<ForcesMsg>,
     sim: &Wake,
-    spin: Waiting,
 ) -> Result<(), LinkError> {
     let publish = |answer: ForcesMsg| {
         let sent = publish(output, answer);
         sim.wake();
         sent
     };
+    // where the task runs and how it waits follow the sim's word in each message
+    let mut pinned = NO_PIN;
+    let mut waiting = Waiting::TASK_SPIN;
     loop {
         // the task waits as long as the sim needs (a paused viewer), parked
-        let Ok(msg) = receive_waiting(input, spin, None, || false)? else {
+        let Ok((msg, _)) = receive_waiting(input, waiting, None, || false)? else {
             return Ok(());
+        };
+        if msg.pin_cpu != NO_PIN && msg.pin_cpu != pinned && pin_current(msg.pin_cpu as usize) {
+            pinned = msg.pin_cpu;
+        }
+        waiting = if msg.shared_core == 1 {
+            Waiting::SHARED_CORE
+        } else {
+            Waiting::TASK_SPIN
         };
         match msg.op {
             OP_STEP => {}
@@ -844,5 +1155,103 @@ pub fn advance_units(
     SupplyOutput {
         end_pressure_pa: p_s,
         ..start
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn units() -> (TaskConfig, Vec<TaskUnit>) {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/default.toml");
+        let model = crate::scene::load(&path).expect("default scene");
+        let crate::model::Plant::Crane(crane) = &model.plant else {
+            panic!("a crane scene")
+        };
+        let config = TaskConfig {
+            hpu: model.hpu,
+            integrator: model.solver.integrator,
+            dt_s: model.solver.hydraulic_step_s,
+            substeps: model.solver.substeps,
+        };
+        let units = crane
+            .units()
+            .map(|u| TaskUnit {
+                params: model.actuators[crane.drives[u.drive].actuator].params,
+                count: u.count as u32,
+            })
+            .collect();
+        (config, units)
+    }
+
+    /// The task's answers are the in-thread computation's to the bit, however
+    /// the threads are placed and when they move: a message carries all a step
+    /// needs, so where the task runs cannot reach a result.
+    #[test]
+    fn moving_the_threads_mid_run_changes_no_bit() {
+        let (config, units) = units();
+        let n = units.len();
+        for placement in [Placement::Adaptive, Placement::SharedCore, Placement::Free] {
+            let mut link =
+                HydraulicLink::start_placed(config, units.clone(), placement).expect("link");
+            let mut inputs: Vec<UnitInput> = (0..n)
+                .map(|i| UnitInput {
+                    command: 0.3 - 0.2 * i as f64,
+                    position: 0.5,
+                    velocity: 0.0,
+                    state: [0.0, 0.0, 100.0e5, 80.0e5],
+                })
+                .collect();
+            let mut supply = config.hpu.supply_pressure_pa;
+            let mut seen = std::collections::BTreeSet::new();
+            for step in 0..1500u64 {
+                if step % 250 == 249 {
+                    link.switch_placement();
+                }
+                seen.insert(link.placement());
+                let answer = link.exchange(step, &inputs, supply).expect("exchange");
+                let mut expected = [UnitOutput::default(); MAX_UNITS];
+                let expected_supply =
+                    advance_units(&config, &units, &inputs, supply, &mut expected);
+                assert_eq!(answer.supply, expected_supply, "{placement:?} step {step}");
+                assert_eq!(
+                    &answer.units[..n],
+                    &expected[..n],
+                    "{placement:?} step {step}"
+                );
+                for (inp, out) in inputs.iter_mut().zip(&answer.units) {
+                    inp.state = out.state;
+                    inp.velocity = 0.01 * (step as f64 * 0.01).sin();
+                    inp.position += inp.velocity * 1e-3;
+                }
+                supply = answer.supply.end_pressure_pa;
+            }
+            if placement != Placement::Free && usable_cpus().len() > 1 {
+                assert!(
+                    seen.contains("apart") && seen.contains("shared"),
+                    "{seen:?}"
+                );
+            }
+        }
+    }
+
+    /// Shared-core claims spread over the CPUs, level by level, across every
+    /// holder of the lock files (other links of this process or of others).
+    #[test]
+    fn cpu_claims_take_the_least_claimed_cpu() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let cpus = [0, 1];
+        let a = CpuClaim::take_in(dir.path(), &cpus, 1);
+        let b = CpuClaim::take_in(dir.path(), &cpus, 1);
+        let c = CpuClaim::take_in(dir.path(), &cpus, 1);
+        assert_eq!((a.cpu, b.cpu, c.cpu), (1, 0, 1));
+        drop(b);
+        let d = CpuClaim::take_in(dir.path(), &cpus, 1);
+        assert_eq!(d.cpu, 0, "a claim given back is free again");
+        assert!(try_slot(dir.path(), 0, 0).is_none() && try_slot(dir.path(), 1, 1).is_none());
+        assert!(
+            try_slot(dir.path(), 0, 1).is_some(),
+            "CPU 0's level-1 slot is free"
+        );
     }
 }

@@ -110,18 +110,11 @@ fn set_fifo(priority: u8) -> String {
 
 /// Pins the calling thread to CPU `cpu`; says what it got.
 fn pin_to(cpu: usize) -> String {
-    let ids = core_affinity::get_core_ids().unwrap_or_default();
-    match ids.iter().find(|c| c.id == cpu) {
-        Some(id) if core_affinity::set_for_current(*id) => {
-            format!("sim thread pinned to CPU {cpu}")
-        }
-        _ => {
-            tracing::warn!(
-                "real time: cannot pin to CPU {cpu} ({} CPUs usable); not pinned",
-                ids.len()
-            );
-            format!("not pinned (CPU {cpu} unavailable)")
-        }
+    if crate::hydraulics::task::pin_current(cpu) {
+        format!("sim thread pinned to CPU {cpu}")
+    } else {
+        tracing::warn!("real time: cannot pin to CPU {cpu}; not pinned");
+        format!("not pinned (CPU {cpu} unavailable)")
     }
 }
 

@@ -151,6 +151,23 @@ const CONTACT_MAX_PUSH_M_S: f64 = 0.5;
 /// hook's lowest point, on each deck.
 const MAX_CONTACTS: usize = 9 * MAX_DECKS;
 
+/// One contact of a step: per direction d (normal, two tangents) the lever
+/// r × d, the angular velocity a unit impulse along d gives, I⁻¹(r × d), and
+/// the deck point's velocity along d, so an impulse costs no matrix product in
+/// the sweeps.
+#[derive(Debug, Clone, Copy, Default)]
+struct Contact {
+    deck: usize,
+    dir: [DVec3; 3],
+    lever: [DVec3; 3],
+    spin: [DVec3; 3],
+    deck_speed: [f64; 3],
+    target_n: f64,
+    mass: [f64; 3],
+    impulse: [f64; 3],
+    mu: f64,
+}
+
 /// The hoist's fixed numbers and evolving state.
 #[derive(Debug, Clone)]
 pub struct Hoist {
@@ -177,6 +194,8 @@ pub struct Hoist {
     pub contact_iterations: usize,
     /// The state.
     pub state: HoistState,
+    /// The step's contacts: scratch, emptied at each step's start (no state).
+    contacts: Vec<Contact>,
     /// The decks' poses at the end of the coming step (set before it).
     pub next_decks: Vec<super::Pose>,
     /// Tension and winch torque applied for the current step [N, N·m].
@@ -282,6 +301,7 @@ impl Hoist {
             contact_points_m,
             dt_s,
             contact_iterations: contact_iterations.max(1),
+            contacts: Vec::with_capacity(MAX_CONTACTS),
             state: HoistState {
                 rope_length_at_zero_m: rope_length_m,
                 clear_s: 0.0,
@@ -479,20 +499,8 @@ impl Hoist {
         let w0 = b.angvel_rad_s;
         let mut w = w0 + dt * (inv_inertia * (torque - w0.cross(inertia * w0)));
         // contact points
-        #[derive(Clone, Copy, Default)]
-        struct Contact {
-            deck: usize,
-            r: DVec3,
-            n: DVec3,
-            t: [DVec3; 2],
-            target_n: f64,
-            mass: [f64; 3],
-            impulse: [f64; 3],
-            mu: f64,
-            deck_velocity: DVec3,
-        }
-        let mut contacts = [Contact::default(); MAX_CONTACTS];
-        let mut count = 0;
+        let mut contacts = std::mem::take(&mut self.contacts);
+        contacts.clear();
         // the points in the world once, and a sphere around them all
         let mut points = [DVec3::ZERO; MAX_CONTACTS / MAX_DECKS];
         for (p, local) in points.iter_mut().zip(&self.contact_points_m) {
@@ -537,58 +545,58 @@ impl Hoist {
                 } else {
                     (CONTACT_BIAS * (-gap - CONTACT_SLOP_M).max(0.0) / dt).min(CONTACT_MAX_PUSH_M_S)
                 };
-                let t0 = d.tangent;
-                let t = [t0, d.normal.cross(t0)];
-                let mass_along = |dir: DVec3| {
-                    let rn = r.cross(dir);
-                    1.0 / (inv_mass + rn.dot(inv_inertia * rn))
-                };
-                if count == MAX_CONTACTS {
+                if contacts.len() == MAX_CONTACTS {
                     continue;
                 }
-                contacts[count] = Contact {
+                let t0 = d.tangent;
+                let dir = [d.normal, t0, d.normal.cross(t0)];
+                let lever = dir.map(|u| r.cross(u));
+                let spin = lever.map(|l| inv_inertia * l);
+                contacts.push(Contact {
                     deck: i,
-                    r,
-                    n: d.normal,
-                    t,
+                    dir,
+                    lever,
+                    spin,
+                    deck_speed: dir.map(|u| deck_velocity.dot(u)),
                     target_n,
-                    mass: [mass_along(d.normal), mass_along(t[0]), mass_along(t[1])],
+                    mass: [0, 1, 2].map(|k| 1.0 / (inv_mass + lever[k].dot(spin[k]))),
                     impulse: [0.0; 3],
                     mu: model.friction,
-                    deck_velocity,
-                };
-                count += 1;
+                });
             }
         }
-        let contacts = &mut contacts[..count];
         for _ in 0..self.contact_iterations {
             for c in contacts.iter_mut() {
-                let rel = |v: DVec3, w: DVec3| v + w.cross(c.r) - c.deck_velocity;
+                // the contact point's velocity relative to the deck along d_k
+                let rel = |v: DVec3, w: DVec3, k: usize| {
+                    v.dot(c.dir[k]) + w.dot(c.lever[k]) - c.deck_speed[k]
+                };
                 // normal: the accumulated impulse stays ≥ 0
-                let vn = rel(v, w).dot(c.n);
+                let vn = rel(v, w, 0);
                 let old = c.impulse[0];
                 c.impulse[0] = (old + c.mass[0] * (c.target_n - vn)).max(0.0);
-                let dp = c.n * (c.impulse[0] - old);
-                v += inv_mass * dp;
-                w += inv_inertia * c.r.cross(dp);
+                let dp = c.impulse[0] - old;
+                v += (inv_mass * dp) * c.dir[0];
+                w += dp * c.spin[0];
                 // friction in the two tangent directions
                 let limit = c.mu * c.impulse[0];
-                for k in 0..2 {
-                    let vt = rel(v, w).dot(c.t[k]);
-                    let old = c.impulse[k + 1];
-                    c.impulse[k + 1] = (old - c.mass[k + 1] * vt).clamp(-limit, limit);
-                    let dp = c.t[k] * (c.impulse[k + 1] - old);
-                    v += inv_mass * dp;
-                    w += inv_inertia * c.r.cross(dp);
+                for k in 1..3 {
+                    let vt = rel(v, w, k);
+                    let old = c.impulse[k];
+                    c.impulse[k] = (old - c.mass[k] * vt).clamp(-limit, limit);
+                    let dp = c.impulse[k] - old;
+                    v += (inv_mass * dp) * c.dir[k];
+                    w += dp * c.spin[k];
                 }
             }
         }
         let mut touching = [false; MAX_DECKS];
-        for c in contacts.iter() {
+        for c in &contacts {
             if c.impulse[0] > 0.0 {
                 touching[c.deck] = true;
             }
         }
+        self.contacts = contacts;
         // positions with the new velocities
         let com1 = com + dt * v;
         let spin = DQuat::from_scaled_axis(w * dt);

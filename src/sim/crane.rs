@@ -901,11 +901,17 @@ pub fn run(model: &Model, options: &mut RunOptions<'_>) -> Result<Signals, (Sign
         step,
         message: format!("{e:#}"),
     };
-    // headless and batch runs hand one core back and forth between the sim and
-    // the task; with an external controller in real time the threads float
+    // headless and batch runs spread the sim and the task over two cores while
+    // the machine has them to spare and share one when it does not; a run that
+    // renders leaves the other cores to the renderer, and one beside a lockstep
+    // controller (which spins on a core of its own) spreads only where two more
+    // are left; with an external controller in real time the threads float
     let placement = match options.external.as_deref() {
         Some(x) if x.is_realtime() => task::Placement::Free,
-        _ => task::Placement::SharedCore,
+        Some(_) if task::usable_cpu_count() >= 3 => task::Placement::Adaptive,
+        Some(_) => task::Placement::SharedCore,
+        None if options.frames.is_some() => task::Placement::SharedCore,
+        None => task::Placement::Adaptive,
     };
     let mut stepper = match Stepper::placed(Arc::new(model.clone()), placement) {
         Ok(s) => s,
