@@ -16,8 +16,9 @@
 //! down when any command would exceed ±1 (the path keeps its direction).
 
 use crate::hydraulics::ActuatorParams;
-use crate::mechanics::Pose;
+use crate::mechanics::geometry::rotate;
 use crate::mechanics::kinematics::{self, Joints};
+use crate::mechanics::{G, Pose};
 use crate::model::{CraneModel, Mechanism, Model, Pair};
 use rapier3d_f64::glamx::DVec3;
 
@@ -111,6 +112,11 @@ pub struct ControlModel {
     /// Share of the slew motor's oil compression flow the feedforward
     /// supplies, from the measured rate of its chamber pressures [-] (0: none).
     pub slew_compression_feedforward: f64,
+    /// Share of the slew's weight load the controller models [-] (0: none; 1:
+    /// the crane's and the payload's weight on the tilted king axis, see
+    /// [`slew_weight_torque_n_m`]): its compression flow is fed forward and
+    /// the pressure feedback leaves it alone.
+    pub slew_weight_model: f64,
 }
 
 impl ControlModel {
@@ -320,6 +326,9 @@ pub struct Controller {
     path: Vec<Waypoint>,
     /// Per drive: its chamber-pressure filters (None: not yet seen).
     filters: Vec<Option<PressureFilters>>,
+    /// The slew's modelled weight load pressure, filtered like a measured
+    /// one (as p_A, with p_B = 0).
+    weight: Option<PressureFilters>,
     /// The tracking statistics so far.
     pub stats: TrackingStats,
     /// The target is still to be taken from the tool point at `engage_s`.
@@ -431,6 +440,7 @@ impl Controller {
             model: control.clone(),
             path,
             filters: Vec::new(),
+            weight: None,
             stats: TrackingStats::default(),
             capture: control.path.is_empty() && control.engage_s > 0.0,
             fixed: None,
@@ -564,6 +574,23 @@ impl Controller {
         let lambda = c.damping_m * (1.0 + 10.0 * stretch);
         let j = kinematics::jacobian(crane, &m.joints);
         let qd = kinematics::damped_least_squares(&j, v.to_array(), lambda);
+        // the slew's weight load as a load pressure p_A − p_B, from the MRU's
+        // attitude, the joints and the rope tension (the winch's pressures)
+        let weight_pa = match slew_displacement(model, crane) {
+            Some(d) if c.slew_weight_model > 0.0 => {
+                let vessel = mru_pose_noisy(model, m.t_s, tau, noise);
+                let gravity = vessel.rotation.inverse() * DVec3::new(0.0, 0.0, -G);
+                let tension = rope_tension_n(model, crane, m);
+                -c.slew_weight_model * slew_weight_torque_n_m(crane, &m.joints, gravity, tension)
+                    / d
+            }
+            _ => 0.0,
+        };
+        let w = self
+            .weight
+            .get_or_insert(PressureFilters::new((weight_pa, 0.0), m.t_s));
+        w.update((weight_pa, 0.0), m.t_s, dt);
+        let (weight_swing, weight_rate) = (weight_pa - w.slow_pa.0, w.rate_pa_s);
         let mut u = vec![None; crane.drives.len()];
         self.filters.resize(crane.drives.len(), None);
         for (i, d) in crane.drives.iter().enumerate() {
@@ -574,7 +601,11 @@ impl Controller {
             let f = self.filters[i].get_or_insert(PressureFilters::new((p_a, p_b), m.t_s));
             f.update((p_a, p_b), m.t_s, dt);
             let (filtered, pressure_rate) = (f.slow_pa, f.rate_pa_s);
-            let swing = (p_a - p_b) - (filtered.0 - filtered.1);
+            let mut swing = (p_a - p_b) - (filtered.0 - filtered.1);
+            if d.mechanism == Mechanism::Slew {
+                // the weight's swing is load to carry, not a resonance to damp
+                swing -= weight_swing;
+            }
             let u_pf = -self.model.pressure_feedback * swing / m.supply_pa.max(1.0);
             let params = &model.actuators[d.actuator].params;
             let rate = match d.mechanism {
@@ -586,6 +617,7 @@ impl Controller {
                 }
                 Mechanism::Slew => {
                     qd[0]
+                        + compression_rate(params, weight_rate)
                         + self.model.slew_compression_feedforward
                             * compression_rate(params, pressure_rate)
                 }
@@ -678,6 +710,64 @@ impl Controller {
 /// flow that moves it, and a rate-only feedforward lags by it. Zero for a
 /// cylinder (its oil columns are stiffer and gravity-loaded; measured: the
 /// same feedforward on the boom destabilises it, docs/control.md).
+/// The slew motor's displacement at the king (through the gear) [m³/rad].
+fn slew_displacement(model: &Model, crane: &CraneModel) -> Option<f64> {
+    crane.drives.iter().find_map(
+        |d| match (d.mechanism, &model.actuators[d.actuator].params) {
+            (Mechanism::Slew, ActuatorParams::Motor(mo)) => {
+                Some(mo.displacement_m3_per_rad() * mo.gear_ratio)
+            }
+            _ => None,
+        },
+    )
+}
+
+/// The rope tension as a PLC sees it, from the winch motor's load pressure
+/// and the drum radius [N] (0 without a winch).
+fn rope_tension_n(model: &Model, crane: &CraneModel, m: &Measured<'_>) -> f64 {
+    let Some(load) = &crane.load else {
+        return 0.0;
+    };
+    crane
+        .drives
+        .iter()
+        .zip(m.drives)
+        .find_map(|(d, &(_, _, p_a, p_b))| {
+            match (d.mechanism, &model.actuators[d.actuator].params) {
+                (Mechanism::Winch, ActuatorParams::Motor(mo)) => Some(
+                    (mo.displacement_m3_per_rad() * mo.gear_ratio * (p_a - p_b)).abs()
+                        / load.winch.drum_radius_m,
+                ),
+                _ => None,
+            }
+        })
+        .unwrap_or(0.0)
+}
+
+/// The torque about the king axis [N·m] of the weights of the boom, the jib
+/// and the payload (the rope's `tension_n` hanging from the tool point), for
+/// `gravity` in the vessel frame [m/s²] (tilted by roll and pitch): each
+/// weight m·g at its radius r along the slew direction u gives
+/// m·r·(u × g)·ẑ. The king is on the axis; the cylinders are left out (their
+/// first moment is a few per cent of the boom's).
+pub fn slew_weight_torque_n_m(
+    crane: &CraneModel,
+    q: &Joints,
+    gravity: DVec3,
+    tension_n: f64,
+) -> f64 {
+    let (t1, tj) = (q[1], q[1] + q[2]);
+    let boom_r = crane.main_pin_m[0] + rotate([crane.boom.com_m[0], crane.boom.com_m[2]], t1)[0];
+    let jib_r = crane.main_pin_m[0]
+        + crane.knuckle_pin_x_m * t1.cos()
+        + rotate([crane.jib.com_m[0], crane.jib.com_m[2]], tj)[0];
+    let (tool_r, _) = kinematics::luffing_plane(crane, q);
+    let moment_kg_m =
+        crane.boom.mass_kg * boom_r + crane.jib.mass_kg * jib_r + tension_n / G * tool_r;
+    let (su, cu) = q[0].sin_cos();
+    moment_kg_m * (cu * gravity.y - su * gravity.x)
+}
+
 fn compression_rate(params: &ActuatorParams, (rate_a, rate_b): (f64, f64)) -> f64 {
     match params {
         ActuatorParams::Motor(mo) => {
@@ -787,6 +877,7 @@ mod tests {
             engage_s: 0.0,
             pressure_feedback: 0.02,
             slew_compression_feedforward: 0.0,
+            slew_weight_model: 0.0,
             measure_until_s: f64::INFINITY,
             switch: None,
         }
@@ -827,6 +918,7 @@ mod tests {
                 position_m: [1.0, 2.0, 3.0],
             }],
             filters: Vec::new(),
+            weight: None,
             stats: TrackingStats::default(),
             capture: false,
             fixed: None,

@@ -10,7 +10,8 @@ use common::scene;
 use cranetwin::app::{RunRequest, run};
 use cranetwin::mechanics::kinematics;
 use cranetwin::mechanics::reference::RapierCrane;
-use cranetwin::mechanics::{Mechanics, geometry, still_vessel_pose};
+use cranetwin::mechanics::{G, Mechanics, Pose, geometry, still_vessel_pose};
+use rapier3d_f64::glamx::{DQuat, DVec3, EulerRot};
 
 #[test]
 fn kinematics_match_the_rapier_crane_within_a_millimetre() {
@@ -114,6 +115,50 @@ fn efficiency(run: &cranetwin::app::RunOutcome) -> (f64, f64) {
     )
 }
 
+/// The controller's model of the slew's weight load against the chain's own
+/// gravity: on a vessel heeled 3° and trimmed 2°, −∂V/∂ψ by central
+/// differences of the mechanics' potential energy (every body: king, boom,
+/// jib and the cylinders' barrels and rods) is the torque the controller
+/// models from the boom's and the jib's weights alone, within 6 %.
+#[test]
+fn the_slew_weight_model_is_the_chains_gravity_torque() {
+    let tilted = Pose::from_parts(
+        DVec3::ZERO,
+        DQuat::from_euler(EulerRot::XYZ, 3f64.to_radians(), 2f64.to_radians(), 0.0),
+    );
+    let gravity = tilted.rotation.inverse() * DVec3::new(0.0, 0.0, -G);
+    for (main, knuckle, slew_deg) in [(0.5, 1.5, 30.0), (1.7, 0.6, -90.0), (2.5, 2.2, 160.0)] {
+        let crane = |slew_rad: f64| {
+            let mut c = geometry::reference_crane();
+            c.initial_main_stroke_m = main;
+            c.initial_knuckle_stroke_m = knuckle;
+            c.initial_slew_rad = slew_rad;
+            c
+        };
+        let psi = f64::to_radians(slew_deg);
+        let energy = |slew_rad: f64| {
+            Mechanics::new(&crane(slew_rad), 1e-3, tilted, None)
+                .expect("builds")
+                .potential_energy_j()
+        };
+        let h = 1e-5;
+        let chain = -(energy(psi + h) - energy(psi - h)) / (2.0 * h);
+        let c = crane(psi);
+        let m = Mechanics::new(&c, 1e-3, tilted, None).expect("builds");
+        let q = [psi, m.boom_angle_rad(), m.jib_angle_rad()];
+        let modelled = cranetwin::control::slew_weight_torque_n_m(&c, &q, gravity, 0.0);
+        eprintln!("slew {slew_deg}°: chain {chain:.0} N·m, modelled {modelled:.0} N·m");
+        assert!(
+            chain.abs() > 3.0e4,
+            "a heel of 3° loads the slew: {chain} N·m"
+        );
+        assert!(
+            (modelled - chain).abs() < 0.06 * chain.abs(),
+            "slew {slew_deg}°: modelled {modelled} N·m, chain {chain} N·m"
+        );
+    }
+}
+
 #[test]
 fn the_tool_point_is_held_in_the_world_against_the_sea() {
     let ops = run_scene("compensation_tool_point.toml", 40.0);
@@ -125,21 +170,25 @@ fn the_tool_point_is_held_in_the_world_against_the_sea() {
     eprintln!("tool point: η_v {v}, η_h {h}");
     // the uncompensated tool point moves by decimetres; compensated far less
     assert!(r.rms_m()[2] > 0.3, "uncompensated heave {} m", r.rms_m()[2]);
-    assert!(v > 0.95 && h > 0.90, "η_v {v}, η_h {h}");
+    assert!(v > 0.95 && h > 0.94, "η_v {v}, η_h {h}");
     assert!(t.saturated == 0, "saturated {} steps", t.saturated);
-    // the slew's compression feedforward is what holds it horizontally: the
-    // same scene without it lags the slew's load pressure (η_h ≈ 0.85)
+    // the slew's load is what holds it horizontally: the same scene without
+    // its compression feedforward and weight model lags the slew's load
+    // pressure (η_h ≈ 0.85)
     let lagging = run_variant(
         "compensation_tool_point.toml",
-        &[(
-            "slew_compression_feedforward = 0.7",
-            "slew_compression_feedforward = 0.0",
-        )],
+        &[
+            (
+                "slew_compression_feedforward = 0.7",
+                "slew_compression_feedforward = 0.0",
+            ),
+            ("slew_weight_model = 1.0", "slew_weight_model = 0.0"),
+        ],
         40.0,
     );
     let (_, lh) = efficiency(&lagging);
-    eprintln!("without the compression feedforward: η_h {lh}");
-    assert!(h > lh + 0.04 && lh < 0.88, "η_h {h} with, {lh} without");
+    eprintln!("without the slew's load terms: η_h {lh}");
+    assert!(h > lh + 0.08 && lh < 0.88, "η_h {h} with, {lh} without");
 }
 
 #[test]
@@ -148,9 +197,21 @@ fn the_container_is_held_then_set_down_softly_riding_the_supply_decks_heave() {
     let (v, h) = efficiency(&ops);
     let landings = &ops.signals.landings;
     eprintln!("container: η_v {v}, η_h {h}, landings {landings:?}");
-    // held in the world from 15 to 40 s (the load's swing costs the slew: η_h
-    // ≈ 0.85, short of the 0.90 goal), then lowered onto the supply deck
-    assert!(v > 0.95 && h > 0.80, "η_v {v}, η_h {h}");
+    // held in the world from 15 to 40 s (the goal: η_v ≥ 0.95, η_h ≥ 0.90),
+    // then lowered onto the supply deck
+    assert!(v > 0.95 && h > 0.90, "η_v {v}, η_h {h}");
+    // the weight model is what carries the container: the heeling vessel tilts
+    // the king axis under the boom, jib and container, and without the model
+    // the pressure feedback bleeds that load's swing off as if it were the
+    // oil column ringing (η_h ≈ 0.85)
+    let unmodelled = run_variant(
+        "compensation.toml",
+        &[("slew_weight_model = 1.0", "slew_weight_model = 0.0")],
+        40.0,
+    );
+    let (_, uh) = efficiency(&unmodelled);
+    eprintln!("without the weight model: η_h {uh}");
+    assert!(h > uh + 0.05 && uh < 0.88, "η_h {h} with, {uh} without");
     let first = landings.first().expect("the container lands");
     assert!(
         first.deck == cranetwin::mechanics::load::Deck::Supply && first.t_s > 60.0,

@@ -219,6 +219,7 @@ pub const BOUNDS: &[(&str, f64, f64, &str)] = &[
     ("engage_s", 0.0, 1.0e6, "0 to 1e6 s"),
     ("pressure_feedback", 0.0, 100.0, "0 to 100"),
     ("slew_compression_feedforward", 0.0, 1.0, "0 to 1"),
+    ("slew_weight_model", 0.0, 1.5, "0 to 1.5"),
     ("measure_until_s", 0.0, 1.0e6, "0 to 1e6 s"),
     ("switch_s", 0.0, 1.0e6, "0 to 1e6 s"),
 ];
@@ -1448,6 +1449,7 @@ fn control(
             s.slew_compression_feedforward,
             0.0,
         ),
+        slew_weight_model: c.non_negative(cp("slew_weight_model"), s.slew_weight_model, 0.0),
     })
 }
 

@@ -142,6 +142,9 @@ pub struct ControlSpec {
     pub pressure_feedback: Option<f64>,
     /// Share of the slew's oil compression flow fed forward [-], default 0.
     pub slew_compression_feedforward: Option<f64>,
+    /// Share of the slew's weight load (crane and payload on the tilted king
+    /// axis) the controller models [-], default 0.
+    pub slew_weight_model: Option<f64>,
     /// Statistics until this time [s], default: the end.
     pub measure_until_s: Option<f64>,
     /// From this time on [s] the controller holds in `switch_frame`.
