@@ -20,7 +20,7 @@ use crate::mechanics::geometry::rotate;
 use crate::mechanics::kinematics::{self, Joints};
 use crate::mechanics::{G, Pose};
 use crate::model::{CraneModel, Mechanism, Model, Pair};
-use rapier3d_f64::glamx::DVec3;
+use rapier3d_f64::glamx::{DMat3, DVec3};
 
 /// What the controller does.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -31,6 +31,20 @@ pub enum Mode {
     Hold,
     /// Hold the path fixed in the world or on the supply vessel's deck.
     Compensate,
+}
+
+/// What compensates vertically (with a winch).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Vertical {
+    /// Slew, boom and jib hold all three axes.
+    #[default]
+    Arms,
+    /// The winch holds the hook's height (the rope's length follows the
+    /// tool point's height above the target); slew, boom and jib hold the
+    /// horizontal and keep the tool point's height in the vessel. The
+    /// winch's own command (a program's, the operator's) moves the hook's
+    /// target up or down at the speed it asks for.
+    Winch,
 }
 
 /// The frame the path is given in.
@@ -117,6 +131,11 @@ pub struct ControlModel {
     /// [`slew_weight_torque_n_m`]): its compression flow is fed forward and
     /// the pressure feedback leaves it alone.
     pub slew_weight_model: f64,
+    /// What compensates vertically.
+    pub vertical: Vertical,
+    /// With the vertical on the winch: gain on the rope length's error
+    /// [1/s] (the drum's encoder gives the length).
+    pub rope_gain_per_s: f64,
 }
 
 impl ControlModel {
@@ -318,6 +337,37 @@ impl PressureFilters {
     }
 }
 
+/// The vertical on the rope ([`Vertical::Winch`]): taken as the controller
+/// engages, and the hook's target moved by the winch's own command since.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct RopeSplit {
+    /// The tool point's height in the vessel frame the arms keep [m].
+    arm_z_m: Option<f64>,
+    /// Tool point height − target height − rope length [m] (the hook's
+    /// offset below its rope length: the rope's stretch and the hook block).
+    offset_m: Option<f64>,
+    /// The hook's target raised by the winch's own command so far [m].
+    jog_m: f64,
+    /// The measured point's height − its target's as the statistics began [m]
+    /// (the hook hangs below the tool point's target).
+    hook_dz_m: Option<f64>,
+}
+
+/// The arms' target in the vessel frame with the vertical on the rope: the
+/// point at `height_m` in the vessel frame (the tool point's own height) whose
+/// world position is horizontally `world`'s.
+fn arm_point(vessel: &Pose, world: DVec3, height_m: f64) -> DVec3 {
+    let r = DMat3::from_quat(vessel.rotation);
+    let t = vessel.translation;
+    let (bx, by) = (
+        world.x - t.x - r.z_axis.x * height_m,
+        world.y - t.y - r.z_axis.y * height_m,
+    );
+    let (a, b, c, d) = (r.x_axis.x, r.y_axis.x, r.x_axis.y, r.y_axis.y);
+    let det = a * d - b * c;
+    DVec3::new((d * bx - b * by) / det, (a * by - c * bx) / det, height_m)
+}
+
 /// The controller: settings, its pressure filters and its statistics.
 #[derive(Debug, Clone)]
 pub struct Controller {
@@ -329,6 +379,8 @@ pub struct Controller {
     /// The slew's modelled weight load pressure, filtered like a measured
     /// one (as p_A, with p_B = 0).
     weight: Option<PressureFilters>,
+    /// With the vertical on the winch: what was taken as it engaged.
+    rope: RopeSplit,
     /// The tracking statistics so far.
     pub stats: TrackingStats,
     /// The target is still to be taken from the tool point at `engage_s`.
@@ -441,6 +493,7 @@ impl Controller {
             path,
             filters: Vec::new(),
             weight: None,
+            rope: RopeSplit::default(),
             stats: TrackingStats::default(),
             capture: control.path.is_empty() && control.engage_s > 0.0,
             fixed: None,
@@ -508,14 +561,15 @@ impl Controller {
     }
 
     /// Applies the controller to the command vector (drives in `crane` order)
-    /// and returns what it saw. `tool_world` is the true tool point, for the
-    /// statistics only.
+    /// and returns what it saw. `tool_world` and `hook_world` are the true
+    /// tool point and hook, for the statistics only (the hook's with the
+    /// vertical on the winch: the spec's measure with a rope).
     pub fn apply(
         &mut self,
         model: &Model,
         crane: &CraneModel,
         m: &Measured<'_>,
-        tool_world: DVec3,
+        (tool_world, hook_world): (DVec3, Option<DVec3>),
         commands: &mut [f64],
     ) -> ControlObservation {
         if let Some(s) = self.model.switch.filter(|s| m.t_s >= s.t_s) {
@@ -537,7 +591,20 @@ impl Controller {
             self.path[0].position_m = Self::held_point(model, self.model.frame, m.t_s, tool);
             self.capture = false;
         }
-        let (target_world_m, error_m) = self.error(model, m.t_s, tool_world);
+        let (target_world_m, error_m) = match (self.model.vertical, hook_world) {
+            (Vertical::Winch, Some(hook)) => {
+                // the hook, its height taken from where it hangs below the
+                // target as the statistics begin, the winch's own command
+                // moving its target
+                let (target, _) = self.error(model, m.t_s, hook);
+                let dz = *self.rope.hook_dz_m.get_or_insert(hook.z - target[2]);
+                let (mut target, e) =
+                    self.error(model, m.t_s, hook - DVec3::Z * (dz + self.rope.jog_m));
+                target[2] += self.rope.jog_m;
+                (target, e)
+            }
+            _ => self.error(model, m.t_s, tool_world),
+        };
         let mut obs = ControlObservation {
             target_world_m,
             error_m,
@@ -564,10 +631,28 @@ impl Controller {
         let dt = model.solver.mechanics_step_s;
         // one noise sample per step, the same for the feedforward's difference
         let noise = mru_noise(c, (m.t_s / dt).round() as u64);
-        let (p_star, _) = self.target(model, m.t_s, tau, noise);
-        let (p_next, _) = self.target(model, m.t_s + dt, tau, noise);
-        let v_ff = (p_next - p_star) / dt;
         let p = DVec3::from_array(kinematics::tool_in_vessel(crane, &m.joints));
+        let (mut p_star, w_now) = self.target(model, m.t_s, tau, noise);
+        let (mut p_next, w_next) = self.target(model, m.t_s + dt, tau, noise);
+        let on_rope = c.vertical == Vertical::Winch && crane.load.is_some();
+        let mut rope = self.rope;
+        // with the vertical on the rope: the tool point's world height now
+        // and a step on, as the arms will hold it
+        let mut tool_heights = (0.0, 0.0);
+        if on_rope {
+            let z = *rope.arm_z_m.get_or_insert(p.z);
+            let (now, next) = (
+                mru_pose_noisy(model, m.t_s, tau, noise),
+                mru_pose_noisy(model, m.t_s + dt, tau, noise),
+            );
+            p_star = arm_point(&now, w_now, z);
+            p_next = arm_point(&next, w_next, z);
+            tool_heights = (
+                now.transform_point(p_star).z - w_now.z,
+                next.transform_point(p_next).z - w_next.z,
+            );
+        }
+        let v_ff = (p_next - p_star) / dt;
         let v = v_ff + (p_star - p) * c.position_gain_per_s;
         // damping grows as the jib stretches out (φ → 0: J loses rank)
         let stretch = (1.0 - m.joints[2].abs() / 0.2).max(0.0);
@@ -593,6 +678,7 @@ impl Controller {
         let (weight_swing, weight_rate) = (weight_pa - w.slow_pa.0, w.rate_pa_s);
         let mut u = vec![None; crane.drives.len()];
         self.filters.resize(crane.drives.len(), None);
+        let rope_gain = c.rope_gain_per_s;
         for (i, d) in crane.drives.iter().enumerate() {
             let (x, _, p_a, p_b) = m.drives[i];
             // dynamic pressure feedback: the load pressure's deviation from its
@@ -621,11 +707,35 @@ impl Controller {
                         + self.model.slew_compression_feedforward
                             * compression_rate(params, pressure_rate)
                 }
-                Mechanism::Winch => continue,
+                Mechanism::Winch => {
+                    let (Some(load), true) = (&crane.load, on_rope) else {
+                        continue;
+                    };
+                    let r = load.winch.drum_radius_m;
+                    let length = load.winch.initial_rope_length_m - r * x;
+                    // the winch's own command is a hook speed (as its valve
+                    // gives it now) that moves the hook's target
+                    let pressures = (m.supply_pa, model.hpu.tank_pressure_pa);
+                    let asked = commands[i];
+                    let unit = feedforward(params, pressures, x, asked.signum(), filtered).abs();
+                    let jog_m_s = if asked == 0.0 || unit == 0.0 {
+                        0.0
+                    } else {
+                        r * asked / unit
+                    };
+                    rope.jog_m += jog_m_s * dt;
+                    // the rope as long as the tool point is above the target
+                    let offset = *rope.offset_m.get_or_insert(tool_heights.0 - length);
+                    let wanted = tool_heights.0 - rope.jog_m - offset;
+                    let wanted_rate = (tool_heights.1 - tool_heights.0) / dt - jog_m_s;
+                    // hauling in (drum rate > 0) shortens it
+                    -(wanted_rate + rope_gain * (wanted - length)) / r
+                }
             };
             let pressures = (m.supply_pa, model.hpu.tank_pressure_pa);
             u[i] = Some(feedforward(params, pressures, x, rate, filtered) + u_pf);
         }
+        self.rope = rope;
         let peak = u.iter().flatten().fold(0.0_f64, |a, b| a.max(b.abs()));
         let scale = if peak > 1.0 { 1.0 / peak } else { 1.0 };
         for (cmd, ui) in commands.iter_mut().zip(&u) {
@@ -644,6 +754,13 @@ impl Controller {
     /// Switches the controller on or off from now on (an FMU's input); the
     /// frame stays the scene's.
     pub fn set_mode(&mut self, mode: Mode) {
+        if mode != self.model.mode {
+            // the rope's split is taken again as it engages
+            self.rope = RopeSplit {
+                hook_dz_m: self.rope.hook_dz_m,
+                ..RopeSplit::default()
+            };
+        }
         self.model.mode = mode;
     }
 
@@ -878,6 +995,8 @@ mod tests {
             pressure_feedback: 0.02,
             slew_compression_feedforward: 0.0,
             slew_weight_model: 0.0,
+            vertical: Vertical::Arms,
+            rope_gain_per_s: 8.0,
             measure_until_s: f64::INFINITY,
             switch: None,
         }
@@ -919,6 +1038,7 @@ mod tests {
             }],
             filters: Vec::new(),
             weight: None,
+            rope: RopeSplit::default(),
             stats: TrackingStats::default(),
             capture: false,
             fixed: None,

@@ -254,3 +254,47 @@ fn the_container_is_held_then_set_down_softly_riding_the_supply_decks_heave() {
     );
     assert!(tv < v - 0.2, "and compensate worse: {tv} vs {v}");
 }
+
+/// The usual 3D split (`vertical = "winch"`): the rope holds the hook's height
+/// and the arms the horizontal, keeping the tool point's height in the vessel,
+/// so the tool point rides up and down with the vessel and the rope's length
+/// swings with it (in `compensation.toml` the arms hold the tool point and the
+/// rope keeps its length until the lowering). Measured on the hook.
+#[test]
+fn the_winch_holds_the_hook_up_and_down_while_the_arms_hold_it_across() {
+    let held = run_scene("compensation_winch.toml", 40.0);
+    let (v, h) = efficiency(&held);
+    let range = |o: &cranetwin::app::RunOutcome, c: &str| {
+        let s = o.signals.stats(c).expect(c);
+        s.max - s.min
+    };
+    let (rope, tool) = (range(&held, "rope_length_m"), range(&held, "tool_z_m"));
+    eprintln!(
+        "winch split: η_v {v}, η_h {h}; rope length range {rope} m, tool point height range {tool} m"
+    );
+    assert!(v > 0.95 && h > 0.90, "η_v {v}, η_h {h}");
+    assert!(
+        rope > 0.5 && tool > 0.5,
+        "rope {rope} m, tool point {tool} m"
+    );
+    let arms = run_scene("compensation.toml", 40.0);
+    let (arms_rope, arms_tool) = (range(&arms, "rope_length_m"), range(&arms, "tool_z_m"));
+    eprintln!(
+        "on the arms: rope length range {arms_rope} m, tool point height range {arms_tool} m"
+    );
+    assert!(
+        arms_rope < 0.1 * rope && arms_tool < 0.1 * tool,
+        "rope {arms_rope} m, tool point {arms_tool} m"
+    );
+    // and the set-down still rides the supply deck's heave
+    let set_down = run_scene("compensation_winch.toml", 80.0);
+    let first = set_down
+        .signals
+        .landings
+        .first()
+        .expect("the container lands");
+    assert!(
+        first.deck == cranetwin::mechanics::load::Deck::Supply && first.normal_speed_m_s < 0.2,
+        "{first:?}"
+    );
+}

@@ -430,4 +430,22 @@ fn control_frame_switch_and_window_errors_are_located() {
         "control.slew_compression_feedforward",
         "0 to 1",
     );
+    fails_at(
+        &format!("{CRANE_SCENE}{control}slew_weight_model = 2.0\n"),
+        "slew_weight_model",
+        "control.slew_weight_model",
+        "0 to 1.5",
+    );
+    fails_at(
+        &format!("{CRANE_SCENE}{control}vertical = \"winch\"\n"),
+        "vertical = \"winch\"",
+        "control.vertical",
+        "needs a [winch]",
+    );
+    fails_at(
+        &format!("{CRANE_SCENE}{control}vertical = \"rope\"\n"),
+        "vertical = \"rope\"",
+        "control.vertical",
+        "arms",
+    );
 }

@@ -34,7 +34,7 @@ class ToolPointMsg(ctypes.Structure):
     _fields_ = [
         ("layout_version", ctypes.c_uint32),
         ("mode", ctypes.c_uint32),  # 0 off, 1 hold, 2 compensate
-        ("frame", ctypes.c_uint32),  # 0 vessel, 1 world, 2 supply deck
+        ("frame", ctypes.c_uint32),  # 0 vessel, 1 world, 2 supply deck, 3 supply heave
         ("reserved", ctypes.c_uint32),
         ("sequence", ctypes.c_uint64),
         ("sender_time_ns", ctypes.c_uint64),

@@ -426,7 +426,8 @@ impl ExternalControl {
             frame: match m.frame {
                 0 => Frame::Vessel,
                 1 => Frame::World,
-                _ => Frame::SupplyDeck,
+                2 => Frame::SupplyDeck,
+                _ => Frame::SupplyHeave,
             },
             position_m: m.position_m,
             velocity_m_s: m.velocity_m_s,

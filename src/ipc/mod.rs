@@ -137,9 +137,10 @@ pub struct StateMsg {
 pub struct ToolPointMsg {
     /// Must equal [`LAYOUT_VERSION`].
     pub layout_version: u32,
-    /// 0 off (the valve commands drive), 1 hold (vessel frame), 2 compensate (world or supply deck).
+    /// 0 off (the valve commands drive), 1 hold (vessel frame), 2 compensate (world or supply vessel).
     pub mode: u32,
-    /// 0 vessel, 1 world, 2 supply vessel's deck.
+    /// 0 vessel, 1 world, 2 supply vessel's deck, 3 world horizontally riding
+    /// the supply deck's heave.
     pub frame: u32,
     /// Zero.
     pub reserved: u32,
@@ -158,7 +159,7 @@ pub struct ToolPointMsg {
 pub struct ToolPointSupport {
     /// The scene has a `[control]` table (a controller to command).
     pub controller: bool,
-    /// The scene has a supply vessel (frame 2).
+    /// The scene has a supply vessel (frames 2 and 3).
     pub supply_vessel: bool,
 }
 
@@ -170,7 +171,7 @@ pub fn validate_tool_point(m: &ToolPointMsg, support: ToolPointSupport) -> Resul
     if !support.controller {
         return Err(Rejection::NoController);
     }
-    if m.mode > 2 || m.frame > 2 {
+    if m.mode > 2 || m.frame > 3 {
         return Err(Rejection::BadModeOrFrame(m.mode, m.frame));
     }
     let fits = match m.mode {
@@ -178,7 +179,7 @@ pub fn validate_tool_point(m: &ToolPointMsg, support: ToolPointSupport) -> Resul
         1 => m.frame == 0,
         _ => m.frame >= 1,
     };
-    if !fits || (m.frame == 2 && !support.supply_vessel) {
+    if !fits || (m.frame >= 2 && !support.supply_vessel) {
         return Err(Rejection::BadModeOrFrame(m.mode, m.frame));
     }
     let finite = m
@@ -249,7 +250,7 @@ pub enum Rejection {
     NoController,
     /// An unknown mode or frame, or a mode that does not fit the frame.
     #[error(
-        "tool-point message: mode {0} with frame {1} (hold: vessel 0; compensate: world 1 or supply deck 2, with a supply vessel)"
+        "tool-point message: mode {0} with frame {1} (hold: vessel 0; compensate: world 1, or with a supply vessel its deck 2 or its heave 3)"
     )]
     BadModeOrFrame(u32, u32),
     /// A non-finite or absurd target.
@@ -347,7 +348,7 @@ mod tests {
         assert_eq!(validate_tool_point(&ok, all), Ok(()));
         let none = ToolPointSupport::default();
         assert_eq!(validate_tool_point(&ok, none), Err(Rejection::NoController));
-        for (mode, frame) in [(1, 1), (2, 0), (3, 0), (0, 3)] {
+        for (mode, frame) in [(1, 1), (2, 0), (3, 0), (0, 4), (1, 3)] {
             let m = ToolPointMsg { mode, frame, ..ok };
             assert_eq!(
                 validate_tool_point(&m, all),
@@ -365,6 +366,9 @@ mod tests {
             supply_vessel: false,
         };
         assert!(validate_tool_point(&m, no_supply).is_err());
+        let heave = ToolPointMsg { frame: 3, ..m };
+        assert!(validate_tool_point(&heave, all).is_ok());
+        assert!(validate_tool_point(&heave, no_supply).is_err());
         let m = ToolPointMsg {
             position_m: [f64::NAN, 0.0, 0.0],
             ..ok

@@ -220,6 +220,7 @@ pub const BOUNDS: &[(&str, f64, f64, &str)] = &[
     ("pressure_feedback", 0.0, 100.0, "0 to 100"),
     ("slew_compression_feedforward", 0.0, 1.0, "0 to 1"),
     ("slew_weight_model", 0.0, 1.5, "0 to 1.5"),
+    ("rope_gain_per_s", 0.0, 100.0, "0 to 100 /s"),
     ("measure_until_s", 0.0, 1.0e6, "0 to 1e6 s"),
     ("switch_s", 0.0, 1.0e6, "0 to 1e6 s"),
 ];
@@ -1304,8 +1305,8 @@ fn control(
     file: &SceneFile,
     ramp_s: f64,
 ) -> Option<crate::control::ControlModel> {
-    use super::schema::{ControlModeSpec, FrameSpec};
-    use crate::control::{ControlModel, Frame, Mode, Waypoint};
+    use super::schema::{ControlModeSpec, FrameSpec, VerticalSpec};
+    use crate::control::{ControlModel, Frame, Mode, Vertical, Waypoint};
     let s = file.control.as_ref()?;
     let cp = |k: &str| key_path!["control", k];
     if file.crane.is_none() {
@@ -1368,6 +1369,24 @@ fn control(
                 t_s: c.non_negative(cp("switch_s"), Some(t), 0.0),
                 frame: f,
             })
+        }
+    };
+    let vertical = match s.vertical {
+        None | Some(VerticalSpec::Arms) => Vertical::Arms,
+        Some(VerticalSpec::Winch) => {
+            if file.winch.is_none() {
+                c.error(
+                    cp("vertical"),
+                    "vertical = \"winch\" needs a [winch] (the rope it pays out)",
+                );
+            }
+            if mode != Mode::Compensate {
+                c.error(
+                    cp("vertical"),
+                    "vertical = \"winch\" is for mode = \"compensate\" (hold keeps the tool point in the vessel)",
+                );
+            }
+            Vertical::Winch
         }
     };
     let mut path = Vec::new();
@@ -1450,6 +1469,8 @@ fn control(
             0.0,
         ),
         slew_weight_model: c.non_negative(cp("slew_weight_model"), s.slew_weight_model, 0.0),
+        vertical,
+        rope_gain_per_s: c.non_negative(cp("rope_gain_per_s"), s.rope_gain_per_s, 8.0),
     })
 }
 

@@ -151,6 +151,21 @@ pub struct ControlSpec {
     pub switch_s: Option<f64>,
     /// The frame after `switch_s`.
     pub switch_frame: Option<FrameSpec>,
+    /// What compensates vertically: `"arms"` (default) or `"winch"` (the
+    /// rope's length; needs a `[winch]`).
+    pub vertical: Option<VerticalSpec>,
+    /// With `vertical = "winch"`: gain on the rope length's error [1/s], default 8.
+    pub rope_gain_per_s: Option<f64>,
+}
+
+/// `[control] vertical`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum VerticalSpec {
+    /// Slew, boom and jib hold all three axes.
+    Arms,
+    /// The winch holds the hook's height; the arms the horizontal.
+    Winch,
 }
 
 /// HPU models.

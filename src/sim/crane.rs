@@ -477,7 +477,8 @@ impl Stepper {
                         supply_pa: m.1,
                     };
                     let tool = mechanics.poses().tool_point_m;
-                    *control_obs = Some(c.apply(&model, &crane, &measured, tool, u));
+                    let hook = mechanics.hook_motion().map(|(p, _)| p);
+                    *control_obs = Some(c.apply(&model, &crane, &measured, (tool, hook), u));
                 }
             })
             .map_err(|e| self.error(format!("{e:#}")))?;
