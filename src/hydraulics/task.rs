@@ -512,8 +512,13 @@ impl CpuClaim {
     }
 }
 
-/// Whether some usable CPU other than `cpu` has no shared-core link on it
-/// (its level-0 slot is free: taken and given back at once).
+/// Whether no shared-core link is on `cpu` (each of its slots free: taken
+/// and given back at once).
+fn cpu_unclaimed(dir: &std::path::Path, cpu: usize) -> bool {
+    (0..CLAIM_LEVELS).all(|level| try_slot(dir, cpu, level).is_some())
+}
+
+/// Whether some usable CPU other than `cpu` has no shared-core link on it.
 fn another_cpu_unclaimed(cpu: usize) -> bool {
     let Some(dir) = claim_dir() else {
         return false;
@@ -521,7 +526,12 @@ fn another_cpu_unclaimed(cpu: usize) -> bool {
     usable_cpus()
         .iter()
         .filter(|&&c| c != cpu)
-        .any(|&c| try_slot(&dir, c, 0).is_some())
+        .any(|&c| cpu_unclaimed(&dir, c))
+}
+
+/// Whether none of `cpus` has a shared-core link on it.
+fn cpus_unclaimed(cpus: &[usize]) -> bool {
+    claim_dir().is_some_and(|dir| cpus.iter().all(|&c| cpu_unclaimed(&dir, c)))
 }
 
 /// How the two threads of a link share the machine.
@@ -549,8 +559,8 @@ pub enum Placement {
 enum Spread {
     /// Unpinned ([`Placement::Free`]).
     Free,
-    /// Sim on its CPU, the task on `task_cpu`, each spinning for the other.
-    Apart { task_cpu: usize },
+    /// Sim on `sim_cpu`, the task on `task_cpu`, each spinning for the other.
+    Apart { sim_cpu: usize, task_cpu: usize },
     /// Both on the claimed CPU.
     Shared(CpuClaim),
 }
@@ -636,12 +646,18 @@ impl Placer {
     fn apart() -> Option<Spread> {
         let cpus = usable_cpus();
         let sim_cpu = current_cpu().filter(|c| cpus.contains(c))?;
-        let dir = claim_dir();
-        let others = || cpus.iter().copied().filter(|&c| c != sim_cpu);
-        let unclaimed =
-            others().find(|&c| dir.as_deref().is_some_and(|d| try_slot(d, c, 0).is_some()));
-        let task_cpu = unclaimed.or_else(|| others().next())?;
-        pin_current(sim_cpu).then_some(Spread::Apart { task_cpu })
+        let dir = claim_dir()?;
+        // both CPUs free of shared-core links: a spinning thread beside one
+        // would take the core its yields hand over
+        if !cpu_unclaimed(&dir, sim_cpu) {
+            return None;
+        }
+        let task_cpu = cpus
+            .iter()
+            .copied()
+            .filter(|&c| c != sim_cpu)
+            .find(|&c| cpu_unclaimed(&dir, c))?;
+        pin_current(sim_cpu).then_some(Spread::Apart { sim_cpu, task_cpu })
     }
 
     /// What the task is told: its CPU and whether it shares it.
@@ -669,19 +685,24 @@ impl Placer {
         }
         self.since_move += 1;
         match &self.now {
-            Spread::Apart { .. } => {
+            &Spread::Apart { sim_cpu, task_cpu } => {
                 if self.window == 0 {
                     self.window_start = sched_times_ns().map(|(_, wait)| (Instant::now(), wait));
                 }
                 self.window += 1;
                 self.misses += u32::from(parked);
-                let crowded = self.window >= ADAPT_WINDOW
+                let window_done = self.window >= ADAPT_WINDOW;
+                let crowded = window_done
                     && self.window_start.zip(sched_times_ns()).is_some_and(
                         |((t0, wait0), (_, wait))| {
                             let waited_s = wait.saturating_sub(wait0) as f64 * 1e-9;
                             waited_s > ADAPT_RUNQUEUE_SHARE * t0.elapsed().as_secs_f64()
                         },
                     );
+                // a shared-core link came onto one of its CPUs: its yields
+                // would hand the core to this link's spinning thread
+                let joined = window_done && !cpus_unclaimed(&[sim_cpu, task_cpu]);
+                let crowded = crowded || joined;
                 if self.misses > ADAPT_MISSES || crowded {
                     tracing::debug!(
                         "hydraulic link: onto one core after {} exchanges apart ({} of {} waits parked{})",
