@@ -298,3 +298,26 @@ fn the_winch_holds_the_hook_up_and_down_while_the_arms_hold_it_across() {
         "{first:?}"
     );
 }
+
+/// A run that ends before its measurement window says so instead of printing
+/// NaN efficiencies.
+#[test]
+fn a_run_shorter_than_its_window_reports_no_efficiency() {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_cranetwin"))
+        .arg("run")
+        .arg(scene("compensation_tool_point.toml"))
+        .args(["--duration", "0.5"])
+        .output()
+        .expect("runs");
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(out.status.success(), "{text}");
+    assert!(
+        text.contains("tracking error: not measured (no step in the window from t = 15 s")
+            && !text.contains("NaN"),
+        "{text}"
+    );
+}

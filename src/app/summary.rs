@@ -243,6 +243,15 @@ fn control_summary(
     } else {
         String::new()
     };
+    if t.samples == 0 {
+        // a run that ends before its window: nothing to report, not NaN
+        let _ = writeln!(
+            s,
+            "  tracking error: not measured (no step in the window from t = {} s{until}; {:?} mode)",
+            c.measure_from_s, c.mode
+        );
+        return;
+    }
     let switch = c.switch.map_or(String::new(), |w| {
         format!(", then the {:?} frame from {} s", w.frame, w.t_s)
     });
