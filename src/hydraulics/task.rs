@@ -577,12 +577,11 @@ const ADAPT_MISSES: u32 = ADAPT_WINDOW / 16;
 /// time it would get on a core of its own; the waiting for a CPU shows it.
 const ADAPT_RUNQUEUE_SHARE: f64 = 0.1;
 
-/// The calling thread's time on a CPU and waiting for one [ns] (Linux
-/// schedstat); None where the kernel does not say.
-fn sched_times_ns() -> Option<(u64, u64)> {
+/// The calling thread's time waiting for a CPU so far [ns] (Linux schedstat:
+/// time on a CPU, time waiting, slices); None where the kernel does not say.
+fn runqueue_wait_ns() -> Option<u64> {
     let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
-    let mut f = s.split_whitespace().map(str::parse::<u64>);
-    Some((f.next()?.ok()?, f.next()?.ok()?))
+    s.split_whitespace().nth(1)?.parse().ok()
 }
 /// Exchanges a shared adaptive link waits before it first tries spreading
 /// again (doubled after each try that failed, up to [`PROBE_AT_MOST`]).
@@ -687,14 +686,14 @@ impl Placer {
         match &self.now {
             &Spread::Apart { sim_cpu, task_cpu } => {
                 if self.window == 0 {
-                    self.window_start = sched_times_ns().map(|(_, wait)| (Instant::now(), wait));
+                    self.window_start = runqueue_wait_ns().map(|wait| (Instant::now(), wait));
                 }
                 self.window += 1;
                 self.misses += u32::from(parked);
                 let window_done = self.window >= ADAPT_WINDOW;
                 let crowded = window_done
-                    && self.window_start.zip(sched_times_ns()).is_some_and(
-                        |((t0, wait0), (_, wait))| {
+                    && self.window_start.zip(runqueue_wait_ns()).is_some_and(
+                        |((t0, wait0), wait)| {
                             let waited_s = wait.saturating_sub(wait0) as f64 * 1e-9;
                             waited_s > ADAPT_RUNQUEUE_SHARE * t0.elapsed().as_secs_f64()
                         },
@@ -731,20 +730,12 @@ impl Placer {
             }
             Spread::Shared(claim) => {
                 if self.since_move >= self.probe_after && another_cpu_unclaimed(claim.cpu) {
-                    // the claim is given back before the other CPU is looked at
-                    self.now = Spread::Free;
-                    if let Some(apart) = Self::apart() {
+                    let after = self.since_move;
+                    if self.try_apart() {
                         tracing::debug!(
-                            "hydraulic link: apart again after {} exchanges on one core",
-                            self.since_move
+                            "hydraulic link: apart again after {after} exchanges on one core"
                         );
-                        self.now = apart;
-                        self.window = 0;
-                        self.misses = 0;
-                    } else {
-                        self.now = Self::share();
                     }
-                    self.since_move = 0;
                 } else if self.since_move >= self.probe_after {
                     self.since_move = 0;
                 }
@@ -758,14 +749,26 @@ impl Placer {
     /// Moves the threads to the other placement (apart ↔ shared), as an
     /// adaptive link does when the machine's load changes.
     fn switch(&mut self) {
-        self.now = match self.now {
-            Spread::Shared(_) => {
-                self.now = Spread::Free;
-                Self::apart().unwrap_or_else(Self::share)
-            }
-            _ => Self::share(),
-        };
+        if matches!(self.now, Spread::Shared(_)) {
+            self.try_apart();
+        } else {
+            self.now = Self::share();
+            self.since_move = 0;
+        }
+    }
+
+    /// From one shared CPU: apart if two CPUs are unclaimed, else shared
+    /// again (the claim is given back before the other CPUs are looked at);
+    /// true when apart. The counts start again.
+    fn try_apart(&mut self) -> bool {
+        self.now = Spread::Free;
+        let apart = Self::apart();
+        let spread = apart.is_some();
+        self.now = apart.unwrap_or_else(Self::share);
+        self.window = 0;
+        self.misses = 0;
         self.since_move = 0;
+        spread
     }
 
     /// Where the threads are: "free", "apart" or "shared".
