@@ -15,7 +15,7 @@
 //! (feedforward), stroke ends respected, and the whole command vector scaled
 //! down when any command would exceed ±1 (the path keeps its direction).
 
-use crate::hydraulics::ActuatorParams;
+use crate::hydraulics::{ActuatorParams, MotorParams};
 use crate::mechanics::geometry::rotate;
 use crate::mechanics::kinematics::{self, Joints};
 use crate::mechanics::{G, Pose};
@@ -635,16 +635,17 @@ impl Controller {
         let (mut p_star, w_now) = self.target(model, m.t_s, tau, noise);
         let (mut p_next, w_next) = self.target(model, m.t_s + dt, tau, noise);
         let on_rope = c.vertical == Vertical::Winch && crane.load.is_some();
+        // the vessel as the MRU reports it now, for the rope split and the
+        // weight model (a sum over the sea's components: taken once)
+        let vessel_now = std::cell::OnceCell::new();
+        let vessel_now = || *vessel_now.get_or_init(|| mru_pose_noisy(model, m.t_s, tau, noise));
         let mut rope = self.rope;
         // with the vertical on the rope: the tool point's world height now
         // and a step on, as the arms will hold it
         let mut tool_heights = (0.0, 0.0);
         if on_rope {
             let z = *rope.arm_z_m.get_or_insert(p.z);
-            let (now, next) = (
-                mru_pose_noisy(model, m.t_s, tau, noise),
-                mru_pose_noisy(model, m.t_s + dt, tau, noise),
-            );
+            let (now, next) = (vessel_now(), mru_pose_noisy(model, m.t_s + dt, tau, noise));
             p_star = arm_point(&now, w_now, z);
             p_next = arm_point(&next, w_next, z);
             tool_heights = (
@@ -663,8 +664,7 @@ impl Controller {
         // attitude, the joints and the rope tension (the winch's pressures)
         let weight_pa = match slew_displacement(model, crane) {
             Some(d) if c.slew_weight_model > 0.0 => {
-                let vessel = mru_pose_noisy(model, m.t_s, tau, noise);
-                let gravity = vessel.rotation.inverse() * DVec3::new(0.0, 0.0, -G);
+                let gravity = vessel_now().rotation.inverse() * DVec3::new(0.0, 0.0, -G);
                 let tension = rope_tension_n(model, crane, m);
                 -c.slew_weight_model * slew_weight_torque_n_m(crane, &m.joints, gravity, tension)
                     / d
@@ -819,46 +819,35 @@ impl Controller {
     }
 }
 
-/// The motor rate [rad/s at the slew] whose flow equals the oil's compression
-/// flow at the measured pressure rates: `(V/β)·ṗ_A` into A and `(V/β)·ṗ_B`
-/// out of B, averaged over both edges, through the displacement D (gear
-/// included). At the wave periods the slew's load pressure swings tens of bar
-/// on a stiff inertia: the flow that builds that pressure is several times the
-/// flow that moves it, and a rate-only feedforward lags by it. Zero for a
-/// cylinder (its oil columns are stiffer and gravity-loaded; measured: the
-/// same feedforward on the boom destabilises it, docs/control.md).
+/// The drive of `mechanism` when a motor drives it: its index (drive order)
+/// and the motor.
+fn motor_drive<'m>(
+    model: &'m Model,
+    crane: &CraneModel,
+    mechanism: Mechanism,
+) -> Option<(usize, &'m MotorParams)> {
+    crane.drives.iter().enumerate().find_map(|(i, d)| {
+        match (d.mechanism, &model.actuators[d.actuator].params) {
+            (m, ActuatorParams::Motor(mo)) if m == mechanism => Some((i, mo)),
+            _ => None,
+        }
+    })
+}
+
 /// The slew motor's displacement at the king (through the gear) [m³/rad].
 fn slew_displacement(model: &Model, crane: &CraneModel) -> Option<f64> {
-    crane.drives.iter().find_map(
-        |d| match (d.mechanism, &model.actuators[d.actuator].params) {
-            (Mechanism::Slew, ActuatorParams::Motor(mo)) => {
-                Some(mo.displacement_m3_per_rad() * mo.gear_ratio)
-            }
-            _ => None,
-        },
-    )
+    motor_drive(model, crane, Mechanism::Slew).map(|(_, mo)| mo.output_displacement_m3_per_rad())
 }
 
 /// The rope tension as a PLC sees it, from the winch motor's load pressure
 /// and the drum radius [N] (0 without a winch).
 fn rope_tension_n(model: &Model, crane: &CraneModel, m: &Measured<'_>) -> f64 {
-    let Some(load) = &crane.load else {
+    let (Some(load), Some((i, mo))) = (&crane.load, motor_drive(model, crane, Mechanism::Winch))
+    else {
         return 0.0;
     };
-    crane
-        .drives
-        .iter()
-        .zip(m.drives)
-        .find_map(|(d, &(_, _, p_a, p_b))| {
-            match (d.mechanism, &model.actuators[d.actuator].params) {
-                (Mechanism::Winch, ActuatorParams::Motor(mo)) => Some(
-                    (mo.displacement_m3_per_rad() * mo.gear_ratio * (p_a - p_b)).abs()
-                        / load.winch.drum_radius_m,
-                ),
-                _ => None,
-            }
-        })
-        .unwrap_or(0.0)
+    let (_, _, p_a, p_b) = m.drives[i];
+    (mo.output_displacement_m3_per_rad() * (p_a - p_b)).abs() / load.winch.drum_radius_m
 }
 
 /// The torque about the king axis [N·m] of the weights of the boom, the jib
@@ -885,10 +874,18 @@ pub fn slew_weight_torque_n_m(
     moment_kg_m * (cu * gravity.y - su * gravity.x)
 }
 
+/// The motor rate [rad/s at the slew] whose flow equals the oil's compression
+/// flow at the measured pressure rates: `(V/β)·ṗ_A` into A and `(V/β)·ṗ_B`
+/// out of B, averaged over both edges, through the displacement D (gear
+/// included). At the wave periods the slew's load pressure swings tens of bar
+/// on a stiff inertia: the flow that builds that pressure is several times the
+/// flow that moves it, and a rate-only feedforward lags by it. Zero for a
+/// cylinder (its oil columns are stiffer and gravity-loaded; measured: the
+/// same feedforward on the boom destabilises it, docs/control.md).
 fn compression_rate(params: &ActuatorParams, (rate_a, rate_b): (f64, f64)) -> f64 {
     match params {
         ActuatorParams::Motor(mo) => {
-            let d = mo.displacement_m3_per_rad() * mo.gear_ratio;
+            let d = mo.output_displacement_m3_per_rad();
             0.5 * mo.line_volume_m3 * (rate_a - rate_b) / (mo.bulk_modulus_pa * d.max(1e-12))
         }
         ActuatorParams::Cylinder(_) => 0.0,
@@ -928,7 +925,7 @@ fn feedforward(
             )
         }
         ActuatorParams::Motor(mo) => {
-            let d = mo.displacement_m3_per_rad() * mo.gear_ratio;
+            let d = mo.output_displacement_m3_per_rad();
             (d, d, mo.valve.kv_lpm_per_sqrt_bar)
         }
     };

@@ -342,4 +342,10 @@ impl MotorParams {
     pub fn displacement_m3_per_rad(&self) -> f64 {
         self.displacement_m3_per_rev / (2.0 * PI)
     }
+
+    /// Displacement per radian of the driven shaft (the king, the drum),
+    /// through the gear [m³/rad].
+    pub fn output_displacement_m3_per_rad(&self) -> f64 {
+        self.displacement_m3_per_rad() * self.gear_ratio
+    }
 }
