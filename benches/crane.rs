@@ -43,6 +43,7 @@ fn full_run_s(model: &Model, sim_s: f64) -> f64 {
         interrupt: None,
         sink: None,
         stream_only: true,
+        placement: None,
     };
     cranetwin::sim::run(model, &mut options)
         .map_err(|(_, e)| e)
@@ -65,7 +66,8 @@ fn split(scene: &str, sim_s: f64) {
     // the inline run: the whole step with the units computed in this thread
     // (no exchange, no recording)
     let model_arc = Arc::new(model.clone());
-    let mut stepper = Stepper::inline(Arc::clone(&model_arc)).expect("inline stepper");
+    let mut stepper =
+        Stepper::placed(Arc::clone(&model_arc), Placement::SimThread).expect("sim-thread stepper");
     let t0 = Instant::now();
     for _ in 0..steps {
         stepper.step(&mut StepIo::default()).expect("steps");

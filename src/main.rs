@@ -27,6 +27,34 @@ enum ControlArg {
     External,
 }
 
+/// Where the hydraulic task runs (`--task-placement`); never changes a result.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum PlacementArg {
+    /// Chosen by the kind of run (docs/ipc.md, "Where the hydraulic task runs").
+    Auto,
+    /// A thread placed by the OS; waits spin briefly, then park.
+    Free,
+    /// A thread on the sim's CPU, the two handing the core to each other.
+    Shared,
+    /// A thread on a CPU of its own while one is spare, else shared.
+    Adaptive,
+    /// No thread: the sim computes the task's step itself.
+    SimThread,
+}
+
+impl PlacementArg {
+    fn placement(self) -> Option<cranetwin::hydraulics::task::Placement> {
+        use cranetwin::hydraulics::task::Placement;
+        match self {
+            Self::Auto => None,
+            Self::Free => Some(Placement::Free),
+            Self::Shared => Some(Placement::SharedCore),
+            Self::Adaptive => Some(Placement::Adaptive),
+            Self::SimThread => Some(Placement::SimThread),
+        }
+    }
+}
+
 #[derive(Subcommand)]
 #[allow(clippy::large_enum_variant)] // reason: parsed once per process; boxing clap args buys nothing
 enum Command {
@@ -164,6 +192,10 @@ enum Command {
         /// Resume from a state saved from the same scene; `--duration` is then the end time.
         #[arg(long, value_name = "FILE")]
         from_state: Option<PathBuf>,
+        /// Where the hydraulic task runs: its own thread, placed one of three ways, or computed
+        /// in the sim's thread. Only the speed depends on it, never a result.
+        #[arg(long, value_enum, default_value_t = PlacementArg::Auto)]
+        task_placement: PlacementArg,
     },
     /// Package a crane scene as an FMI 2.0 co-simulation FMU (docs/fmu.md).
     ///
@@ -387,6 +419,7 @@ fn main() -> ExitCode {
             save_state,
             at,
             from_state,
+            task_placement,
         } => size
             .as_deref()
             .map(app::parse_size)
@@ -431,6 +464,7 @@ fn main() -> ExitCode {
                     interrupt: Some(Arc::clone(&interrupt)),
                     // the CLI streams its signals: memory stays flat with run length
                     stream_only: true,
+                    placement: task_placement.placement(),
                 })
             })
             .map(|outcome| {

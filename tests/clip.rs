@@ -113,6 +113,7 @@ fn frame_k_shows_the_crane_as_it_is_at_t_equal_k_over_fps() {
         interrupt: None,
         sink: None,
         stream_only: false,
+        placement: None,
     };
     let signals = cranetwin::sim::run(&model, &mut options)
         .map_err(|(_, e)| e)

@@ -340,6 +340,31 @@ fn runs_are_bit_identical_also_side_by_side() {
 }
 
 #[test]
+fn where_the_hydraulic_task_runs_never_reaches_a_result() {
+    // the default scene (sea, pump, hoist with a container) with the task in
+    // a thread placed each way and computed in the sim's own thread
+    use cranetwin::hydraulics::task::Placement;
+    let path = scene("default.toml");
+    let run_placed = |placement| match run(&RunRequest {
+        scene: path.clone(),
+        duration_s: Some(6.0),
+        placement: Some(placement),
+        ..RunRequest::default()
+    }) {
+        Ok(o) => o.signals.to_csv(),
+        Err(e) => panic!("{placement:?}: {e:#}"),
+    };
+    let reference = run_placed(Placement::SimThread);
+    assert!(reference.lines().count() > 500, "a real run");
+    for placement in [Placement::Free, Placement::SharedCore, Placement::Adaptive] {
+        assert!(
+            run_placed(placement) == reference,
+            "{placement:?} differs from the sim-thread run"
+        );
+    }
+}
+
+#[test]
 fn a_divergent_step_is_stopped_with_the_signals_kept() {
     let text = r#"
 [scene]

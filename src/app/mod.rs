@@ -60,6 +60,8 @@ pub struct RunRequest {
     /// Keep no signal rows in memory (they stream to `signals`): memory stays
     /// flat with run length. Plots need the rows, so `plots` keeps them.
     pub stream_only: bool,
+    /// Where the hydraulic task runs; chosen by the kind of run when `None`.
+    pub placement: Option<crate::hydraulics::task::Placement>,
 }
 
 /// The repository's asset folder.
@@ -129,6 +131,7 @@ fn reference_tracking(model: &Model, duration_s: f64, keep_rows: bool) -> Result
         interrupt: None,
         sink: None,
         stream_only: !keep_rows,
+        placement: None,
     };
     match sim::run(model, &mut options) {
         Ok(s) => Ok((s.tracking, keep_rows.then_some(s))),
@@ -415,6 +418,7 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
             None => None,
         },
         stream_only: req.stream_only && req.plots.is_none(),
+        placement: req.placement,
     };
     // the uncompensated reference: the same scene with the controller off,
     // run beside it on the other core (a run pins itself to one)

@@ -552,6 +552,14 @@ pub enum Placement {
     /// shared-core link on it, less often after each try that failed
     /// (headless and batch runs).
     Adaptive,
+    /// No task thread: the sim computes each step's message itself, with the
+    /// same function on the same message ([`advance_units`]), so the results
+    /// are the same bits and a step costs no hand-over at all. For a run
+    /// beside a lockstep controller on a machine with fewer than 3 CPUs: the
+    /// controller spins on one, and the sim and task would hand the other to
+    /// each other twice a step (≈ 6 µs of the round trip on the 2-core VM).
+    /// `sim::crane` does not make a link for it; a link given it shares a core.
+    SimThread,
 }
 
 /// Where the threads of a link run now.
@@ -613,7 +621,7 @@ impl Placer {
         let made_by = (std::thread::current().id(), cpu_set().map(Box::new));
         let now = match placement {
             Placement::Free => Spread::Free,
-            Placement::SharedCore => Self::share(),
+            Placement::SharedCore | Placement::SimThread => Self::share(),
             Placement::Adaptive => Self::apart().unwrap_or_else(Self::share),
         };
         Self {

@@ -72,23 +72,20 @@ impl CraneState {
 pub enum Hydraulics {
     /// In the hydraulic task thread, in lockstep over iceoryx2 (the twin).
     Task(HydraulicLink),
-    /// In this thread (benchmarks of the exchange's own cost).
-    Inline(TaskConfig, Vec<TaskUnit>),
+    /// In the sim's own thread, the same function on the same message
+    /// ([`task::Placement::SimThread`]).
+    SimThread(TaskConfig, Vec<TaskUnit>),
 }
 
 impl Hydraulics {
-    /// The hydraulic task thread for a crane's units.
+    /// The hydraulic task for a crane's units, placed as asked: a thread in
+    /// lockstep, or computed in the sim's thread.
     pub fn task(model: &Model, crane: &CraneModel, placement: task::Placement) -> Result<Self> {
-        Ok(Self::Task(HydraulicLink::start_placed(
-            task_config(model),
-            task_units(model, crane),
-            placement,
-        )?))
-    }
-
-    /// The units computed in the caller's thread.
-    pub fn inline(model: &Model, crane: &CraneModel) -> Self {
-        Self::Inline(task_config(model), task_units(model, crane))
+        let (config, units) = (task_config(model), task_units(model, crane));
+        Ok(match placement {
+            task::Placement::SimThread => Self::SimThread(config, units),
+            _ => Self::Task(HydraulicLink::start_placed(config, units, placement)?),
+        })
     }
 
     fn exchange(
@@ -99,7 +96,7 @@ impl Hydraulics {
     ) -> Result<ForcesMsg, task::LinkError> {
         match self {
             Self::Task(link) => link.exchange(step, inputs, supply_pressure_pa),
-            Self::Inline(config, units) => {
+            Self::SimThread(config, units) => {
                 let mut f = ForcesMsg {
                     step,
                     unit_count: inputs.len() as u32,
@@ -217,13 +214,6 @@ impl Stepper {
     pub fn placed(model: Arc<Model>, placement: task::Placement) -> Result<Self> {
         let crane = crane_of(&model)?;
         let hydraulics = Hydraulics::task(&model, &crane, placement)?;
-        Self::with_hydraulics(model, crane, hydraulics)
-    }
-
-    /// A stepper whose hydraulics run in the caller's thread (benchmarks).
-    pub fn inline(model: Arc<Model>) -> Result<Self> {
-        let crane = crane_of(&model)?;
-        let hydraulics = Hydraulics::inline(&model, &crane);
         Self::with_hydraulics(model, crane, hydraulics)
     }
 
@@ -892,6 +882,24 @@ pub struct StateIo<'a> {
     pub from: Option<&'a Snapshot>,
 }
 
+/// Where a run's hydraulic task goes when the run does not say. Headless and
+/// batch runs spread the sim and the task over two cores while the machine
+/// has them to spare and share one when it does not; a run that renders
+/// leaves the other cores to the renderer; beside a lockstep controller
+/// (which spins on a core of its own) the task spreads where two more CPUs
+/// are left and is computed in the sim's thread where they are not (two
+/// hand-overs of one core a step would be most of the round trip); with an
+/// external controller in real time the threads float.
+fn auto_placement(options: &RunOptions<'_>) -> task::Placement {
+    match options.external.as_deref() {
+        Some(x) if x.is_realtime() => task::Placement::Free,
+        Some(_) if task::usable_cpu_count() >= 3 => task::Placement::Adaptive,
+        Some(_) => task::Placement::SimThread,
+        None if options.frames.is_some() => task::Placement::SharedCore,
+        None => task::Placement::Adaptive,
+    }
+}
+
 /// Runs the crane to `options.duration_s` (from the start, or from a saved
 /// state), recording a row at every output interval. On failure the signals
 /// recorded so far come with the error.
@@ -902,18 +910,8 @@ pub fn run(model: &Model, options: &mut RunOptions<'_>) -> Result<Signals, (Sign
         step,
         message: format!("{e:#}"),
     };
-    // headless and batch runs spread the sim and the task over two cores while
-    // the machine has them to spare and share one when it does not; a run that
-    // renders leaves the other cores to the renderer, and one beside a lockstep
-    // controller (which spins on a core of its own) spreads only where two more
-    // are left; with an external controller in real time the threads float
-    let placement = match options.external.as_deref() {
-        Some(x) if x.is_realtime() => task::Placement::Free,
-        Some(_) if task::usable_cpu_count() >= 3 => task::Placement::Adaptive,
-        Some(_) => task::Placement::SharedCore,
-        None if options.frames.is_some() => task::Placement::SharedCore,
-        None => task::Placement::Adaptive,
-    };
+    let placement = options.placement.unwrap_or_else(|| auto_placement(options));
+    tracing::debug!("hydraulic task placement: {placement:?}");
     let mut stepper = match Stepper::placed(Arc::new(model.clone()), placement) {
         Ok(s) => s,
         Err(e) => return Err((signals, setup(e, 0))),

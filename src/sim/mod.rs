@@ -123,6 +123,9 @@ pub struct RunOptions<'a> {
     pub sink: Option<Box<dyn signals::RowSink + Send>>,
     /// Keep no rows in memory (statistics and the stream only): flat memory.
     pub stream_only: bool,
+    /// Where the hydraulic task runs; `None` chooses by the kind of run
+    /// ([`crane::run`]). Never changes a result, only the speed.
+    pub placement: Option<crate::hydraulics::task::Placement>,
 }
 
 impl RunOptions<'_> {

@@ -817,6 +817,7 @@ pub fn run_case(
             interrupt,
             sink: None,
             stream_only: true,
+            placement: None,
         };
         match sim::run(model, &mut options) {
             Ok(s) => Ok((s, None)),
