@@ -328,10 +328,16 @@ fn main() {
     } else {
         600.0
     };
-    let short_rtf = 60.0 / full_run_s(&model, 60.0);
+    // the 60 s run before and after the long one: the machine's speed drifts
+    // (a VM's host) over the minute a long run takes
+    let before_s = full_run_s(&model, 60.0);
     let long_rtf = long / full_run_s(&model, long);
+    let after_s = full_run_s(&model, 60.0);
+    let short_rtf = 120.0 / (before_s + after_s);
     println!(
-        "\nlong run: 60 s at {short_rtf:.1}×, {long} s at {long_rtf:.1}× ({:.0} % of the 60 s speed)",
+        "\nlong run: 60 s at {short_rtf:.1}× (before {:.1}×, after {:.1}×), {long} s at {long_rtf:.1}× ({:.0} % of the 60 s speed)",
+        60.0 / before_s,
+        60.0 / after_s,
         100.0 * long_rtf / short_rtf
     );
 

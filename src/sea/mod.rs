@@ -231,6 +231,134 @@ pub struct VesselMotion {
     pub pitch_rad: f64,
 }
 
+/// Components per lane of a hull's sums.
+const LANES: usize = 4;
+/// One value per component of a lane.
+type Lanes = [f64; LANES];
+
+/// A hull's compiled response, in lanes of [`LANES`] components (structure of
+/// arrays, the last lane padded with zero components): each step's sums over
+/// the components run as [`LANES`] independent sums, which the compiler
+/// vectorises, added in one fixed order at the end ([`hull_sums`]). A padding
+/// component has ω = 0, phase 0 and zero coefficients: it adds exactly 0.
+#[derive(Debug, Clone, PartialEq, Default)]
+struct CompiledHull {
+    /// Components (without the padding).
+    count: usize,
+    lanes: Vec<HullLane>,
+}
+
+/// [`LANES`] components of a hull.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct HullLane {
+    omega: Lanes,
+    phase: Lanes,
+    /// Real and imaginary parts of heave, roll and pitch.
+    re: [Lanes; 3],
+    im: [Lanes; 3],
+}
+
+/// The phasors (sin ψ, cos ψ) of a lane's components.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct LanePhasors {
+    sin: Lanes,
+    cos: Lanes,
+}
+
+impl CompiledHull {
+    fn new(components: &[ComponentResponse]) -> Self {
+        let lanes = components
+            .chunks(LANES)
+            .map(|chunk| {
+                let mut l = HullLane::default();
+                for (j, c) in chunk.iter().enumerate() {
+                    l.omega[j] = c.omega;
+                    l.phase[j] = c.phase;
+                    for (k, z) in [c.heave, c.roll, c.pitch].into_iter().enumerate() {
+                        l.re[k][j] = z.0;
+                        l.im[k][j] = z.1;
+                    }
+                }
+                l
+            })
+            .collect();
+        Self {
+            count: components.len(),
+            lanes,
+        }
+    }
+
+    /// The exact phasors at `t_s`: ψ = phase − ω·t.
+    fn phasors_at(&self, t_s: f64) -> Vec<LanePhasors> {
+        self.lanes
+            .iter()
+            .map(|l| {
+                let sc: [(f64, f64); LANES] =
+                    std::array::from_fn(|j| (l.phase[j] - l.omega[j] * t_s).sin_cos());
+                LanePhasors {
+                    sin: sc.map(|p| p.0),
+                    cos: sc.map(|p| p.1),
+                }
+            })
+            .collect()
+    }
+
+    /// Per lane, the phasors of a rotation by `−ω·dt`.
+    fn rotation(&self, dt_s: f64) -> Vec<LanePhasors> {
+        self.lanes
+            .iter()
+            .map(|l| {
+                let sc: [(f64, f64); LANES] =
+                    std::array::from_fn(|j| (-l.omega[j] * dt_s).sin_cos());
+                LanePhasors {
+                    sin: sc.map(|p| p.0),
+                    cos: sc.map(|p| p.1),
+                }
+            })
+            .collect()
+    }
+
+    /// Component `index`'s heave, roll and pitch coefficients.
+    fn component(&self, index: usize) -> Option<[(f64, f64); 3]> {
+        if index >= self.count {
+            return None;
+        }
+        let (l, j) = (&self.lanes[index / LANES], index % LANES);
+        Some(std::array::from_fn(|k| (l.re[k][j], l.im[k][j])))
+    }
+}
+
+/// The sums over a hull's components with each one's phasor: per DOF (heave,
+/// roll, pitch) `Σ Re(z e^{iψ})` and, with `RATES`, its first and second time
+/// derivatives (ψ̇ = −ω). Lanes are summed apart and added as
+/// `(l0 + l1) + (l2 + l3)`, so the motion is the same bits with and without
+/// the rates.
+fn hull_sums<const RATES: bool>(hull: &CompiledHull, phasors: &[LanePhasors]) -> [[f64; 3]; 3] {
+    let mut out = [[0.0; 3]; 3];
+    // one DOF at a time: few enough accumulators to stay in registers
+    for k in 0..3 {
+        let (mut x_sum, mut r_sum, mut a_sum) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
+        for (l, p) in hull.lanes.iter().zip(phasors) {
+            let (re, im) = (&l.re[k], &l.im[k]);
+            for j in 0..LANES {
+                // x = z.re cos ψ − z.im sin ψ
+                let x = re[j] * p.cos[j] - im[j] * p.sin[j];
+                x_sum[j] += x;
+                if RATES {
+                    let w = l.omega[j];
+                    r_sum[j] += w * (re[j] * p.sin[j] + im[j] * p.cos[j]);
+                    a_sum[j] -= (w * w) * x;
+                }
+            }
+        }
+        let total = |a: Lanes| (a[0] + a[1]) + (a[2] + a[3]);
+        out[0][k] = total(x_sum);
+        out[1][k] = total(r_sum);
+        out[2][k] = total(a_sum);
+    }
+    out
+}
+
 /// Per-component complex response coefficients of heave, roll and pitch: the
 /// compiled RAO, so a step costs three cosines per component.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -251,7 +379,7 @@ pub struct SeaModel {
     pub response: VesselResponse,
     /// The sea ramps in over this time from t = 0 [s] (0: at once).
     pub ramp_s: f64,
-    compiled: Vec<ComponentResponse>,
+    compiled: CompiledHull,
     supply: Option<SupplyHull>,
 }
 
@@ -270,7 +398,11 @@ pub struct HullPlacement {
 struct SupplyHull {
     response: VesselResponse,
     placement: HullPlacement,
-    compiled: Vec<ComponentResponse>,
+    compiled: CompiledHull,
+    /// The same response with each coefficient turned by the component's
+    /// phase shift from the crane vessel to this hull, `z·e^{iΔ}`, so that it
+    /// is summed with the crane vessel's phasors ([`SeaSampler`]).
+    on_crane_phasors: CompiledHull,
 }
 
 impl SupplyHull {
@@ -300,14 +432,13 @@ impl SupplyHull {
 #[derive(Debug, Clone)]
 pub struct SeaSampler {
     dt_s: f64,
-    /// Per hull (crane vessel, supply vessel) and component: (sin, cos) of `−ω·dt`.
-    rotation: [Vec<(f64, f64)>; 2],
-    /// The last sampled step and its phasors (sin ψ, cos ψ) per hull.
-    cached: Option<(u64, HullPhasors)>,
+    /// Per lane: the phasors of `−ω·dt`.
+    rotation: Vec<LanePhasors>,
+    /// The last sampled step and its phasors (sin ψ, cos ψ) at the crane
+    /// vessel; the supply vessel's coefficients carry its phase shift, so
+    /// both hulls use these.
+    cached: Option<(u64, Vec<LanePhasors>)>,
 }
-
-/// Per hull (crane vessel, supply vessel): each component's (sin ψ, cos ψ).
-type HullPhasors = [Vec<(f64, f64)>; 2];
 
 /// Both hulls at one step.
 #[derive(Debug, Clone, Copy)]
@@ -322,16 +453,16 @@ impl SeaSampler {
     /// Steps between exact anchors.
     pub const ANCHOR_STEPS: u64 = 1000;
 
-    fn phasors(&mut self, sea: &SeaModel, k: u64) -> &HullPhasors {
+    fn phasors(&mut self, sea: &SeaModel, k: u64) -> &[LanePhasors] {
         let follows = matches!(&self.cached, Some((c, _)) if *c + 1 == k && !k.is_multiple_of(Self::ANCHOR_STEPS));
         let fresh = !matches!(&self.cached, Some((c, _)) if *c == k);
         if follows {
             if let Some((c, phasors)) = self.cached.as_mut() {
-                for (hull, rot) in phasors.iter_mut().zip(&self.rotation) {
-                    for ((s, co), (rs, rc)) in hull.iter_mut().zip(rot) {
-                        let (s0, c0) = (*s, *co);
-                        *s = s0 * rc + c0 * rs;
-                        *co = c0 * rc - s0 * rs;
+                for (p, r) in phasors.iter_mut().zip(&self.rotation) {
+                    for j in 0..LANES {
+                        let (s0, c0) = (p.sin[j], p.cos[j]);
+                        p.sin[j] = s0 * r.cos[j] + c0 * r.sin[j];
+                        p.cos[j] = c0 * r.cos[j] - s0 * r.sin[j];
                     }
                 }
                 *c = k;
@@ -339,16 +470,7 @@ impl SeaSampler {
         } else if fresh {
             let anchor = k - k % Self::ANCHOR_STEPS;
             let t = anchor as f64 * self.dt_s;
-            let exact = |c: &[ComponentResponse]| -> Vec<(f64, f64)> {
-                c.iter()
-                    .map(|c| (c.phase - c.omega * t).sin_cos())
-                    .collect()
-            };
-            let supply = sea
-                .supply
-                .as_ref()
-                .map_or(Vec::new(), |s| exact(&s.compiled));
-            self.cached = Some((anchor, [exact(&sea.compiled), supply]));
+            self.cached = Some((anchor, sea.compiled.phasors_at(t)));
             for j in anchor + 1..=k {
                 // the same rotations a run stepping through would make
                 let _ = self.phasors(sea, j);
@@ -365,20 +487,12 @@ impl SeaSampler {
         let t = k as f64 * self.dt_s;
         let (ramp, ramp_rates) = (sea.ramp(t), sea.ramp_rates(t));
         let phasors = self.phasors(sea, k);
-        let vessel = rates_from(&sea.compiled, &phasors[0], ramp_rates);
-        let supply = sea.supply.as_ref().map(|s| {
-            let mut m = VesselMotion::default();
-            for (c, (sn, co)) in s.compiled.iter().zip(&phasors[1]) {
-                m.heave_m += c.heave.0 * co - c.heave.1 * sn;
-                m.roll_rad += c.roll.0 * co - c.roll.1 * sn;
-                m.pitch_rad += c.pitch.0 * co - c.pitch.1 * sn;
-            }
-            s.pose(&VesselMotion {
-                heave_m: m.heave_m * ramp,
-                roll_rad: m.roll_rad * ramp,
-                pitch_rad: m.pitch_rad * ramp,
-            })
-        });
+        let vessel = rates_from(&sea.compiled, phasors, ramp_rates);
+        // the supply hull's coefficients carry its phase shift: the same phasors
+        let supply = sea
+            .supply
+            .as_ref()
+            .map(|s| s.pose(&motion_from(&s.on_crane_phasors, phasors, ramp)));
         SeaSample { vessel, supply }
     }
 }
@@ -421,49 +535,30 @@ fn compile_hull(
 }
 
 /// A hull's motion from its compiled response at `t_s`, scaled by the ramp.
-fn motion_of(compiled: &[ComponentResponse], ramp: f64, t_s: f64) -> VesselMotion {
-    let mut m = VesselMotion::default();
-    for c in compiled {
-        let (s, co) = (c.phase - c.omega * t_s).sin_cos();
-        // Re(z · e^{iψ}) = z.re cos ψ − z.im sin ψ
-        m.heave_m += c.heave.0 * co - c.heave.1 * s;
-        m.roll_rad += c.roll.0 * co - c.roll.1 * s;
-        m.pitch_rad += c.pitch.0 * co - c.pitch.1 * s;
-    }
+fn motion_of(hull: &CompiledHull, ramp: f64, t_s: f64) -> VesselMotion {
+    motion_from(hull, &hull.phasors_at(t_s), ramp)
+}
+
+/// A hull's motion from its phasors, scaled by the ramp.
+fn motion_from(hull: &CompiledHull, phasors: &[LanePhasors], ramp: f64) -> VesselMotion {
+    let [m, _, _] = hull_sums::<false>(hull, phasors);
     VesselMotion {
-        heave_m: m.heave_m * ramp,
-        roll_rad: m.roll_rad * ramp,
-        pitch_rad: m.pitch_rad * ramp,
+        heave_m: m[0] * ramp,
+        roll_rad: m[1] * ramp,
+        pitch_rad: m[2] * ramp,
     }
 }
 
 /// A hull's motion and its first and second time derivatives at `t_s`, ramp
 /// included (the product rule through the ramp). The motion itself is
 /// [`motion_of`]'s, bit for bit; the derivatives cost no further sines.
-fn motion_rates_of(compiled: &[ComponentResponse], ramp: [f64; 3], t_s: f64) -> [VesselMotion; 3] {
-    let phasors: Vec<(f64, f64)> = compiled
-        .iter()
-        .map(|c| (c.phase - c.omega * t_s).sin_cos())
-        .collect();
-    rates_from(compiled, &phasors, ramp)
+fn motion_rates_of(hull: &CompiledHull, ramp: [f64; 3], t_s: f64) -> [VesselMotion; 3] {
+    rates_from(hull, &hull.phasors_at(t_s), ramp)
 }
 
-/// [`motion_rates_of`] from each component's phasor (sin ψ, cos ψ).
-fn rates_from(
-    compiled: &[ComponentResponse],
-    phasors: &[(f64, f64)],
-    ramp: [f64; 3],
-) -> [VesselMotion; 3] {
-    let mut m = [[0.0; 3]; 3];
-    for (c, &(s, co)) in compiled.iter().zip(phasors) {
-        let (w, w2) = (c.omega, c.omega * c.omega);
-        for (k, z) in [c.heave, c.roll, c.pitch].iter().enumerate() {
-            // x = z.re cos ψ − z.im sin ψ with ψ̇ = −ω
-            m[0][k] += z.0 * co - z.1 * s;
-            m[1][k] += w * (z.0 * s + z.1 * co);
-            m[2][k] -= w2 * (z.0 * co - z.1 * s);
-        }
-    }
+/// [`motion_rates_of`] from each lane's phasors.
+fn rates_from(hull: &CompiledHull, phasors: &[LanePhasors], ramp: [f64; 3]) -> [VesselMotion; 3] {
+    let m = hull_sums::<true>(hull, phasors);
     let [r, r1, r2] = ramp;
     let at = |k: usize| {
         [
@@ -491,7 +586,7 @@ impl SeaModel {
     /// −a·k·cos β with the phase of the slope, each attenuated by
     /// sinc(k·L·|cos β|/2)·sinc(k·B·|sin β|/2) and filtered by its oscillator.
     pub fn new(field: WaveField, response: VesselResponse, ramp_s: f64) -> Self {
-        let compiled = compile_hull(&field, &response, [0.0, 0.0], 0.0);
+        let compiled = CompiledHull::new(&compile_hull(&field, &response, [0.0, 0.0], 0.0));
         Self {
             field,
             response,
@@ -504,16 +599,33 @@ impl SeaModel {
     /// The same sea with a second hull (the supply vessel) at a world
     /// position and heading, with its own response to the same waves.
     pub fn with_supply(mut self, response: VesselResponse, placement: HullPlacement) -> Self {
-        let compiled = compile_hull(
+        let own = compile_hull(
             &self.field,
             &response,
             placement.position_m,
             placement.heading_rad,
         );
+        let crane = compile_hull(&self.field, &self.response, [0.0, 0.0], 0.0);
+        let shifted: Vec<ComponentResponse> = own
+            .iter()
+            .zip(&crane)
+            .map(|(c, at_crane)| {
+                let turn = (c.phase - at_crane.phase).sin_cos();
+                let turn = (turn.1, turn.0);
+                ComponentResponse {
+                    phase: at_crane.phase,
+                    heave: mul(c.heave, turn),
+                    roll: mul(c.roll, turn),
+                    pitch: mul(c.pitch, turn),
+                    ..*c
+                }
+            })
+            .collect();
         self.supply = Some(SupplyHull {
             response,
             placement,
-            compiled,
+            compiled: CompiledHull::new(&own),
+            on_crane_phasors: CompiledHull::new(&shifted),
         });
         self
     }
@@ -545,17 +657,9 @@ impl SeaModel {
 
     /// A sampler of both hulls' motions at the steps of `dt_s`.
     pub fn sampler(&self, dt_s: f64) -> SeaSampler {
-        let rotation = |c: &[ComponentResponse]| -> Vec<(f64, f64)> {
-            c.iter().map(|c| (-c.omega * dt_s).sin_cos()).collect()
-        };
         SeaSampler {
             dt_s,
-            rotation: [
-                rotation(&self.compiled),
-                self.supply
-                    .as_ref()
-                    .map_or(Vec::new(), |s| rotation(&s.compiled)),
-            ],
+            rotation: self.compiled.rotation(dt_s),
             cached: None,
         }
     }
@@ -617,7 +721,7 @@ impl SeaModel {
 
     /// Amplitude and phase of one DOF's response to a single component, for tests.
     pub fn component_response(&self, index: usize) -> Option<[(f64, f64); 3]> {
-        self.compiled.get(index).map(|c| [c.heave, c.roll, c.pitch])
+        self.compiled.component(index)
     }
 }
 
