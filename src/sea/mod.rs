@@ -334,29 +334,25 @@ impl CompiledHull {
 /// `(l0 + l1) + (l2 + l3)`, so the motion is the same bits with and without
 /// the rates.
 fn hull_sums<const RATES: bool>(hull: &CompiledHull, phasors: &[LanePhasors]) -> [[f64; 3]; 3] {
-    let mut out = [[0.0; 3]; 3];
     // one DOF at a time: few enough accumulators to stay in registers
-    for k in 0..3 {
+    let dof = |k: usize| {
         let (mut x_sum, mut r_sum, mut a_sum) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
         for (l, p) in hull.lanes.iter().zip(phasors) {
-            let (re, im) = (&l.re[k], &l.im[k]);
+            let (re, im, w) = (&l.re[k], &l.im[k], &l.omega);
             for j in 0..LANES {
                 // x = z.re cos ψ − z.im sin ψ
                 let x = re[j] * p.cos[j] - im[j] * p.sin[j];
                 x_sum[j] += x;
                 if RATES {
-                    let w = l.omega[j];
-                    r_sum[j] += w * (re[j] * p.sin[j] + im[j] * p.cos[j]);
-                    a_sum[j] -= (w * w) * x;
+                    r_sum[j] += w[j] * (re[j] * p.sin[j] + im[j] * p.cos[j]);
+                    a_sum[j] -= (w[j] * w[j]) * x;
                 }
             }
         }
-        let total = |a: Lanes| (a[0] + a[1]) + (a[2] + a[3]);
-        out[0][k] = total(x_sum);
-        out[1][k] = total(r_sum);
-        out[2][k] = total(a_sum);
-    }
-    out
+        [x_sum, r_sum, a_sum].map(|a| (a[0] + a[1]) + (a[2] + a[3]))
+    };
+    let [heave, roll, pitch] = [dof(0), dof(1), dof(2)];
+    std::array::from_fn(|order| [heave[order], roll[order], pitch[order]])
 }
 
 /// Per-component complex response coefficients of heave, roll and pitch: the
