@@ -683,8 +683,9 @@ pub struct Mechanics {
     next_base: Option<BaseMotion>,
     applied: Applied,
     hoist: Option<load::Hoist>,
-    /// The frames of the current state, computed once between steps.
-    frames: std::cell::OnceCell<Frames>,
+    /// The frames of the current state, computed whenever the state changes
+    /// (every step needs them: a lazy cell cost two copies of them a step).
+    frames: Frames,
 }
 
 impl Mechanics {
@@ -716,6 +717,7 @@ impl Mechanics {
             ),
         };
         let q = [crane.initial_slew_rad, theta, phi];
+        let frames = chain.frames(&base, &q, &[0.0; 3]);
         let mut mechanics = Self {
             chain,
             dt_s,
@@ -725,7 +727,7 @@ impl Mechanics {
             next_base: None,
             applied: Applied::default(),
             hoist: None,
-            frames: std::cell::OnceCell::new(),
+            frames,
         };
         if let Some(load) = &crane.load {
             let supply = match (&crane.supply_deck, supply_pose) {
@@ -748,8 +750,12 @@ impl Mechanics {
     }
 
     fn frames(&self) -> &Frames {
-        self.frames
-            .get_or_init(|| self.chain.frames(&self.base, &self.q, &self.qd))
+        &self.frames
+    }
+
+    /// Recomputes the frames after the joints or the base changed.
+    fn update_frames(&mut self) {
+        self.frames = self.chain.frames(&self.base, &self.q, &self.qd);
     }
 
     fn pair_loop(&self, pair: Pair) -> (LoopAt, f64, f64) {
@@ -895,7 +901,6 @@ impl Mechanics {
     /// Euler: rates first, then angles with the new rates).
     pub fn step(&mut self, t_s: f64) {
         let qdd = self.accelerations(self.frames());
-        self.frames = std::cell::OnceCell::new();
         for ((q, qd), a) in self.q.iter_mut().zip(&mut self.qd).zip(qdd) {
             *qd += self.dt_s * a;
             *q += self.dt_s * *qd;
@@ -903,6 +908,7 @@ impl Mechanics {
         if let Some(next) = self.next_base.take() {
             self.base = next;
         }
+        self.update_frames();
         if let Some(h) = self.hoist.as_mut() {
             h.set_next_deck_pose(load::Deck::Own, self.base.pose);
             h.step(t_s);
@@ -1054,7 +1060,7 @@ impl Mechanics {
         self.qd = saved.qd;
         self.base = BaseMotion::from_array(&base);
         self.next_base = None;
-        self.frames = std::cell::OnceCell::new();
+        self.update_frames();
         Ok(())
     }
 
