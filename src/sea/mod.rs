@@ -418,22 +418,68 @@ impl SupplyHull {
     }
 }
 
-/// Both hulls' motions at the steps `t = k·dt` of a run, cheaply: each
-/// component's phasor `e^{iψ}` advances by one step as a complex rotation
-/// (four products instead of a sine and cosine), re-anchored on exact sines
-/// every [`SeaSampler::ANCHOR_STEPS`] steps. The phasor at step k is the
-/// anchor's rotated `k mod ANCHOR_STEPS` times, so it depends on k alone, not
-/// on which steps were sampled before (a restored run gets the same bits);
-/// it differs from the exact sines by a few ulps times that count (< 1e-12).
+/// Both hulls' motions at the steps `t = k·dt` of a run, cheaply. The sums
+/// over the components are made exactly (with their first and second time
+/// derivatives) at the ends of intervals of [`SeaSampler::INTERVAL_S`] or less
+/// (a whole number of steps), and each DOF is the quintic that matches its
+/// value, rate and acceleration at both ends in between: the vessel's motion
+/// is band-limited far below 1/h, so the quintic is within 10⁻¹⁰ of the exact
+/// sums (module tests), for a polynomial per step instead of a pass over
+/// every component. The ramp-in is applied exactly at each step. At the
+/// interval ends each component's phasor `e^{iψ}` advances by one interval as
+/// a complex rotation, re-anchored on exact sines every
+/// [`SeaSampler::REANCHOR_INTERVALS`] intervals, so the sample at step k
+/// depends on k alone, not on which steps were sampled before (a restored run
+/// gets the same bits).
 #[derive(Debug, Clone)]
 pub struct SeaSampler {
     dt_s: f64,
-    /// Per lane: the phasors of `−ω·dt`.
+    /// Steps per interval.
+    steps: u64,
+    /// Per lane: the phasors of a rotation by `−ω·h` (one interval).
     rotation: Vec<LanePhasors>,
-    /// The last sampled step and its phasors (sin ψ, cos ψ) at the crane
-    /// vessel; the supply vessel's coefficients carry its phase shift, so
-    /// both hulls use these.
-    cached: Option<(u64, Vec<LanePhasors>)>,
+    /// The interval of the last sample.
+    span: Option<Span>,
+}
+
+/// One interval of a [`SeaSampler`].
+#[derive(Debug, Clone)]
+struct Span {
+    index: u64,
+    /// Per hull (crane vessel, supply vessel) and DOF: the quintic's
+    /// coefficients in s = (t − t₀)/h, of the sums without the ramp.
+    coefficients: [[[f64; 6]; 3]; 2],
+    /// The phasors at the interval's end (the supply vessel's coefficients
+    /// carry its phase shift, so both hulls use these), and the sums there.
+    end_phasors: Vec<LanePhasors>,
+    end_sums: HullSums,
+}
+
+/// Per hull (crane vessel, supply vessel): the sums of [`hull_sums`] with rates.
+type HullSums = [[[f64; 3]; 3]; 2];
+
+/// The coefficients in s ∈ [0, 1] of the quintic with value, rate and
+/// acceleration `a` at s = 0 and `b` at s = 1 (rates per second, over `h_s`).
+fn quintic(a: [f64; 3], b: [f64; 3], h_s: f64) -> [f64; 6] {
+    let (p0, v0, a0) = (a[0], a[1] * h_s, a[2] * h_s * h_s);
+    let (p1, v1, a1) = (b[0], b[1] * h_s, b[2] * h_s * h_s);
+    let d = p1 - p0;
+    [
+        p0,
+        v0,
+        0.5 * a0,
+        10.0 * d - 6.0 * v0 - 4.0 * v1 - 0.5 * (3.0 * a0 - a1),
+        -15.0 * d + 8.0 * v0 + 7.0 * v1 + 0.5 * (3.0 * a0 - 2.0 * a1),
+        6.0 * d - 3.0 * v0 - 3.0 * v1 - 0.5 * (a0 - a1),
+    ]
+}
+
+/// A quintic's value and its first and second derivatives in s at `s`.
+fn quintic_at(c: &[f64; 6], s: f64) -> [f64; 3] {
+    let p = c[0] + s * (c[1] + s * (c[2] + s * (c[3] + s * (c[4] + s * c[5]))));
+    let v = c[1] + s * (2.0 * c[2] + s * (3.0 * c[3] + s * (4.0 * c[4] + s * 5.0 * c[5])));
+    let a = 2.0 * c[2] + s * (6.0 * c[3] + s * (12.0 * c[4] + s * 20.0 * c[5]));
+    [p, v, a]
 }
 
 /// Both hulls at one step.
@@ -446,49 +492,104 @@ pub struct SeaSample {
 }
 
 impl SeaSampler {
-    /// Steps between exact anchors.
-    pub const ANCHOR_STEPS: u64 = 1000;
+    /// The longest interval between exact sums [s].
+    pub const INTERVAL_S: f64 = 0.01;
+    /// Intervals between exact sines.
+    pub const REANCHOR_INTERVALS: u64 = 100;
 
-    fn phasors(&mut self, sea: &SeaModel, k: u64) -> &[LanePhasors] {
-        let follows = matches!(&self.cached, Some((c, _)) if *c + 1 == k && !k.is_multiple_of(Self::ANCHOR_STEPS));
-        let fresh = !matches!(&self.cached, Some((c, _)) if *c == k);
-        if follows {
-            if let Some((c, phasors)) = self.cached.as_mut() {
-                for (p, r) in phasors.iter_mut().zip(&self.rotation) {
-                    for j in 0..LANES {
-                        let (s0, c0) = (p.sin[j], p.cos[j]);
-                        p.sin[j] = s0 * r.cos[j] + c0 * r.sin[j];
-                        p.cos[j] = c0 * r.cos[j] - s0 * r.sin[j];
-                    }
+    /// The sums with rates of both hulls for the phasors `p`.
+    fn sums(sea: &SeaModel, p: &[LanePhasors]) -> HullSums {
+        [
+            hull_sums::<true>(&sea.compiled, p),
+            sea.supply
+                .as_ref()
+                .map_or([[0.0; 3]; 3], |s| hull_sums::<true>(&s.on_crane_phasors, p)),
+        ]
+    }
+
+    /// The phasors at the end of interval `i` from those at its start:
+    /// exact sines every [`Self::REANCHOR_INTERVALS`] intervals, a rotation
+    /// otherwise.
+    fn next_phasors(&self, sea: &SeaModel, i: u64, start: &[LanePhasors]) -> Vec<LanePhasors> {
+        let end = i + 1;
+        if end.is_multiple_of(Self::REANCHOR_INTERVALS) {
+            return sea
+                .compiled
+                .phasors_at((end * self.steps) as f64 * self.dt_s);
+        }
+        start
+            .iter()
+            .zip(&self.rotation)
+            .map(|(p, r)| LanePhasors {
+                sin: std::array::from_fn(|j| p.sin[j] * r.cos[j] + p.cos[j] * r.sin[j]),
+                cos: std::array::from_fn(|j| p.cos[j] * r.cos[j] - p.sin[j] * r.sin[j]),
+            })
+            .collect()
+    }
+
+    /// Interval `i`, made from the previous one's end when it follows it,
+    /// else from the last exact sines before it, rotating as a run stepping
+    /// through would (the same bits).
+    fn span(&mut self, sea: &SeaModel, i: u64) -> &Span {
+        let (start_phasors, start_sums) = match self.span.take() {
+            Some(span) if span.index == i => return self.span.insert(span),
+            Some(span) if span.index + 1 == i => (span.end_phasors, span.end_sums),
+            _ => {
+                let anchor = i - i % Self::REANCHOR_INTERVALS;
+                let mut p = sea
+                    .compiled
+                    .phasors_at((anchor * self.steps) as f64 * self.dt_s);
+                for j in anchor..i {
+                    p = self.next_phasors(sea, j, &p);
                 }
-                *c = k;
+                let sums = Self::sums(sea, &p);
+                (p, sums)
             }
-        } else if fresh {
-            let anchor = k - k % Self::ANCHOR_STEPS;
-            let t = anchor as f64 * self.dt_s;
-            self.cached = Some((anchor, sea.compiled.phasors_at(t)));
-            for j in anchor + 1..=k {
-                // the same rotations a run stepping through would make
-                let _ = self.phasors(sea, j);
-            }
-        }
-        match &self.cached {
-            Some((_, p)) => p,
-            None => unreachable!("the phasors were just computed"),
-        }
+        };
+        let end_phasors = self.next_phasors(sea, i, &start_phasors);
+        let end_sums = Self::sums(sea, &end_phasors);
+        let h_s = self.steps as f64 * self.dt_s;
+        let coefficients = std::array::from_fn(|hull| {
+            std::array::from_fn(|dof| {
+                let at = |s: &HullSums| std::array::from_fn(|order| s[hull][order][dof]);
+                quintic(at(&start_sums), at(&end_sums), h_s)
+            })
+        });
+        self.span.insert(Span {
+            index: i,
+            coefficients,
+            end_phasors,
+            end_sums,
+        })
     }
 
     /// Both hulls at step `k` (t = k·dt) of `sea` (the sea this sampler was made from).
     pub fn at(&mut self, sea: &SeaModel, k: u64) -> SeaSample {
         let t = k as f64 * self.dt_s;
         let (ramp, ramp_rates) = (sea.ramp(t), sea.ramp_rates(t));
-        let phasors = self.phasors(sea, k);
-        let vessel = rates_from(&sea.compiled, phasors, ramp_rates);
-        // the supply hull's coefficients carry its phase shift: the same phasors
-        let supply = sea
-            .supply
-            .as_ref()
-            .map(|s| s.pose(&motion_from(&s.on_crane_phasors, phasors, ramp)));
+        let (steps, dt_s) = (self.steps, self.dt_s);
+        let i = k / steps;
+        let s = (k - i * steps) as f64 / steps as f64;
+        let h_s = steps as f64 * dt_s;
+        let span = self.span(sea, i);
+        // the sums and their time derivatives at t, per hull
+        let sums = |hull: usize| -> [[f64; 3]; 3] {
+            let per_dof: [[f64; 3]; 3] =
+                std::array::from_fn(|dof| quintic_at(&span.coefficients[hull][dof], s));
+            std::array::from_fn(|order| {
+                let scale = [1.0, 1.0 / h_s, 1.0 / (h_s * h_s)][order];
+                std::array::from_fn(|dof| per_dof[dof][order] * scale)
+            })
+        };
+        let vessel = ramped(sums(0), ramp_rates);
+        let supply = sea.supply.as_ref().map(|hull| {
+            let [m, _, _] = sums(1);
+            hull.pose(&VesselMotion {
+                heave_m: m[0] * ramp,
+                roll_rad: m[1] * ramp,
+                pitch_rad: m[2] * ramp,
+            })
+        });
         SeaSample { vessel, supply }
     }
 }
@@ -554,7 +655,12 @@ fn motion_rates_of(hull: &CompiledHull, ramp: [f64; 3], t_s: f64) -> [VesselMoti
 
 /// [`motion_rates_of`] from each lane's phasors.
 fn rates_from(hull: &CompiledHull, phasors: &[LanePhasors], ramp: [f64; 3]) -> [VesselMotion; 3] {
-    let m = hull_sums::<true>(hull, phasors);
+    ramped(hull_sums::<true>(hull, phasors), ramp)
+}
+
+/// A hull's motion, rates and accelerations from its sums (per order: value,
+/// first and second time derivative; per DOF) and the ramp's (the product rule).
+fn ramped(m: [[f64; 3]; 3], ramp: [f64; 3]) -> [VesselMotion; 3] {
     let [r, r1, r2] = ramp;
     let at = |k: usize| {
         [
@@ -653,10 +759,13 @@ impl SeaModel {
 
     /// A sampler of both hulls' motions at the steps of `dt_s`.
     pub fn sampler(&self, dt_s: f64) -> SeaSampler {
+        // a whole number of steps, at most the interval (0.01 / 0.001 may round below 10)
+        let steps = ((SeaSampler::INTERVAL_S / dt_s * (1.0 + 1e-9)).floor() as u64).max(1);
         SeaSampler {
             dt_s,
-            rotation: self.compiled.rotation(dt_s),
-            cached: None,
+            steps,
+            rotation: self.compiled.rotation(steps as f64 * dt_s),
+            span: None,
         }
     }
 
@@ -725,46 +834,87 @@ impl SeaModel {
 mod tests {
     use super::*;
 
-    #[test]
-    fn the_sampler_is_the_exact_sea_and_a_function_of_the_step_alone() {
+    /// The worst differences of a sampler from the exact sea over `steps`,
+    /// relative to the largest exact value, per order (motion, rate,
+    /// acceleration of the crane vessel; the supply vessel's position).
+    fn sampler_error(sea: &SeaModel, dt: f64, steps: u64) -> [f64; 4] {
+        let mut sampler = sea.sampler(dt);
+        let (mut worst, mut size) = ([0.0f64; 4], [0.0f64; 4]);
+        for k in 0..steps {
+            let s = sampler.at(sea, k);
+            let exact = sea.vessel_motion_rates(k as f64 * dt);
+            for (order, (a, b)) in s.vessel.iter().zip(&exact).enumerate() {
+                for (x, y) in [
+                    (a.heave_m, b.heave_m),
+                    (a.roll_rad, b.roll_rad),
+                    (a.pitch_rad, b.pitch_rad),
+                ] {
+                    worst[order] = worst[order].max((x - y).abs());
+                    size[order] = size[order].max(y.abs());
+                }
+            }
+            let supply = sea.supply_pose(k as f64 * dt).expect("supply");
+            let got = s.supply.expect("supply");
+            worst[3] = worst[3].max((got.translation - supply.translation).length());
+            size[3] = size[3].max(supply.translation.z.abs());
+        }
+        std::array::from_fn(|o| worst[o] / size[o])
+    }
+
+    fn two_hull_sea(hs_m: f64, tp_s: f64, seed: u64) -> SeaModel {
         let field = WaveField::jonswap(&JonswapParams {
-            hs_m: 3.0,
-            tp_s: 8.0,
+            hs_m,
+            tp_s,
             gamma: 3.3,
             direction_rad: 0.5,
             spreading_s: 4.0,
             components: 64,
-            seed: 9,
+            seed,
         });
-        let sea = SeaModel::new(field, VesselResponse::default(), 5.0).with_supply(
+        SeaModel::new(field, VesselResponse::default(), 5.0).with_supply(
             VesselResponse::default(),
             HullPlacement {
                 position_m: [10.0, -30.0],
                 heading_rad: 0.3,
             },
-        );
+        )
+    }
+
+    #[test]
+    fn the_sampler_is_the_exact_sea_and_a_function_of_the_step_alone() {
+        // the quintic between exact sums every 10 ms, through the ramp-in, a
+        // re-anchoring (t = 1 s) and on: far below any physical effect, yet a
+        // linear or cubic interpolation (or a wrong coefficient) fails it
+        for (hs_m, tp_s, seed, dt) in [
+            (3.0, 8.0, 9, 1e-3),
+            (2.0, 4.0, 3, 1e-3),
+            (2.0, 4.0, 3, 4e-4),
+        ] {
+            let sea = two_hull_sea(hs_m, tp_s, seed);
+            let err = sampler_error(&sea, dt, (2.6 / dt) as u64);
+            eprintln!("Hs {hs_m} m Tp {tp_s} s dt {dt}: relative errors {err:?}");
+            for (o, e) in err.iter().enumerate() {
+                assert!(
+                    *e < 1e-9,
+                    "order {o} differs from the exact sea by {e} (relative)"
+                );
+            }
+        }
+        // a fresh sampler jumping straight to a step gives the same bits
+        let sea = two_hull_sea(3.0, 8.0, 9);
         let dt = 1e-3;
         let mut sequential = sea.sampler(dt);
-        let mut worst: f64 = 0.0;
         let mut kept = Vec::new();
         for k in 0..2600u64 {
             let s = sequential.at(&sea, k);
-            let exact = sea.vessel_motion_rates(k as f64 * dt);
-            for (a, b) in s.vessel.iter().zip(&exact) {
-                worst = worst
-                    .max((a.heave_m - b.heave_m).abs())
-                    .max((a.roll_rad - b.roll_rad).abs())
-                    .max((a.pitch_rad - b.pitch_rad).abs());
-            }
-            let supply = sea.supply_pose(k as f64 * dt).expect("supply");
-            let got = s.supply.expect("supply");
-            worst = worst.max((got.translation - supply.translation).length());
-            if k % 613 == 0 {
-                kept.push((k, s.vessel[1].roll_rad, got.translation.z));
+            if k % 613 == 0 || k == 2000 || k == 1999 {
+                kept.push((
+                    k,
+                    s.vessel[1].roll_rad,
+                    s.supply.expect("supply").translation.z,
+                ));
             }
         }
-        assert!(worst < 1e-11, "differs from the exact sea by {worst}");
-        // a fresh sampler jumping straight to a step gives the same bits
         for (k, roll_rate, z) in kept {
             let s = sea.sampler(dt).at(&sea, k);
             assert_eq!(
