@@ -64,15 +64,17 @@ fn split(scene: &str, sim_s: f64) {
     );
 
     // the inline run: the whole step with the units computed in this thread
-    // (no exchange, no recording)
+    // (one CPU, no recording)
     let model_arc = Arc::new(model.clone());
     let mut stepper =
-        Stepper::placed(Arc::clone(&model_arc), Placement::SimThread).expect("sim-thread stepper");
+        Stepper::placed(Arc::clone(&model_arc), Placement::SharedCore).expect("shared stepper");
     let t0 = Instant::now();
     for _ in 0..steps {
         stepper.step(&mut StepIo::default()).expect("steps");
     }
     let inline_s = t0.elapsed().as_secs_f64();
+    // its claim on a CPU ends with it: the runs below may spread
+    drop(stepper);
 
     // mechanics alone: the chain (and hoist) stepped on the scene's moving
     // vessel (its motion precomputed)
@@ -148,7 +150,8 @@ fn split(scene: &str, sim_s: f64) {
     let hyd_s = t0.elapsed().as_secs_f64();
     assert!(sink.is_finite());
 
-    // the lockstep round trip alone (an empty task), both placements
+    // the exchange alone (an empty task): computed in the sim's thread on one
+    // CPU, and the round trip to the task thread on a CPU of its own
     let config = TaskConfig {
         substeps: 0,
         ..config
@@ -163,7 +166,7 @@ fn split(scene: &str, sim_s: f64) {
         }
         t0.elapsed().as_secs_f64() / n as f64 * 1e6
     };
-    let rt_shared = round_trip(Placement::SharedCore);
+    let rt_in_sim = round_trip(Placement::SharedCore);
     let rt_apart = round_trip(Placement::Adaptive);
 
     let full_s = full_run_s(&model, sim_s);
@@ -198,7 +201,7 @@ fn split(scene: &str, sim_s: f64) {
         inline_us - mech_us - sea_us - hyd_us
     );
     println!(
-        "    exchange and recording (full − inline run)                {:7.2} µs  (empty round trip: {rt_shared:.2} µs sharing one core, {rt_apart:.2} µs on two)",
+        "    exchange and recording (full − inline run)                {:7.2} µs  (empty exchange: {rt_in_sim:.2} µs in the sim's thread, {rt_apart:.2} µs to the task thread on a CPU of its own)",
         full_us - inline_us
     );
 }
@@ -349,7 +352,7 @@ fn main() {
         vec![a.join().expect("a"), b.join().expect("b")]
     });
     println!(
-        "side by side: solo {solo:.2} s (sim and task on a core each), two at once {:.2} s and {:.2} s ({:.0} % and {:.0} % of solo speed, {:.0} % of it together; each run then on one core)",
+        "side by side: solo {solo:.2} s (sim and task on a core each), two at once {:.2} s and {:.2} s ({:.0} % and {:.0} % of solo speed, {:.0} % of it together; each run then on one core, its task's steps computed in its sim thread)",
         pair[0],
         pair[1],
         100.0 * solo / pair[0],

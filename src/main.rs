@@ -34,12 +34,10 @@ enum PlacementArg {
     Auto,
     /// A thread placed by the OS; waits spin briefly, then park.
     Free,
-    /// A thread on the sim's CPU, the two handing the core to each other.
+    /// One CPU: the sim computes the task's steps itself, the task thread parked.
     Shared,
-    /// A thread on a CPU of its own while one is spare, else shared.
+    /// The task thread on a CPU of its own while one is spare, else shared.
     Adaptive,
-    /// No thread: the sim computes the task's step itself.
-    SimThread,
 }
 
 impl PlacementArg {
@@ -50,7 +48,6 @@ impl PlacementArg {
             Self::Free => Some(Placement::Free),
             Self::Shared => Some(Placement::SharedCore),
             Self::Adaptive => Some(Placement::Adaptive),
-            Self::SimThread => Some(Placement::SimThread),
         }
     }
 }
@@ -192,8 +189,8 @@ enum Command {
         /// Resume from a state saved from the same scene; `--duration` is then the end time.
         #[arg(long, value_name = "FILE")]
         from_state: Option<PathBuf>,
-        /// Where the hydraulic task runs: its own thread, placed one of three ways, or computed
-        /// in the sim's thread. Only the speed depends on it, never a result.
+        /// Where the hydraulic task runs: in its own thread, or computed in the sim's thread on
+        /// one CPU. Only the speed depends on it, never a result.
         #[arg(long, value_enum, default_value_t = PlacementArg::Auto)]
         task_placement: PlacementArg,
     },

@@ -342,7 +342,8 @@ fn runs_are_bit_identical_also_side_by_side() {
 #[test]
 fn where_the_hydraulic_task_runs_never_reaches_a_result() {
     // the default scene (sea, pump, hoist with a container) with the task in
-    // a thread placed each way and computed in the sim's own thread
+    // in the task thread (free: always; adaptive: while a CPU is spare) and
+    // computed in the sim's own thread (shared)
     use cranetwin::hydraulics::task::Placement;
     let path = scene("default.toml");
     let run_placed = |placement| match run(&RunRequest {
@@ -354,12 +355,12 @@ fn where_the_hydraulic_task_runs_never_reaches_a_result() {
         Ok(o) => o.signals.to_csv(),
         Err(e) => panic!("{placement:?}: {e:#}"),
     };
-    let reference = run_placed(Placement::SimThread);
+    let reference = run_placed(Placement::Free);
     assert!(reference.lines().count() > 500, "a real run");
-    for placement in [Placement::Free, Placement::SharedCore, Placement::Adaptive] {
+    for placement in [Placement::SharedCore, Placement::Adaptive] {
         assert!(
             run_placed(placement) == reference,
-            "{placement:?} differs from the sim-thread run"
+            "{placement:?} differs from the run in the task thread"
         );
     }
 }

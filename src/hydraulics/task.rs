@@ -12,6 +12,12 @@
 //! parks until the peer that publishes to it unparks it; the task's liveness is
 //! checked between parks, so a dead or silent task becomes an error naming the
 //! step, never a hang, and a waiting thread costs no CPU.
+//!
+//! Where the task's step is computed is the link's [`Placement`]: in the task
+//! thread while it has a CPU of its own (or wherever the OS puts it), and in
+//! the sim's thread, with the same function on the same message, while the
+//! two would have to share one CPU: handing a core over twice a step costs
+//! more than the step. The results are the same bits either way.
 
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::thread::JoinHandle;
@@ -56,9 +62,6 @@ pub struct KinematicsMsg {
     pub supply_pressure_pa: f64,
     /// The CPU the task is to run on from this step ([`NO_PIN`]: wherever it is).
     pub pin_cpu: u32,
-    /// 1 when the task shares that CPU with the sim (it waits by yielding,
-    /// not spinning), 0 when it has a CPU of its own.
-    pub shared_core: u32,
     /// Per-unit inputs.
     pub units: [UnitInput; MAX_UNITS],
 }
@@ -255,6 +258,9 @@ pub struct HydraulicLink {
     sim_wake: Wake,
     /// Where the two threads run.
     placer: Placer,
+    /// The task's settings and units, for the steps the sim computes itself.
+    config: TaskConfig,
+    units: Vec<TaskUnit>,
 }
 
 /// The message of a finished thread's panic, or that it simply ended.
@@ -324,17 +330,10 @@ fn receive_waiting<T: std::fmt::Debug + Copy + ZeroCopySend>(
 ) -> Result<Result<(T, bool), WaitEnd>, LinkError> {
     let start = Instant::now();
     let mut tries = 0u32;
-    let mut yields = 0u32;
     let mut parked = false;
     loop {
         if let Some(sample) = sub.receive().map_err(ipc("receive"))? {
             return Ok(Ok((*sample, parked)));
-        }
-        if yields < wait.yields {
-            // sharing a core: hand it to the peer, which is runnable there
-            yields += 1;
-            std::thread::yield_now();
-            continue;
         }
         tries = tries.wrapping_add(1);
         // read the clock only every few tries: it costs more than a spin
@@ -362,33 +361,14 @@ fn receive_waiting<T: std::fmt::Debug + Copy + ZeroCopySend>(
 struct Waiting {
     /// Spin this long (peers on other cores answer within microseconds).
     spin: Duration,
-    /// Yield the CPU this many times (a peer pinned to the same core runs
-    /// in between: one context switch per hand-over, no futex wake).
-    yields: u32,
 }
 
 impl Waiting {
-    /// Sharing a core with the peer: yield to it, then park.
-    const SHARED_CORE: Self = Self {
-        spin: Duration::ZERO,
-        yields: SHARED_CORE_YIELDS,
-    };
     /// The sim on a core of its own: spin for the task's answer, then park.
-    const SIM_SPIN: Self = Self {
-        spin: SIM_SPIN,
-        yields: 0,
-    };
+    const SIM_SPIN: Self = Self { spin: SIM_SPIN };
     /// The task on a core of its own.
-    const TASK_SPIN: Self = Self {
-        spin: TASK_SPIN,
-        yields: 0,
-    };
+    const TASK_SPIN: Self = Self { spin: TASK_SPIN };
 }
-
-/// Yields before parking on a shared core: the peer's compute is a few
-/// µs, during which the yielding thread is not scheduled (the peer holds the
-/// core); a long wait (a paused viewer, a peer that is gone) ends parked.
-const SHARED_CORE_YIELDS: u32 = 64;
 
 /// The longest one park lasts before the waiter looks again (liveness checks).
 const PARK_AT_MOST: Duration = Duration::from_millis(10);
@@ -539,27 +519,22 @@ fn cpus_unclaimed(cpus: &[usize]) -> bool {
 pub enum Placement {
     /// Anywhere: each waits spinning briefly, then parks (the viewer, real time).
     Free,
-    /// Both on one CPU, handing the core to each other with no spinning.
-    /// Lockstep never runs the two at once, so one core is all a run needs,
-    /// and runs side by side do not slow each other (a run beside a lockstep
-    /// controller, which spins on a core of its own).
+    /// One CPU, claimed: the sim computes each step's message itself with
+    /// the task's function ([`advance_units`]) while the task thread waits
+    /// parked. Lockstep never runs the two at once, so one core is all a run
+    /// needs, and on one core a hand-over (two context switches a step, ≈ 6 µs
+    /// on the 2-core VM) costs more than the step; runs side by side then do
+    /// not slow each other (runs that render, a run beside a lockstep
+    /// controller on fewer than 3 CPUs).
     SharedCore,
-    /// Each thread on a CPU of its own while the machine has one to spare
-    /// (a hand-over is then a spin of well under a µs, not a context switch);
-    /// on one shared CPU while it does not: when more than 1 in 16 of the
-    /// last exchanges waited past the spin, something else wants those CPUs.
-    /// A shared link tries spreading again when another CPU has no
-    /// shared-core link on it, less often after each try that failed
-    /// (headless and batch runs).
+    /// The task thread on a CPU of its own while the machine has one to
+    /// spare (a hand-over is then a spin of well under a µs, not a context
+    /// switch); [`Placement::SharedCore`] while it does not: when more than 1
+    /// in 16 of the last exchanges waited past the spin, the sim waited for
+    /// a CPU, or a shared link claimed one of its CPUs. A shared link tries
+    /// spreading again when another CPU has no shared link on it, less often
+    /// after each try that failed (headless and batch runs).
     Adaptive,
-    /// No task thread: the sim computes each step's message itself, with the
-    /// same function on the same message ([`advance_units`]), so the results
-    /// are the same bits and a step costs no hand-over at all. For a run
-    /// beside a lockstep controller on a machine with fewer than 3 CPUs: the
-    /// controller spins on one, and the sim and task would hand the other to
-    /// each other twice a step (≈ 6 µs of the round trip on the 2-core VM).
-    /// `sim::crane` does not make a link for it; a link given it shares a core.
-    SimThread,
 }
 
 /// Where the threads of a link run now.
@@ -621,7 +596,7 @@ impl Placer {
         let made_by = (std::thread::current().id(), cpu_set().map(Box::new));
         let now = match placement {
             Placement::Free => Spread::Free,
-            Placement::SharedCore | Placement::SimThread => Self::share(),
+            Placement::SharedCore => Self::share(),
             Placement::Adaptive => Self::apart().unwrap_or_else(Self::share),
         };
         Self {
@@ -654,8 +629,8 @@ impl Placer {
         let cpus = usable_cpus();
         let sim_cpu = current_cpu().filter(|c| cpus.contains(c))?;
         let dir = claim_dir()?;
-        // both CPUs free of shared-core links: a spinning thread beside one
-        // would take the core its yields hand over
+        // both CPUs free of shared links: a spinning task beside one would
+        // take half the core that link's run needs
         if !cpu_unclaimed(&dir, sim_cpu) {
             return None;
         }
@@ -667,21 +642,17 @@ impl Placer {
         pin_current(sim_cpu).then_some(Spread::Apart { sim_cpu, task_cpu })
     }
 
-    /// What the task is told: its CPU and whether it shares it.
-    fn task_pin(&self) -> (u32, u32) {
+    /// The CPU the task is told to run on.
+    fn task_pin(&self) -> u32 {
         match &self.now {
-            Spread::Free => (NO_PIN, 0),
-            Spread::Apart { task_cpu, .. } => (*task_cpu as u32, 0),
-            Spread::Shared(claim) => (claim.cpu as u32, 1),
+            Spread::Apart { task_cpu, .. } => *task_cpu as u32,
+            Spread::Free | Spread::Shared(_) => NO_PIN,
         }
     }
 
-    /// How the sim waits for the task's answer.
-    fn sim_waiting(&self) -> Waiting {
-        match self.now {
-            Spread::Shared(_) => Waiting::SHARED_CORE,
-            _ => Waiting::SIM_SPIN,
-        }
+    /// Whether the sim computes the steps itself (one shared CPU).
+    fn in_sim_thread(&self) -> bool {
+        matches!(self.now, Spread::Shared(_))
     }
 
     /// Counts one exchange (`parked`: its wait went past the spin) and moves
@@ -706,8 +677,8 @@ impl Placer {
                             waited_s > ADAPT_RUNQUEUE_SHARE * t0.elapsed().as_secs_f64()
                         },
                     );
-                // a shared-core link came onto one of its CPUs: its yields
-                // would hand the core to this link's spinning thread
+                // a shared link came onto one of its CPUs: this link's
+                // spinning thread would take half the core that run needs
                 let joined = window_done && !cpus_unclaimed(&[sim_cpu, task_cpu]);
                 let crowded = crowded || joined;
                 if self.misses > ADAPT_MISSES || crowded {
@@ -878,11 +849,12 @@ impl HydraulicLink {
         let sim_wake = Wake::default();
         let task_sim_wake = sim_wake.clone();
         let placer = Placer::new(placement);
+        let task_units = units.clone();
         let thread = std::thread::Builder::new()
             .name("hydraulics".into())
             .spawn(move || {
                 let _node = task_node;
-                if let Err(e) = task_loop(config, units, &task_in, &task_out, &task_sim_wake) {
+                if let Err(e) = task_loop(config, task_units, &task_in, &task_out, &task_sim_wake) {
                     tracing::error!("{e}");
                 }
             })
@@ -895,6 +867,8 @@ impl HydraulicLink {
             unit_count,
             sim_wake,
             placer,
+            config,
+            units,
         })
     }
 
@@ -910,7 +884,7 @@ impl HydraulicLink {
     }
 
     /// Where the two threads run now: "free", "apart" (each on a CPU of its
-    /// own) or "shared" (one CPU).
+    /// own) or "shared" (one CPU, the steps computed in the sim's thread).
     pub fn placement(&self) -> &'static str {
         self.placer.describe()
     }
@@ -953,22 +927,26 @@ impl HydraulicLink {
         if self.thread.as_ref().is_none_or(|t| t.is_finished()) {
             return Err(gone(&mut self.thread));
         }
-        let (pin_cpu, shared_core) = self.placer.task_pin();
         let mut msg = KinematicsMsg {
             step,
             op,
             unit_count: self.unit_count as u32,
             supply_pressure_pa,
-            pin_cpu,
-            shared_core,
+            pin_cpu: self.placer.task_pin(),
             units: [UnitInput::default(); MAX_UNITS],
         };
         msg.units[..inputs.len()].copy_from_slice(inputs);
+        if op == OP_STEP && self.placer.in_sim_thread() {
+            // one CPU for both: the task's function here, on the same message
+            let answer = answer_step(&self.config, &self.units, &msg);
+            self.placer.after_exchange(false);
+            return checked(answer, step);
+        }
         self.sim_wake.set(std::thread::current());
         publish(&self.to_task, msg)?;
         self.wake_task();
         let thread = &self.thread;
-        let waiting = self.placer.sim_waiting();
+        let waiting = Waiting::SIM_SPIN;
         let answer = match receive_waiting(&self.from_task, waiting, Some(ANSWER_TIMEOUT), || {
             thread.as_ref().is_none_or(|t| t.is_finished())
         })? {
@@ -988,15 +966,44 @@ impl HydraulicLink {
                 });
             }
         };
-        if answer.step != step || answer.status != 0 {
-            return Err(LinkError::OutOfStep {
-                expected: step,
-                got: answer.step,
-                status: answer.status,
-            });
-        }
-        Ok(answer)
+        checked(answer, step)
     }
+}
+
+/// The answer if it is for `step` and the task was content.
+fn checked(answer: ForcesMsg, step: u64) -> Result<ForcesMsg, LinkError> {
+    if answer.step != step || answer.status != 0 {
+        return Err(LinkError::OutOfStep {
+            expected: step,
+            got: answer.step,
+            status: answer.status,
+        });
+    }
+    Ok(answer)
+}
+
+/// The task's answer to a step's message (status 1 when the message is for
+/// another set of units). The task thread and the sim, when it computes the
+/// steps itself, call this one function.
+fn answer_step(config: &TaskConfig, units: &[TaskUnit], msg: &KinematicsMsg) -> ForcesMsg {
+    let mut answer = ForcesMsg {
+        step: msg.step,
+        status: 0,
+        unit_count: units.len() as u32,
+        ..ForcesMsg::default()
+    };
+    if msg.unit_count as usize != units.len() {
+        answer.status = 1;
+        return answer;
+    }
+    answer.supply = advance_units(
+        config,
+        units,
+        &msg.units[..units.len()],
+        msg.supply_pressure_pa,
+        &mut answer.units,
+    );
+    answer
 }
 
 impl Drop for HydraulicLink {
@@ -1029,22 +1036,17 @@ fn task_loop(
         sim.wake();
         sent
     };
-    // where the task runs and how it waits follow the sim's word in each message
+    // where the task runs follows the sim's word in each message
     let mut pinned = NO_PIN;
-    let mut waiting = Waiting::TASK_SPIN;
     loop {
-        // the task waits as long as the sim needs (a paused viewer), parked
-        let Ok((msg, _)) = receive_waiting(input, waiting, None, || false)? else {
+        // the task waits as long as the sim needs (a paused viewer, steps
+        // the sim computes itself), parked
+        let Ok((msg, _)) = receive_waiting(input, Waiting::TASK_SPIN, None, || false)? else {
             return Ok(());
         };
         if msg.pin_cpu != NO_PIN && msg.pin_cpu != pinned && pin_current(msg.pin_cpu as usize) {
             pinned = msg.pin_cpu;
         }
-        waiting = if msg.shared_core == 1 {
-            Waiting::SHARED_CORE
-        } else {
-            Waiting::TASK_SPIN
-        };
         match msg.op {
             OP_STEP => {}
             // unwinds like a panic, without the panic hook's report (a test of
@@ -1055,25 +1057,11 @@ fn task_loop(
             ))),
             _ => return Ok(()),
         }
-        let mut answer = ForcesMsg {
-            step: msg.step,
-            status: 0,
-            unit_count: units.len() as u32,
-            ..ForcesMsg::default()
-        };
-        if msg.unit_count as usize != units.len() {
-            answer.status = 1;
-            publish(answer)?;
+        let answer = answer_step(&config, &units, &msg);
+        publish(answer)?;
+        if answer.status != 0 {
             return Ok(());
         }
-        answer.supply = advance_units(
-            &config,
-            &units,
-            &msg.units[..units.len()],
-            msg.supply_pressure_pa,
-            &mut answer.units,
-        );
-        publish(answer)?;
     }
 }
 

@@ -68,46 +68,17 @@ impl CraneState {
     }
 }
 
-/// Where the hydraulic units are computed.
-pub enum Hydraulics {
-    /// In the hydraulic task thread, in lockstep over iceoryx2 (the twin).
-    Task(HydraulicLink),
-    /// In the sim's own thread, the same function on the same message
-    /// ([`task::Placement::SimThread`]).
-    SimThread(TaskConfig, Vec<TaskUnit>),
-}
-
-impl Hydraulics {
-    /// The hydraulic task for a crane's units, placed as asked: a thread in
-    /// lockstep, or computed in the sim's thread.
-    pub fn task(model: &Model, crane: &CraneModel, placement: task::Placement) -> Result<Self> {
-        let (config, units) = (task_config(model), task_units(model, crane));
-        Ok(match placement {
-            task::Placement::SimThread => Self::SimThread(config, units),
-            _ => Self::Task(HydraulicLink::start_placed(config, units, placement)?),
-        })
-    }
-
-    fn exchange(
-        &mut self,
-        step: u64,
-        inputs: &[UnitInput],
-        supply_pressure_pa: f64,
-    ) -> Result<ForcesMsg, task::LinkError> {
-        match self {
-            Self::Task(link) => link.exchange(step, inputs, supply_pressure_pa),
-            Self::SimThread(config, units) => {
-                let mut f = ForcesMsg {
-                    step,
-                    unit_count: inputs.len() as u32,
-                    ..ForcesMsg::default()
-                };
-                f.supply =
-                    task::advance_units(config, units, inputs, supply_pressure_pa, &mut f.units);
-                Ok(f)
-            }
-        }
-    }
+/// The hydraulic task for a crane's units, placed as asked.
+fn start_task(
+    model: &Model,
+    crane: &CraneModel,
+    placement: task::Placement,
+) -> Result<HydraulicLink> {
+    Ok(HydraulicLink::start_placed(
+        task_config(model),
+        task_units(model, crane),
+        placement,
+    )?)
 }
 
 fn crane_of(model: &Model) -> Result<Arc<CraneModel>> {
@@ -192,7 +163,7 @@ pub struct Stepper {
     crane: Arc<CraneModel>,
     units: Vec<UnitModel>,
     state: CraneState,
-    hydraulics: Hydraulics,
+    hydraulics: HydraulicLink,
     frames: Option<FrameClock>,
     observation: Option<Observation>,
     last_commands: Commands,
@@ -213,14 +184,14 @@ impl Stepper {
     /// [`Stepper::new`] with the placement of the sim and task threads.
     pub fn placed(model: Arc<Model>, placement: task::Placement) -> Result<Self> {
         let crane = crane_of(&model)?;
-        let hydraulics = Hydraulics::task(&model, &crane, placement)?;
+        let hydraulics = start_task(&model, &crane, placement)?;
         Self::with_hydraulics(model, crane, hydraulics)
     }
 
     fn with_hydraulics(
         model: Arc<Model>,
         crane: Arc<CraneModel>,
-        hydraulics: Hydraulics,
+        hydraulics: HydraulicLink,
     ) -> Result<Self> {
         let units: Vec<UnitModel> = crane.units().collect();
         if units.len() > MAX_UNITS || crane.drives.len() > MAX_DRIVES.min(MAX_COMMANDS) {
@@ -528,8 +499,8 @@ impl Stepper {
         let step = self.state.step;
         let supply = self.state.supply_pressure_pa;
         let answer = match (&mut self.hydraulics, std::mem::take(&mut self.fault_next)) {
-            (Hydraulics::Task(link), true) => link.exchange_with_fault(step, &inputs[..n]),
-            (h, _) => h.exchange(step, &inputs[..n], supply),
+            (link, true) => link.exchange_with_fault(step, &inputs[..n]),
+            (link, false) => link.exchange(step, &inputs[..n], supply),
         };
         let forces = answer.map_err(|e| self.error(e))?;
         if forces.step != step || forces.status != 0 {
@@ -883,18 +854,17 @@ pub struct StateIo<'a> {
 }
 
 /// Where a run's hydraulic task goes when the run does not say. Headless and
-/// batch runs spread the sim and the task over two cores while the machine
-/// has them to spare and share one when it does not; a run that renders
-/// leaves the other cores to the renderer; beside a lockstep controller
-/// (which spins on a core of its own) the task spreads where two more CPUs
-/// are left and is computed in the sim's thread where they are not (two
-/// hand-overs of one core a step would be most of the round trip); with an
-/// external controller in real time the threads float.
+/// batch runs give the task a CPU of its own while the machine has one to
+/// spare, and compute its steps in the sim's thread on one CPU when it does
+/// not; a run that renders leaves the other cores to the renderer; beside a
+/// lockstep controller (which spins on a core of its own) the task spreads
+/// where two more CPUs are left; with an external controller in real time
+/// the threads float.
 fn auto_placement(options: &RunOptions<'_>) -> task::Placement {
     match options.external.as_deref() {
         Some(x) if x.is_realtime() => task::Placement::Free,
         Some(_) if task::usable_cpu_count() >= 3 => task::Placement::Adaptive,
-        Some(_) => task::Placement::SimThread,
+        Some(_) => task::Placement::SharedCore,
         None if options.frames.is_some() => task::Placement::SharedCore,
         None => task::Placement::Adaptive,
     }
