@@ -817,7 +817,9 @@ pub fn run_case(
             interrupt,
             sink: None,
             stream_only: true,
-            placement: None,
+            // a sweep's parallelism is its jobs: each case on one CPU, its
+            // hydraulic task's steps computed in its sim thread (same bits)
+            placement: Some(crate::hydraulics::task::Placement::SharedCore),
         };
         match sim::run(model, &mut options) {
             Ok(s) => Ok((s, None)),
