@@ -27,6 +27,12 @@ enum ControlArg {
     External,
 }
 
+/// The significant digits `--csv-digits` takes.
+fn digit_range() -> std::ops::RangeInclusive<i64> {
+    let d = cranetwin::sim::signals::CsvPrecision::DIGITS;
+    i64::from(*d.start())..=i64::from(*d.end())
+}
+
 /// Where the hydraulic task runs (`--task-placement`); never changes a result.
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 enum PlacementArg {
@@ -193,6 +199,10 @@ enum Command {
         /// one CPU. Only the speed depends on it, never a result.
         #[arg(long, value_enum, default_value_t = PlacementArg::Auto)]
         task_placement: PlacementArg,
+        /// Round the signals CSV's numbers to N significant digits (3–17; default: exact,
+        /// shortest round-trip digits). Smaller files for long runs; no longer bit-exact.
+        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u8).range(digit_range()), requires = "signals")]
+        csv_digits: Option<u8>,
     },
     /// Package a crane scene as an FMI 2.0 co-simulation FMU (docs/fmu.md).
     ///
@@ -417,6 +427,7 @@ fn main() -> ExitCode {
             at,
             from_state,
             task_placement,
+            csv_digits,
         } => size
             .as_deref()
             .map(app::parse_size)
@@ -462,6 +473,10 @@ fn main() -> ExitCode {
                     // the CLI streams its signals: memory stays flat with run length
                     stream_only: true,
                     placement: task_placement.placement(),
+                    csv_precision: csv_digits.map_or(
+                        cranetwin::sim::signals::CsvPrecision::Exact,
+                        cranetwin::sim::signals::CsvPrecision::Significant,
+                    ),
                 })
             })
             .map(|outcome| {

@@ -366,6 +366,72 @@ fn where_the_hydraulic_task_runs_never_reaches_a_result() {
 }
 
 #[test]
+fn csv_digits_round_every_number_and_nothing_else() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let run = |extra: &[&str], name: &str| {
+        let csv = dir.path().join(name);
+        let out = Command::new(env!("CARGO_BIN_EXE_cranetwin"))
+            .arg("run")
+            .arg(scene("default.toml"))
+            .args(["--duration", "4", "--signals"])
+            .arg(&csv)
+            .args(extra)
+            .output()
+            .expect("runs");
+        (out, csv)
+    };
+    let (out, exact) = run(&[], "exact.csv");
+    assert!(out.status.success());
+    let (out, rounded) = run(&["--csv-digits", "6"], "six.csv");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let (exact, rounded) = (
+        std::fs::read_to_string(exact).expect("csv"),
+        std::fs::read_to_string(rounded).expect("csv"),
+    );
+    assert_eq!(exact.lines().next(), rounded.lines().next(), "same header");
+    assert_eq!(exact.lines().count(), rounded.lines().count());
+    let mut long_exact = 0;
+    for (a, b) in exact.lines().zip(rounded.lines()).skip(1) {
+        for (x, y) in a.split(',').zip(b.split(',')) {
+            let (xv, yv): (f64, f64) = (x.parse().expect("f64"), y.parse().expect("f64"));
+            // the value rounded to 6 significant digits, as a decimal
+            assert_eq!(
+                yv,
+                format!("{xv:.5e}").parse::<f64>().expect("f64"),
+                "{x} → {y}"
+            );
+            let digits = y
+                .split('e')
+                .next()
+                .unwrap_or(y)
+                .chars()
+                .filter(char::is_ascii_digit)
+                .collect::<String>();
+            let significant = digits.trim_start_matches('0').trim_end_matches('0').len();
+            assert!(significant <= 6, "{y} has {significant} significant digits");
+            long_exact += usize::from(x.len() > 12);
+        }
+    }
+    assert!(
+        long_exact > 1000,
+        "the exact file has long numbers to round"
+    );
+    assert!(rounded.len() * 10 < exact.len() * 7, "a smaller file");
+    // out of range: refused before anything runs
+    let (out, csv) = run(&["--csv-digits", "2"], "two.csv");
+    assert!(!out.status.success() && !csv.exists());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--csv-digits") && err.contains("3..=17"),
+        "{err}"
+    );
+}
+
+#[test]
 fn a_divergent_step_is_stopped_with_the_signals_kept() {
     let text = r#"
 [scene]

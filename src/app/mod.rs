@@ -62,6 +62,8 @@ pub struct RunRequest {
     pub stream_only: bool,
     /// Where the hydraulic task runs; chosen by the kind of run when `None`.
     pub placement: Option<crate::hydraulics::task::Placement>,
+    /// How the signals CSV writes its numbers.
+    pub csv_precision: crate::sim::signals::CsvPrecision,
 }
 
 /// The repository's asset folder.
@@ -414,7 +416,9 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
         },
         interrupt: req.interrupt.as_deref(),
         sink: match &req.signals {
-            Some(path) => Some(Box::new(output::StreamFile::create(path)?)),
+            Some(path) => Some(Box::new(
+                output::StreamFile::create(path)?.with_precision(req.csv_precision),
+            )),
             None => None,
         },
         stream_only: req.stream_only && req.plots.is_none(),

@@ -149,6 +149,8 @@ pub struct StreamFile {
     temp: Option<tempfile::TempPath>,
     /// Flush the data to the disk before the rename.
     sync: bool,
+    /// How the signal rows written to it write their numbers.
+    precision: crate::sim::signals::CsvPrecision,
 }
 
 impl StreamFile {
@@ -164,6 +166,7 @@ impl StreamFile {
                 writer: std::io::BufWriter::with_capacity(1 << 16, f),
                 temp: None,
                 sync: false,
+                precision: Default::default(),
             });
         }
         let dir = match path.parent() {
@@ -191,7 +194,13 @@ impl StreamFile {
             writer: std::io::BufWriter::with_capacity(1 << 16, file),
             temp: Some(temp),
             sync: true,
+            precision: Default::default(),
         })
+    }
+
+    /// The same file with signal rows written at `precision`.
+    pub fn with_precision(self, precision: crate::sim::signals::CsvPrecision) -> Self {
+        Self { precision, ..self }
     }
 }
 
@@ -209,12 +218,17 @@ impl crate::sim::signals::RowSink for StreamFile {
         self.write_bytes(line.as_bytes())
     }
 
+    fn precision(&self) -> crate::sim::signals::CsvPrecision {
+        self.precision
+    }
+
     fn finish(self: Box<Self>) -> Result<()> {
         let Self {
             path,
             writer,
             temp,
             sync,
+            precision: _,
         } = *self;
         let file = writer
             .into_inner()

@@ -29,6 +29,46 @@ pub fn push_row_csv(out: &mut String, row: &[f64]) {
     out.push('\n');
 }
 
+/// How a signals CSV writes its numbers.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum CsvPrecision {
+    /// Shortest round-trip digits: the text reads back to the same bits
+    /// (two runs compare to the last bit).
+    #[default]
+    Exact,
+    /// Each value rounded to this many significant digits (correctly, as a
+    /// decimal), then written as [`write_number`] writes that value: smaller
+    /// files for long runs, no longer bit-exact.
+    Significant(u8),
+}
+
+impl CsvPrecision {
+    /// The fewest and most significant digits [`CsvPrecision::Significant`] takes.
+    pub const DIGITS: std::ops::RangeInclusive<u8> = 3..=17;
+}
+
+/// Appends a row as a CSV line at `precision`; `scratch` is reused between calls.
+fn push_row_csv_at(out: &mut String, row: &[f64], precision: CsvPrecision, scratch: &mut String) {
+    let CsvPrecision::Significant(digits) = precision else {
+        return push_row_csv(out, row);
+    };
+    let decimals = usize::from(digits.max(1) - 1);
+    for (j, v) in row.iter().enumerate() {
+        if j > 0 {
+            out.push(',');
+        }
+        let rounded = if v.is_finite() && *v != 0.0 {
+            scratch.clear();
+            let _ = write!(scratch, "{v:.decimals$e}");
+            scratch.parse().unwrap_or(*v)
+        } else {
+            *v
+        };
+        write_number(out, rounded);
+    }
+    out.push('\n');
+}
+
 /// What a run saw of one column, whether or not its rows are kept.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ColumnStats {
@@ -78,6 +118,10 @@ pub trait RowSink: std::fmt::Debug {
     fn write_line(&mut self, line: &str) -> anyhow::Result<()>;
     /// Completes the output (flushed and in place under its final name).
     fn finish(self: Box<Self>) -> anyhow::Result<()>;
+    /// How the lines' numbers are to be written.
+    fn precision(&self) -> CsvPrecision {
+        CsvPrecision::Exact
+    }
 }
 
 /// A table of signals; column 0 is `t`. Rows are kept in memory (the default)
@@ -108,6 +152,9 @@ struct Stream {
     sink: Box<dyn RowSink + Send>,
     error: Option<String>,
     line: String,
+    /// How the numbers are written, and a buffer for rounding them.
+    precision: CsvPrecision,
+    scratch: String,
 }
 
 impl Clone for Signals {
@@ -728,7 +775,7 @@ impl Signals {
             && s.error.is_none()
         {
             s.line.clear();
-            push_row_csv(&mut s.line, row);
+            push_row_csv_at(&mut s.line, row, s.precision, &mut s.scratch);
             if let Err(e) = s.sink.write_line(&s.line) {
                 s.error = Some(format!("{e:#}"));
             }
@@ -744,9 +791,11 @@ impl Signals {
         header.push('\n');
         sink.write_line(&header)?;
         self.stream = Some(Box::new(Stream {
+            precision: sink.precision(),
             sink,
             error: None,
             line: String::new(),
+            scratch: String::new(),
         }));
         Ok(())
     }
