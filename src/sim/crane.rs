@@ -498,9 +498,10 @@ impl Stepper {
         let n = self.units.len();
         let step = self.state.step;
         let supply = self.state.supply_pressure_pa;
-        let answer = match (&mut self.hydraulics, std::mem::take(&mut self.fault_next)) {
-            (link, true) => link.exchange_with_fault(step, &inputs[..n]),
-            (link, false) => link.exchange(step, &inputs[..n], supply),
+        let answer = if std::mem::take(&mut self.fault_next) {
+            self.hydraulics.exchange_with_fault(step, &inputs[..n])
+        } else {
+            self.hydraulics.exchange(step, &inputs[..n], supply)
         };
         let forces = answer.map_err(|e| self.error(e))?;
         if forces.step != step || forces.status != 0 {
