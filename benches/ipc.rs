@@ -2,7 +2,7 @@
 //! (median, p99) with the twin in lockstep (one step per command, state every
 //! step), and the real-time factor a lockstep controller reaches with 1 and 10
 //! steps per command; with the hydraulic task placed automatically, and as a
-//! thread sharing the sim's CPU for comparison.
+//! thread placed by the OS (its hand-overs) for comparison.
 
 use std::path::Path;
 use std::process::{Command, Stdio};
@@ -77,7 +77,7 @@ fn run(steps_per_command: u32, commands: u64, placement: &str) -> Vec<Duration> 
 
 fn main() {
     // CRANETWIN_BENCH_PLACEMENTS=auto,shared,... measures those only
-    let placements = std::env::var("CRANETWIN_BENCH_PLACEMENTS").unwrap_or("auto,shared".into());
+    let placements = std::env::var("CRANETWIN_BENCH_PLACEMENTS").unwrap_or("auto,free".into());
     for placement in placements.split(',') {
         for steps in [1u32, 10] {
             let mut rtt = run(steps, 3000, placement);
