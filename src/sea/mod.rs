@@ -389,16 +389,15 @@ pub struct HullPlacement {
     pub heading_rad: f64,
 }
 
-/// The supply vessel's compiled response.
+/// The supply vessel's compiled response, in the crane vessel's phases: each
+/// coefficient turned by its component's phase shift from the crane vessel
+/// to this hull, `z·e^{iΔ}`, so that both hulls are summed with the same
+/// phasors ([`SeaSampler`]).
 #[derive(Debug, Clone, PartialEq)]
 struct SupplyHull {
     response: VesselResponse,
     placement: HullPlacement,
     compiled: CompiledHull,
-    /// The same response with each coefficient turned by the component's
-    /// phase shift from the crane vessel to this hull, `z·e^{iΔ}`, so that it
-    /// is summed with the crane vessel's phasors ([`SeaSampler`]).
-    on_crane_phasors: CompiledHull,
 }
 
 impl SupplyHull {
@@ -503,7 +502,7 @@ impl SeaSampler {
             hull_sums::<true>(&sea.compiled, p),
             sea.supply
                 .as_ref()
-                .map_or([[0.0; 3]; 3], |s| hull_sums::<true>(&s.on_crane_phasors, p)),
+                .map_or([[0.0; 3]; 3], |s| hull_sums::<true>(&s.compiled, p)),
         ]
     }
 
@@ -726,8 +725,7 @@ impl SeaModel {
         self.supply = Some(SupplyHull {
             response,
             placement,
-            compiled: CompiledHull::new(&own),
-            on_crane_phasors: CompiledHull::new(&shifted),
+            compiled: CompiledHull::new(&shifted),
         });
         self
     }
@@ -900,8 +898,32 @@ mod tests {
                 );
             }
         }
-        // a fresh sampler jumping straight to a step gives the same bits
+        // the supply hull in the crane vessel's phases is the hull in its own
+        // phases (its position's phase shift folded into its coefficients)
         let sea = two_hull_sea(3.0, 8.0, 9);
+        let (response, placement) = sea.supply().expect("supply");
+        let own = CompiledHull::new(&compile_hull(
+            &sea.field,
+            response,
+            placement.position_m,
+            placement.heading_rad,
+        ));
+        for t in [0.3, 7.0, 41.5, 600.25] {
+            let a = motion_of(&own, sea.ramp(t), t);
+            let b = sea.supply_motion(t).expect("supply");
+            for (x, y) in [
+                (a.heave_m, b.heave_m),
+                (a.roll_rad, b.roll_rad),
+                (a.pitch_rad, b.pitch_rad),
+            ] {
+                assert!(
+                    (x - y).abs() < 1e-12 * (1.0 + x.abs()),
+                    "t = {t}: {x} vs {y}"
+                );
+            }
+            assert!(t < 5.0 || a.heave_m.abs() > 1e-3, "a real sea at t = {t}");
+        }
+        // a fresh sampler jumping straight to a step gives the same bits
         let dt = 1e-3;
         let mut sequential = sea.sampler(dt);
         let mut kept = Vec::new();
