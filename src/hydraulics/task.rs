@@ -244,12 +244,12 @@ fn ipc<E: std::fmt::Debug>(what: &'static str) -> impl Fn(E) -> LinkError {
 
 static LINK_COUNTER: AtomicU64 = AtomicU64::new(0);
 
-type Pub<T> = iceoryx2::port::publisher::Publisher<local_threadsafe::Service, T, ()>;
-type Sub<T> = iceoryx2::port::subscriber::Subscriber<local_threadsafe::Service, T, ()>;
+type Pub<T> = iceoryx2::port::publisher::Publisher<local::Service, T, ()>;
+type Sub<T> = iceoryx2::port::subscriber::Subscriber<local::Service, T, ()>;
 
 /// The sim's end of the lockstep link; owns the task thread (joined on drop).
 pub struct HydraulicLink {
-    _node: Node<local_threadsafe::Service>,
+    _node: Node<local::Service>,
     to_task: Pub<KinematicsMsg>,
     from_task: Sub<ForcesMsg>,
     thread: Option<JoinHandle<()>>,
@@ -276,7 +276,7 @@ fn end_reason(thread: Option<JoinHandle<()>>) -> String {
 }
 
 fn open_services(
-    node: &Node<local_threadsafe::Service>,
+    node: &Node<local::Service>,
     id: u64,
 ) -> Result<(PortFactoryPs<KinematicsMsg>, PortFactoryPs<ForcesMsg>), LinkError> {
     let name = |topic: &str| -> Result<ServiceName, LinkError> {
@@ -303,7 +303,7 @@ fn open_services(
 }
 
 type PortFactoryPs<T> = iceoryx2::service::port_factory::publish_subscribe::PortFactory<
-    local_threadsafe::Service,
+    local::Service,
     T,
     (),
 >;
@@ -823,7 +823,7 @@ impl HydraulicLink {
         let ipc_config = iceoryx2::config::Config::default();
         let node = NodeBuilder::new()
             .config(&ipc_config)
-            .create::<local_threadsafe::Service>()
+            .create::<local::Service>()
             .map_err(ipc("node"))?;
         let (kin, forces) = open_services(&node, id)?;
         let from_task = forces
@@ -831,34 +831,59 @@ impl HydraulicLink {
             .create()
             .map_err(ipc("subscriber"))?;
         let to_task = kin.publisher_builder().create().map_err(ipc("publisher"))?;
-        // the task's ports are made before the thread starts, so no message is lost
-        let task_node = NodeBuilder::new()
-            .config(&ipc_config)
-            .create::<local_threadsafe::Service>()
-            .map_err(ipc("task node"))?;
-        let (task_kin, task_forces) = open_services(&task_node, id)?;
-        let task_in = task_kin
-            .subscriber_builder()
-            .create()
-            .map_err(ipc("task subscriber"))?;
-        let task_out = task_forces
-            .publisher_builder()
-            .create()
-            .map_err(ipc("task publisher"))?;
         let unit_count = units.len();
         let sim_wake = Wake::default();
         let task_sim_wake = sim_wake.clone();
         let placer = Placer::new(placement);
         let task_units = units.clone();
+        // the task's ports belong to its thread (the process-local service is
+        // single-threaded per port: no locks on the hot path); the link is
+        // returned once they exist, so no message is lost
+        let (ready_tx, ready_rx) = std::sync::mpsc::sync_channel::<Result<(), LinkError>>(1);
         let thread = std::thread::Builder::new()
             .name("hydraulics".into())
             .spawn(move || {
-                let _node = task_node;
-                if let Err(e) = task_loop(config, task_units, &task_in, &task_out, &task_sim_wake) {
+                let ports = (|| {
+                    let node = NodeBuilder::new()
+                        .config(&ipc_config)
+                        .create::<local::Service>()
+                        .map_err(ipc("task node"))?;
+                    let (task_kin, task_forces) = open_services(&node, id)?;
+                    let input = task_kin
+                        .subscriber_builder()
+                        .create()
+                        .map_err(ipc("task subscriber"))?;
+                    let output = task_forces
+                        .publisher_builder()
+                        .create()
+                        .map_err(ipc("task publisher"))?;
+                    Ok((node, input, output))
+                })();
+                let (_node, input, output) = match ports {
+                    Ok(p) => {
+                        let _ = ready_tx.send(Ok(()));
+                        p
+                    }
+                    Err(e) => {
+                        let _ = ready_tx.send(Err(e));
+                        return;
+                    }
+                };
+                if let Err(e) = task_loop(config, task_units, &input, &output, &task_sim_wake) {
                     tracing::error!("{e}");
                 }
             })
             .map_err(|e| LinkError::Ipc(format!("spawn: {e}")))?;
+        match ready_rx.recv() {
+            Ok(Ok(())) => {}
+            Ok(Err(e)) => return Err(e),
+            Err(_) => {
+                return Err(LinkError::TaskGone {
+                    step: 0,
+                    why: end_reason(Some(thread)),
+                });
+            }
+        }
         Ok(Self {
             _node: node,
             to_task,
