@@ -5,7 +5,8 @@
 //! whether long runs keep their speed and whether runs side by side do.
 //!
 //! `cargo bench --bench crane`; `CRANETWIN_BENCH_LONG=1` makes the long run
-//! 3600 s instead of 600 s.
+//! 3600 s instead of 600 s. The long run is timed in 60 s slices, each beside
+//! a fresh run's first 60 s, so a drifting machine speed cancels.
 
 use std::path::Path;
 use std::sync::Arc;
@@ -331,32 +332,69 @@ fn main() {
     } else {
         600.0
     };
-    // the 60 s run before and after the long one: the machine's speed drifts
-    // (a VM's host) over the minute a long run takes
-    let before_s = full_run_s(&model, 60.0);
-    let long_rtf = long / full_run_s(&model, long);
-    let after_s = full_run_s(&model, 60.0);
-    let short_rtf = 120.0 / (before_s + after_s);
+    // The long run in slices of 60 s, each followed by a fresh run's first 60 s
+    // (a new stepper): both sampled over the same minutes, so the machine's
+    // drift (a VM's host) cancels. Both in the sim's thread (one CPU each in
+    // turn); what is compared is the step's cost with run length.
+    let model_arc = Arc::new(model.clone());
+    let slice_steps = (60.0 / model.solver.mechanics_step_s) as u64;
+    let mut long_stepper =
+        Stepper::placed(Arc::clone(&model_arc), Placement::SharedCore).expect("long stepper");
+    let (mut long_s, mut fresh_s) = (0.0, 0.0);
+    let mut slices = Vec::new();
+    for _ in 0..(long / 60.0) as u64 {
+        let t0 = Instant::now();
+        for _ in 0..slice_steps {
+            long_stepper.step(&mut StepIo::default()).expect("steps");
+        }
+        let slice = t0.elapsed().as_secs_f64();
+        let mut fresh =
+            Stepper::placed(Arc::clone(&model_arc), Placement::SharedCore).expect("fresh stepper");
+        let t0 = Instant::now();
+        for _ in 0..slice_steps {
+            fresh.step(&mut StepIo::default()).expect("steps");
+        }
+        let first = t0.elapsed().as_secs_f64();
+        drop(fresh);
+        slices.push(first / slice);
+        (long_s, fresh_s) = (long_s + slice, fresh_s + first);
+    }
+    let (lo, hi) = slices
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(lo, hi), &r| (lo.min(r), hi.max(r)));
     println!(
-        "\nlong run: 60 s at {short_rtf:.1}× (before {:.1}×, after {:.1}×), {long} s at {long_rtf:.1}× ({:.0} % of the 60 s speed)",
-        60.0 / before_s,
-        60.0 / after_s,
-        100.0 * long_rtf / short_rtf
+        "\nlong run: {long} s at {:.1}×, the first 60 s (fresh runs interleaved) at {:.1}×: {:.1} % of the 60 s speed (slices {:.0}–{:.0} %)",
+        long / long_s,
+        long / fresh_s,
+        100.0 * fresh_s / long_s,
+        100.0 * lo,
+        100.0 * hi
     );
 
     // two runs side by side, each in its own thread: each keeps its solo speed?
-    let solo = full_run_s(&model, 120.0);
-    let pair: Vec<f64> = std::thread::scope(|s| {
-        let a = s.spawn(|| full_run_s(&model, 120.0));
-        let b = s.spawn(|| full_run_s(&model, 120.0));
-        vec![a.join().expect("a"), b.join().expect("b")]
-    });
+    // Five rounds of a solo run then a pair (the machine's speed drifts), the
+    // medians compared.
+    let mut solos = Vec::new();
+    let mut pairs = Vec::new();
+    for _ in 0..5 {
+        solos.push(full_run_s(&model, 120.0));
+        std::thread::scope(|s| {
+            let a = s.spawn(|| full_run_s(&model, 120.0));
+            let b = s.spawn(|| full_run_s(&model, 120.0));
+            pairs.push(a.join().expect("a"));
+            pairs.push(b.join().expect("b"));
+        });
+    }
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let (solo, pair) = (median(&mut solos), median(&mut pairs));
     println!(
-        "side by side: solo {solo:.2} s (sim and task on a core each), two at once {:.2} s and {:.2} s ({:.0} % and {:.0} % of solo speed, {:.0} % of it together; each run then on one core, its task's steps computed in its sim thread)",
-        pair[0],
-        pair[1],
-        100.0 * solo / pair[0],
-        100.0 * solo / pair[1],
-        100.0 * (solo / pair[0] + solo / pair[1])
+        "side by side: solo {solo:.2} s (median of 5; sim and task on a core each), two at once {pair:.2} s each (median of 10; {:.2}–{:.2} s): {:.0} % of solo speed each, {:.0} % together (each run then on one core, its task's steps computed in its sim thread)",
+        pairs[0],
+        pairs[pairs.len() - 1],
+        100.0 * solo / pair,
+        200.0 * solo / pair
     );
 }

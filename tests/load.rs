@@ -390,3 +390,45 @@ fn a_deep_penetration_is_pushed_out_gently_not_launched() {
     );
     assert!(hoist.hook_motion().1.length() < 1e-2, "at rest");
 }
+
+#[test]
+fn a_payload_on_a_heaving_deck_is_carried_by_its_four_corners_alike() {
+    // the container resting on a deck that heaves 1 m at 7 s: to follow it,
+    // the deck must give it m·(g + z̈) — per step the discrete
+    // m·(z_{k+1} − 2·z_k + z_{k−1})/dt + m·g·dt — shared alike by its four
+    // bottom corners (its CoM is over their centre)
+    use cranetwin::mechanics::Pose;
+    use cranetwin::mechanics::load::Deck;
+    use rapier3d_f64::glamx::DVec3;
+    let (amplitude_m, omega) = (0.5, std::f64::consts::TAU / 7.0);
+    let z = |t: f64| amplitude_m * (omega * t).sin();
+    let pose = |t: f64| Pose::from_translation(DVec3::new(0.0, 0.0, z(t)));
+    let (mut hoist, tool, dt) = hoist_on_deck(pose(0.0), DVec3::new(-20.0, 0.0, 30.0));
+    let m = hoist.mass_kg;
+    let (mut worst_sum, mut worst_share): (f64, f64) = (0.0, 0.0);
+    for k in 0..6000 {
+        let t = k as f64 * dt;
+        hoist.apply(tool, DVec3::ZERO, 0.0);
+        hoist.set_next_deck_pose(Deck::Own, pose(t + dt));
+        hoist.step(t);
+        if k < 1000 {
+            continue; // settled
+        }
+        let normals: Vec<f64> = hoist
+            .state
+            .contact_impulses_n_s
+            .iter()
+            .map(|(_, p)| p[0])
+            .collect();
+        assert_eq!(normals.len(), 4, "four corners carry it at {t} s");
+        let expected = m * (z(t + dt) - 2.0 * z(t) + z(t - dt)) / dt + m * G * dt;
+        let sum: f64 = normals.iter().sum();
+        worst_sum = worst_sum.max((sum - expected).abs() / expected);
+        for n in &normals {
+            worst_share = worst_share.max((n / (sum / 4.0) - 1.0).abs());
+        }
+    }
+    eprintln!("worst: sum {worst_sum:.2e}, one corner's share {worst_share:.2e}");
+    assert!(worst_sum < 1e-3, "the deck carries m·(g + z̈): {worst_sum}");
+    assert!(worst_share < 1e-2, "the corners alike: {worst_share}");
+}

@@ -302,11 +302,8 @@ fn open_services(
     Ok((kin, forces))
 }
 
-type PortFactoryPs<T> = iceoryx2::service::port_factory::publish_subscribe::PortFactory<
-    local::Service,
-    T,
-    (),
->;
+type PortFactoryPs<T> =
+    iceoryx2::service::port_factory::publish_subscribe::PortFactory<local::Service, T, ()>;
 
 /// Why a wait ended without a sample.
 enum WaitEnd {

@@ -79,6 +79,10 @@ pub struct HoistState {
     pub body: [f64; 13],
     /// The decks' world poses now (translation, rotation x, y, z, w).
     pub decks: Vec<[f64; 7]>,
+    /// The contact impulses of the last step that carried load, per contact
+    /// slot (deck × point): normal and the two tangents along the deck's x
+    /// and y [N·s]. The next step starts its sweeps from them (warm start).
+    pub contact_impulses_n_s: Vec<(u16, [f64; 3])>,
 }
 
 /// What the rope does at an instant.
@@ -149,7 +153,12 @@ const CONTACT_BIAS: f64 = 0.2;
 const CONTACT_MAX_PUSH_M_S: f64 = 0.5;
 /// Most contact points of one step: the payload's eight corners and the
 /// hook's lowest point, on each deck.
-const MAX_CONTACTS: usize = 9 * MAX_DECKS;
+const MAX_CONTACTS: usize = POINTS_PER_DECK * MAX_DECKS;
+/// The hook's lowest point and the payload's eight corners.
+const POINTS_PER_DECK: usize = 9;
+/// The sweeps stop once a whole sweep changes no contact point's velocity by
+/// more than this [m/s] (0.01 mm/s: 10 nm of travel in a 1 ms step).
+const CONTACT_TOLERANCE_M_S: f64 = 1.0e-5;
 
 /// One contact of a step: per direction d (normal, two tangents) the lever
 /// r × d, the angular velocity a unit impulse along d gives, I⁻¹(r × d), and
@@ -158,6 +167,8 @@ const MAX_CONTACTS: usize = 9 * MAX_DECKS;
 #[derive(Debug, Clone, Copy, Default)]
 struct Contact {
     deck: usize,
+    /// deck × point: the same contact in the next step.
+    slot: u16,
     dir: [DVec3; 3],
     lever: [DVec3; 3],
     spin: [DVec3; 3],
@@ -188,9 +199,9 @@ pub struct Hoist {
     pub reach_m: f64,
     /// Mechanics step [s].
     pub dt_s: f64,
-    /// Contact impulse sweeps per step (projected Gauss–Seidel; the crane's
-    /// `solver_iterations`): a payload on a deck needs few (the friction
-    /// test's slide is within 0.05 % at 4); 8 cost 1.2 µs more per resting step.
+    /// The most contact impulse sweeps per step (projected Gauss–Seidel, warm
+    /// started, ending at [`CONTACT_TOLERANCE_M_S`]; the crane's
+    /// `solver_iterations`): a payload resting on a deck takes about one.
     pub contact_iterations: usize,
     /// The state.
     pub state: HoistState,
@@ -501,8 +512,9 @@ impl Hoist {
         // contact points
         let mut contacts = std::mem::take(&mut self.contacts);
         contacts.clear();
+        let mut warm = std::mem::take(&mut self.state.contact_impulses_n_s);
         // the points in the world once, and a sphere around them all
-        let mut points = [DVec3::ZERO; MAX_CONTACTS / MAX_DECKS];
+        let mut points = [DVec3::ZERO; POINTS_PER_DECK];
         for (p, local) in points.iter_mut().zip(&self.contact_points_m) {
             *p = hook + rot * *local;
         }
@@ -552,20 +564,40 @@ impl Hoist {
                 let dir = [d.normal, t0, d.normal.cross(t0)];
                 let lever = dir.map(|u| r.cross(u));
                 let spin = lever.map(|l| inv_inertia * l);
+                let slot = (i * POINTS_PER_DECK + k) as u16;
+                // warm start: the impulses this contact carried last step, the
+                // friction within the cone of the normal one
+                let impulse = match warm.iter().find(|(s, _)| *s == slot) {
+                    Some(&(_, [n, t1, t2])) => {
+                        let limit = model.friction * n;
+                        [n, t1.clamp(-limit, limit), t2.clamp(-limit, limit)]
+                    }
+                    None => [0.0; 3],
+                };
                 contacts.push(Contact {
                     deck: i,
+                    slot,
                     dir,
                     lever,
                     spin,
                     deck_speed: dir.map(|u| deck_velocity.dot(u)),
                     target_n,
                     mass: [0, 1, 2].map(|k| 1.0 / (inv_mass + lever[k].dot(spin[k]))),
-                    impulse: [0.0; 3],
+                    impulse,
                     mu: model.friction,
                 });
             }
         }
+        // the warm start's impulses applied, then sweeps until one changes no
+        // contact point's velocity by more than the tolerance
+        for c in &contacts {
+            for k in 0..3 {
+                v += (inv_mass * c.impulse[k]) * c.dir[k];
+                w += c.impulse[k] * c.spin[k];
+            }
+        }
         for _ in 0..self.contact_iterations {
+            let mut largest_m_s: f64 = 0.0;
             for c in contacts.iter_mut() {
                 // the contact point's velocity relative to the deck along d_k
                 let rel = |v: DVec3, w: DVec3, k: usize| {
@@ -576,6 +608,7 @@ impl Hoist {
                 let old = c.impulse[0];
                 c.impulse[0] = (old + c.mass[0] * (c.target_n - vn)).max(0.0);
                 let dp = c.impulse[0] - old;
+                largest_m_s = largest_m_s.max(dp.abs() / c.mass[0]);
                 v += (inv_mass * dp) * c.dir[0];
                 w += dp * c.spin[0];
                 // friction in the two tangent directions
@@ -585,11 +618,23 @@ impl Hoist {
                     let old = c.impulse[k];
                     c.impulse[k] = (old - c.mass[k] * vt).clamp(-limit, limit);
                     let dp = c.impulse[k] - old;
+                    largest_m_s = largest_m_s.max(dp.abs() / c.mass[k]);
                     v += (inv_mass * dp) * c.dir[k];
                     w += dp * c.spin[k];
                 }
             }
+            if largest_m_s <= CONTACT_TOLERANCE_M_S {
+                break;
+            }
         }
+        warm.clear();
+        warm.extend(
+            contacts
+                .iter()
+                .filter(|c| c.impulse[0] > 0.0)
+                .map(|c| (c.slot, c.impulse)),
+        );
+        self.state.contact_impulses_n_s = warm;
         let mut touching = [false; MAX_DECKS];
         for c in &contacts {
             if c.impulse[0] > 0.0 {
