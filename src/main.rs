@@ -27,10 +27,19 @@ enum ControlArg {
     External,
 }
 
-/// The significant digits `--csv-digits` takes.
-fn digit_range() -> std::ops::RangeInclusive<i64> {
-    let d = cranetwin::sim::signals::CsvPrecision::DIGITS;
-    i64::from(*d.start())..=i64::from(*d.end())
+/// `--csv-digits`: `exact` or a number of significant digits in range.
+fn parse_csv_digits(s: &str) -> Result<cranetwin::sim::signals::CsvPrecision, String> {
+    use cranetwin::sim::signals::CsvPrecision;
+    if s == "exact" {
+        return Ok(CsvPrecision::Exact);
+    }
+    let range = CsvPrecision::DIGITS;
+    match s.parse::<u8>() {
+        Ok(n) if range.contains(&n) => Ok(CsvPrecision::Significant(n)),
+        _ => Err(format!(
+            "`{s}` is neither `exact` nor a number of significant digits in {range:?}"
+        )),
+    }
 }
 
 /// Where the hydraulic task runs (`--task-placement`); never changes a result.
@@ -199,10 +208,11 @@ enum Command {
         /// one CPU. Only the speed depends on it, never a result.
         #[arg(long, value_enum, default_value_t = PlacementArg::Auto)]
         task_placement: PlacementArg,
-        /// Round the signals CSV's numbers to N significant digits (3–17; default: exact,
-        /// shortest round-trip digits). Smaller files for long runs; no longer bit-exact.
-        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u8).range(digit_range()), requires = "signals")]
-        csv_digits: Option<u8>,
+        /// The signals CSV's numbers: N significant digits (3–17; default 15, as many as a
+        /// double always carries), or `exact`: shortest round-trip digits (up to 17), the
+        /// text reading back to the same bits (two runs compare to the last bit).
+        #[arg(long, value_name = "N|exact", value_parser = parse_csv_digits, requires = "signals")]
+        csv_digits: Option<cranetwin::sim::signals::CsvPrecision>,
     },
     /// Package a crane scene as an FMI 2.0 co-simulation FMU (docs/fmu.md).
     ///
@@ -473,10 +483,7 @@ fn main() -> ExitCode {
                     // the CLI streams its signals: memory stays flat with run length
                     stream_only: true,
                     placement: task_placement.placement(),
-                    csv_precision: csv_digits.map_or(
-                        cranetwin::sim::signals::CsvPrecision::Exact,
-                        cranetwin::sim::signals::CsvPrecision::Significant,
-                    ),
+                    csv_precision: csv_digits.unwrap_or_default(),
                 })
             })
             .map(|outcome| {

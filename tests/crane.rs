@@ -380,8 +380,18 @@ fn csv_digits_round_every_number_and_nothing_else() {
             .expect("runs");
         (out, csv)
     };
-    let (out, exact) = run(&[], "exact.csv");
+    let (out, exact) = run(&["--csv-digits", "exact"], "exact.csv");
     assert!(out.status.success());
+    // the default is 15 significant digits
+    let (out, default) = run(&[], "default.csv");
+    assert!(out.status.success());
+    let (out, fifteen) = run(&["--csv-digits", "15"], "fifteen.csv");
+    assert!(out.status.success());
+    let (default, fifteen) = (
+        std::fs::read(default).expect("csv"),
+        std::fs::read(fifteen).expect("csv"),
+    );
+    assert!(default == fifteen, "the default is --csv-digits 15");
     let (out, rounded) = run(&["--csv-digits", "6"], "six.csv");
     assert!(
         out.status.success(),

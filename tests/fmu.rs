@@ -97,6 +97,7 @@ fn replayed_run(
         .arg(&log_path)
         .arg("--signals")
         .arg(&run_csv)
+        .args(["--csv-digits", "exact"])
         .current_dir(repo())
         .output()
         .expect("run");

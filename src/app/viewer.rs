@@ -1375,7 +1375,14 @@ pub fn view(req: ViewRequest) -> Result<()> {
         }
     }
     if let Some(path) = &viewer.req.signals {
-        crate::output::write_atomic(path, viewer.sim.signals.to_csv().as_bytes())?;
+        crate::output::write_atomic(
+            path,
+            viewer
+                .sim
+                .signals
+                .to_csv_at(crate::sim::signals::CsvPrecision::default())
+                .as_bytes(),
+        )?;
         println!("wrote {}", path.display());
     }
     if let Some(path) = &viewer.req.log_commands {
