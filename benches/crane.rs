@@ -30,6 +30,15 @@ fn per_step_us(wall_s: f64, steps: u64) -> f64 {
     wall_s / steps as f64 * 1e6
 }
 
+/// Seconds `stepper` takes for `steps` steps of its scene's commands.
+fn steps_s(stepper: &mut Stepper, steps: u64) -> f64 {
+    let t0 = Instant::now();
+    for _ in 0..steps {
+        stepper.step(&mut StepIo::default()).expect("steps");
+    }
+    t0.elapsed().as_secs_f64()
+}
+
 /// The product path: `sim::run` with signals recorded (in memory).
 fn full_run_s(model: &Model, sim_s: f64) -> f64 {
     let t0 = Instant::now();
@@ -69,11 +78,7 @@ fn split(scene: &str, sim_s: f64) {
     let model_arc = Arc::new(model.clone());
     let mut stepper =
         Stepper::placed(Arc::clone(&model_arc), Placement::SharedCore).expect("shared stepper");
-    let t0 = Instant::now();
-    for _ in 0..steps {
-        stepper.step(&mut StepIo::default()).expect("steps");
-    }
-    let inline_s = t0.elapsed().as_secs_f64();
+    let inline_s = steps_s(&mut stepper, steps);
     // its claim on a CPU ends with it: the runs below may spread
     drop(stepper);
 
@@ -343,18 +348,10 @@ fn main() {
     let (mut long_s, mut fresh_s) = (0.0, 0.0);
     let mut slices = Vec::new();
     for _ in 0..(long / 60.0) as u64 {
-        let t0 = Instant::now();
-        for _ in 0..slice_steps {
-            long_stepper.step(&mut StepIo::default()).expect("steps");
-        }
-        let slice = t0.elapsed().as_secs_f64();
+        let slice = steps_s(&mut long_stepper, slice_steps);
         let mut fresh =
             Stepper::placed(Arc::clone(&model_arc), Placement::SharedCore).expect("fresh stepper");
-        let t0 = Instant::now();
-        for _ in 0..slice_steps {
-            fresh.step(&mut StepIo::default()).expect("steps");
-        }
-        let first = t0.elapsed().as_secs_f64();
+        let first = steps_s(&mut fresh, slice_steps);
         drop(fresh);
         slices.push(first / slice);
         (long_s, fresh_s) = (long_s + slice, fresh_s + first);

@@ -275,31 +275,51 @@ fn end_reason(thread: Option<JoinHandle<()>>) -> String {
     }
 }
 
-fn open_services(
+/// A side's node and its ports: subscribed to `S`, publishing `P`.
+type Endpoint<S, P> = (Node<local::Service>, Sub<S>, Pub<P>);
+
+/// One side of the link: its own node (a `local` port is single-threaded, so
+/// each thread makes its own), subscribed to `topics.0` and publishing `topics.1`.
+fn endpoint<S, P>(
+    config: &iceoryx2::config::Config,
+    id: u64,
+    topics: (&str, &str),
+) -> Result<Endpoint<S, P>, LinkError>
+where
+    S: std::fmt::Debug + Copy + ZeroCopySend,
+    P: std::fmt::Debug + Copy + ZeroCopySend,
+{
+    let node = NodeBuilder::new()
+        .config(config)
+        .create::<local::Service>()
+        .map_err(ipc("node"))?;
+    let input = service::<S>(&node, id, topics.0)?
+        .subscriber_builder()
+        .create()
+        .map_err(ipc("subscriber"))?;
+    let output = service::<P>(&node, id, topics.1)?
+        .publisher_builder()
+        .create()
+        .map_err(ipc("publisher"))?;
+    Ok((node, input, output))
+}
+
+/// The link's service `topic` carrying `T`, opened or created.
+fn service<T: std::fmt::Debug + Copy + ZeroCopySend>(
     node: &Node<local::Service>,
     id: u64,
-) -> Result<(PortFactoryPs<KinematicsMsg>, PortFactoryPs<ForcesMsg>), LinkError> {
-    let name = |topic: &str| -> Result<ServiceName, LinkError> {
-        format!("cranetwin/hydraulics/{id}/{topic}")
-            .as_str()
-            .try_into()
-            .map_err(ipc("service name"))
-    };
-    let kin = node
-        .service_builder(&name("kinematics")?)
-        .publish_subscribe::<KinematicsMsg>()
+    topic: &str,
+) -> Result<PortFactoryPs<T>, LinkError> {
+    let name: ServiceName = format!("cranetwin/hydraulics/{id}/{topic}")
+        .as_str()
+        .try_into()
+        .map_err(ipc("service name"))?;
+    node.service_builder(&name)
+        .publish_subscribe::<T>()
         .subscriber_max_buffer_size(4)
         .history_size(0)
         .open_or_create()
-        .map_err(ipc("kinematics service"))?;
-    let forces = node
-        .service_builder(&name("forces")?)
-        .publish_subscribe::<ForcesMsg>()
-        .subscriber_max_buffer_size(4)
-        .history_size(0)
-        .open_or_create()
-        .map_err(ipc("forces service"))?;
-    Ok((kin, forces))
+        .map_err(ipc("service"))
 }
 
 type PortFactoryPs<T> =
@@ -818,16 +838,7 @@ impl HydraulicLink {
         let id = LINK_COUNTER.fetch_add(1, Ordering::Relaxed);
         // an explicit default config: no config-file search and no warning about it
         let ipc_config = iceoryx2::config::Config::default();
-        let node = NodeBuilder::new()
-            .config(&ipc_config)
-            .create::<local::Service>()
-            .map_err(ipc("node"))?;
-        let (kin, forces) = open_services(&node, id)?;
-        let from_task = forces
-            .subscriber_builder()
-            .create()
-            .map_err(ipc("subscriber"))?;
-        let to_task = kin.publisher_builder().create().map_err(ipc("publisher"))?;
+        let (node, from_task, to_task) = endpoint(&ipc_config, id, ("forces", "kinematics"))?;
         let unit_count = units.len();
         let sim_wake = Wake::default();
         let task_sim_wake = sim_wake.clone();
@@ -840,22 +851,7 @@ impl HydraulicLink {
         let thread = std::thread::Builder::new()
             .name("hydraulics".into())
             .spawn(move || {
-                let ports = (|| {
-                    let node = NodeBuilder::new()
-                        .config(&ipc_config)
-                        .create::<local::Service>()
-                        .map_err(ipc("task node"))?;
-                    let (task_kin, task_forces) = open_services(&node, id)?;
-                    let input = task_kin
-                        .subscriber_builder()
-                        .create()
-                        .map_err(ipc("task subscriber"))?;
-                    let output = task_forces
-                        .publisher_builder()
-                        .create()
-                        .map_err(ipc("task publisher"))?;
-                    Ok((node, input, output))
-                })();
+                let ports = endpoint(&ipc_config, id, ("kinematics", "forces"));
                 let (_node, input, output) = match ports {
                     Ok(p) => {
                         let _ = ready_tx.send(Ok(()));
