@@ -201,7 +201,7 @@ pub struct Hoist {
     pub dt_s: f64,
     /// The most contact impulse sweeps per step (projected Gauss–Seidel, warm
     /// started, ending at [`CONTACT_TOLERANCE_M_S`]; the crane's
-    /// `solver_iterations`): a payload resting on a deck takes about one.
+    /// `solver_iterations`): a payload resting on a moving deck takes about two.
     pub contact_iterations: usize,
     /// The state.
     pub state: HoistState,
