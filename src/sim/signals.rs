@@ -99,7 +99,8 @@ fn write_rounded(out: &mut String, v: f64, digits: u8, scratch: &mut String) {
     }
     let keep = usize::from(digits);
     if n <= keep {
-        return write_number(out, v);
+        // already short enough: its shortest digits, as `write_number` places them
+        return write_decimal(out, v < 0.0, &d[..n], exponent);
     }
     if keep > f64::DIGITS as usize || (d[keep] == 5 && n == keep + 1) {
         return write_rounded_exactly(out, v, digits, scratch);
