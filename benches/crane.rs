@@ -12,7 +12,9 @@ use std::path::Path;
 use std::sync::Arc;
 use std::time::Instant;
 
-use cranetwin::hydraulics::task::{HydraulicLink, Placement, TaskConfig, UnitInput};
+use cranetwin::hydraulics::task::{
+    HydraulicLink, MAX_UNITS, Placement, TaskConfig, TaskUnit, UnitInput, UnitOutput, advance_units,
+};
 use cranetwin::mechanics::{BaseMotion, Mechanics, still_vessel_pose};
 use cranetwin::model::{Mechanism, Model, Plant};
 use cranetwin::sim::RunOptions;
@@ -136,22 +138,34 @@ fn split(scene: &str, sim_s: f64) {
         dt_s: model.solver.hydraulic_step_s,
         substeps: model.solver.substeps,
     };
-    let params: Vec<_> = crane_model
+    let units: Vec<_> = crane_model
         .units()
-        .map(|u| model.actuators[crane_model.drives[u.drive].actuator].params)
+        .map(|u| TaskUnit {
+            params: model.actuators[crane_model.drives[u.drive].actuator].params,
+            count: u.count as u32,
+        })
         .collect();
     let input = UnitInput {
         command: 0.5,
         position: 0.5,
         velocity: 0.01,
+        end_position: 0.50001,
+        end_velocity: 0.01,
         state: [0.5, 0.0, 100.0e5, 50.0e5],
     };
+    let inputs = vec![input; units.len()];
+    let mut out = [UnitOutput::default(); MAX_UNITS];
     let t0 = Instant::now();
     let mut sink = 0.0;
     for _ in 0..steps {
-        for p in &params {
-            sink += cranetwin::hydraulics::task::advance_unit(&config, p, &input).mean_force;
-        }
+        let supply = advance_units(
+            &config,
+            &units,
+            &inputs,
+            model.hpu.supply_pressure_pa,
+            &mut out,
+        );
+        sink += out[0].force + supply.pressure_pa;
     }
     let hyd_s = t0.elapsed().as_secs_f64();
     assert!(sink.is_finite());
@@ -200,7 +214,7 @@ fn split(scene: &str, sim_s: f64) {
     println!("    sea (vessel motion and rates)                             {sea_us:7.2} µs");
     println!(
         "    hydraulics alone ({} units)                               {hyd_us:7.2} µs",
-        params.len()
+        units.len()
     );
     println!(
         "    the rest of a step (inline − mechanics − sea − hydraulics) {:7.2} µs",

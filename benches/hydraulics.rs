@@ -26,7 +26,7 @@ fn substep(c: &mut Criterion) {
             let mut state = ActuatorState::at_rest(&params, 80.0e5, 40.0e5);
             c.bench_function(&format!("hydraulic_substep/{name}/{integrator:?}"), |b| {
                 b.iter(|| {
-                    black_box(advance_actuator(
+                    advance_actuator(
                         &params,
                         &hpu,
                         integrator,
@@ -36,7 +36,8 @@ fn substep(c: &mut Criterion) {
                         black_box(0.01),
                         1.0e-4,
                         1,
-                    ))
+                    );
+                    black_box(&state);
                 })
             });
         }

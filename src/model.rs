@@ -39,6 +39,25 @@ pub struct ActuatorModel {
     pub initial_pressure_a_pa: f64,
     /// Initial chamber/line B pressure [Pa].
     pub initial_pressure_b_pa: f64,
+    /// A holding brake on what the motor drives (`[actuators.NAME.brake]`).
+    pub brake: Option<BrakeModel>,
+}
+
+/// A spring-applied, hydraulically released holding brake on what a motor
+/// drives (the king's slew, the winch drum), as standard on offshore cranes:
+/// released while the drive's valve is commanded, applied once the command
+/// has stayed neutral for `apply_delay_s` (and released throughout while the
+/// tool-point controller drives the crane). Applied, it holds the joint still
+/// with any torque up to `holding_torque_n_m` and slips with that torque
+/// beyond it (docs/hydraulics.md).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BrakeModel {
+    /// Holding torque at the king or the drum [N·m].
+    pub holding_torque_n_m: f64,
+    /// Command magnitude above which the brake is released [-].
+    pub release_command: f64,
+    /// Neutral time before the brake applies [s].
+    pub apply_delay_s: f64,
 }
 
 /// The hydraulics-only bench: one actuator on a lumped mass (the thesis' Test #1).
@@ -406,6 +425,8 @@ pub struct DriveModel {
     pub mechanism: Mechanism,
     /// Hydraulic units in parallel (the actuator's `count`).
     pub count: u32,
+    /// Its holding brake (the actuator's).
+    pub brake: Option<BrakeModel>,
 }
 
 /// One hydraulic unit of the task: which drive, what it moves, which of the drive's units.

@@ -448,8 +448,8 @@ fn a_divergent_step_is_stopped_with_the_signals_kept() {
 name = "too_coarse"
 duration_s = 20.0
 [solver]
-mechanics_step_s = 0.016
-output_interval_s = 0.016
+mechanics_step_s = 0.025
+output_interval_s = 0.025
 [crane]
 [actuators.main.command]
 program = "constant"

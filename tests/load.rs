@@ -326,7 +326,7 @@ fn slide_on_a_tilted_deck(tilt_deg: f64) -> (f64, f64) {
     for k in 0..2000 {
         hoist.apply(tool, DVec3::ZERO, 0.0);
         hoist.set_next_deck_pose(Deck::Own, deck_pose);
-        hoist.step(k as f64 * dt);
+        hoist.step(k as f64 * dt, None);
         if k == 999 || k == 1999 {
             let p = deck_pose.inverse_transform_point(hoist.hook_m());
             at[(k / 1000) as usize] = p.x - start.x;
@@ -376,7 +376,7 @@ fn a_deep_penetration_is_pushed_out_gently_not_launched() {
     for k in 0..2000 {
         hoist.apply(tool, DVec3::ZERO, 0.0);
         hoist.set_next_deck_pose(Deck::Own, deck);
-        hoist.step(k as f64 * dt);
+        hoist.step(k as f64 * dt, None);
         fastest = fastest.max(hoist.hook_motion().1.z);
     }
     assert!(
@@ -410,7 +410,7 @@ fn a_payload_on_a_heaving_deck_is_carried_by_its_four_corners_alike() {
         let t = k as f64 * dt;
         hoist.apply(tool, DVec3::ZERO, 0.0);
         hoist.set_next_deck_pose(Deck::Own, pose(t + dt));
-        hoist.step(t);
+        hoist.step(t, None);
         if k < 1000 {
             continue; // settled
         }

@@ -128,7 +128,8 @@ fn the_reference_table_has_every_case_and_judges_it() {
         let ps: f64 = f[col("min_supply_pressure_bar")].parse().expect("supply");
         assert!((200.0..260.0).contains(&ps), "{l}");
     }
-    // Hs 3 m moves the crane harder than Hs 0.5 m at the same Tp and heading
+    // Hs 3 m moves the crane harder than Hs 0.5 m at the same Tp and heading:
+    // the slew brake holds the king against the heel (its lines see none of it)
     let get = |hs: &str, tp: &str, dir: &str| -> f64 {
         let row = lines[1..]
             .iter()
@@ -139,9 +140,14 @@ fn the_reference_table_has_every_case_and_judges_it() {
                     && f[col("sea.direction_deg")] == dir
             })
             .expect("case");
-        row[col("max_chamber_pressure_bar")].parse().expect("p")
+        row[col("max_brake_pct")].parse().expect("brake")
     };
-    assert!(get("3.0", "9.0", "90.0") > get("0.5", "9.0", "90.0") + 10.0);
+    assert!(
+        get("3.0", "9.0", "90.0") > 3.0 * get("0.5", "9.0", "90.0"),
+        "brake {} % vs {} %",
+        get("3.0", "9.0", "90.0"),
+        get("0.5", "9.0", "90.0")
+    );
 }
 
 #[test]

@@ -169,18 +169,18 @@ fn chamber_rates(
     rates
 }
 
-/// The rates of `[y, ẏ, p_A, p_B]`, the piston force *without* friction,
-/// `F_hydraulic − F_upper + F_lower`, and the valve's supply draw
-/// ([`super::valve::supply_draw_m3_s`]). Friction depends on the velocity
-/// alone, which is constant over a mechanics step, so the substepping adds it once.
-pub fn cylinder_rates_frictionless(
+/// The rates of `[y, ẏ, p_A, p_B]` and the valve's supply draw
+/// ([`super::valve::supply_draw_m3_s`]): what a hydraulic substep integrates.
+/// The piston force is not needed inside a step: the mechanics apply the force
+/// of the state at the step's start ([`cylinder_outputs`]).
+pub fn chamber_rates_and_draw(
     cyl: &CylinderParams,
     hpu: &HpuParams,
     state: &[f64; 4],
     command: f64,
     x_m: f64,
     v_m_s: f64,
-) -> ([f64; 4], [f64; 2]) {
+) -> ([f64; 4], [f64; 1]) {
     let s = CylinderState::from_array(*state);
     let opening = metering_opening(&s.spool);
     let (q_a, q_b) = port_flows_m3_s(
@@ -190,15 +190,9 @@ pub fn cylinder_rates_frictionless(
         s.chamber_a_pressure_pa,
         s.chamber_b_pressure_pa,
     );
-    let hydraulic = s.chamber_a_pressure_pa * cyl.piston_area_m2()
-        - s.chamber_b_pressure_pa * cyl.annulus_area_m2();
-    let (upper, lower) = end_stop_forces_n(&cyl.end_stop, cyl.stroke_m, x_m, v_m_s);
     (
         chamber_rates(cyl, hpu.tank_pressure_pa, &s, command, x_m, v_m_s, q_a, q_b),
-        [
-            hydraulic - upper + lower,
-            super::valve::supply_draw_m3_s(opening, q_a, q_b),
-        ],
+        [super::valve::supply_draw_m3_s(opening, q_a, q_b)],
     )
 }
 
@@ -325,14 +319,9 @@ mod tests {
         };
         // Closed valve, x = 1 m, v = 0.05 m/s.
         let (rates, out) = cylinder_rates(&c, &hpu, &s, 0.0, 1.0, 0.05);
-        let (rates_nf, force_nf) =
-            cylinder_rates_frictionless(&c, &hpu, &s.to_array(), 0.0, 1.0, 0.05);
-        assert_eq!(rates, rates_nf);
-        assert!(close(
-            force_nf[0] - friction_force_n(&c.friction, 0.05),
-            out.piston_force_n,
-            1e-12
-        ));
+        let (rates_substep, draw) = chamber_rates_and_draw(&c, &hpu, &s.to_array(), 0.0, 1.0, 0.05);
+        assert_eq!(rates, rates_substep);
+        assert_eq!(draw, [0.0], "a closed valve draws nothing");
         let fh = 100.0e5 * c.piston_area_m2() - 20.0e5 * c.annulus_area_m2();
         assert!(close(out.hydraulic_force_n, fh, 1e-12));
         let ff = friction_force_n(&c.friction, 0.05);

@@ -170,9 +170,11 @@ pub fn store_state(state: &mut ActuatorState, a: [f64; 4]) {
 }
 
 /// Advances one actuator over a mechanics step of `substeps` hydraulic steps of
-/// `dt_s`, with the rod moving at constant `velocity` from `position` (the
-/// mechanics' state at the start of the step) and the command held. Returns the
-/// force averaged over the step, which is what the mechanics apply.
+/// `dt_s`, with the rod moving from `position` at the constant `velocity` and
+/// the command held. `velocity` is the step's mean rate, the mechanics'
+/// displacement over the step divided by the step, so the oil is compressed by
+/// exactly the displacement the mechanics made (docs/hydraulics.md, "The
+/// coupling").
 #[allow(clippy::too_many_arguments)] // reason: the lockstep exchange's full input, all scalars
 pub fn advance_actuator(
     params: &ActuatorParams,
@@ -184,11 +186,10 @@ pub fn advance_actuator(
     velocity: f64,
     dt_s: f64,
     substeps: u32,
-) -> f64 {
+) {
     let mut y = state.to_array();
-    let mut force_sum = 0.0;
     for k in 0..substeps {
-        let (next, [mean_force, _]) = substep_actuator(
+        (y, _) = substep_actuator(
             params,
             hpu,
             integrator,
@@ -198,26 +199,13 @@ pub fn advance_actuator(
             f64::from(k) * dt_s,
             dt_s,
         );
-        y = next;
-        force_sum += mean_force;
     }
     store_state(state, y);
-    force_sum / f64::from(substeps.max(1)) - friction_n(params, velocity)
-}
-
-/// Friction of an actuator at a velocity (cylinders; a motor's bearing
-/// friction is in its torque) [N].
-pub fn friction_n(params: &ActuatorParams, velocity: f64) -> f64 {
-    // friction depends on the (constant) velocity only: once per mechanics step
-    match params {
-        ActuatorParams::Cylinder(c) => cylinder::friction_force_n(&c.friction, velocity),
-        ActuatorParams::Motor(_) => 0.0,
-    }
 }
 
 /// One hydraulic step of one actuator from `y` at `t0_s` into the mechanics
 /// step (the rod at `position + velocity·t`), floored: the new state and the
-/// step means of `[force without friction, supply draw]`.
+/// valve's mean supply draw over the step [m³/s].
 #[allow(clippy::too_many_arguments)] // reason: one substep's full input, all scalars
 pub fn substep_actuator(
     params: &ActuatorParams,
@@ -228,20 +216,20 @@ pub fn substep_actuator(
     (position, velocity): (f64, f64),
     t0_s: f64,
     dt_s: f64,
-) -> ([f64; 4], [f64; 2]) {
-    let (next, means) = integrate::step(integrator, y, dt_s, |tau, s| {
+) -> ([f64; 4], f64) {
+    let (next, [draw]) = integrate::step(integrator, y, dt_s, |tau, s| {
         let x = position + velocity * (t0_s + tau);
         match params {
             ActuatorParams::Cylinder(c) => {
-                cylinder::cylinder_rates_frictionless(c, hpu, s, command, x, velocity)
+                cylinder::chamber_rates_and_draw(c, hpu, s, command, x, velocity)
             }
             ActuatorParams::Motor(_) => {
                 let (r, sample) = actuator_rates(params, hpu, s, command, x, velocity);
-                (r, [sample.force, sample.supply_draw_m3_s])
+                (r, [sample.supply_draw_m3_s])
             }
         }
     });
-    (floor_pressures(next), means)
+    (floor_pressures(next), draw)
 }
 
 /// Below this magnitude the spool's position [-] and rate [1/s] are set to

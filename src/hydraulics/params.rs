@@ -142,6 +142,10 @@ pub struct ValveParams {
     /// Port relief and anti-cavitation valves on both chambers (lines);
     /// `None`: the thesis' circuit without them.
     pub limits: Option<PortLimits>,
+    /// A check valve in the P port (standard on a proportional crane valve):
+    /// oil flows from the supply into a port, never from a port above the
+    /// supply pressure back into the supply line. `false`: the thesis' valve.
+    pub supply_check: bool,
 }
 
 /// Port relief valves to tank and anti-cavitation check valves from tank on
@@ -191,6 +195,7 @@ impl Default for ValveParams {
             spool_bandwidth_rad_s: 30.0,
             spool_damping_ratio: 0.8,
             limits: None,
+            supply_check: false,
         }
     }
 }

@@ -1,10 +1,12 @@
 //! The hydraulic task: a named thread that computes every hydraulic unit's
 //! step and exchanges with the mechanics in lockstep over iceoryx2
-//! publish-subscribe. Each mechanics step the sim publishes a [`KinematicsMsg`]
-//! (step index; per unit its command, stroke, rate and hydraulic state at the
-//! start of the step); the task advances each unit by its substeps and
-//! publishes a [`ForcesMsg`] for the same step index with the mean force and
-//! the state at the end of the step. The task keeps no state between steps, so
+//! publish-subscribe. Each mechanics step the mechanics advance first, with
+//! the forces of the hydraulic state at the step's start; then the sim
+//! publishes a [`KinematicsMsg`] (step index; per unit its command, its
+//! hydraulic state at the start of the step and the motion the mechanics made
+//! over it); the task advances each unit by its substeps along that motion and
+//! publishes a [`ForcesMsg`] for the same step index with the state at the end
+//! of the step and what it gives there: the forces of the next step. The task keeps no state between steps, so
 //! the twin's state is one value on the sim's side (snapshots, reset) and the
 //! results depend only on the messages, never on scheduling.
 //!
@@ -27,22 +29,29 @@ use iceoryx2::prelude::*;
 
 use super::{
     ActuatorParams, ActuatorSample, ActuatorState, HpuParams, Integrator, actuator_rates,
-    advance_actuator, friction_n, store_state, substep_actuator,
+    advance_actuator, store_state, substep_actuator,
 };
 
 /// Most hydraulic units one task serves.
 pub const MAX_UNITS: usize = 8;
 
-/// One unit's input for a mechanics step.
+/// One unit's input for a mechanics step: its state at the step's start and
+/// the motion the mechanics made over the step.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
 #[repr(C)]
 pub struct UnitInput {
     /// Valve command u_cmd in [−1, 1].
     pub command: f64,
-    /// Stroke [m] (motor: king slew angle [rad]) at the start of the step.
+    /// Stroke [m] (motor: king slew angle [rad], winch: drum angle) at the start of the step.
     pub position: f64,
-    /// Stroke rate [m/s] (motor: king slew rate [rad/s]).
+    /// The step's mean stroke rate [m/s] (motor: [rad/s]): the displacement over
+    /// the step divided by the step, so the oil sees exactly the mechanics' motion.
     pub velocity: f64,
+    /// Stroke at the end of the step [m or rad].
+    pub end_position: f64,
+    /// Stroke rate at the end of the step [m/s or rad/s] (friction and bearing
+    /// damping of the force at the end).
+    pub end_velocity: f64,
     /// Hydraulic state `[y, ẏ, p_A, p_B]` at the start of the step.
     pub state: [f64; 4],
 }
@@ -77,39 +86,39 @@ pub const OP_SHUTDOWN: u32 = 1;
 /// the link's failure handling.
 pub const OP_FAULT: u32 = 2;
 
-/// One unit's result for a mechanics step.
+/// One unit at an instant: its hydraulic state and what it gives there. The
+/// task's answer holds it at the end of the step, which is the start of the
+/// next: `force` is what the mechanics apply over the next step.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
 #[repr(C)]
 pub struct UnitOutput {
-    /// Force [N] (motor: torque at the king [N·m]) averaged over the step.
-    pub mean_force: f64,
-    /// Metering opening at the start of the step [-].
+    /// Metering opening [-].
     pub opening: f64,
-    /// Chamber/line A pressure at the start of the step [Pa].
+    /// Chamber/line A pressure [Pa].
     pub pressure_a_pa: f64,
-    /// Chamber/line B pressure at the start of the step [Pa].
+    /// Chamber/line B pressure [Pa].
     pub pressure_b_pa: f64,
-    /// Flow into A at the start of the step [m³/s].
+    /// Flow into A [m³/s].
     pub flow_a_m3_s: f64,
-    /// Flow out of B at the start of the step [m³/s].
+    /// Flow out of B [m³/s].
     pub flow_b_m3_s: f64,
-    /// Force at the start of the step [N or N·m].
+    /// Force on the mechanics [N] (motor: torque at the king or drum [N·m]),
+    /// friction, end stops and bearing damping included.
     pub force: f64,
-    /// Net relief/check-valve outflow of A at the start of the step [m³/s].
+    /// Net relief/check-valve outflow of A [m³/s].
     pub relief_a_m3_s: f64,
     /// The same for B [m³/s].
     pub relief_b_m3_s: f64,
-    /// Flow drawn from the supply by one of the unit's valves at the start of the step [m³/s].
+    /// Flow drawn from the supply by one of the unit's valves [m³/s].
     pub supply_draw_m3_s: f64,
-    /// Hydraulic state `[y, ẏ, p_A, p_B]` at the end of the step.
+    /// Hydraulic state `[y, ẏ, p_A, p_B]`.
     pub state: [f64; 4],
 }
 
 impl UnitOutput {
-    /// The output of a step: its start-of-step sample, mean force and end state.
-    pub fn new(sample: &ActuatorSample, mean_force: f64, state: [f64; 4]) -> Self {
+    /// A unit's sample with its state.
+    pub fn new(sample: &ActuatorSample, state: [f64; 4]) -> Self {
         Self {
-            mean_force,
             opening: sample.opening,
             pressure_a_pa: sample.pressure_a_pa,
             pressure_b_pa: sample.pressure_b_pa,
@@ -123,7 +132,7 @@ impl UnitOutput {
         }
     }
 
-    /// The start-of-step sample.
+    /// The sample.
     pub fn sample(&self) -> ActuatorSample {
         ActuatorSample {
             opening: self.opening,
@@ -139,21 +148,19 @@ impl UnitOutput {
     }
 }
 
-/// The supply line over a step: its state and what flowed, at the start of the
-/// step (like every unit's sample), and its pressure at the end.
+/// The supply line at an instant (like every unit's sample: in the task's
+/// answer, at the end of the step): its pressure and what flows.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
 #[repr(C)]
 pub struct SupplyOutput {
-    /// Supply pressure at the start of the step [Pa].
+    /// Supply pressure [Pa] (the pump's state).
     pub pressure_pa: f64,
-    /// Pump flow at the start of the step [m³/s] (ideal supply: what the units draw).
+    /// Pump flow [m³/s] (ideal supply: what the units draw).
     pub pump_flow_m3_s: f64,
-    /// Flow all units' valves draw at the start of the step [m³/s].
+    /// Flow all units' valves draw [m³/s].
     pub demand_m3_s: f64,
-    /// Main relief flow at the start of the step [m³/s].
+    /// Main relief flow [m³/s].
     pub relief_m3_s: f64,
-    /// Supply pressure at the end of the step [Pa] (the next step's state).
-    pub end_pressure_pa: f64,
 }
 
 /// One unit of the task: its parameters and how many identical valves and
@@ -166,7 +173,8 @@ pub struct TaskUnit {
     pub count: u32,
 }
 
-/// Task → sim: the forces for step `step`.
+/// Task → sim: the end of step `step`, every unit's state and sample there
+/// (the forces of step `step + 1`).
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
 #[repr(C)]
 pub struct ForcesMsg {
@@ -901,6 +909,24 @@ impl HydraulicLink {
         self.exchange_op(step, inputs, supply_pressure_pa, OP_STEP)
     }
 
+    /// Every unit's sample and the supply's at a state that did not come from
+    /// the task (the initial state, a restored one), computed here with the
+    /// function the task ends each step with ([`sample_units`]).
+    pub fn sample(&self, at: &[UnitAt], supply_pressure_pa: f64) -> ForcesMsg {
+        let mut msg = ForcesMsg {
+            unit_count: self.units.len() as u32,
+            ..ForcesMsg::default()
+        };
+        msg.supply = sample_units(
+            &self.config,
+            &self.units,
+            at,
+            supply_pressure_pa,
+            &mut msg.units,
+        );
+        msg
+    }
+
     /// Where the two threads run now: "free", "apart" (each on a CPU of its
     /// own) or "shared" (one CPU, the steps computed in the sim's thread).
     pub fn placement(&self) -> &'static str {
@@ -1083,39 +1109,74 @@ fn task_loop(
     }
 }
 
-/// Advances one unit over a mechanics step from the state in its input: the
-/// start-of-step sample, then the substeps. Shared by the task thread and the
-/// in-thread reference path.
-pub fn advance_unit(config: &TaskConfig, params: &ActuatorParams, input: &UnitInput) -> UnitOutput {
-    let (_, sample) = actuator_rates(
-        params,
-        &config.hpu,
-        &input.state,
-        input.command,
-        input.position,
-        input.velocity,
-    );
-    let mut state = ActuatorState::at_rest(params, 0.0, 0.0);
-    store_state(&mut state, input.state);
-    let mean_force = advance_actuator(
-        params,
-        &config.hpu,
-        config.integrator,
-        &mut state,
-        input.command,
-        input.position,
-        input.velocity,
-        config.dt_s,
-        config.substeps,
-    );
-    UnitOutput::new(&sample, mean_force, state.to_array())
+/// One unit's sample at a state, its rod at `position` moving at `velocity`.
+/// The sample does not depend on the command (the spool's position is state).
+fn sample_unit(
+    params: &ActuatorParams,
+    hpu: &HpuParams,
+    state: [f64; 4],
+    position: f64,
+    velocity: f64,
+) -> UnitOutput {
+    let (_, sample) = actuator_rates(params, hpu, &state, 0.0, position, velocity);
+    UnitOutput::new(&sample, state)
 }
 
-/// Advances every unit over a mechanics step, and the supply line with them.
-/// With the ideal supply each unit is independent ([`advance_unit`]); with a
-/// pump the units share the supply pressure: each hydraulic step every unit
-/// advances at the current `p_s`, then `p_s` advances with their mean draw
-/// ([`super::PumpParams::step_supply`]), so one unit's demand slows the others.
+/// One unit's hydraulic state and the kinematics of what it moves at an
+/// instant, as [`sample_units`] takes them.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct UnitAt {
+    /// Hydraulic state `[y, ẏ, p_A, p_B]`.
+    pub state: [f64; 4],
+    /// Stroke [m] or angle [rad].
+    pub position: f64,
+    /// Its rate [m/s or rad/s].
+    pub velocity: f64,
+}
+
+/// Every unit's sample and the supply line's at an instant: what the task's
+/// answer gives at the end of a step, for a state that came from elsewhere
+/// (the initial state, a restored one). The same function the task ends each
+/// step with, so both give the same bits.
+pub fn sample_units(
+    config: &TaskConfig,
+    units: &[TaskUnit],
+    at: &[UnitAt],
+    supply_pressure_pa: f64,
+    out: &mut [UnitOutput],
+) -> SupplyOutput {
+    let hpu = match config.hpu.pump {
+        Some(_) => config.hpu.at_supply(supply_pressure_pa),
+        None => config.hpu,
+    };
+    let mut demand = 0.0;
+    for ((u, a), o) in units.iter().zip(at).zip(out.iter_mut()) {
+        *o = sample_unit(&u.params, &hpu, a.state, a.position, a.velocity);
+        demand += o.supply_draw_m3_s * f64::from(u.count);
+    }
+    match config.hpu.pump {
+        None => SupplyOutput {
+            pressure_pa: config.hpu.supply_pressure_pa,
+            pump_flow_m3_s: demand,
+            demand_m3_s: demand,
+            relief_m3_s: 0.0,
+        },
+        Some(pump) => SupplyOutput {
+            pressure_pa: supply_pressure_pa,
+            pump_flow_m3_s: pump.flow_m3_s(config.hpu.supply_pressure_pa, supply_pressure_pa),
+            demand_m3_s: demand,
+            relief_m3_s: pump.relief.outflow_m3_s(0.0, supply_pressure_pa).max(0.0),
+        },
+    }
+}
+
+/// Advances every unit over a mechanics step along the motion in its input,
+/// and the supply line with them, then samples all at the end of the step
+/// ([`sample_units`]). With the ideal supply each unit is independent
+/// ([`advance_unit`]); with a pump the units share the supply pressure: each
+/// hydraulic step every unit advances at the current `p_s`, then `p_s`
+/// advances with their mean draw ([`super::PumpParams::step_supply`]), so one
+/// unit's demand slows the others.
 pub fn advance_units(
     config: &TaskConfig,
     units: &[TaskUnit],
@@ -1123,77 +1184,64 @@ pub fn advance_units(
     supply_pressure_pa: f64,
     out: &mut [UnitOutput],
 ) -> SupplyOutput {
-    let hpu0 = match config.hpu.pump {
-        Some(_) => config.hpu.at_supply(supply_pressure_pa),
-        None => config.hpu,
-    };
-    let mut demand = 0.0;
-    for ((u, inp), o) in units.iter().zip(inputs).zip(out.iter_mut()) {
-        *o = match config.hpu.pump {
-            None => advance_unit(config, &u.params, inp),
-            Some(_) => {
-                let (_, sample) = actuator_rates(
+    let mut ends = [UnitAt::default(); MAX_UNITS];
+    let mut p_s = supply_pressure_pa;
+    match config.hpu.pump {
+        None => {
+            for ((u, inp), end) in units.iter().zip(inputs).zip(ends.iter_mut()) {
+                let mut state = ActuatorState::at_rest(&u.params, 0.0, 0.0);
+                store_state(&mut state, inp.state);
+                advance_actuator(
                     &u.params,
-                    &hpu0,
-                    &inp.state,
+                    &config.hpu,
+                    config.integrator,
+                    &mut state,
                     inp.command,
                     inp.position,
                     inp.velocity,
+                    config.dt_s,
+                    config.substeps,
                 );
-                UnitOutput::new(&sample, 0.0, inp.state)
+                end.state = state.to_array();
             }
-        };
-        demand += o.supply_draw_m3_s * f64::from(u.count);
-    }
-    let Some(pump) = config.hpu.pump else {
-        let p = config.hpu.supply_pressure_pa;
-        return SupplyOutput {
-            pressure_pa: p,
-            pump_flow_m3_s: demand,
-            demand_m3_s: demand,
-            relief_m3_s: 0.0,
-            end_pressure_pa: p,
-        };
-    };
-    let p_comp = config.hpu.supply_pressure_pa;
-    let start = SupplyOutput {
-        pressure_pa: supply_pressure_pa,
-        pump_flow_m3_s: pump.flow_m3_s(p_comp, supply_pressure_pa),
-        demand_m3_s: demand,
-        relief_m3_s: pump.relief.outflow_m3_s(0.0, supply_pressure_pa).max(0.0),
-        end_pressure_pa: supply_pressure_pa,
-    };
-    let n = units.len();
-    let mut force_sum = [0.0; MAX_UNITS];
-    let mut p_s = supply_pressure_pa;
-    for k in 0..config.substeps {
-        let hpu = config.hpu.at_supply(p_s);
-        let mut step_demand = 0.0;
-        for (i, (u, inp)) in units.iter().zip(inputs).enumerate() {
-            let (next, [force, draw]) = substep_actuator(
-                &u.params,
-                &hpu,
-                config.integrator,
-                &out[i].state,
-                inp.command,
-                (inp.position, inp.velocity),
-                f64::from(k) * config.dt_s,
-                config.dt_s,
-            );
-            out[i].state = next;
-            force_sum[i] += force;
-            step_demand += draw * f64::from(u.count);
         }
-        p_s = pump.step_supply(p_comp, p_s, step_demand, config.dt_s).0;
+        Some(pump) => {
+            for (inp, end) in inputs.iter().zip(ends.iter_mut()) {
+                end.state = inp.state;
+            }
+            let p_comp = config.hpu.supply_pressure_pa;
+            for k in 0..config.substeps {
+                let hpu = config.hpu.at_supply(p_s);
+                let mut step_demand = 0.0;
+                for ((u, inp), end) in units.iter().zip(inputs).zip(ends.iter_mut()) {
+                    let (next, draw) = substep_actuator(
+                        &u.params,
+                        &hpu,
+                        config.integrator,
+                        &end.state,
+                        inp.command,
+                        (inp.position, inp.velocity),
+                        f64::from(k) * config.dt_s,
+                        config.dt_s,
+                    );
+                    end.state = next;
+                    step_demand += draw * f64::from(u.count);
+                }
+                p_s = pump.step_supply(p_comp, p_s, step_demand, config.dt_s).0;
+            }
+        }
     }
-    for (i, (u, inp)) in units.iter().zip(inputs).enumerate().take(n) {
-        out[i].mean_force =
-            force_sum[i] / f64::from(config.substeps.max(1)) - friction_n(&u.params, inp.velocity);
+    for (inp, end) in inputs.iter().zip(ends.iter_mut()) {
+        end.position = inp.end_position;
+        end.velocity = inp.end_velocity;
     }
-    SupplyOutput {
-        end_pressure_pa: p_s,
-        ..start
-    }
+    sample_units(
+        config,
+        units,
+        &ends[..units.len().min(inputs.len())],
+        p_s,
+        out,
+    )
 }
 
 #[cfg(test)]
@@ -1236,8 +1284,9 @@ mod tests {
                 .map(|i| UnitInput {
                     command: 0.3 - 0.2 * i as f64,
                     position: 0.5,
-                    velocity: 0.0,
+                    end_position: 0.5,
                     state: [0.0, 0.0, 100.0e5, 80.0e5],
+                    ..UnitInput::default()
                 })
                 .collect();
             let mut supply = config.hpu.supply_pressure_pa;
@@ -1260,9 +1309,11 @@ mod tests {
                 for (inp, out) in inputs.iter_mut().zip(&answer.units) {
                     inp.state = out.state;
                     inp.velocity = 0.01 * (step as f64 * 0.01).sin();
-                    inp.position += inp.velocity * 1e-3;
+                    inp.position = inp.end_position;
+                    inp.end_position += inp.velocity * 1e-3;
+                    inp.end_velocity = inp.velocity;
                 }
-                supply = answer.supply.end_pressure_pa;
+                supply = answer.supply.pressure_pa;
             }
             if placement != Placement::Free && usable_cpus().len() > 1 {
                 assert!(

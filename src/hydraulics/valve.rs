@@ -37,7 +37,9 @@ pub fn orifice_flow_m3_s(valve: &ValveParams, opening: f64, inlet_pa: f64, outle
 }
 
 /// Port flows of the 4/3 valve: `(q_a, q_b)` with `q_a` into port A and `q_b`
-/// out of port B [m³/s]. No leakage at u = 0.
+/// out of port B [m³/s]. No leakage at u = 0. With the P-port check
+/// ([`ValveParams::supply_check`]) the supply edge passes no flow back into
+/// the supply: a port above the supply pressure is held, not emptied into it.
 pub fn port_flows_m3_s(
     valve: &ValveParams,
     hpu: &HpuParams,
@@ -45,15 +47,27 @@ pub fn port_flows_m3_s(
     port_a_pa: f64,
     port_b_pa: f64,
 ) -> (f64, f64) {
+    // the supply edge's flow, into the port (u > 0) or out of it (u < 0)
+    let checked = |q: f64, into_port: bool| match (valve.supply_check, into_port) {
+        (false, _) => q,
+        (true, true) => q.max(0.0),
+        (true, false) => q.min(0.0),
+    };
     if opening > 0.0 {
         (
-            orifice_flow_m3_s(valve, opening, hpu.supply_pressure_pa, port_a_pa),
+            checked(
+                orifice_flow_m3_s(valve, opening, hpu.supply_pressure_pa, port_a_pa),
+                true,
+            ),
             orifice_flow_m3_s(valve, opening, port_b_pa, hpu.tank_pressure_pa),
         )
     } else if opening < 0.0 {
         (
             orifice_flow_m3_s(valve, opening, port_a_pa, hpu.tank_pressure_pa),
-            orifice_flow_m3_s(valve, opening, hpu.supply_pressure_pa, port_b_pa),
+            checked(
+                orifice_flow_m3_s(valve, opening, hpu.supply_pressure_pa, port_b_pa),
+                false,
+            ),
         )
     } else {
         (0.0, 0.0)
@@ -126,6 +140,36 @@ mod tests {
         assert!(close(qa, orifice_flow_m3_s(&v, -0.5, pa, 1.2e5), 1e-15));
         assert!(close(qb, orifice_flow_m3_s(&v, -0.5, 250.0e5, pb), 1e-15));
         assert_eq!(port_flows_m3_s(&v, &hpu, 0.0, pa, pb), (0.0, 0.0));
+    }
+
+    #[test]
+    fn the_supply_check_holds_a_port_above_the_supply() {
+        let hpu = HpuParams::default();
+        let plain = ValveParams::default();
+        let checked = ValveParams {
+            supply_check: true,
+            ..plain
+        };
+        // port A at 280 bar, above the 250 bar supply, the spool open towards A:
+        // the plain valve empties A into the supply, the checked one holds it
+        let (qa, _) = port_flows_m3_s(&plain, &hpu, 0.5, 280.0e5, 10.0e5);
+        assert!(close(qa, orifice_flow_m3_s(&plain, 0.5, 250.0e5, 280.0e5), 1e-15) && qa < 0.0);
+        assert_eq!(port_flows_m3_s(&checked, &hpu, 0.5, 280.0e5, 10.0e5).0, 0.0);
+        // the same for B with the spool open towards B (q_b > 0 is out of B)
+        let (_, qb) = port_flows_m3_s(&plain, &hpu, -0.5, 10.0e5, 280.0e5);
+        assert!(qb > 0.0);
+        assert_eq!(
+            port_flows_m3_s(&checked, &hpu, -0.5, 10.0e5, 280.0e5).1,
+            0.0
+        );
+        // below the supply the check is open: the same flows as the plain valve,
+        // and the tank edges are never checked
+        for (u, pa, pb) in [(0.5, 100.0e5, 300.0e5), (-0.5, 300.0e5, 100.0e5)] {
+            assert_eq!(
+                port_flows_m3_s(&checked, &hpu, u, pa, pb),
+                port_flows_m3_s(&plain, &hpu, u, pa, pb)
+            );
+        }
     }
 
     #[test]

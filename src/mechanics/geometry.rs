@@ -210,6 +210,7 @@ pub fn reference_crane() -> CraneModel {
                 actuator: i,
                 mechanism: r.mechanism,
                 count: r.count,
+                brake: None,
             })
             .collect(),
         deck: REFERENCE_DECK,

@@ -402,6 +402,17 @@ impl Hoist {
         rope.direction * rope.tension_n
     }
 
+    /// The applied winch brake's torque over the next step [N·m]: the one that
+    /// stops the drum at the step's end, within the brake's holding torque
+    /// `hold` (beyond it the brake slips with `hold`).
+    pub fn brake_torque_n_m(&self, hold: f64) -> f64 {
+        let w = &self.model.winch;
+        let (rope, torque) = self.applied;
+        let free_rate = self.state.drum_rate_rad_s
+            + self.dt_s * (torque - w.drum_radius_m * rope.tension_n) / w.drum_inertia_kg_m2;
+        (-free_rate * w.drum_inertia_kg_m2 / self.dt_s).clamp(-hold, hold)
+    }
+
     /// Approach speeds of the payload towards each deck along its normal
     /// (positive closing) [m/s], before a step.
     fn approach_speeds(&self, decks: &[DeckMotion]) -> [f64; MAX_DECKS] {
@@ -417,7 +428,8 @@ impl Hoist {
     /// Steps the hook body (rope, gravity, deck contacts) and the drum one
     /// step, then the contacts' and landings' bookkeeping. `t_s` is the time
     /// at the start of the step.
-    pub fn step(&mut self, t_s: f64) {
+    /// `winch_brake_n_m`: the holding torque of the winch brake when applied.
+    pub fn step(&mut self, t_s: f64, winch_brake_n_m: Option<f64>) {
         let dt = self.dt_s;
         // per step and without allocation: the hot path of a hoist scene
         let mut decks = [DeckMotion::default(); MAX_DECKS];
@@ -436,12 +448,15 @@ impl Hoist {
         for (now, next) in self.state.decks.iter_mut().zip(&self.next_decks) {
             *now = pose_to_array(next);
         }
-        // the drum: J·θ̈ = τ_winch − r_d·T (semi-implicit Euler), with hard
-        // end stops at the rope's length limits
+        // the drum: J·θ̈ = τ_winch − r_d·T + τ_brake (semi-implicit Euler), the
+        // applied brake's torque the one that stops the drum within its
+        // holding torque (implicit, as the slew brake's), with hard end stops
+        // at the rope's length limits
+        let brake = winch_brake_n_m.map_or(0.0, |hold| self.brake_torque_n_m(hold));
         let w = &self.model.winch;
         let s = &mut self.state;
         s.drum_rate_rad_s +=
-            dt * (torque - w.drum_radius_m * rope.tension_n) / w.drum_inertia_kg_m2;
+            dt * (torque - w.drum_radius_m * rope.tension_n + brake) / w.drum_inertia_kg_m2;
         s.drum_angle_rad += dt * s.drum_rate_rad_s;
         let angle_at = |l: f64| (s.rope_length_at_zero_m - l) / w.drum_radius_m;
         let length = s.rope_length_at_zero_m - w.drum_radius_m * s.drum_angle_rad;

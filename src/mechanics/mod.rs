@@ -658,6 +658,16 @@ fn solve3(m: &[[f64; 3]; 3], b: &[f64; 3]) -> [f64; 3] {
     [x0, x1, x2]
 }
 
+/// The holding brakes applied over the next step, each its holding torque
+/// [N·m] (at the king, at the drum); `None`: released, or no brake.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Brakes {
+    /// The slew brake, holding the king to the vessel.
+    pub slew_n_m: Option<f64>,
+    /// The winch brake, holding the drum.
+    pub winch_n_m: Option<f64>,
+}
+
 /// The generalized forces set for the next step.
 #[derive(Debug, Clone, Copy, Default)]
 struct Applied {
@@ -682,6 +692,7 @@ pub struct Mechanics {
     base: BaseMotion,
     next_base: Option<BaseMotion>,
     applied: Applied,
+    brakes: Brakes,
     hoist: Option<load::Hoist>,
     /// The frames of the current state, computed whenever the state changes
     /// (every step needs them: a lazy cell cost two copies of them a step).
@@ -726,6 +737,7 @@ impl Mechanics {
             base,
             next_base: None,
             applied: Applied::default(),
+            brakes: Brakes::default(),
             hoist: None,
             frames,
         };
@@ -881,6 +893,11 @@ impl Mechanics {
     /// The joint accelerations q̈ [rad/s²] at the current state under the
     /// applied forces.
     fn accelerations(&self, f: &Frames) -> [f64; 3] {
+        self.accelerations_and_mass(f).0
+    }
+
+    /// [`Mechanics::accelerations`] and the mass matrix they came from.
+    fn accelerations_and_mass(&self, f: &Frames) -> ([f64; 3], [[f64; 3]; 3]) {
         let (m, h) = self.chain.equations(f);
         let a = &self.applied;
         let tool = f.jib.point(self.chain.tool_point_m);
@@ -894,13 +911,79 @@ impl Mechanics {
         for (j, qj) in q.iter_mut().enumerate() {
             *qj += tool.jv[j].dot(a.rope_n) - h[j];
         }
-        solve3(&m, &q)
+        (solve3(&m, &q), m)
+    }
+
+    /// Sets the holding brakes for the next step.
+    pub fn hold(&mut self, brakes: Brakes) {
+        self.brakes = brakes;
+    }
+
+    /// The slew brake's torque over the next step [N·m]: the torque that
+    /// brings the king's rate relative to the vessel to rest at the step's
+    /// end, within the brake's holding torque `hold` (beyond it the brake
+    /// slips with that torque), and q̈ per unit of it. Implicit in the step,
+    /// as a contact impulse is: an applied brake holds exactly still however
+    /// stiff, and never chatters.
+    fn slew_brake_n_m(&self, hold: f64, qdd: &[f64; 3], m: &[[f64; 3]; 3]) -> (f64, [f64; 3]) {
+        // q̈ per unit torque about the king's axis
+        let per_torque = solve3(m, &[1.0, 0.0, 0.0]);
+        let free_rate = self.qd[0] + self.dt_s * qdd[0];
+        let torque = (-free_rate / (self.dt_s * per_torque[0])).clamp(-hold, hold);
+        (torque, per_torque)
+    }
+
+    /// The torques the brakes would apply over the next step under the
+    /// forces applied ([`Mechanics::apply`]) [N·m]: `Some` for each applied
+    /// brake (a slipping brake's is its holding torque), `None` released.
+    pub fn brake_torques(&self, brakes: Brakes) -> Brakes {
+        let slew_n_m = brakes.slew_n_m.map(|hold| {
+            let (qdd, m) = self.accelerations_and_mass(self.frames());
+            self.slew_brake_n_m(hold, &qdd, &m).0
+        });
+        let winch_n_m = brakes
+            .winch_n_m
+            .zip(self.hoist.as_ref())
+            .map(|(hold, h)| h.brake_torque_n_m(hold));
+        Brakes {
+            slew_n_m,
+            winch_n_m,
+        }
+    }
+
+    /// Sets the joints and their rates (the vessel's motion and the hoist
+    /// unchanged): with [`Mechanics::joint_accelerations`] the crane's
+    /// equations as a function, for reference solutions that integrate the
+    /// mechanics and the hydraulics together (the coupling's tests).
+    #[doc(hidden)]
+    pub fn set_joints(&mut self, q: [f64; 3], qd: [f64; 3]) {
+        self.q = q;
+        self.qd = qd;
+        self.update_frames();
+    }
+
+    /// The joint accelerations q̈ [rad/s²] at the current state under these
+    /// unit forces ([`Mechanics::apply`]'s), the rope's pull included.
+    #[doc(hidden)]
+    pub fn joint_accelerations(
+        &mut self,
+        units: impl Iterator<Item = UnitModel>,
+        forces: &[f64],
+    ) -> [f64; 3] {
+        self.apply(units, forces);
+        self.accelerations(self.frames())
     }
 
     /// Advances one fixed mechanics step from time `t_s` (semi-implicit
     /// Euler: rates first, then angles with the new rates).
     pub fn step(&mut self, t_s: f64) {
-        let qdd = self.accelerations(self.frames());
+        let (mut qdd, m) = self.accelerations_and_mass(self.frames());
+        if let Some(hold) = self.brakes.slew_n_m {
+            let (torque, per_torque) = self.slew_brake_n_m(hold, &qdd, &m);
+            for (a, p) in qdd.iter_mut().zip(per_torque) {
+                *a += torque * p;
+            }
+        }
         for ((q, qd), a) in self.q.iter_mut().zip(&mut self.qd).zip(qdd) {
             *qd += self.dt_s * a;
             *q += self.dt_s * *qd;
@@ -911,7 +994,7 @@ impl Mechanics {
         self.update_frames();
         if let Some(h) = self.hoist.as_mut() {
             h.set_next_deck_pose(load::Deck::Own, self.base.pose);
-            h.step(t_s);
+            h.step(t_s, self.brakes.winch_n_m);
         }
     }
 

@@ -2,8 +2,8 @@
 //! reports each problem at its place in the file. The only builder of a Model.
 
 use super::schema::{
-    ActuatorKindSpec, ActuatorSpec, BodySpec, CommandSpec, CraneSpec, IntegratorSpec, PairSpec,
-    ProgramSpec, SceneFile,
+    ActuatorKindSpec, ActuatorSpec, BodySpec, BrakeSpec, CommandSpec, CraneSpec, IntegratorSpec,
+    PairSpec, ProgramSpec, SceneFile,
 };
 use super::schema::{CameraKindSpec, FollowTargetSpec, HpuModelSpec, LoadStartSpec, SeaKindSpec};
 use super::{Diagnostic, Locator, Seg};
@@ -16,9 +16,9 @@ use crate::key_path;
 use crate::mechanics::geometry;
 use crate::model::FollowTarget;
 use crate::model::{
-    ActuatorModel, BenchModel, BodyModel, CRANE_DRIVES, CameraKind, CameraModel, CraneModel,
-    DeckModel, DriveModel, LoadModel, LoadStart, Mechanism, Model, Pair, PayloadModel, Plant,
-    RenderModel, RopeModel, SolverModel, WinchModel,
+    ActuatorModel, BenchModel, BodyModel, BrakeModel, CRANE_DRIVES, CameraKind, CameraModel,
+    CraneModel, DeckModel, DriveModel, LoadModel, LoadStart, Mechanism, Model, Pair, PayloadModel,
+    Plant, RenderModel, RopeModel, SolverModel, WinchModel,
 };
 use crate::sim::signals;
 
@@ -89,6 +89,19 @@ pub const BOUNDS: &[(&str, f64, f64, &str)] = &[
     ("crack_pressure_pa", 0.0, 1.0e7, "0 to 100 bar"),
     ("relief_pressure_pa", 1.0e5, 1.0e8, "1 to 1000 bar"),
     ("relief_flow_lpm", 0.1, 1.0e5, "0.1 to 100 000 L/min"),
+    (
+        "holding_torque_n_m",
+        1.0,
+        1.0e9,
+        "1 N·m to 1 GN·m at the king or drum",
+    ),
+    (
+        "release_command",
+        1.0e-4,
+        0.5,
+        "0.0001 to 0.5 of full command",
+    ),
+    ("apply_delay_s", 0.0, 10.0, "0 to 10 s"),
     ("check_flow_lpm", 0.1, 1.0e5, "0.1 to 100 000 L/min"),
     (
         "spool_bandwidth_rad_s",
@@ -484,7 +497,8 @@ pub fn compile(file: &SceneFile, loc: &Locator<'_>) -> Result<Model, Vec<Diagnos
         {
             let name = role.name;
             let spec = file.actuators.get(name).unwrap_or(&absent);
-            if let Some(a) = actuator(&mut c, name, spec, crane_role(name)) {
+            if let Some(a) = actuator(&mut c, name, spec, crane_role(name), hpu.supply_pressure_pa)
+            {
                 actuators.push(a);
             }
         }
@@ -496,7 +510,7 @@ pub fn compile(file: &SceneFile, loc: &Locator<'_>) -> Result<Model, Vec<Diagnos
                 format!("actuator name `{name}` must be lower-case letters, digits and `_`, starting with a letter"),
             );
         }
-        if let Some(a) = actuator(&mut c, name, spec, None) {
+        if let Some(a) = actuator(&mut c, name, spec, None, hpu.supply_pressure_pa) {
             actuators.push(a);
         }
     }
@@ -602,9 +616,10 @@ pub fn compile(file: &SceneFile, loc: &Locator<'_>) -> Result<Model, Vec<Diagnos
     match plant {
         Some(plant) if c.diags.is_empty() => Ok(Model {
             signals: {
-                let columns = |a: &ActuatorModel, rotary: bool| signals::DriveColumns {
+                let columns = |a: &ActuatorModel, kind| signals::DriveColumns {
                     name: a.name.clone(),
-                    rotary,
+                    kind,
+                    brake: a.brake.is_some(),
                     stroke_m: match &a.params {
                         ActuatorParams::Cylinder(c) => Some(c.stroke_m),
                         ActuatorParams::Motor(_) => None,
@@ -612,14 +627,24 @@ pub fn compile(file: &SceneFile, loc: &Locator<'_>) -> Result<Model, Vec<Diagnos
                     relief: a.params.limits().is_some(),
                 };
                 match &plant {
-                    Plant::Bench(b) => {
-                        signals::bench_table(&columns(&actuators[b.actuator], false))
-                    }
+                    Plant::Bench(b) => signals::bench_table(&columns(
+                        &actuators[b.actuator],
+                        signals::DriveKind::Cylinder,
+                    )),
                     Plant::Crane(crane) => signals::crane_table(
                         &crane
                             .drives
                             .iter()
-                            .map(|d| columns(&actuators[d.actuator], d.mechanism.is_rotary()))
+                            .map(|d| {
+                                columns(
+                                    &actuators[d.actuator],
+                                    match d.mechanism {
+                                        Mechanism::Cylinders(_) => signals::DriveKind::Cylinder,
+                                        Mechanism::Slew => signals::DriveKind::Slew,
+                                        Mechanism::Winch => signals::DriveKind::Winch,
+                                    },
+                                )
+                            })
                             .collect::<Vec<_>>(),
                         signals::TableExtras {
                             pump: hpu.pump.is_some(),
@@ -701,6 +726,7 @@ fn actuator(
     name: &str,
     a: &ActuatorSpec,
     role: Option<RoleDefaults>,
+    supply_pressure_pa: f64,
 ) -> Option<ActuatorModel> {
     let p = |key: &str| key_path!["actuators", name, key];
     if let (Some(r), Some(k)) = (role, a.kind)
@@ -861,6 +887,10 @@ fn actuator(
             })
         }
     };
+    let brake = a
+        .brake
+        .as_ref()
+        .and_then(|b| brake(c, name, b, &params, supply_pressure_pa));
     let command = match &a.command {
         Some(spec) => command(c, name, spec),
         None => ValveCommand {
@@ -870,6 +900,7 @@ fn actuator(
     };
     Some(ActuatorModel {
         name: name.to_string(),
+        brake,
         params,
         count: role.map_or(1, |r| r.count),
         command,
@@ -911,6 +942,7 @@ fn valve(c: &mut Checker<'_, '_>, name: &str, a: &ActuatorSpec) -> ValveParams {
             v.spool_damping_ratio,
             d.spool_damping_ratio,
         ),
+        supply_check: v.supply_check.unwrap_or(false),
         limits: a.relief.as_ref().map(|r| {
             let rp = |key: &str| key_path!["actuators", name, "relief", key];
             let ops = PortLimits::operations();
@@ -925,6 +957,39 @@ fn valve(c: &mut Checker<'_, '_>, name: &str, a: &ActuatorSpec) -> ValveParams {
             )
         }),
     }
+}
+
+/// `[actuators.NAME.brake]`: motors only (a brake holds what a motor turns).
+fn brake(
+    c: &mut Checker<'_, '_>,
+    name: &str,
+    b: &BrakeSpec,
+    params: &ActuatorParams,
+    supply_pressure_pa: f64,
+) -> Option<BrakeModel> {
+    let bp = |key: &str| key_path!["actuators", name, "brake", key];
+    let ActuatorParams::Motor(m) = params else {
+        c.error(
+            key_path!["actuators", name, "brake"],
+            "a holding brake is for a motor drive (the slew, the winch); a cylinder is held by its oil",
+        );
+        return None;
+    };
+    // the drive's torque at the pressure its lines can hold
+    let p_max = m
+        .valve
+        .limits
+        .map_or(supply_pressure_pa, |l| l.relief_pressure_pa);
+    let drive_torque = p_max * m.output_displacement_m3_per_rad() * m.efficiency_hm;
+    Some(BrakeModel {
+        holding_torque_n_m: c.positive(
+            bp("holding_torque_n_m"),
+            b.holding_torque_n_m,
+            1.5 * drive_torque,
+        ),
+        release_command: c.positive(bp("release_command"), b.release_command, 0.01),
+        apply_delay_s: c.non_negative(bp("apply_delay_s"), b.apply_delay_s, 0.3),
+    })
 }
 
 fn command(c: &mut Checker<'_, '_>, name: &str, s: &CommandSpec) -> ValveCommand {
@@ -1191,6 +1256,7 @@ fn crane(
             actuator,
             mechanism: role.mechanism,
             count: actuators[actuator].count,
+            brake: actuators[actuator].brake,
         });
     }
     m.drives = drives;

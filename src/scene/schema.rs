@@ -369,6 +369,9 @@ pub struct ActuatorSpec {
     /// `[actuators.NAME.relief]`: port relief and anti-cavitation valves on
     /// both chambers (absent: none, as in the thesis).
     pub relief: Option<ReliefSpec>,
+    /// `[actuators.NAME.brake]`: a holding brake on what a motor drives
+    /// (absent: none, as in the thesis).
+    pub brake: Option<BrakeSpec>,
     /// `[actuators.NAME.friction]`.
     #[serde(default)]
     pub friction: FrictionSpec,
@@ -391,6 +394,9 @@ pub struct ValveSpec {
     pub spool_bandwidth_rad_s: Option<f64>,
     /// Spool damping ratio [-].
     pub spool_damping_ratio: Option<f64>,
+    /// A check valve in the P port: no flow from a port back into the
+    /// supply (default false, the thesis' valve).
+    pub supply_check: Option<bool>,
 }
 
 /// `[actuators.NAME.friction]`.
@@ -677,6 +683,19 @@ pub struct VesselSpec {
     pub pitch_period_s: Option<f64>,
     /// Pitch damping ratio [-].
     pub pitch_damping: Option<f64>,
+}
+
+/// `[actuators.NAME.brake]`.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BrakeSpec {
+    /// Holding torque at the king or drum [N·m] (default 1.5× the drive's
+    /// torque at its relief pressure, or at the supply pressure without reliefs).
+    pub holding_torque_n_m: Option<f64>,
+    /// Command magnitude above which the brake is released [-] (default 0.01).
+    pub release_command: Option<f64>,
+    /// Neutral time before the brake applies [s] (default 0.3).
+    pub apply_delay_s: Option<f64>,
 }
 
 /// `[actuators.NAME.relief]`.

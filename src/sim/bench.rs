@@ -5,7 +5,7 @@
 use super::signals::{DriveObservation, Observation};
 use super::{RunOptions, Signals, SimError, check_finite};
 use crate::hydraulics::{
-    ActuatorParams, ActuatorSample, CylinderParams, CylinderState, cylinder, floor_pressures,
+    ActuatorParams, CylinderParams, CylinderState, actuator_rates, cylinder, floor_pressures,
     integrate,
 };
 use crate::model::{ActuatorModel, BenchModel, Model};
@@ -82,10 +82,13 @@ fn record(model: &Model, bench: &BenchModel, state: &BenchState, signals: &mut S
         return;
     };
     let t = state.step as f64 * model.solver.hydraulic_step_s;
-    let out = cylinder::cylinder_outputs(
-        cyl,
+    let command = actuator.command.at(t);
+    // the one sample function of every unit: relief flows and the supply draw included
+    let (_, sample) = actuator_rates(
+        &ActuatorParams::Cylinder(*cyl),
         &model.hpu,
-        &state.cylinder,
+        &state.cylinder.to_array(),
+        command,
         state.stroke_m,
         state.velocity_m_s,
     );
@@ -95,18 +98,11 @@ fn record(model: &Model, bench: &BenchModel, state: &BenchState, signals: &mut S
         ..Observation::default()
     };
     obs.drives[0] = DriveObservation {
-        command: actuator.command.at(t),
-        sample: ActuatorSample {
-            opening: out.opening,
-            pressure_a_pa: state.cylinder.chamber_a_pressure_pa,
-            pressure_b_pa: state.cylinder.chamber_b_pressure_pa,
-            flow_a_m3_s: out.flow_a_m3_s,
-            flow_b_m3_s: out.flow_b_m3_s,
-            force: out.piston_force_n,
-            ..ActuatorSample::default()
-        },
+        command,
+        sample,
         position: state.stroke_m,
         velocity: state.velocity_m_s,
+        brake_n_m: 0.0,
     };
     signals.push_observation(&model.signals, &obs);
 }

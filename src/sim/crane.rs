@@ -2,9 +2,19 @@
 //! hydraulics in their own task thread, exchanging in lockstep once per step.
 //! Time is `step · dt`; nothing here reads a clock.
 //!
+//! The coupling (docs/hydraulics.md, "The coupling"): each step the mechanics
+//! advance first under the forces of the hydraulic state at the step's start,
+//! then the hydraulics advance along the motion the mechanics made (the
+//! stroke from its start to its end value at the step's mean rate), so the
+//! oil is compressed by exactly the displacement the bodies made. For an oil
+//! column on a mass this is the symplectic Euler map (determinant 1: no
+//! numerical growth or damping at any step below its stability limit), where
+//! the hydraulics moved along the step's start rate before and the column
+//! gained energy every step.
+//!
 //! [`Stepper`] is the one path every crane run takes — headless runs, clips,
-//! the viewer, external control and replay: commands → exchange → checks →
-//! record → advance → frame sampling. The twin's evolving state is one value,
+//! the viewer, external control and replay: commands → checks → record →
+//! advance the mechanics → exchange (advance the hydraulics) → frame sampling. The twin's evolving state is one value,
 //! [`CraneState`], which [`Snapshot`] saves and restores.
 
 use std::sync::Arc;
@@ -35,7 +45,13 @@ pub struct CraneState {
     pub hydraulics: Vec<[f64; 4]>,
     /// The supply line's pressure [Pa] (constant with the ideal supply).
     pub supply_pressure_pa: f64,
+    /// Per drive, the steps its valve command has been neutral (its holding
+    /// brake applies after its delay); every brake is applied at the start.
+    pub brake_neutral_steps: Vec<u64>,
 }
+
+/// [`CraneState::brake_neutral_steps`] of a brake applied since long ago.
+const BRAKE_LONG_APPLIED: u64 = u64::MAX / 2;
 
 impl CraneState {
     /// The parked (or scene-given) initial state.
@@ -59,6 +75,7 @@ impl CraneState {
             mechanics,
             hydraulics,
             supply_pressure_pa: model.hpu.supply_pressure_pa,
+            brake_neutral_steps: vec![BRAKE_LONG_APPLIED; crane.drives.len()],
         })
     }
 
@@ -116,20 +133,6 @@ fn vessel_motion_at(model: &Model, t_s: f64) -> crate::mechanics::BaseMotion {
     crate::mechanics::BaseMotion::from_motion(&model.sea.vessel_motion_rates(t_s))
 }
 
-/// What one step's exchange gave: the commands, the units' inputs and the
-/// task's answer. Held between exchange and advance.
-#[derive(Debug, Clone, Copy)]
-pub struct Exchanged {
-    /// Simulated time at the start of the step [s].
-    pub t_s: f64,
-    /// The command vector (drives in order).
-    pub commands: Commands,
-    /// Each unit's input.
-    pub inputs: [UnitInput; MAX_UNITS],
-    /// The task's answer.
-    pub forces: ForcesMsg,
-}
-
 /// Frame sampling at t = k / fps, poses interpolated between physics states.
 struct FrameClock {
     fps: u32,
@@ -164,6 +167,11 @@ pub struct Stepper {
     units: Vec<UnitModel>,
     state: CraneState,
     hydraulics: HydraulicLink,
+    /// The hydraulics at the start of the next step: every unit's sample
+    /// (its `force` is what the mechanics apply over the step) and the
+    /// supply's. A function of the state: the task's answer to the last step,
+    /// or computed from the state itself ([`Stepper::resample`]).
+    now: ForcesMsg,
     frames: Option<FrameClock>,
     observation: Option<Observation>,
     last_commands: Commands,
@@ -211,11 +219,12 @@ impl Stepper {
                 vessel.inverse_transform_point(tool).to_array(),
             )
         });
-        Ok(Self {
+        let mut stepper = Self {
             crane,
             units,
             state,
             hydraulics,
+            now: ForcesMsg::default(),
             frames: None,
             observation: None,
             last_commands: [0.0; MAX_COMMANDS],
@@ -224,7 +233,29 @@ impl Stepper {
             control_obs: None,
             sea: model.sea.sampler(model.solver.mechanics_step_s),
             model,
-        })
+        };
+        stepper.resample();
+        Ok(stepper)
+    }
+
+    /// Computes [`Stepper::now`] from the state (after building or restoring
+    /// it), with the function the task ends each step with: the same bits the
+    /// task's answer would have held.
+    fn resample(&mut self) {
+        let m = &self.state.mechanics;
+        let mut at = [task::UnitAt::default(); MAX_UNITS];
+        for ((a, unit), state) in at.iter_mut().zip(&self.units).zip(&self.state.hydraulics) {
+            let (position, velocity) = m.unit_kinematics(unit);
+            *a = task::UnitAt {
+                state: *state,
+                position,
+                velocity,
+            };
+        }
+        self.now = self
+            .hydraulics
+            .sample(&at[..self.units.len()], self.state.supply_pressure_pa);
+        self.now.step = self.state.step;
     }
 
     /// The crane of the model.
@@ -312,8 +343,8 @@ impl Stepper {
 
     /// The observation of the next step as it would start with these command
     /// sources, changing nothing (an FMU's outputs between steps): the
-    /// exchange is made (the task keeps no state), the controller's filters
-    /// and statistics are put back.
+    /// hydraulics at the step's start are known from the state, so no
+    /// exchange is made; the controller's filters and statistics are put back.
     pub fn preview(&mut self, sources: CommandSources<'_>) -> Result<Observation, SimError> {
         let controller = self.controller.clone();
         let control_obs = self.control_obs;
@@ -365,6 +396,7 @@ impl Stepper {
             step: self.state.step,
             hydraulics: self.state.hydraulics.clone(),
             supply_pressure_pa: self.state.supply_pressure_pa,
+            brake_neutral_steps: self.state.brake_neutral_steps.clone(),
             mechanics: self.state.mechanics.save()?,
         })
     }
@@ -378,12 +410,23 @@ impl Stepper {
                 self.units.len()
             ));
         }
+        if snap.brake_neutral_steps.len() != self.crane.drives.len() {
+            return Err(anyhow!(
+                "the state has {} drives' brakes, the crane {} drives",
+                snap.brake_neutral_steps.len(),
+                self.crane.drives.len()
+            ));
+        }
         self.state.mechanics.restore(&snap.mechanics)?;
+        self.state
+            .brake_neutral_steps
+            .clone_from(&snap.brake_neutral_steps);
         self.state.hydraulics.clone_from(&snap.hydraulics);
         self.state.supply_pressure_pa = snap.supply_pressure_pa;
         self.state.step = snap.step;
         self.frames = None;
         self.observation = None;
+        self.resample();
         Ok(())
     }
 
@@ -414,8 +457,8 @@ impl Stepper {
         }
     }
 
-    /// One step: commands → exchange → checks → record → (external state) →
-    /// advance → frames.
+    /// One step: commands → checks → record → (external state) → advance
+    /// (mechanics, then the exchange that advances the hydraulics) → frames.
     pub fn step(&mut self, io: &mut StepIo<'_, '_>) -> Result<(), SimError> {
         let model = Arc::clone(&self.model);
         let t = self.time_s();
@@ -443,13 +486,19 @@ impl Stepper {
                 }
             })
             .map_err(|e| self.error(format!("{e:#}")))?;
-        let ex = self.exchange(commands)?;
-        self.check(&ex)?;
+        self.check(t)?;
+        // the step's forces: the hydraulics' at its start, the brakes' plan
+        let (neutral, brakes) = self.brakes(t, &commands);
+        let n = self.units.len();
+        let f: [f64; MAX_UNITS] = std::array::from_fn(|i| self.now.units[i].force);
+        self.state
+            .mechanics
+            .apply(self.units.iter().copied(), &f[..n]);
         let record =
             step.is_multiple_of(model.solver.mechanics_steps_per_output) && io.signals.is_some();
         let external = io.sources.external.is_some();
         if record || external || io.observe {
-            let obs = self.observe(&ex);
+            let obs = self.observe(t, &commands, brakes);
             if record && let Some(s) = io.signals.as_deref_mut() {
                 s.push_observation(&model.signals, &obs);
             }
@@ -466,7 +515,11 @@ impl Stepper {
             return Ok(());
         }
         let landed = self.landings().len();
-        self.advance(&ex);
+        let drives = self.state.brake_neutral_steps.len();
+        self.state
+            .brake_neutral_steps
+            .copy_from_slice(&neutral[..drives]);
+        self.advance(t, &commands, brakes)?;
         if let (Some(x), Some(l)) = (io.sources.external.as_mut(), self.landings().get(landed)) {
             x.report_landing(step, l.t_s, l.normal_speed_m_s);
         }
@@ -479,53 +532,66 @@ impl Stepper {
         Ok(())
     }
 
-    fn exchange(&mut self, commands: Commands) -> Result<Exchanged, SimError> {
-        let mut inputs = [UnitInput::default(); MAX_UNITS];
-        let m = &self.state.mechanics;
-        for ((i, unit), state) in inputs
-            .iter_mut()
-            .zip(&self.units)
-            .zip(&self.state.hydraulics)
+    /// The holding brakes over the step from `t_s`: each drive's brake is
+    /// released while its command is away from neutral or the tool-point
+    /// controller drives the crane, and applies once the command has been
+    /// neutral for its delay (the count is state, saved with the twin).
+    fn brakes(
+        &self,
+        t_s: f64,
+        commands: &Commands,
+    ) -> ([u64; MAX_DRIVES], crate::mechanics::Brakes) {
+        let controlled = self.controller.as_ref().is_some_and(|c| {
+            c.model().mode != crate::control::Mode::Off && t_s >= c.model().engage_s
+        });
+        let h = self.model.solver.mechanics_step_s;
+        let mut brakes = crate::mechanics::Brakes::default();
+        let mut counts = [0; MAX_DRIVES];
+        for (((d, drive), neutral), was) in self
+            .crane
+            .drives
+            .iter()
+            .enumerate()
+            .zip(counts.iter_mut())
+            .zip(&self.state.brake_neutral_steps)
         {
-            let (position, velocity) = m.unit_kinematics(unit);
-            *i = UnitInput {
-                command: commands[unit.drive],
-                position,
-                velocity,
-                state: *state,
+            *neutral = *was;
+            let Some(b) = drive.brake else { continue };
+            *neutral = if controlled || commands[d].abs() > b.release_command {
+                0
+            } else {
+                neutral.saturating_add(1)
             };
+            // applied once neutral for the delay (counted in whole steps)
+            let applied = *neutral as f64 * h >= b.apply_delay_s - 0.5 * h;
+            let hold = applied.then_some(b.holding_torque_n_m);
+            match drive.mechanism {
+                crate::model::Mechanism::Slew => brakes.slew_n_m = hold,
+                crate::model::Mechanism::Winch => brakes.winch_n_m = hold,
+                crate::model::Mechanism::Cylinders(_) => {}
+            }
         }
-        let n = self.units.len();
-        let step = self.state.step;
-        let supply = self.state.supply_pressure_pa;
-        let answer = if std::mem::take(&mut self.fault_next) {
-            self.hydraulics.exchange_with_fault(step, &inputs[..n])
-        } else {
-            self.hydraulics.exchange(step, &inputs[..n], supply)
-        };
-        let forces = answer.map_err(|e| self.error(e))?;
-        if forces.step != step || forces.status != 0 {
-            return Err(self.error(task::LinkError::OutOfStep {
-                expected: step,
-                got: forces.step,
-                status: forces.status,
-            }));
-        }
-        Ok(Exchanged {
-            t_s: self.time_s(),
-            commands,
-            inputs,
-            forces,
-        })
+        (counts, brakes)
     }
 
-    /// Applies the exchanged forces and advances the mechanics and the
-    /// hydraulic state one step.
-    fn advance(&mut self, ex: &Exchanged) {
+    /// Advances the mechanics one step under the forces applied (the
+    /// hydraulic state's at the step's start, [`Stepper::step`]) and the
+    /// brakes, then the hydraulics along the motion the mechanics made (the
+    /// exchange with the task), and keeps the task's answer: the hydraulic
+    /// state at the end and the forces of the next step.
+    fn advance(
+        &mut self,
+        t_s: f64,
+        commands: &Commands,
+        brakes: crate::mechanics::Brakes,
+    ) -> Result<(), SimError> {
         let n = self.units.len();
-        let f: [f64; MAX_UNITS] = std::array::from_fn(|i| ex.forces.units[i].mean_force);
+        let start: [(f64, f64); MAX_UNITS] = std::array::from_fn(|i| match self.units.get(i) {
+            Some(u) => self.state.mechanics.unit_kinematics(u),
+            None => (0.0, 0.0),
+        });
         let m = &mut self.state.mechanics;
-        m.apply(self.units.iter().copied(), &f[..n]);
+        m.hold(brakes);
         // the vessels are kinematic: their poses at the end of the step are prescribed by the sea
         if !self.model.sea.is_still() {
             let next = self.sea.at(&self.model.sea, self.state.step + 1);
@@ -534,12 +600,48 @@ impl Stepper {
                 m.set_supply_pose(pose);
             }
         }
-        m.step(ex.t_s);
-        for (s, o) in self.state.hydraulics.iter_mut().zip(&ex.forces.units) {
+        m.step(t_s);
+        let h = self.model.solver.mechanics_step_s;
+        let mut inputs = [UnitInput::default(); MAX_UNITS];
+        for (((i, unit), state), (position, _)) in inputs
+            .iter_mut()
+            .zip(&self.units)
+            .zip(&self.state.hydraulics)
+            .zip(start)
+        {
+            let (end_position, end_velocity) = self.state.mechanics.unit_kinematics(unit);
+            *i = UnitInput {
+                command: commands[unit.drive],
+                position,
+                velocity: (end_position - position) / h,
+                end_position,
+                end_velocity,
+                state: *state,
+            };
+        }
+        let step = self.state.step;
+        let supply = self.state.supply_pressure_pa;
+        let answer = if std::mem::take(&mut self.fault_next) {
+            self.hydraulics.exchange_with_fault(step, &inputs[..n])
+        } else {
+            self.hydraulics.exchange(step, &inputs[..n], supply)
+        };
+        let answer = answer.map_err(|e| self.error(e))?;
+        if answer.step != step || answer.status != 0 {
+            return Err(self.error(task::LinkError::OutOfStep {
+                expected: step,
+                got: answer.step,
+                status: answer.status,
+            }));
+        }
+        for (s, o) in self.state.hydraulics.iter_mut().zip(&answer.units) {
             *s = o.state;
         }
-        self.state.supply_pressure_pa = ex.forces.supply.end_pressure_pa;
+        self.state.supply_pressure_pa = answer.supply.pressure_pa;
         self.state.step += 1;
+        self.now = answer;
+        self.now.step = self.state.step;
+        Ok(())
     }
 
     fn sample_frames(&mut self, hook: &mut FrameHook<'_>) -> Result<(), SimError> {
@@ -572,11 +674,17 @@ impl Stepper {
         }
     }
 
-    /// The observation of the exchanged step (before it is advanced).
-    fn observe(&self, ex: &Exchanged) -> Observation {
+    /// The observation of the step about to be taken, at its start.
+    fn observe(
+        &self,
+        t_s: f64,
+        commands: &Commands,
+        brakes: crate::mechanics::Brakes,
+    ) -> Observation {
         let m = &self.state.mechanics;
+        let torques = m.brake_torques(brakes);
         let mut obs = Observation {
-            t_s: ex.t_s,
+            t_s,
             drive_count: self.crane.drives.len(),
             boom_angle_rad: m.boom_angle_rad(),
             jib_angle_rad: m.jib_angle_rad(),
@@ -584,13 +692,25 @@ impl Stepper {
             ..Observation::default()
         };
         // one unit per drive, in drive order (CraneModel::units)
-        for (u, o) in obs.drives.iter_mut().take(obs.drive_count).enumerate() {
-            let i = &ex.inputs[u];
+        for ((o, unit), now) in obs
+            .drives
+            .iter_mut()
+            .take(obs.drive_count)
+            .zip(&self.units)
+            .zip(&self.now.units)
+        {
+            let (position, velocity) = m.unit_kinematics(unit);
+            let brake = match unit.mechanism {
+                crate::model::Mechanism::Slew => torques.slew_n_m,
+                crate::model::Mechanism::Winch => torques.winch_n_m,
+                crate::model::Mechanism::Cylinders(_) => None,
+            };
             *o = DriveObservation {
-                command: i.command,
-                sample: ex.forces.units[u].sample(),
-                position: i.position,
-                velocity: i.velocity,
+                command: commands[unit.drive],
+                sample: now.sample(),
+                position,
+                velocity,
+                brake_n_m: brake.unwrap_or(0.0),
             };
         }
         let motion = m.vessel_motion().motion;
@@ -599,7 +719,7 @@ impl Stepper {
         obs.vessel_pitch_rad = motion.pitch_rad;
         let poses = m.poses();
         obs.tool_point_m = poses.tool_point_m.to_array();
-        obs.supply = ex.forces.supply;
+        obs.supply = self.now.supply;
         obs.control = self.control_obs;
         if let (Some(rope), Some((hook, velocity))) = (m.rope(), m.hook_motion()) {
             let vessel = m.vessel_pose();
@@ -618,19 +738,18 @@ impl Stepper {
         obs
     }
 
-    /// Finiteness and divergence of the exchanged step.
-    fn check(&self, ex: &Exchanged) -> Result<(), SimError> {
-        let t = ex.t_s;
+    /// Finiteness and divergence of the state at the start of the step.
+    fn check(&self, t: f64) -> Result<(), SimError> {
         let step = self.state.step;
         let n = self.units.len();
         let name = |i: usize| self.crane.drives[self.units[i].drive].name.as_str();
-        for (i, u) in ex.forces.units[..n].iter().enumerate() {
+        for (i, u) in self.now.units[..n].iter().enumerate() {
             check_finite(
                 t,
                 step,
                 name(i),
                 &[
-                    ("force", u.mean_force),
+                    ("force", u.force),
                     ("chamber A pressure", u.pressure_a_pa),
                     ("chamber B pressure", u.pressure_b_pa),
                 ],
@@ -638,7 +757,7 @@ impl Stepper {
         }
         // divergence: a state no real crane can be in (MuJoCo's mj_checkPos, as state not a crash)
         let supply = self.model.hpu.supply_pressure_pa;
-        for (i, u) in ex.forces.units[..n].iter().enumerate() {
+        for (i, u) in self.now.units[..n].iter().enumerate() {
             let p = u.pressure_a_pa.max(u.pressure_b_pa);
             if p > DIVERGED_PRESSURE_FACTOR * supply {
                 return Err(SimError::Diverged {
@@ -751,6 +870,8 @@ pub struct Snapshot {
     pub hydraulics: Vec<[f64; 4]>,
     /// Supply-line pressure [Pa].
     pub supply_pressure_pa: f64,
+    /// Per drive, the steps its command has been neutral (holding brakes).
+    pub brake_neutral_steps: Vec<u64>,
     /// The mechanics' bytes ([`Mechanics::save`]).
     pub mechanics: Vec<u8>,
 }
@@ -758,7 +879,7 @@ pub struct Snapshot {
 /// The first bytes of a state file.
 pub const SNAPSHOT_MAGIC: &[u8; 16] = b"cranetwin-state\n";
 /// The state file format's version; another is refused.
-pub const SNAPSHOT_VERSION: u32 = 2;
+pub const SNAPSHOT_VERSION: u32 = 3;
 
 /// A fingerprint of everything in a model that shapes its dynamics (not its
 /// name, cameras or duration): a state file is only valid for the same one.
@@ -780,6 +901,7 @@ struct SnapshotFile {
     mechanics_step_s: f64,
     hydraulics: Vec<[f64; 4]>,
     supply_pressure_pa: f64,
+    brake_neutral_steps: Vec<u64>,
     mechanics: Vec<u8>,
 }
 
@@ -800,6 +922,7 @@ impl Snapshot {
             mechanics_step_s: model.solver.mechanics_step_s,
             hydraulics: self.hydraulics.clone(),
             supply_pressure_pa: self.supply_pressure_pa,
+            brake_neutral_steps: self.brake_neutral_steps.clone(),
             mechanics: self.mechanics.clone(),
         })
         .map_err(|e| anyhow!("cannot encode the state: {e}"))?;
@@ -835,6 +958,7 @@ impl Snapshot {
             step: f.step,
             hydraulics: f.hydraulics,
             supply_pressure_pa: f.supply_pressure_pa,
+            brake_neutral_steps: f.brake_neutral_steps,
             mechanics: f.mechanics,
         })
     }

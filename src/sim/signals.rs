@@ -314,6 +314,8 @@ pub enum Quantity {
     ReliefA,
     /// The same for B [m³/s].
     ReliefB,
+    /// The holding brake's torque over the step [N·m] (0: released).
+    Brake,
 }
 
 /// The per-drive columns in order: suffix, quantity, unit (linear, rotary), meaning.
@@ -475,6 +477,8 @@ pub struct DriveObservation {
     pub position: f64,
     /// Stroke rate [m/s] (motor: [rad/s]).
     pub velocity: f64,
+    /// Its holding brake's torque over the step [N·m] (0: released or none).
+    pub brake_n_m: f64,
 }
 
 impl DriveObservation {
@@ -492,6 +496,7 @@ impl DriveObservation {
             Quantity::Force => self.sample.force,
             Quantity::ReliefA => self.sample.relief_a_m3_s,
             Quantity::ReliefB => self.sample.relief_b_m3_s,
+            Quantity::Brake => self.brake_n_m,
         }
     }
 }
@@ -595,17 +600,58 @@ fn signal(
 /// The summary's "full stroke": within this of the stroke [m].
 pub const FULL_STROKE_TOLERANCE_M: f64 = 0.005;
 
+/// What a drive moves, for its columns' units and meanings.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DriveKind {
+    /// A cylinder (a bench's, or a crane's pair): strokes and forces.
+    Cylinder,
+    /// The slew motor: the king's angle and the torque on it.
+    Slew,
+    /// The winch motor: the drum's angle and the torque on it.
+    Winch,
+}
+
+impl DriveKind {
+    /// Angles rather than strokes.
+    pub fn rotary(self) -> bool {
+        self != DriveKind::Cylinder
+    }
+
+    /// The meaning of its position, rate and force columns.
+    fn meanings(self) -> [&'static str; 3] {
+        match self {
+            DriveKind::Cylinder => [
+                "stroke",
+                "stroke rate",
+                "piston force on the rod (friction and end stops included)",
+            ],
+            DriveKind::Slew => [
+                "slew angle of the king relative to the vessel",
+                "slew rate",
+                "torque on the king (bearing damping included)",
+            ],
+            DriveKind::Winch => [
+                "drum angle hauled in since t = 0",
+                "drum rate (positive hauling in)",
+                "torque on the drum (bearing damping included)",
+            ],
+        }
+    }
+}
+
 /// One drive's identity in a signal table.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DriveColumns {
     /// Actuator name (the column prefix).
     pub name: String,
-    /// A motor (angles) rather than a cylinder (strokes).
-    pub rotary: bool,
+    /// What it moves.
+    pub kind: DriveKind,
     /// A cylinder's stroke [m], for the summary's full-stroke time.
     pub stroke_m: Option<f64>,
     /// It has port relief and check valves (two more columns).
     pub relief: bool,
+    /// It has a holding brake (one more column).
+    pub brake: bool,
 }
 
 /// The relief columns of a drive with port limits: suffix, quantity, meaning.
@@ -640,13 +686,31 @@ fn drive_signals(d: usize, drive: &DriveColumns) -> impl Iterator<Item = SignalM
                 SignalSource::Drive(d, *q),
             )
         });
+    let brake = drive.brake.then(|| {
+        let name = &drive.name;
+        signal(
+            format!("{name}_brake_n_m"),
+            "N.m",
+            format!(
+                "`{name}` holding brake's torque (0: released; at its holding torque: slipping)"
+            ),
+            SignalSource::Drive(d, Quantity::Brake),
+        )
+    });
+    let [position, rate, force] = drive.kind.meanings();
     DRIVE_COLUMNS
         .iter()
         .map(move |(suffix, q, lin, rot, what)| {
             let name = &drive.name;
+            let what = match q {
+                Quantity::Position => position,
+                Quantity::Velocity => rate,
+                Quantity::Force => force,
+                _ => what,
+            };
             let mut s = signal(
                 format!("{name}_{suffix}"),
-                if drive.rotary { rot } else { lin },
+                if drive.kind.rotary() { rot } else { lin },
                 format!("`{name}` {what}"),
                 SignalSource::Drive(d, *q),
             );
@@ -656,6 +720,7 @@ fn drive_signals(d: usize, drive: &DriveColumns) -> impl Iterator<Item = SignalM
             s
         })
         .chain(relief)
+        .chain(brake)
 }
 
 /// The signal table of a bench: time and its one actuator.

@@ -65,6 +65,11 @@ pub const METRICS: &[MetricInfo] = &[
         description: "port relief openings of all actuators (counted at the output interval)",
     },
     MetricInfo {
+        name: "max_brake_pct",
+        unit: "%",
+        description: "peak torque of any holding brake as a share of its holding torque (100: it slipped)",
+    },
+    MetricInfo {
         name: "min_supply_pressure_bar",
         unit: "bar",
         description: "lowest supply-line pressure (pump HPU; the ideal HPU's constant otherwise)",
@@ -890,6 +895,15 @@ fn metric(
                 .collect();
             (!n.is_empty()).then(|| n.iter().sum::<u64>() as f64)
         }
+        "max_brake_pct" => model
+            .actuators
+            .iter()
+            .filter_map(|a| {
+                let hold = a.brake?.holding_torque_n_m;
+                let t = stat(&format!("{}_brake_n_m", a.name))?;
+                Some(100.0 * t.max.abs().max(t.min.abs()) / hold)
+            })
+            .reduce(f64::max),
         "min_supply_pressure_bar" => match stat("supply_p_pa") {
             Some(p) => Some(p.min / 1e5),
             None => {
