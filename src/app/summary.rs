@@ -207,9 +207,23 @@ pub fn run_summary(
                 );
             }
             ActuatorParams::Motor(_) => {
+                // the brake's peak torque against its holding torque: at it, it slipped
+                let brake = match (a.brake, stat("brake_n_m")) {
+                    (Some(b), Some(t)) => {
+                        let peak = t.max.abs().max(t.min.abs());
+                        let slipped = peak >= b.holding_torque_n_m * (1.0 - 1e-9);
+                        format!(
+                            "; brake peak {:.1} kN·m of {:.1}{}",
+                            peak / 1e3,
+                            b.holding_torque_n_m / 1e3,
+                            if slipped { " (slipped)" } else { "" }
+                        )
+                    }
+                    _ => String::new(),
+                };
                 let _ = writeln!(
                     s,
-                    "  {}: {} {:.2}..{:.2} deg, final {:.2} deg; p_A max {:.1} bar, p_B max {:.1} bar{relief}",
+                    "  {}: {} {:.2}..{:.2} deg, final {:.2} deg; p_A max {:.1} bar, p_B max {:.1} bar{relief}{brake}",
                     a.name,
                     if a.name == "winch" { "drum" } else { "slew" },
                     x.min.to_degrees(),

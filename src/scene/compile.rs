@@ -430,7 +430,7 @@ pub fn compile(file: &SceneFile, loc: &Locator<'_>) -> Result<Model, Vec<Diagnos
     }
     if file.crane.is_some() && mechanics_step_s > MECHANICS_STEP_WARN_S {
         tracing::warn!(
-            "mechanics step {} ms is above 2 ms: the coupled crane is marginal at 4 ms and diverges at 10–17 ms",
+            "mechanics step {} ms is above 2 ms: the coupled crane is within ~1 mm of stroke of the converged solution up to 5 ms, ~3 mm at 10 ms, and diverges at about 25 ms",
             mechanics_step_s * 1e3
         );
     }
@@ -975,7 +975,8 @@ fn brake(
         );
         return None;
     };
-    // the drive's torque at the pressure its lines can hold
+    // twice the drive's torque at the pressure its lines can hold: a line
+    // trapped at its relief after a stop, with as much again for heel and inertia
     let p_max = m
         .valve
         .limits
@@ -985,7 +986,7 @@ fn brake(
         holding_torque_n_m: c.positive(
             bp("holding_torque_n_m"),
             b.holding_torque_n_m,
-            1.5 * drive_torque,
+            2.0 * drive_torque,
         ),
         release_command: c.positive(bp("release_command"), b.release_command, 0.01),
         apply_delay_s: c.non_negative(bp("apply_delay_s"), b.apply_delay_s, 0.3),

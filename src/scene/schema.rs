@@ -689,7 +689,7 @@ pub struct VesselSpec {
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BrakeSpec {
-    /// Holding torque at the king or drum [N·m] (default 1.5× the drive's
+    /// Holding torque at the king or drum [N·m] (default twice the drive's
     /// torque at its relief pressure, or at the supply pressure without reliefs).
     pub holding_torque_n_m: Option<f64>,
     /// Command magnitude above which the brake is released [-] (default 0.01).

@@ -31,7 +31,7 @@ pub enum SimError {
         value: f64,
     },
     /// The state left the physically possible range: the step is too large
-    /// for the coupled system (docs/hydraulics.md: 10–17 ms diverges).
+    /// for the coupled system (docs/hydraulics.md: about 25 ms diverges).
     #[error("diverged at t = {time_s} s (step {step}): {what}; the run was stopped ({cause})")]
     Diverged {
         /// Simulated time [s].

@@ -1,0 +1,209 @@
+//! What holds the operations crane at neutral besides its oil: the slew's and
+//! the winch's holding brakes (hold exactly still within their holding torque,
+//! slip with it beyond, release while commanded and apply after their delay)
+//! and the valves' P-port checks (a line above the supply is held, not emptied
+//! into the supply line).
+
+mod common;
+
+use cranetwin::model::Plant;
+use cranetwin::sim::Signals;
+
+/// The default scene with every valve neutral, `edit` applied to its tables.
+fn default_scene(edit: impl FnOnce(&mut toml_edit::DocumentMut)) -> String {
+    let text = std::fs::read_to_string(common::scene("default.toml")).expect("default scene");
+    let mut doc: toml_edit::DocumentMut = text.parse().expect("toml");
+    for a in ["main", "knuckle", "slew", "winch"] {
+        doc["actuators"][a]
+            .as_table_mut()
+            .expect("actuator table")
+            .remove("command");
+    }
+    edit(&mut doc);
+    doc.to_string()
+}
+
+fn col(s: &Signals, name: &str) -> Vec<f64> {
+    s.column(name).unwrap_or_else(|| panic!("column {name}"))
+}
+
+fn spread(v: &[f64]) -> f64 {
+    let (lo, hi) = v
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+            (a.min(x), b.max(x))
+        });
+    hi - lo
+}
+
+#[test]
+fn the_slew_brake_holds_the_king_still_in_a_sea_and_the_oil_alone_does_not() {
+    let braked = common::run_text(&default_scene(|_| {}), 60.0).expect("runs");
+    let slew = col(&braked, "slew_x");
+    assert!(
+        spread(&slew) < 1e-9,
+        "the braked king turns {} rad",
+        spread(&slew)
+    );
+    // the brake carries the heel's torque: the motor's lines see none of it
+    // (they only fill from tank to its 1.2 bar through their check valves)
+    let torque = col(&braked, "slew_brake_n_m");
+    let peak = torque.iter().fold(0.0f64, |m, t| m.max(t.abs()));
+    assert!(peak > 2.0e4, "the heel loads the brake: {peak} N·m");
+    for p in ["slew_p_a", "slew_p_b"] {
+        assert!(spread(&col(&braked, p)) < 2.0e5, "{p} moves");
+    }
+    // without the brake the oil springs: the king swings and the lines carry the torque
+    let free = common::run_text(
+        &default_scene(|d| {
+            d["actuators"]["slew"]
+                .as_table_mut()
+                .expect("slew")
+                .remove("brake");
+        }),
+        60.0,
+    )
+    .expect("runs");
+    assert!(
+        spread(&col(&free, "slew_x")) > 1e-3,
+        "oil-held king turns {} rad",
+        spread(&col(&free, "slew_x"))
+    );
+    assert!(spread(&col(&free, "slew_p_a")) > 50.0e5);
+    assert!(
+        free.column("slew_brake_n_m").is_none(),
+        "no brake, no column"
+    );
+}
+
+#[test]
+fn a_brake_too_weak_for_the_heel_slips_with_its_holding_torque() {
+    let hold = 5.0e3;
+    let s = common::run_text(
+        &default_scene(|d| d["actuators"]["slew"]["brake"]["holding_torque_n_m"] = hold.into()),
+        40.0,
+    )
+    .expect("runs");
+    let (torque, rate) = (col(&s, "slew_brake_n_m"), col(&s, "slew_v"));
+    assert!(torque.iter().all(|t| t.abs() <= hold * (1.0 + 1e-12)));
+    // wherever the king moves relative to the vessel, the brake slips at its torque
+    let slipping: Vec<usize> = (0..s.len()).filter(|&i| rate[i].abs() > 1e-5).collect();
+    assert!(slipping.len() > 100, "it slips: {} rows", slipping.len());
+    assert!(
+        slipping
+            .iter()
+            .all(|&i| (torque[i].abs() - hold).abs() < 1e-6 * hold),
+        "a slipping brake gives its holding torque"
+    );
+}
+
+#[test]
+fn the_slew_brake_releases_while_commanded_and_applies_after_its_delay() {
+    // a brake that holds whatever the stop leaves in the lines, so that "held"
+    // is exact (the default one may slip under a line trapped at its relief
+    // plus the heel: a_brake_too_weak_for_the_heel_slips_with_its_holding_torque)
+    let s = common::run_text(
+        &default_scene(|d| {
+            d["actuators"]["slew"]["brake"]["holding_torque_n_m"] = 2.0e6.into();
+            let mut cmd = toml_edit::Table::new();
+            cmd["program"] = "table".into();
+            let points: toml_edit::Array =
+                [[0.0, 0.0], [2.0, 0.0], [2.5, 0.2], [5.0, 0.2], [5.5, 0.0]]
+                    .iter()
+                    .map(|p| {
+                        toml_edit::Value::Array(p.iter().copied().collect::<toml_edit::Array>())
+                    })
+                    .collect();
+            cmd["points"] = toml_edit::value(points);
+            d["actuators"]["slew"]["command"] = toml_edit::Item::Table(cmd);
+        }),
+        10.0,
+    )
+    .expect("runs");
+    let (t, torque, cmd) = (
+        col(&s, "t"),
+        col(&s, "slew_brake_n_m"),
+        col(&s, "slew_u_cmd"),
+    );
+    let commanded = |i: &usize| cmd[*i].abs() > 0.01;
+    let first = (0..s.len()).find(commanded).expect("commanded");
+    let last_commanded = (0..s.len()).rfind(commanded).expect("commanded");
+    for i in 0..s.len() {
+        if i < first {
+            assert_ne!(torque[i], 0.0, "applied before the command (t = {})", t[i]);
+        } else if t[i] < t[last_commanded] + 0.3 - 1e-9 {
+            assert_eq!(torque[i], 0.0, "released at t = {}", t[i]);
+        }
+    }
+    // applied again after the delay, holding the king where the motion left it
+    let after = (0..s.len()).filter(|&i| t[i] > t[last_commanded] + 1.0);
+    assert!(after.clone().any(|i| torque[i] != 0.0), "applied again");
+    let x = col(&s, "slew_x");
+    let moved = x[s.len() - 1] - x[0];
+    assert!(moved.abs() > 0.01, "the king slewed {moved} rad");
+    let held: Vec<f64> = after.map(|i| x[i]).collect();
+    assert!(
+        spread(&held) < 1e-9,
+        "held after the delay: {}",
+        spread(&held)
+    );
+}
+
+#[test]
+fn the_winch_brake_carries_a_hanging_load_with_its_weight_times_the_drum_radius() {
+    let text = default_scene(|d| {
+        d["winch"]["start"] = "hanging".into();
+        d["winch"].as_table_mut().expect("winch").remove("slack_m");
+        d.remove("sea");
+    });
+    let model =
+        cranetwin::scene::load_str(&text, std::path::Path::new("hanging.toml")).expect("scene");
+    let Plant::Crane(crane) = &model.plant else {
+        panic!("a crane")
+    };
+    let load = crane.load.as_ref().expect("a hoist");
+    let expected = load.winch.drum_radius_m * load.total_mass_kg() * cranetwin::mechanics::G;
+    let s = common::run_text(&text, 20.0).expect("runs");
+    let (torque, drum) = (col(&s, "winch_brake_n_m"), col(&s, "winch_x"));
+    // once the hook's first bounce on the rope has died away (10 s on)
+    let settled = &torque[1000..];
+    for t in settled {
+        assert!(
+            (t - expected).abs() < 5e-3 * expected,
+            "brake {t} N·m, the load's r·m·g {expected} N·m"
+        );
+    }
+    assert!(spread(&drum) < 1e-9, "the drum turns {}", spread(&drum));
+    // the winch's lines keep their pressure: the brake, not the oil, holds it
+    assert!(spread(&col(&s, "winch_p_a")) < 1.0);
+}
+
+#[test]
+fn the_p_port_check_keeps_a_line_above_the_supply_out_of_the_supply() {
+    // the default lift: the slew's lines reach their 280 bar reliefs as the
+    // king is stopped, above the 250 bar supply
+    let text = std::fs::read_to_string(common::scene("default.toml")).expect("default scene");
+    let checked = common::run_text(&text, 45.0).expect("runs");
+    let mut doc: toml_edit::DocumentMut = text.parse().expect("toml");
+    doc["actuators"]["slew"]["valve"]["supply_check"] = false.into();
+    let plain = common::run_text(&doc.to_string(), 45.0).expect("runs");
+    let max = |s: &Signals, c: &str| col(s, c).into_iter().fold(f64::MIN, f64::max);
+    assert!(max(&plain, "slew_p_a").max(max(&plain, "slew_p_b")) > 260.0e5);
+    assert!(
+        max(&plain, "supply_p_pa") > 270.0e5,
+        "without the check the slew's line pushes the supply up: {} bar",
+        max(&plain, "supply_p_pa") / 1e5
+    );
+    // with it the supply stays at the compensator's setting (250 bar), its band
+    // above only while no valve draws
+    assert!(
+        max(&checked, "supply_p_pa") <= 250.0e5 + 1.0,
+        "{} bar",
+        max(&checked, "supply_p_pa") / 1e5
+    );
+    assert!(
+        col(&checked, "supply_q_relief_m3_s")
+            .iter()
+            .all(|q| *q == 0.0)
+    );
+}
