@@ -207,3 +207,108 @@ fn the_p_port_check_keeps_a_line_above_the_supply_out_of_the_supply() {
             .all(|q| *q == 0.0)
     );
 }
+
+/// Every crane scene's starting pose with every valve neutral, in calm water
+/// and with no controller: the crane's motion dies away (main and knuckle rate
+/// RMS under 1 mm/s in the tenth second) and never grows on the way.
+#[test]
+fn every_scene_s_pose_held_at_neutral_in_calm_water_comes_to_rest() {
+    let mut checked = 0;
+    for entry in std::fs::read_dir(common::scene("")).expect("scenes") {
+        let path = entry.expect("entry").path();
+        let text = std::fs::read_to_string(&path).expect("scene");
+        let mut doc: toml_edit::DocumentMut = text.parse().expect("toml");
+        if doc.get("crane").is_none() {
+            continue;
+        }
+        for key in ["sea", "control"] {
+            doc.remove(key);
+        }
+        if let Some(actuators) = doc.get_mut("actuators").and_then(|a| a.as_table_like_mut()) {
+            for (_, a) in actuators.iter_mut() {
+                if let Some(a) = a.as_table_like_mut() {
+                    a.remove("command");
+                }
+            }
+        }
+        let s = common::run_text(&doc.to_string(), 10.0)
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        for c in ["main_v", "knuckle_v"] {
+            let v = col(&s, c);
+            let rms = |k: usize| {
+                let w = &v[100 * k..100 * k + 100];
+                (w.iter().map(|v| v * v).sum::<f64>() / w.len() as f64).sqrt()
+            };
+            let seconds: Vec<f64> = (0..10).map(rms).collect();
+            assert!(
+                seconds[9] <= 1e-3,
+                "{} {c}: still {} m/s RMS in the tenth second: {seconds:?}",
+                path.display(),
+                seconds[9]
+            );
+            // never growing, down to a floor of 50 µm/s (a hanging load keeps
+            // swinging: nothing damps a pendulum)
+            assert!(
+                seconds[1..]
+                    .windows(2)
+                    .all(|w| w[1] <= w[0] * 1.05 || w[1] < 5e-5),
+                "{} {c} grows somewhere: {seconds:?}",
+                path.display()
+            );
+        }
+        checked += 1;
+    }
+    assert!(checked >= 12, "{checked} crane scenes");
+}
+
+/// The default scene's pose at neutral in its sea for 600 s: no joint drifts
+/// by more than 0.5° once the first ringing has died away, no relief opens.
+#[test]
+fn the_default_pose_holds_in_its_sea_for_ten_minutes() {
+    let s = common::run_text(&default_scene(|_| {}), 600.0).expect("runs");
+    let n = s.len();
+    for c in ["boom_angle_deg", "jib_angle_deg", "slew_angle_deg"] {
+        let a = col(&s, c);
+        let drift = a[1000..]
+            .iter()
+            .map(|x| (x - a[1000]).abs())
+            .fold(0.0, f64::max);
+        assert!(drift < 0.5, "{c} drifts {drift}° over {n} rows");
+    }
+    for a in ["main", "knuckle", "slew", "winch"] {
+        for side in ["a", "b"] {
+            let c = format!("{a}_q_relief_{side}");
+            let stats = s.stats(&c).expect("relief column");
+            assert_eq!(stats.rises, 0, "{c} opens");
+            assert!(stats.max <= 0.0, "{c} passes {} m³/s", stats.max);
+        }
+    }
+}
+
+/// A bench's relief flows are recorded (they were zeros: the bench's sample
+/// was built without them) and its summary counts the openings: the 400 kN
+/// load on the 280 mm piston (65 bar) against a relief set at 50 bar.
+#[test]
+fn a_bench_records_its_relief_flows_and_the_summary_counts_them() {
+    let text = std::fs::read_to_string(common::scene("thesis_test1.toml")).expect("scene");
+    let mut doc: toml_edit::DocumentMut = text.parse().expect("toml");
+    doc["actuators"]["main"]["relief"]["relief_pressure_pa"] = 50.0e5.into();
+    let text = doc.to_string();
+    let s = common::run_text(&text, 20.0).expect("runs");
+    let relief = col(&s, "main_q_relief_a");
+    let peak = relief.iter().fold(0.0f64, |m, q| m.max(*q));
+    // the load pushes A's oil out through the relief until the piston's
+    // pressure is the relief's: flow = what the descending piston displaces
+    assert!(peak > 1e-4, "relief flow {peak} m³/s");
+    let model =
+        cranetwin::scene::load_str(&text, std::path::Path::new("bench.toml")).expect("scene");
+    let summary = cranetwin::app::summary::run_summary(&model, &s, None);
+    let line = summary
+        .lines()
+        .find(|l| l.trim_start().starts_with("main:"))
+        .expect("main line");
+    assert!(
+        !line.contains("(A, 0 openings)") && line.contains("relief peak"),
+        "{line}"
+    );
+}
