@@ -23,7 +23,7 @@ use crate::model::{CraneModel, Mechanism, Model, Pair};
 use rapier3d_f64::glamx::{DMat3, DVec3};
 
 /// What the controller does.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Mode {
     /// Nothing: the valves follow the other sources (the reference run).
     Off,
@@ -34,7 +34,7 @@ pub enum Mode {
 }
 
 /// What compensates vertically (with a winch).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 pub enum Vertical {
     /// Slew, boom and jib hold all three axes.
     #[default]
@@ -48,7 +48,7 @@ pub enum Vertical {
 }
 
 /// The frame the path is given in.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Frame {
     /// The crane vessel's frame.
     Vessel,
@@ -67,7 +67,7 @@ pub enum Frame {
 
 /// A change of the controller's frame during a run: from `t_s` on it holds
 /// where its target then is, in `frame`.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FrameSwitch {
     /// When [s].
     pub t_s: f64,
@@ -76,7 +76,7 @@ pub struct FrameSwitch {
 }
 
 /// A point of the tool-point path at a time [s, m].
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Waypoint {
     /// Time [s].
     pub t_s: f64,
@@ -85,7 +85,7 @@ pub struct Waypoint {
 }
 
 /// The compiled `[control]` table.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ControlModel {
     /// The mode.
     pub mode: Mode,
@@ -149,7 +149,7 @@ impl ControlModel {
 }
 
 /// What the controller saw and did in a step (signals).
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ControlObservation {
     /// Target in the world [m].
     pub target_world_m: [f64; 3],
@@ -160,7 +160,7 @@ pub struct ControlObservation {
 }
 
 /// Tracking statistics over a run (from `measure_from_s` on).
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TrackingStats {
     /// Steps counted.
     pub samples: u64,
@@ -296,7 +296,7 @@ pub const PRESSURE_FILTER_S: f64 = 2.0;
 pub const PRESSURE_RATE_FILTER_S: f64 = 0.02;
 
 /// A drive's chamber-pressure filters.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 struct PressureFilters {
     /// Low-passed (p_A, p_B) at [`PRESSURE_FILTER_S`] [Pa].
     slow_pa: (f64, f64),
@@ -339,7 +339,7 @@ impl PressureFilters {
 
 /// The vertical on the rope ([`Vertical::Winch`]): taken as the controller
 /// engages, and the hook's target moved by the winch's own command since.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 struct RopeSplit {
     /// The tool point's height in the vessel frame the arms keep [m].
     arm_z_m: Option<f64>,
@@ -369,7 +369,7 @@ fn arm_point(vessel: &Pose, world: DVec3, height_m: f64) -> DVec3 {
 }
 
 /// The controller: settings, its pressure filters and its statistics.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Controller {
     model: ControlModel,
     /// The path's points where the scene gives none: where the tool point starts.
@@ -392,7 +392,7 @@ pub struct Controller {
 
 /// A target given from outside: at `position_m` at `t_s`, moving at
 /// `velocity_m_s`, in the controller's frame.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct MovingTarget {
     /// Position at `t_s` [m].
     pub position_m: [f64; 3],

@@ -128,10 +128,12 @@ fn the_slew_brake_releases_while_commanded_and_applies_after_its_delay() {
     let commanded = |i: &usize| cmd[*i].abs() > 0.01;
     let first = (0..s.len()).find(commanded).expect("commanded");
     let last_commanded = (0..s.len()).rfind(commanded).expect("commanded");
-    for i in 0..s.len() {
+    // a row gives the torque over the step just ended: applied before the
+    // command, released from the command's row to the delay's end
+    for i in 1..s.len() {
         if i < first {
             assert_ne!(torque[i], 0.0, "applied before the command (t = {})", t[i]);
-        } else if t[i] < t[last_commanded] + 0.3 - 1e-9 {
+        } else if t[i] < t[last_commanded] + 0.3 - 0.005 {
             assert_eq!(torque[i], 0.0, "released at t = {}", t[i]);
         }
     }

@@ -72,6 +72,51 @@ fn save_and_resume_gives_the_bytes_of_the_run_straight_through() {
     assert!(x[600] - x[250] > 1e-3 || roll[250] != roll[600]);
 }
 
+/// The tool-point controller's filters, rope split, target and statistics
+/// are the twin's state too: the compensating scene resumed mid-run gives the
+/// straight run's bytes, statistics and efficiency (the reference run, with
+/// the controller off, runs from the start either way).
+#[test]
+fn a_compensating_scene_resumed_mid_run_is_the_run_straight_through() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let file = dir.path().join("state.bin");
+    let req = |from: Option<PathBuf>, save: bool| RunRequest {
+        scene: scene("compensation.toml"),
+        duration_s: Some(34.0),
+        save_state: save.then(|| file.clone()),
+        save_at_s: save.then_some(30.0),
+        from_state: from,
+        ..RunRequest::default()
+    };
+    let straight = run(&req(None, true)).expect("straight run");
+    let resumed = run(&req(Some(file.clone()), false)).expect("resumed run");
+    assert_eq!(resumed.signals.row(0)[0], 30.0);
+    assert_eq!(
+        rows_csv(&resumed.signals, 0),
+        rows_csv(&straight.signals, 3000)
+    );
+    let (a, b) = (straight.signals.tracking, resumed.signals.tracking);
+    assert!(a.is_some_and(|t| t.samples > 1000), "{a:?}");
+    assert_eq!(a, b, "the statistics go on where they were saved");
+    assert!(straight.reference_tracking.is_some());
+    assert_eq!(straight.reference_tracking, resumed.reference_tracking);
+    let control_lines = |o: &cranetwin::app::RunOutcome| -> Vec<String> {
+        cranetwin::app::summary::run_summary(&o.model, &o.signals, o.reference_tracking.as_ref())
+            .lines()
+            .filter(|l| {
+                l.contains("tracking error") || l.contains("efficiency") || l.contains("saturated")
+            })
+            .map(str::to_string)
+            .collect()
+    };
+    let lines = control_lines(&straight);
+    assert!(
+        lines.iter().any(|l| l.contains("compensation efficiency")),
+        "{lines:?}"
+    );
+    assert_eq!(lines, control_lines(&resumed));
+}
+
 #[test]
 fn a_state_of_another_version_or_scene_is_refused() {
     let dir = tempfile::tempdir().expect("tmp");

@@ -425,11 +425,11 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
         placement: req.placement,
     };
     // the uncompensated reference: the same scene with the controller off,
-    // run beside it on the other core (a run pins itself to one)
-    let reference = from_state
-        .is_none()
-        .then(|| model.uncompensated())
-        .flatten()
+    // run beside it on the other core (a run pins itself to one), from the
+    // start also when this run resumes a state (which holds the controller's
+    // statistics so far: the efficiency is the straight run's)
+    let reference = model
+        .uncompensated()
         .map(|off| {
             let keep_rows = req.plots.is_some();
             std::thread::Builder::new()

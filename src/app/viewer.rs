@@ -624,7 +624,10 @@ impl Viewer {
         // reference from the same state
         self.sim.stepper.restart_tracking();
         if let Some(r) = self.sim.reference.as_mut() {
+            // the reference keeps its own controller (off): the state's is the session's
+            let own = r.controller().cloned();
             r.restore(snap)?;
+            r.set_controller(own);
             r.restart_tracking();
         }
         if self.recorder.is_some() {

@@ -611,7 +611,6 @@ struct Running {
 /// A saved instance state (`fmi2GetFMUstate`).
 pub struct SavedState {
     snapshot: crate::sim::crane::Snapshot,
-    controller: Option<crate::control::Controller>,
     commands: Vec<f64>,
     enables: Vec<bool>,
     control: Option<ControlInputs>,
@@ -962,7 +961,6 @@ impl Instance {
             .ok_or_else(|| anyhow!("a state exists after initialisation"))?;
         Ok(SavedState {
             snapshot: r.stepper.snapshot()?,
-            controller: r.stepper.controller().cloned(),
             commands: self.commands.clone(),
             enables: self.enables.clone(),
             control: self.control,
@@ -976,7 +974,6 @@ impl Instance {
             .as_mut()
             .ok_or_else(|| anyhow!("a state is set after initialisation"))?;
         r.stepper.restore(&s.snapshot)?;
-        r.stepper.set_controller(s.controller.clone());
         r.outputs = None;
         self.commands.clone_from(&s.commands);
         self.enables.clone_from(&s.enables);

@@ -428,8 +428,9 @@ impl Hoist {
     /// Steps the hook body (rope, gravity, deck contacts) and the drum one
     /// step, then the contacts' and landings' bookkeeping. `t_s` is the time
     /// at the start of the step.
-    /// `winch_brake_n_m`: the holding torque of the winch brake when applied.
-    pub fn step(&mut self, t_s: f64, winch_brake_n_m: Option<f64>) {
+    /// `winch_brake_n_m`: the holding torque of the winch brake when applied;
+    /// returns the torque the brake gave over the step (0 released).
+    pub fn step(&mut self, t_s: f64, winch_brake_n_m: Option<f64>) -> f64 {
         let dt = self.dt_s;
         // per step and without allocation: the hot path of a hoist scene
         let mut decks = [DeckMotion::default(); MAX_DECKS];
@@ -497,6 +498,7 @@ impl Hoist {
                 l.peak_tension_n = l.peak_tension_n.max(rope.tension_n);
             }
         }
+        brake
     }
 
     /// One step of the free body under gravity and the rope's pull `rope_n`

@@ -659,8 +659,9 @@ fn solve3(m: &[[f64; 3]; 3], b: &[f64; 3]) -> [f64; 3] {
 }
 
 /// The holding brakes applied over the next step, each its holding torque
-/// [N·m] (at the king, at the drum); `None`: released, or no brake.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+/// [N·m] (at the king, at the drum); `None`: released, or no brake. (As the
+/// record of a step: the torques they gave.)
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Brakes {
     /// The slew brake, holding the king to the vessel.
     pub slew_n_m: Option<f64>,
@@ -693,6 +694,9 @@ pub struct Mechanics {
     next_base: Option<BaseMotion>,
     applied: Applied,
     brakes: Brakes,
+    /// The torques the brakes gave over the last step (state: the signals
+    /// report them at the step's end).
+    brake_torques: Brakes,
     hoist: Option<load::Hoist>,
     /// The frames of the current state, computed whenever the state changes
     /// (every step needs them: a lazy cell cost two copies of them a step).
@@ -738,6 +742,7 @@ impl Mechanics {
             next_base: None,
             applied: Applied::default(),
             brakes: Brakes::default(),
+            brake_torques: Brakes::default(),
             hoist: None,
             frames,
         };
@@ -933,22 +938,11 @@ impl Mechanics {
         (torque, per_torque)
     }
 
-    /// The torques the brakes would apply over the next step under the
-    /// forces applied ([`Mechanics::apply`]) [N·m]: `Some` for each applied
-    /// brake (a slipping brake's is its holding torque), `None` released.
-    pub fn brake_torques(&self, brakes: Brakes) -> Brakes {
-        let slew_n_m = brakes.slew_n_m.map(|hold| {
-            let (qdd, m) = self.accelerations_and_mass(self.frames());
-            self.slew_brake_n_m(hold, &qdd, &m).0
-        });
-        let winch_n_m = brakes
-            .winch_n_m
-            .zip(self.hoist.as_ref())
-            .map(|(hold, h)| h.brake_torque_n_m(hold));
-        Brakes {
-            slew_n_m,
-            winch_n_m,
-        }
+    /// The torques the brakes gave over the last step [N·m]: `Some` for
+    /// each applied brake (a slipping brake's is its holding torque), `None`
+    /// released.
+    pub fn brake_torques(&self) -> Brakes {
+        self.brake_torques
     }
 
     /// Sets the joints and their rates (the vessel's motion and the hoist
@@ -978,11 +972,13 @@ impl Mechanics {
     /// Euler: rates first, then angles with the new rates).
     pub fn step(&mut self, t_s: f64) {
         let (mut qdd, m) = self.accelerations_and_mass(self.frames());
+        self.brake_torques = Brakes::default();
         if let Some(hold) = self.brakes.slew_n_m {
             let (torque, per_torque) = self.slew_brake_n_m(hold, &qdd, &m);
             for (a, p) in qdd.iter_mut().zip(per_torque) {
                 *a += torque * p;
             }
+            self.brake_torques.slew_n_m = Some(torque);
         }
         for ((q, qd), a) in self.q.iter_mut().zip(&mut self.qd).zip(qdd) {
             *qd += self.dt_s * a;
@@ -994,7 +990,8 @@ impl Mechanics {
         self.update_frames();
         if let Some(h) = self.hoist.as_mut() {
             h.set_next_deck_pose(load::Deck::Own, self.base.pose);
-            h.step(t_s, self.brakes.winch_n_m);
+            let torque = h.step(t_s, self.brakes.winch_n_m);
+            self.brake_torques.winch_n_m = self.brakes.winch_n_m.map(|_| torque);
         }
     }
 
@@ -1074,12 +1071,14 @@ impl Mechanics {
             q: [f64; 3],
             qd: [f64; 3],
             base: Vec<f64>,
+            brake_torques: Brakes,
             hoist: Option<&'a load::HoistState>,
         }
         postcard::to_allocvec(&Saved {
             q: self.q,
             qd: self.qd,
             base: self.base.to_array().to_vec(),
+            brake_torques: self.brake_torques,
             hoist: self.hoist.as_ref().map(|h| &h.state),
         })
         .map_err(|e| anyhow!("cannot encode the mechanics state: {e}"))
@@ -1093,6 +1092,7 @@ impl Mechanics {
             q: [f64; 3],
             qd: [f64; 3],
             base: Vec<f64>,
+            brake_torques: Brakes,
             hoist: Option<load::HoistState>,
         }
         let saved: Saved = postcard::from_bytes(bytes)
@@ -1141,6 +1141,7 @@ impl Mechanics {
         }
         self.q = saved.q;
         self.qd = saved.qd;
+        self.brake_torques = saved.brake_torques;
         self.base = BaseMotion::from_array(&base);
         self.next_base = None;
         self.update_frames();

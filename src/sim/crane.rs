@@ -48,6 +48,13 @@ pub struct CraneState {
     /// Per drive, the steps its valve command has been neutral (its holding
     /// brake applies after its delay); every brake is applied at the start.
     pub brake_neutral_steps: Vec<u64>,
+    /// The tool-point controller (its mode and target, pressure filters, rope
+    /// split and statistics), with `[control]`.
+    pub controller: Option<crate::control::Controller>,
+    /// What the controller gave at the last step (its target is drawn).
+    pub control_obs: Option<crate::control::ControlObservation>,
+    /// The commands of the last step.
+    pub last_commands: Commands,
 }
 
 /// [`CraneState::brake_neutral_steps`] of a brake applied since long ago.
@@ -72,10 +79,21 @@ impl CraneState {
             .collect();
         Ok(Self {
             step: 0,
-            mechanics,
             hydraulics,
             supply_pressure_pa: model.hpu.supply_pressure_pa,
             brake_neutral_steps: vec![BRAKE_LONG_APPLIED; crane.drives.len()],
+            controller: model.control.as_ref().map(|c| {
+                let tool = mechanics.poses().tool_point_m;
+                let vessel = mechanics.vessel_pose();
+                crate::control::Controller::new(
+                    model,
+                    c,
+                    vessel.inverse_transform_point(tool).to_array(),
+                )
+            }),
+            control_obs: None,
+            last_commands: [0.0; MAX_COMMANDS],
+            mechanics,
         })
     }
 
@@ -174,10 +192,7 @@ pub struct Stepper {
     now: ForcesMsg,
     frames: Option<FrameClock>,
     observation: Option<Observation>,
-    last_commands: Commands,
     fault_next: bool,
-    controller: Option<crate::control::Controller>,
-    control_obs: Option<crate::control::ControlObservation>,
     /// The hulls' motions at the steps (a cache: a function of the step alone).
     sea: crate::sea::SeaSampler,
 }
@@ -210,15 +225,6 @@ impl Stepper {
             ));
         }
         let state = CraneState::new(&model, &crane)?;
-        let controller = model.control.as_ref().map(|c| {
-            let tool = state.mechanics.poses().tool_point_m;
-            let vessel = state.mechanics.vessel_pose();
-            crate::control::Controller::new(
-                &model,
-                c,
-                vessel.inverse_transform_point(tool).to_array(),
-            )
-        });
         let mut stepper = Self {
             crane,
             units,
@@ -227,10 +233,7 @@ impl Stepper {
             now: ForcesMsg::default(),
             frames: None,
             observation: None,
-            last_commands: [0.0; MAX_COMMANDS],
             fault_next: false,
-            controller,
-            control_obs: None,
             sea: model.sea.sampler(model.solver.mechanics_step_s),
             model,
         };
@@ -303,12 +306,12 @@ impl Stepper {
 
     /// The tool-point controller's statistics so far (with `[control]`).
     pub fn tracking(&self) -> Option<crate::control::TrackingStats> {
-        self.controller.as_ref().map(|c| c.stats)
+        self.state.controller.as_ref().map(|c| c.stats)
     }
 
     /// Starts the controller's statistics again (after a jump in time).
     pub fn restart_tracking(&mut self) {
-        if let Some(c) = self.controller.as_mut() {
+        if let Some(c) = self.state.controller.as_mut() {
             c.stats = crate::control::TrackingStats::default();
         }
     }
@@ -323,18 +326,19 @@ impl Stepper {
 
     /// The commands of the last step.
     pub fn last_commands(&self) -> &[f64] {
-        &self.last_commands[..self.crane.drives.len()]
+        &self.state.last_commands[..self.crane.drives.len()]
     }
 
     /// The poses a frame shows: the bodies', and the controller's target
     /// while it drives the crane.
     pub fn frame_poses(&self) -> CranePoses {
         let mut p = self.state.mechanics.poses();
-        let driving = self.controller.as_ref().is_some_and(|c| {
+        let driving = self.state.controller.as_ref().is_some_and(|c| {
             c.model().mode != crate::control::Mode::Off && self.time_s() >= c.model().engage_s
         });
         if driving {
             p.target_m = self
+                .state
                 .control_obs
                 .map(|o| rapier3d_f64::glamx::DVec3::from_array(o.target_world_m));
         }
@@ -346,9 +350,9 @@ impl Stepper {
     /// hydraulics at the step's start are known from the state, so no
     /// exchange is made; the controller's filters and statistics are put back.
     pub fn preview(&mut self, sources: CommandSources<'_>) -> Result<Observation, SimError> {
-        let controller = self.controller.clone();
-        let control_obs = self.control_obs;
-        let last_commands = self.last_commands;
+        let controller = self.state.controller.clone();
+        let control_obs = self.state.control_obs;
+        let last_commands = self.state.last_commands;
         let observation = self.observation.take();
         let mut io = StepIo {
             sources,
@@ -357,9 +361,9 @@ impl Stepper {
             ..StepIo::default()
         };
         let r = self.step(&mut io);
-        self.controller = controller;
-        self.control_obs = control_obs;
-        self.last_commands = last_commands;
+        self.state.controller = controller;
+        self.state.control_obs = control_obs;
+        self.state.last_commands = last_commands;
         let obs = std::mem::replace(&mut self.observation, observation);
         r?;
         obs.ok_or_else(|| self.error("no observation"))
@@ -367,19 +371,20 @@ impl Stepper {
 
     /// The tool-point controller (its filters and statistics), with `[control]`.
     pub fn controller(&self) -> Option<&crate::control::Controller> {
-        self.controller.as_ref()
+        self.state.controller.as_ref()
     }
 
     /// The tool-point controller, to change its mode or target (an FMU's inputs).
     pub fn controller_mut(&mut self) -> Option<&mut crate::control::Controller> {
-        self.controller.as_mut()
+        self.state.controller.as_mut()
     }
 
-    /// Puts a controller saved with [`Stepper::controller`] back (an FMU's
-    /// state, which holds the controller beside the snapshot).
+    /// Puts a controller saved with [`Stepper::controller`] back (the
+    /// viewer's reference run keeps its own, controller-off one across a
+    /// restore of the session's state).
     pub fn set_controller(&mut self, c: Option<crate::control::Controller>) {
-        if self.controller.is_some() {
-            self.controller = c;
+        if self.state.controller.is_some() {
+            self.state.controller = c;
         }
     }
 
@@ -397,6 +402,9 @@ impl Stepper {
             hydraulics: self.state.hydraulics.clone(),
             supply_pressure_pa: self.state.supply_pressure_pa,
             brake_neutral_steps: self.state.brake_neutral_steps.clone(),
+            controller: self.state.controller.clone(),
+            control_obs: self.state.control_obs,
+            last_commands: self.state.last_commands[..self.crane.drives.len()].to_vec(),
             mechanics: self.state.mechanics.save()?,
         })
     }
@@ -418,9 +426,20 @@ impl Stepper {
             ));
         }
         self.state.mechanics.restore(&snap.mechanics)?;
+        if snap.controller.is_some() != self.state.controller.is_some()
+            || snap.last_commands.len() != self.crane.drives.len()
+        {
+            return Err(anyhow!(
+                "the state is of another crane (its controller or drives differ)"
+            ));
+        }
         self.state
             .brake_neutral_steps
             .clone_from(&snap.brake_neutral_steps);
+        self.state.controller.clone_from(&snap.controller);
+        self.state.control_obs = snap.control_obs;
+        self.state.last_commands = [0.0; MAX_COMMANDS];
+        self.state.last_commands[..snap.last_commands.len()].copy_from_slice(&snap.last_commands);
         self.state.hydraulics.clone_from(&snap.hydraulics);
         self.state.supply_pressure_pa = snap.supply_pressure_pa;
         self.state.step = snap.step;
@@ -464,8 +483,8 @@ impl Stepper {
         let t = self.time_s();
         let step = self.state.step;
         let crane = Arc::clone(&self.crane);
-        let measured = self.controller.as_ref().map(|_| self.measured(t));
-        let (controller, control_obs) = (&mut self.controller, &mut self.control_obs);
+        let measured = self.state.controller.as_ref().map(|_| self.measured(t));
+        let (controller, control_obs) = (&mut self.state.controller, &mut self.state.control_obs);
         let mechanics = &self.state.mechanics;
         let commands = io
             .sources
@@ -487,18 +506,11 @@ impl Stepper {
             })
             .map_err(|e| self.error(format!("{e:#}")))?;
         self.check(t)?;
-        // the step's forces: the hydraulics' at its start, the brakes' plan
-        let (neutral, brakes) = self.brakes(t, &commands);
-        let n = self.units.len();
-        let f: [f64; MAX_UNITS] = std::array::from_fn(|i| self.now.units[i].force);
-        self.state
-            .mechanics
-            .apply(self.units.iter().copied(), &f[..n]);
         let record =
             step.is_multiple_of(model.solver.mechanics_steps_per_output) && io.signals.is_some();
         let external = io.sources.external.is_some();
         if record || external || io.observe {
-            let obs = self.observe(t, &commands, brakes);
+            let obs = self.observe(t, &commands);
             if record && let Some(s) = io.signals.as_deref_mut() {
                 s.push_observation(&model.signals, &obs);
             }
@@ -510,16 +522,12 @@ impl Stepper {
                 self.observation = Some(obs);
             }
         }
-        self.last_commands = commands;
+        self.state.last_commands = commands;
         if io.last {
             return Ok(());
         }
         let landed = self.landings().len();
-        let drives = self.state.brake_neutral_steps.len();
-        self.state
-            .brake_neutral_steps
-            .copy_from_slice(&neutral[..drives]);
-        self.advance(t, &commands, brakes)?;
+        self.advance(t, &commands)?;
         if let (Some(x), Some(l)) = (io.sources.external.as_mut(), self.landings().get(landed)) {
             x.report_landing(step, l.t_s, l.normal_speed_m_s);
         }
@@ -541,7 +549,7 @@ impl Stepper {
         t_s: f64,
         commands: &Commands,
     ) -> ([u64; MAX_DRIVES], crate::mechanics::Brakes) {
-        let controlled = self.controller.as_ref().is_some_and(|c| {
+        let controlled = self.state.controller.as_ref().is_some_and(|c| {
             c.model().mode != crate::control::Mode::Off && t_s >= c.model().engage_s
         });
         let h = self.model.solver.mechanics_step_s;
@@ -579,19 +587,21 @@ impl Stepper {
     /// brakes, then the hydraulics along the motion the mechanics made (the
     /// exchange with the task), and keeps the task's answer: the hydraulic
     /// state at the end and the forces of the next step.
-    fn advance(
-        &mut self,
-        t_s: f64,
-        commands: &Commands,
-        brakes: crate::mechanics::Brakes,
-    ) -> Result<(), SimError> {
+    fn advance(&mut self, t_s: f64, commands: &Commands) -> Result<(), SimError> {
         let n = self.units.len();
         let start: [(f64, f64); MAX_UNITS] = std::array::from_fn(|i| match self.units.get(i) {
             Some(u) => self.state.mechanics.unit_kinematics(u),
             None => (0.0, 0.0),
         });
+        let (neutral, brakes) = self.brakes(t_s, commands);
+        let drives = self.state.brake_neutral_steps.len();
+        self.state
+            .brake_neutral_steps
+            .copy_from_slice(&neutral[..drives]);
+        let f: [f64; MAX_UNITS] = std::array::from_fn(|i| self.now.units[i].force);
         let m = &mut self.state.mechanics;
         m.hold(brakes);
+        m.apply(self.units.iter().copied(), &f[..n]);
         // the vessels are kinematic: their poses at the end of the step are prescribed by the sea
         if !self.model.sea.is_still() {
             let next = self.sea.at(&self.model.sea, self.state.step + 1);
@@ -675,14 +685,9 @@ impl Stepper {
     }
 
     /// The observation of the step about to be taken, at its start.
-    fn observe(
-        &self,
-        t_s: f64,
-        commands: &Commands,
-        brakes: crate::mechanics::Brakes,
-    ) -> Observation {
+    fn observe(&self, t_s: f64, commands: &Commands) -> Observation {
         let m = &self.state.mechanics;
-        let torques = m.brake_torques(brakes);
+        let torques = m.brake_torques();
         let mut obs = Observation {
             t_s,
             drive_count: self.crane.drives.len(),
@@ -720,7 +725,7 @@ impl Stepper {
         let poses = m.poses();
         obs.tool_point_m = poses.tool_point_m.to_array();
         obs.supply = self.now.supply;
-        obs.control = self.control_obs;
+        obs.control = self.state.control_obs;
         if let (Some(rope), Some((hook, velocity))) = (m.rope(), m.hook_motion()) {
             let vessel = m.vessel_pose();
             let hoist = m.hoist();
@@ -872,6 +877,12 @@ pub struct Snapshot {
     pub supply_pressure_pa: f64,
     /// Per drive, the steps its command has been neutral (holding brakes).
     pub brake_neutral_steps: Vec<u64>,
+    /// The tool-point controller, with `[control]`.
+    pub controller: Option<crate::control::Controller>,
+    /// What the controller gave at the last step.
+    pub control_obs: Option<crate::control::ControlObservation>,
+    /// The commands of the last step, one per drive.
+    pub last_commands: Vec<f64>,
     /// The mechanics' bytes ([`Mechanics::save`]).
     pub mechanics: Vec<u8>,
 }
@@ -879,7 +890,7 @@ pub struct Snapshot {
 /// The first bytes of a state file.
 pub const SNAPSHOT_MAGIC: &[u8; 16] = b"cranetwin-state\n";
 /// The state file format's version; another is refused.
-pub const SNAPSHOT_VERSION: u32 = 3;
+pub const SNAPSHOT_VERSION: u32 = 4;
 
 /// A fingerprint of everything in a model that shapes its dynamics (not its
 /// name, cameras or duration): a state file is only valid for the same one.
@@ -902,6 +913,9 @@ struct SnapshotFile {
     hydraulics: Vec<[f64; 4]>,
     supply_pressure_pa: f64,
     brake_neutral_steps: Vec<u64>,
+    controller: Option<crate::control::Controller>,
+    control_obs: Option<crate::control::ControlObservation>,
+    last_commands: Vec<f64>,
     mechanics: Vec<u8>,
 }
 
@@ -923,6 +937,9 @@ impl Snapshot {
             hydraulics: self.hydraulics.clone(),
             supply_pressure_pa: self.supply_pressure_pa,
             brake_neutral_steps: self.brake_neutral_steps.clone(),
+            controller: self.controller.clone(),
+            control_obs: self.control_obs,
+            last_commands: self.last_commands.clone(),
             mechanics: self.mechanics.clone(),
         })
         .map_err(|e| anyhow!("cannot encode the state: {e}"))?;
@@ -959,6 +976,9 @@ impl Snapshot {
             hydraulics: f.hydraulics,
             supply_pressure_pa: f.supply_pressure_pa,
             brake_neutral_steps: f.brake_neutral_steps,
+            controller: f.controller,
+            control_obs: f.control_obs,
+            last_commands: f.last_commands,
             mechanics: f.mechanics,
         })
     }

@@ -314,7 +314,7 @@ pub enum Quantity {
     ReliefA,
     /// The same for B [m³/s].
     ReliefB,
-    /// The holding brake's torque over the step [N·m] (0: released).
+    /// The holding brake's torque over the step just ended [N·m] (0: released).
     Brake,
 }
 
@@ -477,7 +477,8 @@ pub struct DriveObservation {
     pub position: f64,
     /// Stroke rate [m/s] (motor: [rad/s]).
     pub velocity: f64,
-    /// Its holding brake's torque over the step [N·m] (0: released or none).
+    /// Its holding brake's torque over the step just ended [N·m] (0:
+    /// released or none).
     pub brake_n_m: f64,
 }
 
@@ -692,7 +693,7 @@ fn drive_signals(d: usize, drive: &DriveColumns) -> impl Iterator<Item = SignalM
             format!("{name}_brake_n_m"),
             "N.m",
             format!(
-                "`{name}` holding brake's torque (0: released; at its holding torque: slipping)"
+                "`{name}` holding brake's torque over the step just ended (0: released; at its holding torque: slipping)"
             ),
             SignalSource::Drive(d, Quantity::Brake),
         )
