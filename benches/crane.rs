@@ -79,7 +79,7 @@ fn split(scene: &str, sim_s: f64) {
     // (one CPU, no recording)
     let model_arc = Arc::new(model.clone());
     let mut stepper =
-        Stepper::placed(Arc::clone(&model_arc), Placement::SharedCore).expect("shared stepper");
+        Stepper::placed(Arc::clone(&model_arc), Placement::SimThread).expect("shared stepper");
     let inline_s = steps_s(&mut stepper, steps);
     // its claim on a CPU ends with it: the runs below may spread
     drop(stepper);
@@ -186,8 +186,8 @@ fn split(scene: &str, sim_s: f64) {
         }
         t0.elapsed().as_secs_f64() / n as f64 * 1e6
     };
-    let rt_in_sim = round_trip(Placement::SharedCore);
-    let rt_apart = round_trip(Placement::Adaptive);
+    let rt_in_sim = round_trip(Placement::SimThread);
+    let rt_apart = round_trip(Placement::Thread);
 
     let full_s = full_run_s(&model, sim_s);
     let full_us = per_step_us(full_s, steps);
@@ -358,13 +358,13 @@ fn main() {
     let model_arc = Arc::new(model.clone());
     let slice_steps = (60.0 / model.solver.mechanics_step_s) as u64;
     let mut long_stepper =
-        Stepper::placed(Arc::clone(&model_arc), Placement::SharedCore).expect("long stepper");
+        Stepper::placed(Arc::clone(&model_arc), Placement::SimThread).expect("long stepper");
     let (mut long_s, mut fresh_s) = (0.0, 0.0);
     let mut slices = Vec::new();
     for _ in 0..(long / 60.0) as u64 {
         let slice = steps_s(&mut long_stepper, slice_steps);
         let mut fresh =
-            Stepper::placed(Arc::clone(&model_arc), Placement::SharedCore).expect("fresh stepper");
+            Stepper::placed(Arc::clone(&model_arc), Placement::SimThread).expect("fresh stepper");
         let first = steps_s(&mut fresh, slice_steps);
         drop(fresh);
         slices.push(first / slice);

@@ -77,7 +77,7 @@ fn run(steps_per_command: u32, commands: u64, placement: &str) -> Vec<Duration> 
 
 fn main() {
     // CRANETWIN_BENCH_PLACEMENTS=auto,shared,... measures those only
-    let placements = std::env::var("CRANETWIN_BENCH_PLACEMENTS").unwrap_or("auto,free".into());
+    let placements = std::env::var("CRANETWIN_BENCH_PLACEMENTS").unwrap_or("auto,thread".into());
     for placement in placements.split(',') {
         for steps in [1u32, 10] {
             let mut rtt = run(steps, 3000, placement);

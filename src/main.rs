@@ -47,12 +47,10 @@ fn parse_csv_digits(s: &str) -> Result<cranetwin::sim::signals::CsvPrecision, St
 enum PlacementArg {
     /// Chosen by the kind of run (docs/ipc.md, "Where the hydraulic task runs").
     Auto,
-    /// A thread placed by the OS; waits spin briefly, then park.
-    Free,
-    /// One CPU: the sim computes the task's steps itself, the task thread parked.
-    Shared,
-    /// The task thread on a CPU of its own while one is spare, else shared.
-    Adaptive,
+    /// The task's own thread, placed by the OS; waits spin briefly, then park.
+    Thread,
+    /// The sim computes the task's steps itself (the same function), the task thread parked.
+    Sim,
 }
 
 impl PlacementArg {
@@ -60,9 +58,8 @@ impl PlacementArg {
         use cranetwin::hydraulics::task::Placement;
         match self {
             Self::Auto => None,
-            Self::Free => Some(Placement::Free),
-            Self::Shared => Some(Placement::SharedCore),
-            Self::Adaptive => Some(Placement::Adaptive),
+            Self::Thread => Some(Placement::Thread),
+            Self::Sim => Some(Placement::SimThread),
         }
     }
 }

@@ -355,14 +355,12 @@ fn where_the_hydraulic_task_runs_never_reaches_a_result() {
         Ok(o) => o.signals.to_csv(),
         Err(e) => panic!("{placement:?}: {e:#}"),
     };
-    let reference = run_placed(Placement::Free);
+    let reference = run_placed(Placement::Thread);
     assert!(reference.lines().count() > 500, "a real run");
-    for placement in [Placement::SharedCore, Placement::Adaptive] {
-        assert!(
-            run_placed(placement) == reference,
-            "{placement:?} differs from the run in the task thread"
-        );
-    }
+    assert!(
+        run_placed(Placement::SimThread) == reference,
+        "the steps computed in the sim's thread differ from the task thread's"
+    );
 }
 
 #[test]

@@ -703,8 +703,10 @@ impl Instance {
         };
         let model = Arc::new(model);
         // the importer's thread is left where it is: the task thread floats
-        let stepper =
-            Stepper::placed(Arc::clone(&model), crate::hydraulics::task::Placement::Free)?;
+        let stepper = Stepper::placed(
+            Arc::clone(&model),
+            crate::hydraulics::task::Placement::SimThread,
+        )?;
         self.running = Some(Running {
             model,
             stepper,

@@ -16,10 +16,9 @@
 //! step, never a hang, and a waiting thread costs no CPU.
 //!
 //! Where the task's step is computed is the link's [`Placement`]: in the task
-//! thread while it has a CPU of its own (or wherever the OS puts it), and in
-//! the sim's thread, with the same function on the same message, while the
-//! two would have to share one CPU: handing a core over twice a step costs
-//! more than the step. The results are the same bits either way.
+//! thread (real time, the viewer), or in the sim's thread with the same
+//! function on the same message (everything else: a hand-over between two
+//! threads costs more than the step). The results are the same bits either way.
 
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::thread::JoinHandle;
@@ -69,14 +68,9 @@ pub struct KinematicsMsg {
     /// Supply-line pressure at the start of the step [Pa] (the pump's state;
     /// the ideal supply ignores it).
     pub supply_pressure_pa: f64,
-    /// The CPU the task is to run on from this step ([`NO_PIN`]: wherever it is).
-    pub pin_cpu: u32,
     /// Per-unit inputs.
     pub units: [UnitInput; MAX_UNITS],
 }
-
-/// [`KinematicsMsg::pin_cpu`]: leave the task where it is.
-pub const NO_PIN: u32 = u32::MAX;
 
 /// [`KinematicsMsg::op`]: advance the units one mechanics step.
 pub const OP_STEP: u32 = 0;
@@ -264,8 +258,8 @@ pub struct HydraulicLink {
     unit_count: usize,
     /// Woken by the task when it has answered: the thread exchanging.
     sim_wake: Wake,
-    /// Where the two threads run.
-    placer: Placer,
+    /// Where the task's steps are computed.
+    placement: Placement,
     /// The task's settings and units, for the steps the sim computes itself.
     config: TaskConfig,
     units: Vec<TaskUnit>,
@@ -362,8 +356,14 @@ fn receive_waiting<T: std::fmt::Debug + Copy + ZeroCopySend>(
         }
         tries = tries.wrapping_add(1);
         // read the clock only every few tries: it costs more than a spin
-        if !tries.is_multiple_of(16) || start.elapsed() < wait.spin {
+        if !tries.is_multiple_of(16) {
             std::hint::spin_loop();
+            continue;
+        }
+        if start.elapsed() < wait.spin {
+            // a peer the OS put on this CPU gets it now, not after the spin
+            // (with the CPU to itself, a yield returns at once)
+            std::thread::yield_now();
             continue;
         }
         if give_up() {
@@ -404,16 +404,6 @@ const SIM_SPIN: Duration = Duration::from_micros(30);
 /// and recording of a step take a few µs.
 const TASK_SPIN: Duration = Duration::from_micros(40);
 
-/// The CPU the calling thread runs on now.
-fn current_cpu() -> Option<usize> {
-    nix::sched::sched_getcpu().ok()
-}
-
-/// The calling thread's CPU set.
-fn cpu_set() -> Option<nix::sched::CpuSet> {
-    nix::sched::sched_getaffinity(nix::unistd::Pid::from_raw(0)).ok()
-}
-
 /// Lets the calling thread run on `cpus`; false when not possible.
 fn set_cpus(cpus: impl IntoIterator<Item = usize>) -> bool {
     let mut set = nix::sched::CpuSet::new();
@@ -430,370 +420,19 @@ pub fn pin_current(cpu: usize) -> bool {
     set_cpus([cpu])
 }
 
-/// The CPUs in `set`.
-fn cpus_in(set: &nix::sched::CpuSet) -> Vec<usize> {
-    (0..nix::sched::CpuSet::count())
-        .filter(|&c| set.is_set(c).unwrap_or(false))
-        .collect()
-}
-
-/// The CPUs the process may use, read once before anything of ours is pinned
-/// (a pinned thread's own set is just its CPU, and threads inherit it).
-fn usable_cpus() -> &'static [usize] {
-    static CPUS: std::sync::OnceLock<Vec<usize>> = std::sync::OnceLock::new();
-    CPUS.get_or_init(|| cpu_set().map(|s| cpus_in(&s)).unwrap_or_default())
-}
-
-/// How many CPUs the process may use.
-pub fn usable_cpu_count() -> usize {
-    usable_cpus().len()
-}
-
-/// Claims of a CPU per shared-core link, one level after another: a link takes
-/// the first free slot of level 0 on any CPU before any of level 1, so links
-/// spread over the CPUs.
-const CLAIM_LEVELS: usize = 8;
-
-/// A shared-core link's claim on its CPU, visible to every process of this
-/// user: an exclusive `flock` on `$TMPDIR/cranetwin-cpus-UID/cpuN.L`, released
-/// when dropped or when the process ends (however it ends). Runs side by side,
-/// in one process (sweeps, tests) or in several, so take different CPUs.
-#[derive(Debug)]
-struct CpuClaim {
-    cpu: usize,
-    _lock: Option<std::fs::File>,
-}
-
-fn claim_dir() -> Option<std::path::PathBuf> {
-    use std::os::unix::fs::MetadataExt;
-    let uid = std::fs::metadata("/proc/self").ok()?.uid();
-    let dir = std::env::temp_dir().join(format!("cranetwin-cpus-{uid}"));
-    std::fs::create_dir_all(&dir).ok()?;
-    Some(dir)
-}
-
-/// Tries the lock of one slot; the file while held.
-fn try_slot(dir: &std::path::Path, cpu: usize, level: usize) -> Option<std::fs::File> {
-    let file = std::fs::OpenOptions::new()
-        .create(true)
-        .truncate(false)
-        .write(true)
-        .open(dir.join(format!("cpu{cpu}.{level}")))
-        .ok()?;
-    file.try_lock().ok()?;
-    Some(file)
-}
-
-impl CpuClaim {
-    /// The least claimed usable CPU, `prefer` first among equals. Without a
-    /// usable temporary directory, or with every slot taken, `prefer` unclaimed.
-    fn take(prefer: usize) -> Self {
-        match claim_dir() {
-            Some(dir) => Self::take_in(&dir, usable_cpus(), prefer),
-            None => Self {
-                cpu: prefer,
-                _lock: None,
-            },
-        }
-    }
-
-    /// [`CpuClaim::take`] among `cpus` with the lock files in `dir`.
-    fn take_in(dir: &std::path::Path, cpus: &[usize], prefer: usize) -> Self {
-        let order = std::iter::once(prefer).chain(cpus.iter().copied().filter(|&c| c != prefer));
-        for level in 0..CLAIM_LEVELS {
-            for cpu in order.clone() {
-                if let Some(lock) = try_slot(dir, cpu, level) {
-                    return Self {
-                        cpu,
-                        _lock: Some(lock),
-                    };
-                }
-            }
-        }
-        Self {
-            cpu: prefer,
-            _lock: None,
-        }
-    }
-}
-
-/// Whether no shared-core link is on `cpu` (each of its slots free: taken
-/// and given back at once).
-fn cpu_unclaimed(dir: &std::path::Path, cpu: usize) -> bool {
-    (0..CLAIM_LEVELS).all(|level| try_slot(dir, cpu, level).is_some())
-}
-
-/// Whether some usable CPU other than `cpu` has no shared-core link on it.
-fn another_cpu_unclaimed(cpu: usize) -> bool {
-    let Some(dir) = claim_dir() else {
-        return false;
-    };
-    usable_cpus()
-        .iter()
-        .filter(|&&c| c != cpu)
-        .any(|&c| cpu_unclaimed(&dir, c))
-}
-
-/// Whether none of `cpus` has a shared-core link on it.
-fn cpus_unclaimed(cpus: &[usize]) -> bool {
-    claim_dir().is_some_and(|dir| cpus.iter().all(|&c| cpu_unclaimed(&dir, c)))
-}
-
-/// How the two threads of a link share the machine.
+/// Where a link's task steps are computed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Placement {
-    /// Anywhere: each waits spinning briefly, then parks (the viewer, real time).
-    Free,
-    /// One CPU, claimed: the sim computes each step's message itself with
-    /// the task's function ([`advance_units`]) while the task thread waits
-    /// parked. Lockstep never runs the two at once, so one core is all a run
-    /// needs, and on one core a hand-over (two context switches a step, ≈ 6 µs
-    /// on the 2-core VM) costs more than the step; runs side by side then do
-    /// not slow each other (runs that render, a run beside a lockstep
-    /// controller on fewer than 3 CPUs).
-    SharedCore,
-    /// The task thread on a CPU of its own while the machine has one to
-    /// spare (a hand-over is then a spin of well under a µs, not a context
-    /// switch); [`Placement::SharedCore`] while it does not: when more than 1
-    /// in 16 of the last exchanges waited past the spin, the sim waited for
-    /// a CPU, or a shared link claimed one of its CPUs. A shared link tries
-    /// spreading again when another CPU has no shared link on it, less often
-    /// after each try that failed (headless and batch runs).
-    Adaptive,
-}
-
-/// Where the threads of a link run now.
-#[derive(Debug)]
-enum Spread {
-    /// Unpinned ([`Placement::Free`]).
-    Free,
-    /// Sim on `sim_cpu`, the task on `task_cpu`, each spinning for the other.
-    Apart { sim_cpu: usize, task_cpu: usize },
-    /// Both on the claimed CPU.
-    Shared(CpuClaim),
-}
-
-/// Exchanges over which an adaptive link counts the waits that parked and
-/// the time its sim thread waited for a CPU.
-const ADAPT_WINDOW: u32 = 2048;
-/// Parked waits in a window that make an adaptive link share one core.
-const ADAPT_MISSES: u32 = ADAPT_WINDOW / 16;
-/// The share of a window's wall time the sim thread may wait for a CPU before
-/// the link shares one core. Spread threads run on as long as their peer does
-/// (a spin does not give the CPU up), so two spread runs on two CPUs do not
-/// miss: the scheduler runs each pair in turn, and each run gets half the
-/// time it would get on a core of its own; the waiting for a CPU shows it.
-const ADAPT_RUNQUEUE_SHARE: f64 = 0.1;
-
-/// The calling thread's time waiting for a CPU so far [ns] (Linux schedstat:
-/// time on a CPU, time waiting, slices); None where the kernel does not say.
-fn runqueue_wait_ns() -> Option<u64> {
-    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
-    s.split_whitespace().nth(1)?.parse().ok()
-}
-/// Exchanges a shared adaptive link waits before it first tries spreading
-/// again (doubled after each try that failed, up to [`PROBE_AT_MOST`]).
-const PROBE_FIRST: u64 = 1 << 14;
-const PROBE_AT_MOST: u64 = 1 << 22;
-
-/// The placement state of a link: where the threads are and, for an
-/// adaptive link, the counts that decide where they go next.
-#[derive(Debug)]
-struct Placer {
-    adaptive: bool,
-    /// The thread that made the link and its CPU set then, given back when
-    /// the link ends (threads it starts later would inherit a pin).
-    made_by: (std::thread::ThreadId, Option<Box<nix::sched::CpuSet>>),
-    now: Spread,
-    /// Exchanges and parked waits in the current window, when it began
-    /// and the sim thread's wait for a CPU then.
-    window: u32,
-    misses: u32,
-    window_start: Option<(Instant, u64)>,
-    /// Exchanges since the link last moved, and how many it waits before
-    /// trying to spread again.
-    since_move: u64,
-    probe_after: u64,
-}
-
-impl Placer {
-    fn new(placement: Placement) -> Self {
-        let made_by = (std::thread::current().id(), cpu_set().map(Box::new));
-        let now = match placement {
-            Placement::Free => Spread::Free,
-            Placement::SharedCore => Self::share(),
-            Placement::Adaptive => Self::apart().unwrap_or_else(Self::share),
-        };
-        Self {
-            adaptive: placement == Placement::Adaptive,
-            made_by,
-            now,
-            window: 0,
-            misses: 0,
-            window_start: None,
-            since_move: 0,
-            probe_after: PROBE_FIRST,
-        }
-    }
-
-    /// Both threads on the least claimed CPU, the sim's own first; the sim
-    /// thread is moved there now.
-    fn share() -> Spread {
-        let here = current_cpu().unwrap_or(0);
-        let claim = CpuClaim::take(here);
-        if pin_current(claim.cpu) {
-            Spread::Shared(claim)
-        } else {
-            Spread::Free
-        }
-    }
-
-    /// The sim on its CPU, the task on another (one without a shared link if
-    /// there is one); None on a machine with one usable CPU.
-    fn apart() -> Option<Spread> {
-        let cpus = usable_cpus();
-        let sim_cpu = current_cpu().filter(|c| cpus.contains(c))?;
-        let dir = claim_dir()?;
-        // both CPUs free of shared links: a spinning task beside one would
-        // take half the core that link's run needs
-        if !cpu_unclaimed(&dir, sim_cpu) {
-            return None;
-        }
-        let task_cpu = cpus
-            .iter()
-            .copied()
-            .filter(|&c| c != sim_cpu)
-            .find(|&c| cpu_unclaimed(&dir, c))?;
-        pin_current(sim_cpu).then_some(Spread::Apart { sim_cpu, task_cpu })
-    }
-
-    /// The CPU the task is told to run on.
-    fn task_pin(&self) -> u32 {
-        match &self.now {
-            Spread::Apart { task_cpu, .. } => *task_cpu as u32,
-            Spread::Free | Spread::Shared(_) => NO_PIN,
-        }
-    }
-
-    /// Whether the sim computes the steps itself (one shared CPU).
-    fn in_sim_thread(&self) -> bool {
-        matches!(self.now, Spread::Shared(_))
-    }
-
-    /// Counts one exchange (`parked`: its wait went past the spin) and moves
-    /// the threads when an adaptive link should.
-    fn after_exchange(&mut self, parked: bool) {
-        if !self.adaptive {
-            return;
-        }
-        self.since_move += 1;
-        match &self.now {
-            &Spread::Apart { sim_cpu, task_cpu } => {
-                if self.window == 0 {
-                    self.window_start = runqueue_wait_ns().map(|wait| (Instant::now(), wait));
-                }
-                self.window += 1;
-                self.misses += u32::from(parked);
-                let window_done = self.window >= ADAPT_WINDOW;
-                let crowded = window_done
-                    && self.window_start.zip(runqueue_wait_ns()).is_some_and(
-                        |((t0, wait0), wait)| {
-                            let waited_s = wait.saturating_sub(wait0) as f64 * 1e-9;
-                            waited_s > ADAPT_RUNQUEUE_SHARE * t0.elapsed().as_secs_f64()
-                        },
-                    );
-                // a shared link came onto one of its CPUs: this link's
-                // spinning thread would take half the core that run needs
-                let joined = window_done && !cpus_unclaimed(&[sim_cpu, task_cpu]);
-                let crowded = crowded || joined;
-                if self.misses > ADAPT_MISSES || crowded {
-                    tracing::debug!(
-                        "hydraulic link: onto one core after {} exchanges apart ({} of {} waits parked{})",
-                        self.since_move,
-                        self.misses,
-                        self.window,
-                        if crowded {
-                            ", the sim waited for a CPU"
-                        } else {
-                            ""
-                        }
-                    );
-                    // a try that failed soon after moving apart: wait longer next time
-                    if self.since_move <= u64::from(ADAPT_WINDOW) {
-                        self.probe_after = (self.probe_after * 2).min(PROBE_AT_MOST);
-                    }
-                    self.now = Self::share();
-                    self.since_move = 0;
-                    self.window = 0;
-                    self.misses = 0;
-                }
-                if self.window >= ADAPT_WINDOW {
-                    self.window = 0;
-                    self.misses = 0;
-                }
-            }
-            Spread::Shared(claim) => {
-                if self.since_move >= self.probe_after && another_cpu_unclaimed(claim.cpu) {
-                    let after = self.since_move;
-                    if self.try_apart() {
-                        tracing::debug!(
-                            "hydraulic link: apart again after {after} exchanges on one core"
-                        );
-                    }
-                } else if self.since_move >= self.probe_after {
-                    self.since_move = 0;
-                }
-            }
-            Spread::Free => {}
-        }
-    }
-}
-
-impl Placer {
-    /// Moves the threads to the other placement (apart ↔ shared), as an
-    /// adaptive link does when the machine's load changes.
-    fn switch(&mut self) {
-        if matches!(self.now, Spread::Shared(_)) {
-            self.try_apart();
-        } else {
-            self.now = Self::share();
-            self.since_move = 0;
-        }
-    }
-
-    /// From one shared CPU: apart if two CPUs are unclaimed, else shared
-    /// again (the claim is given back before the other CPUs are looked at);
-    /// true when apart. The counts start again.
-    fn try_apart(&mut self) -> bool {
-        self.now = Spread::Free;
-        let apart = Self::apart();
-        let spread = apart.is_some();
-        self.now = apart.unwrap_or_else(Self::share);
-        self.window = 0;
-        self.misses = 0;
-        self.since_move = 0;
-        spread
-    }
-
-    /// Where the threads are: "free", "apart" or "shared".
-    fn describe(&self) -> &'static str {
-        match self.now {
-            Spread::Free => "free",
-            Spread::Apart { .. } => "apart",
-            Spread::Shared(_) => "shared",
-        }
-    }
-}
-
-impl Drop for Placer {
-    fn drop(&mut self) {
-        if let (id, Some(set)) = &self.made_by
-            && *id == std::thread::current().id()
-            && !matches!(self.now, Spread::Free)
-        {
-            let _ = nix::sched::sched_setaffinity(nix::unistd::Pid::from_raw(0), set);
-        }
-    }
+    /// In the task's own thread, placed by the OS: the twin's design (a
+    /// hydraulic task of its own, as a PLC task), for real time and the
+    /// viewer. Each side waits spinning briefly, then parks.
+    Thread,
+    /// In the sim's thread, with the task's function ([`advance_units`]) on
+    /// the same message, while the task thread waits parked: lockstep never
+    /// runs the two at once, and a hand-over between two threads costs more
+    /// than the step (batch runs, sweeps, clips, lockstep control, the FMU).
+    /// The same bits as [`Placement::Thread`].
+    SimThread,
 }
 
 /// The thread to wake after publishing to it.
@@ -831,7 +470,7 @@ impl HydraulicLink {
     /// Starts the task thread `hydraulics` for units with these parameters
     /// (in task order) and connects to it, the threads placed freely.
     pub fn start(config: TaskConfig, units: Vec<TaskUnit>) -> Result<Self, LinkError> {
-        Self::start_placed(config, units, Placement::Free)
+        Self::start_placed(config, units, Placement::Thread)
     }
 
     /// [`HydraulicLink::start`] with a placement of the two threads.
@@ -850,7 +489,7 @@ impl HydraulicLink {
         let unit_count = units.len();
         let sim_wake = Wake::default();
         let task_sim_wake = sim_wake.clone();
-        let placer = Placer::new(placement);
+
         let task_units = units.clone();
         // the task's ports belong to its thread (the process-local service is
         // single-threaded per port: no locks on the hot path); the link is
@@ -892,7 +531,7 @@ impl HydraulicLink {
             thread: Some(thread),
             unit_count,
             sim_wake,
-            placer,
+            placement,
             config,
             units,
         })
@@ -927,17 +566,9 @@ impl HydraulicLink {
         msg
     }
 
-    /// Where the two threads run now: "free", "apart" (each on a CPU of its
-    /// own) or "shared" (one CPU, the steps computed in the sim's thread).
-    pub fn placement(&self) -> &'static str {
-        self.placer.describe()
-    }
-
-    /// Moves the threads apart or onto one CPU, as an adaptive link does when
-    /// the machine's load changes. For tests.
-    #[doc(hidden)]
-    pub fn switch_placement(&mut self) {
-        self.placer.switch();
+    /// Where the task's steps are computed.
+    pub fn placement(&self) -> Placement {
+        self.placement
     }
 
     /// Makes the task fail mid-step (it panics), as a dead PLC task would: the
@@ -976,14 +607,12 @@ impl HydraulicLink {
             op,
             unit_count: self.unit_count as u32,
             supply_pressure_pa,
-            pin_cpu: self.placer.task_pin(),
             units: [UnitInput::default(); MAX_UNITS],
         };
         msg.units[..inputs.len()].copy_from_slice(inputs);
-        if op == OP_STEP && self.placer.in_sim_thread() {
+        if op == OP_STEP && self.placement == Placement::SimThread {
             // one CPU for both: the task's function here, on the same message
             let answer = answer_step(&self.config, &self.units, &msg);
-            self.placer.after_exchange(false);
             return checked(answer, step);
         }
         self.sim_wake.set(std::thread::current());
@@ -994,10 +623,7 @@ impl HydraulicLink {
         let answer = match receive_waiting(&self.from_task, waiting, Some(ANSWER_TIMEOUT), || {
             thread.as_ref().is_none_or(|t| t.is_finished())
         })? {
-            Ok((a, parked)) => {
-                self.placer.after_exchange(parked);
-                a
-            }
+            Ok((a, _)) => a,
             // the task may have answered just before it ended
             Err(WaitEnd::GaveUp) => match self.from_task.receive().map_err(ipc("receive"))? {
                 Some(sample) => *sample,
@@ -1080,17 +706,12 @@ fn task_loop(
         sim.wake();
         sent
     };
-    // where the task runs follows the sim's word in each message
-    let mut pinned = NO_PIN;
     loop {
         // the task waits as long as the sim needs (a paused viewer, steps
         // the sim computes itself), parked
         let Ok((msg, _)) = receive_waiting(input, Waiting::TASK_SPIN, None, || false)? else {
             return Ok(());
         };
-        if msg.pin_cpu != NO_PIN && msg.pin_cpu != pinned && pin_current(msg.pin_cpu as usize) {
-            pinned = msg.pin_cpu;
-        }
         match msg.op {
             OP_STEP => {}
             // unwinds like a panic, without the panic hook's report (a test of
@@ -1270,77 +891,45 @@ mod tests {
         (config, units)
     }
 
-    /// The task's answers are the in-thread computation's to the bit, however
-    /// the threads are placed and when they move: a message carries all a step
-    /// needs, so where the task runs cannot reach a result.
+    /// The task thread's answers, carried both ways through the iceoryx2
+    /// messages, are the in-sim computation's to the bit: where the steps are
+    /// computed cannot reach a result.
     #[test]
-    fn moving_the_threads_mid_run_changes_no_bit() {
+    fn the_task_thread_answers_what_the_sim_thread_computes() {
         let (config, units) = units();
         let n = units.len();
-        for placement in [Placement::Adaptive, Placement::SharedCore, Placement::Free] {
-            let mut link =
-                HydraulicLink::start_placed(config, units.clone(), placement).expect("link");
-            let mut inputs: Vec<UnitInput> = (0..n)
-                .map(|i| UnitInput {
-                    command: 0.3 - 0.2 * i as f64,
-                    position: 0.5,
-                    end_position: 0.5,
-                    state: [0.0, 0.0, 100.0e5, 80.0e5],
-                    ..UnitInput::default()
-                })
-                .collect();
-            let mut supply = config.hpu.supply_pressure_pa;
-            let mut seen = std::collections::BTreeSet::new();
-            for step in 0..1500u64 {
-                if step % 250 == 249 {
-                    link.switch_placement();
-                }
-                seen.insert(link.placement());
-                let answer = link.exchange(step, &inputs, supply).expect("exchange");
-                let mut expected = [UnitOutput::default(); MAX_UNITS];
-                let expected_supply =
-                    advance_units(&config, &units, &inputs, supply, &mut expected);
-                assert_eq!(answer.supply, expected_supply, "{placement:?} step {step}");
-                assert_eq!(
-                    &answer.units[..n],
-                    &expected[..n],
-                    "{placement:?} step {step}"
-                );
-                for (inp, out) in inputs.iter_mut().zip(&answer.units) {
-                    inp.state = out.state;
-                    inp.velocity = 0.01 * (step as f64 * 0.01).sin();
-                    inp.position = inp.end_position;
-                    inp.end_position += inp.velocity * 1e-3;
-                    inp.end_velocity = inp.velocity;
-                }
-                supply = answer.supply.pressure_pa;
+        let mut thread =
+            HydraulicLink::start_placed(config, units.clone(), Placement::Thread).expect("link");
+        let mut sim =
+            HydraulicLink::start_placed(config, units, Placement::SimThread).expect("link");
+        let mut inputs: Vec<UnitInput> = (0..n)
+            .map(|i| UnitInput {
+                command: 0.3 - 0.2 * i as f64,
+                position: 0.5,
+                end_position: 0.5,
+                state: [0.0, 0.0, 100.0e5, 80.0e5],
+                ..UnitInput::default()
+            })
+            .collect();
+        let mut supply = config.hpu.supply_pressure_pa;
+        let mut moved = 0.0f64;
+        for step in 0..1500u64 {
+            let a = thread.exchange(step, &inputs, supply).expect("exchange");
+            let b = sim.exchange(step, &inputs, supply).expect("exchange");
+            assert_eq!(a, b, "step {step}");
+            for (inp, out) in inputs.iter_mut().zip(&a.units) {
+                moved = moved.max((out.state[2] - inp.state[2]).abs());
+                inp.state = out.state;
+                inp.velocity = 0.01 * (step as f64 * 0.01).sin();
+                inp.position = inp.end_position;
+                inp.end_position += inp.velocity * 1e-3;
+                inp.end_velocity = inp.velocity;
             }
-            if placement != Placement::Free && usable_cpus().len() > 1 {
-                assert!(
-                    seen.contains("apart") && seen.contains("shared"),
-                    "{seen:?}"
-                );
-            }
+            supply = a.supply.pressure_pa;
         }
-    }
-
-    /// Shared-core claims spread over the CPUs, level by level, across every
-    /// holder of the lock files (other links of this process or of others).
-    #[test]
-    fn cpu_claims_take_the_least_claimed_cpu() {
-        let dir = tempfile::tempdir().expect("temp dir");
-        let cpus = [0, 1];
-        let a = CpuClaim::take_in(dir.path(), &cpus, 1);
-        let b = CpuClaim::take_in(dir.path(), &cpus, 1);
-        let c = CpuClaim::take_in(dir.path(), &cpus, 1);
-        assert_eq!((a.cpu, b.cpu, c.cpu), (1, 0, 1));
-        drop(b);
-        let d = CpuClaim::take_in(dir.path(), &cpus, 1);
-        assert_eq!(d.cpu, 0, "a claim given back is free again");
-        assert!(try_slot(dir.path(), 0, 0).is_none() && try_slot(dir.path(), 1, 1).is_none());
         assert!(
-            try_slot(dir.path(), 0, 1).is_some(),
-            "CPU 0's level-1 slot is free"
+            moved > 1.0e3,
+            "the pressures move ({moved} Pa a step at most)"
         );
     }
 }

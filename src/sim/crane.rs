@@ -201,7 +201,7 @@ impl Stepper {
     /// A stepper at the initial state of a crane scene, its hydraulics in the
     /// task thread, the two threads placed freely (the viewer, real time).
     pub fn new(model: Arc<Model>) -> Result<Self> {
-        Self::placed(model, task::Placement::Free)
+        Self::placed(model, task::Placement::Thread)
     }
 
     /// [`Stepper::new`] with the placement of the sim and task threads.
@@ -998,20 +998,15 @@ pub struct StateIo<'a> {
     pub from: Option<&'a Snapshot>,
 }
 
-/// Where a run's hydraulic task goes when the run does not say. Headless and
-/// batch runs give the task a CPU of its own while the machine has one to
-/// spare, and compute its steps in the sim's thread on one CPU when it does
-/// not; a run that renders leaves the other cores to the renderer; beside a
-/// lockstep controller (which spins on a core of its own) the task spreads
-/// where two more CPUs are left; with an external controller in real time
-/// the threads float.
+/// Where a run's hydraulic task steps are computed when the run does not
+/// say: in the task's own thread in real time (a PLC task of its own, paced
+/// to the wall clock), in the sim's thread for everything else — batch runs,
+/// clips, lockstep control — where a hand-over between two threads costs
+/// more than the step (docs/ipc.md).
 fn auto_placement(options: &RunOptions<'_>) -> task::Placement {
     match options.external.as_deref() {
-        Some(x) if x.is_realtime() => task::Placement::Free,
-        Some(_) if task::usable_cpu_count() >= 3 => task::Placement::Adaptive,
-        Some(_) => task::Placement::SharedCore,
-        None if options.frames.is_some() => task::Placement::SharedCore,
-        None => task::Placement::Adaptive,
+        Some(x) if x.is_realtime() => task::Placement::Thread,
+        _ => task::Placement::SimThread,
     }
 }
 

@@ -824,7 +824,7 @@ pub fn run_case(
             stream_only: true,
             // a sweep's parallelism is its jobs: each case on one CPU, its
             // hydraulic task's steps computed in its sim thread (same bits)
-            placement: Some(crate::hydraulics::task::Placement::SharedCore),
+            placement: Some(crate::hydraulics::task::Placement::SimThread),
         };
         match sim::run(model, &mut options) {
             Ok(s) => Ok((s, None)),
