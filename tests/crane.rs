@@ -55,8 +55,8 @@ fn spread(v: &[f64]) -> f64 {
 /// The reference times come from a planar Lagrangian model of the same crane
 /// (king fixed, boom and jib as rigid links with the reference masses and
 /// inertias, cylinder masses neglected, the same hydraulics), integrated with
-/// RK4 at 10 µs: main 243.66 s, knuckle 101.78 s. The twin's rapier multibody
-/// with cylinder bodies must agree to 0.5 %.
+/// RK4 at 10 µs: main 243.66 s, knuckle 101.78 s. The twin's reduced-coordinate
+/// crane with its cylinder bodies must agree to 0.5 %.
 fn reaches_full_stroke_and_holds(
     scene_file: &str,
     actuator: &str,

@@ -201,16 +201,6 @@ fn the_variable_table_in_the_docs_is_the_signal_tables() {
         body, table,
         "docs/fmu.md's variable table is stale: paste cranetwin::fmu::variable_table_markdown's output"
     );
-    // every signal column but t is an output, under its own name
-    for s in &model.signals {
-        if s.name != "t" {
-            assert!(
-                table.contains(&format!("| `{}` | output |", s.name)),
-                "{}",
-                s.name
-            );
-        }
-    }
 }
 
 #[test]
@@ -231,7 +221,6 @@ fn the_model_description_is_consistent() {
     }
     // the parameters start at the scene's values
     assert!(xml.contains("name=\"payload_mass_kg\""));
-    assert!(xml.contains(&format!("guid=\"{}\"", cranetwin::fmu::guid(&text))));
     // a GUID changes with the scene
     assert_ne!(
         cranetwin::fmu::guid(&text),

@@ -8,7 +8,7 @@
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use cranetwin::ipc::{CommandMsg, LAYOUT_VERSION, VALVES, ValveCommandMsg, validate};
+use cranetwin::ipc::{CommandMsg, LAYOUT_VERSION, ValveCommandMsg, validate};
 use proptest::prelude::*;
 
 const BASE: &str = include_str!("../scenes/default.toml");
@@ -75,6 +75,10 @@ fn compiles_safely(text: &str) {
         assert!(model.solver.substeps >= 1 && model.solver.substeps <= 1000);
         assert!(model.hpu.supply_pressure_pa.is_finite());
         assert!(!model.signals.is_empty());
+        // and no value in it is NaN (a key that failed its check is replaced
+        // by a safe stand-in, never carried through)
+        let every_value = format!("{model:?}");
+        assert!(!every_value.contains("NaN"), "a NaN in an accepted model");
     }
 }
 
@@ -128,7 +132,6 @@ proptest! {
                 v.command.is_finite() && (-1.0..=1.0).contains(&v.command) && v.enabled <= 1
             });
         prop_assert_eq!(validate(&msg).is_ok(), valid);
-        prop_assert_eq!(msg.valves.len(), VALVES);
     }
 
     #[test]

@@ -391,9 +391,23 @@ fn interrupted_run_keeps_its_outputs(signal: &str) {
         .and_then(|l| l.split(',').next())
         .and_then(|t| t.parse().ok())
         .expect("t");
+    // every row up to the stop, none lost, and the stop the one reported
+    let interval = 0.01;
+    assert!(rows > 10 && last_t < 600.0, "{rows} rows to {last_t} s");
+    assert_eq!(
+        rows as f64,
+        (last_t / interval).round() + 1.0,
+        "rows 0, {interval} … {last_t} s"
+    );
+    let reported: f64 = out
+        .split("interrupted at t = ")
+        .nth(1)
+        .and_then(|r| r.split(' ').next())
+        .and_then(|t| t.trim_end_matches(['s', ',', ')']).parse().ok())
+        .expect("the reported time");
     assert!(
-        rows > 10 && last_t > 0.1 && last_t < 600.0,
-        "{rows} rows to {last_t} s"
+        (reported - last_t).abs() <= interval + 1e-9,
+        "stopped at {reported} s, last row at {last_t} s"
     );
     let video = std::fs::read(&mp4).expect("the clip so far was finished");
     assert!(video.len() > 500 && &video[4..8] == b"ftyp");

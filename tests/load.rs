@@ -253,10 +253,26 @@ fn the_lift_lands_the_container_on_the_supply_vessel() {
     let s = &out.signals;
     let l = s.landings.first().expect("a landing");
     assert_eq!(l.deck, cranetwin::mechanics::load::Deck::Supply);
+    // in calm water the deck is still: the landing speed is the hook's descent
+    // rate, here read from the recorded hook heights over the last 0.3 s
+    // before the contact (positions differenced, not the body's velocity)
+    let (t, z) = (
+        s.column("t").expect("t"),
+        s.column("hook_z_m").expect("hook_z_m"),
+    );
+    let k = t
+        .iter()
+        .position(|&x| x >= l.t_s - 0.01)
+        .expect("row before the landing");
+    let descent = (z[k - 30] - z[k]) / (t[k] - t[k - 30]);
     assert!(
-        l.normal_speed_m_s > 0.05 && l.normal_speed_m_s < 0.5,
-        "a soft landing in calm water: {} m/s",
+        (l.normal_speed_m_s - descent).abs() < 0.03 * descent,
+        "landing {} m/s, the hook descending at {descent} m/s",
         l.normal_speed_m_s
+    );
+    assert!(
+        l.normal_speed_m_s > 0.05,
+        "it was lowered, not dropped or held"
     );
     // lifted (the rope carried the weight), then slack at the end
     let t = s.stats("rope_tension_n").expect("tension");

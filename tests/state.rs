@@ -67,9 +67,15 @@ fn save_and_resume_gives_the_bytes_of_the_run_straight_through() {
     assert_eq!(resumed.len(), straight.len() - 250);
     assert_eq!(rows_csv(&resumed, 0), rows_csv(&straight, 250));
     // the run really moves in that window: the comparison is not of constants
-    let x = straight.column("main_x").expect("main_x");
+    // (the winch hauls the container in from 3 s, the vessel rolls)
+    let drum = straight.column("winch_x").expect("winch_x");
     let roll = straight.column("vessel_roll_deg").expect("roll");
-    assert!(x[600] - x[250] > 1e-3 || roll[250] != roll[600]);
+    assert!(
+        drum[600] - drum[250] > 1.0,
+        "the drum turns {} rad",
+        drum[600] - drum[250]
+    );
+    assert!((roll[600] - roll[250]).abs() > 1e-3, "the vessel rolls");
 }
 
 /// The tool-point controller's filters, rope split, target and statistics

@@ -997,9 +997,17 @@ mod tests {
         let a = WaveField::jonswap(&p);
         assert_eq!(a, WaveField::jonswap(&p));
         assert_ne!(a, WaveField::jonswap(&JonswapParams { seed: 8, ..p }));
+        // the spectrum's m0 is the elevation's variance in the time domain:
+        // an hour of the surface at one point, sampled every 0.1 s
+        let n = 36_000;
+        let var = (0..n)
+            .map(|k| a.elevation_m(0.0, 0.0, k as f64 * 0.1).powi(2))
+            .sum::<f64>()
+            / n as f64;
         assert!(
-            (4.0 * a.m0_m2().sqrt() - 2.0).abs() < 1e-12,
-            "Hs exact by construction"
+            (var / a.m0_m2() - 1.0).abs() < 0.05,
+            "variance {var} m² against m0 {} m²",
+            a.m0_m2()
         );
     }
 }
