@@ -11,6 +11,7 @@ pub mod ipc;
 pub mod mechanics;
 pub mod model;
 pub mod output;
+pub mod plots;
 pub mod render;
 pub mod scene;
 pub mod sea;

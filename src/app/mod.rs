@@ -534,12 +534,12 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
     }
     if let Some(dir) = &req.plots {
         files.extend(
-            output::plots::write_plots(dir, &model.name, &signals, &plotted_actuators(&model))
+            crate::plots::write_plots(dir, &model.name, &signals, &plotted_actuators(&model))
                 .with_context(|| format!("cannot write plots to {}", dir.display()))?,
         );
         if matches!(model.plant, Plant::Crane(_)) {
             let path = dir.join("joint_angles.png");
-            output::plots::write_custom_plot(
+            crate::plots::write_custom_plot(
                 &path,
                 &model.name,
                 &signals,
@@ -626,7 +626,7 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
                         curves.push(("target", target.as_str(), 1.0));
                     }
                     let path = dir.join(file);
-                    output::plots::write_custom_plot(
+                    crate::plots::write_custom_plot(
                         &path,
                         &model.name,
                         &table,
@@ -643,7 +643,7 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
                     continue;
                 }
                 let path = dir.join(file);
-                output::plots::write_custom_plot(
+                crate::plots::write_custom_plot(
                     &path,
                     &model.name,
                     &signals,

@@ -2,7 +2,7 @@
 //! temporary name beside its target and renamed into place, so a half-written
 //! file never exists under its final name.
 
-pub mod plots;
+pub mod csv;
 
 use std::io::Write;
 use std::path::Path;
@@ -121,7 +121,7 @@ pub fn probe_folder(dir: &Path) -> Result<()> {
 /// rename). A device or FIFO (`/dev/null`, `/dev/stdout`) is written through
 /// instead, so it stays what it is.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    use crate::sim::signals::RowSink;
+    use csv::RowSink;
     let mut file = StreamFile::create(path)?;
     file.write_bytes(bytes)?;
     Box::new(file).finish()
@@ -132,7 +132,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 /// than encoding it. A frame is still never seen half-written under its name;
 /// only a machine crash can lose frames the kernel had not written yet.
 pub fn write_atomic_unsynced(path: &Path, bytes: &[u8]) -> Result<()> {
-    use crate::sim::signals::RowSink;
+    use csv::RowSink;
     let mut file = StreamFile::create(path)?;
     file.sync = false;
     file.write_bytes(bytes)?;
@@ -140,7 +140,7 @@ pub fn write_atomic_unsynced(path: &Path, bytes: &[u8]) -> Result<()> {
 }
 
 /// A file written as a run goes: to a temporary file beside its target,
-/// renamed into place by [`crate::sim::signals::RowSink::finish`] (a device or
+/// renamed into place by [`csv::RowSink::finish`] (a device or
 /// FIFO is written directly). Dropped unfinished, the temporary file goes.
 #[derive(Debug)]
 pub struct StreamFile {
@@ -150,7 +150,7 @@ pub struct StreamFile {
     /// Flush the data to the disk before the rename.
     sync: bool,
     /// How the signal rows written to it write their numbers.
-    precision: crate::sim::signals::CsvPrecision,
+    precision: csv::CsvPrecision,
 }
 
 impl StreamFile {
@@ -199,7 +199,7 @@ impl StreamFile {
     }
 
     /// The same file with signal rows written at `precision`.
-    pub fn with_precision(self, precision: crate::sim::signals::CsvPrecision) -> Self {
+    pub fn with_precision(self, precision: csv::CsvPrecision) -> Self {
         Self { precision, ..self }
     }
 }
@@ -213,12 +213,12 @@ impl StreamFile {
     }
 }
 
-impl crate::sim::signals::RowSink for StreamFile {
+impl csv::RowSink for StreamFile {
     fn write_line(&mut self, line: &str) -> Result<()> {
         self.write_bytes(line.as_bytes())
     }
 
-    fn precision(&self) -> crate::sim::signals::CsvPrecision {
+    fn precision(&self) -> csv::CsvPrecision {
         self.precision
     }
 

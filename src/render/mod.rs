@@ -10,6 +10,7 @@ use anyhow::{Context, Result, anyhow, bail};
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 
+pub use crate::model::render::{Antialiasing, Quality, SHADOW_MAP_PX};
 pub use frame::{CameraDesc, FrameDesc, Instance, Waterline};
 
 /// The scene shader, validated by the tests with naga.
@@ -21,8 +22,6 @@ pub const POST_WGSL: &str = include_str!("../../shaders/post.wgsl");
 /// shaders encode themselves (`encode_srgb` in `shaders/scene.wgsl`).
 const COLOUR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
-/// Shadow map sizes a renderer accepts [px per side].
-pub const SHADOW_MAP_PX: std::ops::RangeInclusive<u32> = 256..=4096;
 /// Instances one frame may draw.
 pub const MAX_INSTANCES: usize = 64;
 /// Meshes larger than this (the hulls) are drawn after the others.
@@ -109,61 +108,11 @@ pub struct Renderer {
     next_slot: usize,
 }
 
-/// How the frame's edges are anti-aliased: chosen by measured cost for equal
-/// quality (docs/rendering.md gives the FLIP scores against a supersampled
-/// reference and the frame rates on lavapipe).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Antialiasing {
-    /// One sample per pixel: geometric edges are stair-stepped, while the
-    /// shading is prefiltered (the sea's ripples fade below a pixel) and ropes
-    /// are drawn at least a pixel wide. FLIP rates it as close to the
-    /// supersampled frame as four-sample MSAA at half the cost: the default.
-    #[default]
-    None,
-    /// One sample per pixel, then FXAA's edge-directed blend (`shaders/post.wgsl`).
-    Fxaa,
-    /// Four samples per pixel, resolved.
-    Msaa4,
-}
-
-/// The renderer's quality settings: what they cost and what they look like
-/// is measured by `cargo bench --bench render` (docs/rendering.md).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Quality {
-    /// Anti-aliasing.
-    pub antialiasing: Antialiasing,
-    /// The sun's shadow map, pixels per side (a power of two in
-    /// [`SHADOW_MAP_PX`]); it covers ±62 m around the crane.
-    pub shadow_map_px: u32,
-}
-
-impl Default for Quality {
-    fn default() -> Self {
-        Self {
-            antialiasing: Antialiasing::default(),
-            shadow_map_px: 1024,
-        }
-    }
-}
-
-impl Antialiasing {
-    /// Every choice, in the order the scene key documents them.
-    pub const ALL: [Antialiasing; 3] = [Self::None, Self::Fxaa, Self::Msaa4];
-
-    /// The scene key's value.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::None => "none",
-            Self::Fxaa => "fxaa",
-            Self::Msaa4 => "msaa4",
-        }
-    }
-
-    fn samples(self) -> u32 {
-        match self {
-            Self::Msaa4 => 4,
-            Self::None | Self::Fxaa => 1,
-        }
+/// Samples per pixel of an anti-aliasing choice.
+fn samples(a: Antialiasing) -> u32 {
+    match a {
+        Antialiasing::Msaa4 => 4,
+        Antialiasing::None | Antialiasing::Fxaa => 1,
     }
 }
 
@@ -224,7 +173,7 @@ impl Targets {
                     texture(
                         "msaa colour",
                         format,
-                        aa.samples(),
+                        samples(aa),
                         wgpu::TextureUsages::RENDER_ATTACHMENT,
                     )
                     .create_view(&Default::default()),
@@ -260,7 +209,7 @@ impl Targets {
         let depth_view = texture(
             "depth",
             DEPTH_FORMAT,
-            aa.samples(),
+            samples(aa),
             wgpu::TextureUsages::RENDER_ATTACHMENT,
         )
         .create_view(&Default::default());
@@ -804,7 +753,7 @@ impl Renderer {
             write_mask: wgpu::ColorWrites::ALL,
         })];
         let msaa = wgpu::MultisampleState {
-            count: antialiasing.samples(),
+            count: samples(antialiasing),
             ..Default::default()
         };
         let pipeline = |label: &str,

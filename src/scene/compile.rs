@@ -15,21 +15,18 @@ use crate::hydraulics::{
 use crate::key_path;
 use crate::mechanics::geometry;
 use crate::model::FollowTarget;
+use crate::model::signals;
 use crate::model::{
     ActuatorModel, BenchModel, BodyModel, BrakeModel, CRANE_DRIVES, CameraKind, CameraModel,
     CraneModel, DeckModel, DriveModel, LoadModel, LoadStart, Mechanism, Model, Pair, PayloadModel,
     Plant, RenderModel, RopeModel, SolverModel, WinchModel,
 };
-use crate::sim::signals;
 
 /// The most hydraulic steps per mechanics step.
 pub const MAX_SUBSTEPS: u32 = 1000;
 
 /// The most points a command table may have.
 pub const MAX_TABLE_POINTS: usize = 100_000;
-
-/// Mechanics steps above this are warned about (docs/hydraulics.md).
-pub const MECHANICS_STEP_WARN_S: f64 = 2.0e-3;
 
 /// Collects diagnostics while reading values.
 struct Checker<'l, 'a> {
@@ -428,7 +425,7 @@ pub fn compile(file: &SceneFile, loc: &Locator<'_>) -> Result<Model, Vec<Diagnos
     if file.scene.name.trim().is_empty() {
         c.error(key_path!["scene", "name"], "the scene needs a name");
     }
-    if file.crane.is_some() && mechanics_step_s > MECHANICS_STEP_WARN_S {
+    if file.crane.is_some() && mechanics_step_s > crate::model::MECHANICS_STEP_WARN_S {
         tracing::warn!(
             "mechanics step {} ms is above 2 ms: the coupled crane is within ~1 mm of stroke of the converged solution up to 5 ms, ~3 mm at 10 ms, and diverges at about 25 ms",
             mechanics_step_s * 1e3

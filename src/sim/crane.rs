@@ -813,7 +813,7 @@ pub fn pressure_cause(unit: &str, opening: f64, mechanics_step_s: f64) -> String
 
 /// The likely cause of a coupled-step divergence.
 pub fn step_cause(mechanics_step_s: f64) -> String {
-    if mechanics_step_s > crate::scene::compile::MECHANICS_STEP_WARN_S {
+    if mechanics_step_s > crate::model::MECHANICS_STEP_WARN_S {
         format!(
             "the mechanics step of {} ms is too large for the coupled crane: 1 ms converges",
             mechanics_step_s * 1e3

@@ -11,7 +11,7 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::{CaseResult, Status, SweepManifest};
-use crate::output::plots::{FONT, register_font};
+use crate::plots::{FONT, register_font};
 
 /// The grid's row axis.
 pub const HS_KEY: &str = "sea.hs_m";

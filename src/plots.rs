@@ -248,5 +248,5 @@ fn draw(path: &Path, scene_name: &str, t: &[f64], signals: &Signals, fig: &Figur
             .map_err(|e| anyhow!("{e}"))?;
         root.present().map_err(|e| anyhow!("{e}"))?;
     }
-    super::write_png_rgb(path, WIDTH, HEIGHT, &rgb)
+    crate::output::write_png_rgb(path, WIDTH, HEIGHT, &rgb)
 }

@@ -1,8 +1,15 @@
 //! The compiled, immutable model of a scene (MuJoCo's `mjModel`): everything
 //! that does not change while stepping. Built only by [`crate::scene::compile`].
 
+pub mod control;
+pub mod render;
+pub mod signals;
+
 use crate::command::ValveCommand;
 use crate::hydraulics::{ActuatorParams, HpuParams, Integrator};
+
+/// Mechanics steps above this are warned about (docs/hydraulics.md).
+pub const MECHANICS_STEP_WARN_S: f64 = 2.0e-3;
 
 /// Fixed steps and the output interval, all checked to nest exactly.
 #[derive(Debug, Clone, PartialEq)]
@@ -106,9 +113,9 @@ pub struct Model {
     /// The sea and the vessel's response to it.
     pub sea: crate::sea::SeaModel,
     /// The signal table: every recorded column, its unit, meaning and source.
-    pub signals: Vec<crate::sim::signals::SignalModel>,
+    pub signals: Vec<signals::SignalModel>,
     /// Tool-point control and compensation (`[control]`, crane scenes).
-    pub control: Option<crate::control::ControlModel>,
+    pub control: Option<control::ControlModel>,
 }
 
 impl Model {
@@ -123,7 +130,7 @@ impl Model {
         let c = self
             .control
             .as_ref()
-            .filter(|c| c.mode == crate::control::Mode::Compensate)?;
+            .filter(|c| c.mode == control::Mode::Compensate)?;
         let mut off = self.clone();
         off.control = Some(c.off());
         Some(off)
@@ -517,5 +524,5 @@ pub struct RenderModel {
     /// Draw overlays: the tool-point controller's target while it drives.
     pub overlays: bool,
     /// Anti-aliasing and shadow map of clips, stills and the viewer.
-    pub quality: crate::render::Quality,
+    pub quality: render::Quality,
 }
