@@ -8,6 +8,38 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use clap::{Parser, Subcommand};
 use cranetwin::app;
 
+/// `print!` that ends the process quietly when stdout is a closed pipe
+/// (`cranetwin check … | head -1`: status 0, as a Unix tool ends on SIGPIPE)
+/// instead of panicking as `print!` does; any other write error is one line
+/// on stderr and status 1. Everything a command wrote to files is complete
+/// before it prints.
+macro_rules! out {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        if let Err(e) = write!(std::io::stdout().lock(), $($arg)*) {
+            stdout_failed(e);
+        }
+    }};
+}
+
+/// [`out!`] with a newline.
+macro_rules! outln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        if let Err(e) = writeln!(std::io::stdout().lock(), $($arg)*) {
+            stdout_failed(e);
+        }
+    }};
+}
+
+fn stdout_failed(e: std::io::Error) -> ! {
+    if e.kind() == std::io::ErrorKind::BrokenPipe {
+        std::process::exit(0);
+    }
+    eprintln!("error: cannot write to standard output: {e}");
+    std::process::exit(1);
+}
+
 #[derive(Parser)]
 #[command(
     name = "cranetwin",
@@ -276,14 +308,14 @@ fn sweep_command(
     use cranetwin::sweep;
     if let Some(SweepAction::Merge { dir }) = action {
         let m = sweep::merge::merge(&dir)?;
-        println!(
+        outln!(
             "merged {} cases: {} pass, {} fail",
             m.cases,
             m.passed,
             m.cases - m.passed
         );
         for f in &m.files {
-            println!("  wrote {}", f.display());
+            outln!("  wrote {}", f.display());
         }
         return Ok(false);
     }
@@ -312,7 +344,7 @@ fn sweep_command(
         report: &report,
     })?;
     let minutes = started.elapsed().as_secs_f64() / 60.0;
-    println!(
+    outln!(
         "ran {} cases ({} pass, {} fail), skipped {} done before, in {:.1} min ({:.1} cases/min); results in {}",
         o.ran,
         o.passed,
@@ -370,7 +402,7 @@ fn main() -> ExitCode {
     }
     let mut interrupted = false;
     let result = match cli.command {
-        Command::Check { scene, signals } => app::check(&scene, signals).map(|s| print!("{s}")),
+        Command::Check { scene, signals } => app::check(&scene, signals).map(|s| out!("{s}")),
         Command::View {
             scene,
             size,
@@ -484,7 +516,7 @@ fn main() -> ExitCode {
                 })
             })
             .map(|outcome| {
-                print!(
+                out!(
                     "{}",
                     app::summary::run_summary(
                         &outcome.model,
@@ -493,11 +525,11 @@ fn main() -> ExitCode {
                     )
                 );
                 if let Some(t) = outcome.interrupted_at_s {
-                    println!("  interrupted at t = {t} s: the results above cover 0 … {t} s");
+                    outln!("  interrupted at t = {t} s: the results above cover 0 … {t} s");
                     interrupted = true;
                 }
                 for f in &outcome.files {
-                    println!("  wrote {}", f.display());
+                    outln!("  wrote {}", f.display());
                 }
             }),
         Command::Fmu {
@@ -508,10 +540,10 @@ fn main() -> ExitCode {
             (true, _) => cranetwin::scene::load(&scene)
                 .map_err(anyhow::Error::from)
                 .and_then(|m| cranetwin::fmu::variable_table_markdown(&m))
-                .map(|t| print!("{t}")),
+                .map(|t| out!("{t}")),
             (false, Some(out)) => cranetwin::fmu::package(&scene, &out).map(|files| {
                 for f in files {
-                    println!("wrote {}", f.display());
+                    outln!("wrote {}", f.display());
                 }
             }),
             (false, None) => Err(anyhow::anyhow!("cranetwin fmu needs -o FILE.fmu")),
@@ -524,7 +556,7 @@ fn main() -> ExitCode {
             out,
         } => sweep_command(action, sweep, jobs, shard, out, &interrupt).map(|stopped| {
             if stopped {
-                println!("  interrupted: rerun the same command to run the remaining cases");
+                outln!("  interrupted: rerun the same command to run the remaining cases");
                 interrupted = true;
             }
         }),

@@ -418,3 +418,27 @@ fn interrupted_run_keeps_its_outputs(signal: &str) {
         .collect();
     assert!(leftovers.is_empty(), "{leftovers:?}");
 }
+
+/// A closed standard output (`cranetwin check … | head -1`) ends the command
+/// quietly with status 0, as a Unix tool ends on SIGPIPE, not with a panic.
+#[test]
+fn a_closed_stdout_ends_quietly() {
+    for args in [
+        vec!["check", "scenes/default.toml", "--signals"],
+        vec!["fmu", "scenes/default.toml", "--variables"],
+    ] {
+        let mut child = Command::new(BIN)
+            .args(&args)
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("starts");
+        // the reader goes away before the command writes a line
+        drop(child.stdout.take());
+        let out = child.wait_with_output().expect("ends");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        assert_eq!(out.status.code(), Some(0), "{args:?}: {err}");
+    }
+}

@@ -773,7 +773,15 @@ impl Stepper {
                         name(i),
                         p / 1e5
                     ),
-                    cause: pressure_cause(name(i), u.opening, self.model.solver.mechanics_step_s),
+                    cause: pressure_cause(
+                        name(i),
+                        u.opening,
+                        self.model.actuators[self.crane.drives[self.units[i].drive].actuator]
+                            .params
+                            .limits()
+                            .map(|l| l.relief_pressure_pa),
+                        self.model.solver.mechanics_step_s,
+                    ),
                 });
             }
         }
@@ -801,13 +809,22 @@ impl Stepper {
 }
 
 /// The likely cause of a pressure beyond any circuit's, from the valve's state.
-pub fn pressure_cause(unit: &str, opening: f64, mechanics_step_s: f64) -> String {
-    if opening.abs() < 1e-3 {
-        format!(
-            "the `{unit}` valve is closed, so its oil is locked while the load moves the actuator; the model has no relief valve to open"
-        )
-    } else {
-        step_cause(mechanics_step_s)
+pub fn pressure_cause(
+    unit: &str,
+    opening: f64,
+    relief_pa: Option<f64>,
+    mechanics_step_s: f64,
+) -> String {
+    match relief_pa {
+        _ if opening.abs() >= 1e-3 => step_cause(mechanics_step_s),
+        None => format!(
+            "the `{unit}` valve is closed, so its oil is locked while the load moves the actuator, and it has no relief valve to open ([actuators.{unit}.relief] adds one)"
+        ),
+        Some(p) => format!(
+            "the `{unit}` valve is closed and the load pushes its oil out faster than its reliefs (set at {:.0} bar) pass it: their flow (relief_flow_lpm) is too small for this load, or {}",
+            p / 1e5,
+            step_cause(mechanics_step_s)
+        ),
     }
 }
 
