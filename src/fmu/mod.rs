@@ -312,8 +312,8 @@ pub fn variable_table_markdown(model: &Model) -> Result<String> {
 
 /// A stable GUID of a scene's FMU: the scene text and the format, hashed.
 pub fn guid(scene_text: &str) -> String {
-    let a = fnv(scene_text.as_bytes(), 0xcbf2_9ce4_8422_2325);
-    let b = fnv(
+    let a = crate::output::fnv1a(scene_text.as_bytes(), crate::output::FNV_OFFSET);
+    let b = crate::output::fnv1a(
         format!("cranetwin {} fmi2", env!("CARGO_PKG_VERSION")).as_bytes(),
         a,
     );
@@ -325,15 +325,6 @@ pub fn guid(scene_text: &str) -> String {
         b >> 48,
         b & 0xffff_ffff_ffff
     )
-}
-
-fn fnv(bytes: &[u8], seed: u64) -> u64 {
-    let mut h = seed;
-    for b in bytes {
-        h ^= u64::from(*b);
-        h = h.wrapping_mul(0x0100_0000_01b3);
-    }
-    h
 }
 
 /// SI base-unit exponents and factor of the units the signal table uses

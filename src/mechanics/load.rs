@@ -9,8 +9,7 @@ use rapier3d_f64::glamx::{DMat3, DQuat, DVec3};
 
 use crate::model::{DeckModel, HOOK_RADIUS_M, LoadModel, LoadStart};
 
-/// Gravity [m/s²] (the world's).
-const G: f64 = 9.81;
+use super::G;
 /// A payload counts as landing only after this long clear of every deck [s].
 pub const CLEAR_BEFORE_LANDING_S: f64 = 0.5;
 /// The snatch-load window: peak rope tension from this long before a landing

@@ -27,8 +27,8 @@ use crate::sea::VesselMotion;
 /// Most cylinders one pair drive may have.
 pub const MAX_PAIR_CYLINDERS: usize = 4;
 
-/// Gravity [m/s²] (down the world's z).
-pub const G: f64 = 9.81;
+/// Gravity [m/s²] (down the world's z): the sea's, one constant for the twin.
+pub use crate::sea::G;
 
 /// A joint rate above this means the integration diverged [rad/s]: the
 /// reference crane's joints move at well under 0.5 rad/s.

@@ -278,3 +278,16 @@ pub fn escape(s: &str) -> String {
     }
     out
 }
+
+/// FNV-1a's 64-bit offset basis: [`fnv1a`]'s seed for a fresh hash.
+pub const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
+
+/// FNV-1a, 64 bit, from `seed` ([`FNV_OFFSET`] for a fresh hash, or a hash so
+/// far to continue it): stable across runs, platforms and Rust releases (the
+/// standard library's hash is not), for what is written to files and compared
+/// later — state-file fingerprints, sweep case ids, FMU GUIDs.
+pub fn fnv1a(bytes: &[u8], seed: u64) -> u64 {
+    bytes.iter().fold(seed, |h, b| {
+        (h ^ u64::from(*b)).wrapping_mul(0x0000_0100_0000_01b3)
+    })
+}

@@ -916,10 +916,7 @@ pub fn dynamics_fingerprint(model: &Model) -> u64 {
         "{:?}{:?}{:?}{:?}{:?}",
         model.solver, model.hpu, model.actuators, model.plant, model.sea
     );
-    // FNV-1a: stable across runs, platforms and Rust versions
-    text.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
-        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
-    })
+    crate::output::fnv1a(text.as_bytes(), crate::output::FNV_OFFSET)
 }
 
 #[derive(serde::Serialize, serde::Deserialize)]

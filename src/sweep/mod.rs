@@ -213,15 +213,10 @@ pub struct Case {
     pub params: Vec<(String, toml::Value)>,
 }
 
-/// FNV-1a, 64 bit: a stable hash (the standard library's may change between
-/// releases; case ids must not).
+/// A stable hash of case parameters and fingerprints (case ids must not
+/// change between Rust releases as the standard library's hash may).
 fn fnv1a(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in bytes {
-        h ^= u64::from(*b);
-        h = h.wrapping_mul(0x0100_0000_01b3);
-    }
-    h
+    crate::output::fnv1a(bytes, crate::output::FNV_OFFSET)
 }
 
 /// A parameter value as the results table and the ids write it: TOML's own
