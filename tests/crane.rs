@@ -4,6 +4,9 @@
 //! rapier impulse-joint crane it replaced on a moving vessel, runs
 //! are bit-identical (also side by side), and a divergent step is caught.
 
+mod common;
+
+use common::{col, spread};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -34,19 +37,6 @@ fn scene_text(text: &str) -> (tempfile::TempDir, PathBuf) {
     let path = dir.path().join("scene.toml");
     std::fs::write(&path, text).expect("write");
     (dir, path)
-}
-
-fn col(s: &Signals, name: &str) -> Vec<f64> {
-    s.column(name).unwrap_or_else(|| panic!("column {name}"))
-}
-
-fn spread(v: &[f64]) -> f64 {
-    let (lo, hi) = v
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
-            (a.min(x), b.max(x))
-        });
-    hi - lo
 }
 
 /// Full stroke within 5 mm at the time an independent solution gives (within

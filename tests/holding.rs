@@ -6,6 +6,8 @@
 
 mod common;
 
+use common::{col, spread};
+
 use cranetwin::model::Plant;
 use cranetwin::sim::Signals;
 
@@ -21,19 +23,6 @@ fn default_scene(edit: impl FnOnce(&mut toml_edit::DocumentMut)) -> String {
     }
     edit(&mut doc);
     doc.to_string()
-}
-
-fn col(s: &Signals, name: &str) -> Vec<f64> {
-    s.column(name).unwrap_or_else(|| panic!("column {name}"))
-}
-
-fn spread(v: &[f64]) -> f64 {
-    let (lo, hi) = v
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
-            (a.min(x), b.max(x))
-        });
-    hi - lo
 }
 
 #[test]

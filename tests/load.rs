@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::scene;
+use common::{col, scene};
 use cranetwin::app::{RunRequest, run};
 use cranetwin::sim::Signals;
 
@@ -14,10 +14,6 @@ const G: f64 = 9.81;
 
 fn run_text(text: &str, duration_s: f64) -> Signals {
     common::run_text(text, duration_s).unwrap_or_else(|e| panic!("{e}"))
-}
-
-fn col(s: &Signals, name: &str) -> Vec<f64> {
-    s.column(name).unwrap_or_else(|| panic!("no column {name}"))
 }
 
 /// A crane holding its pose (reliefs on, valves closed) with a hoist.

@@ -339,20 +339,18 @@ enum WaitEnd {
 /// within microseconds is taken without a context switch), then parks the
 /// thread until its peer unparks it after publishing ([`Wake`]), so a long wait
 /// (a paused viewer, a second run on the same cores) costs no CPU. `give_up`
-/// is asked between parks; `timeout` bounds the whole wait. With the sample
-/// comes whether the wait parked.
+/// is asked between parks; `timeout` bounds the whole wait.
 fn receive_waiting<T: std::fmt::Debug + Copy + ZeroCopySend>(
     sub: &Sub<T>,
     wait: Waiting,
     timeout: Option<Duration>,
     mut give_up: impl FnMut() -> bool,
-) -> Result<Result<(T, bool), WaitEnd>, LinkError> {
+) -> Result<Result<T, WaitEnd>, LinkError> {
     let start = Instant::now();
     let mut tries = 0u32;
-    let mut parked = false;
     loop {
         if let Some(sample) = sub.receive().map_err(ipc("receive"))? {
-            return Ok(Ok((*sample, parked)));
+            return Ok(Ok(*sample));
         }
         tries = tries.wrapping_add(1);
         // read the clock only every few tries: it costs more than a spin
@@ -376,7 +374,6 @@ fn receive_waiting<T: std::fmt::Debug + Copy + ZeroCopySend>(
             },
             None => PARK_AT_MOST,
         };
-        parked = true;
         std::thread::park_timeout(left.min(PARK_AT_MOST));
     }
 }
@@ -623,7 +620,7 @@ impl HydraulicLink {
         let answer = match receive_waiting(&self.from_task, waiting, Some(ANSWER_TIMEOUT), || {
             thread.as_ref().is_none_or(|t| t.is_finished())
         })? {
-            Ok((a, _)) => a,
+            Ok(a) => a,
             // the task may have answered just before it ended
             Err(WaitEnd::GaveUp) => match self.from_task.receive().map_err(ipc("receive"))? {
                 Some(sample) => *sample,
@@ -709,7 +706,7 @@ fn task_loop(
     loop {
         // the task waits as long as the sim needs (a paused viewer, steps
         // the sim computes itself), parked
-        let Ok((msg, _)) = receive_waiting(input, Waiting::TASK_SPIN, None, || false)? else {
+        let Ok(msg) = receive_waiting(input, Waiting::TASK_SPIN, None, || false)? else {
             return Ok(());
         };
         match msg.op {

@@ -404,7 +404,7 @@ impl Hoist {
     /// The applied winch brake's torque over the next step [N·m]: the one that
     /// stops the drum at the step's end, within the brake's holding torque
     /// `hold` (beyond it the brake slips with `hold`).
-    pub fn brake_torque_n_m(&self, hold: f64) -> f64 {
+    fn brake_torque_n_m(&self, hold: f64) -> f64 {
         let w = &self.model.winch;
         let (rope, torque) = self.applied;
         let free_rate = self.state.drum_rate_rad_s

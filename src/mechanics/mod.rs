@@ -775,15 +775,14 @@ impl Mechanics {
         self.frames = self.chain.frames(&self.base, &self.q, &self.qd);
     }
 
+    /// A pair's loop at the current joints (the frames' own, computed with
+    /// them), its joint rate and closed length.
     fn pair_loop(&self, pair: Pair) -> (LoopAt, f64, f64) {
+        let f = self.frames();
         match pair {
-            Pair::Main => (
-                self.chain.main.pin_loop.at(self.q[1]),
-                self.qd[1],
-                self.chain.main.pin_loop.closed_m,
-            ),
+            Pair::Main => (f.main_loop, self.qd[1], self.chain.main.pin_loop.closed_m),
             Pair::Knuckle => (
-                self.chain.knuckle.pin_loop.at(self.q[2]),
+                f.knuckle_loop,
                 self.qd[2],
                 self.chain.knuckle.pin_loop.closed_m,
             ),

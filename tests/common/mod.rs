@@ -26,3 +26,18 @@ pub fn run_text(text: &str, duration_s: f64) -> Result<Signals, String> {
     .map(|o| o.signals)
     .map_err(|e| format!("{e:#}"))
 }
+
+/// A recorded column by name (a missing one fails the test, naming it).
+pub fn col(s: &Signals, name: &str) -> Vec<f64> {
+    s.column(name).unwrap_or_else(|| panic!("column {name}"))
+}
+
+/// Largest minus smallest value.
+pub fn spread(v: &[f64]) -> f64 {
+    let (lo, hi) = v
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+            (a.min(x), b.max(x))
+        });
+    hi - lo
+}
