@@ -8,6 +8,9 @@
 //! 3600 s instead of 600 s. The long run is timed in 60 s slices, each beside
 //! a fresh run's first 60 s, so a drifting machine speed cancels.
 
+#[path = "../tests/support/rapier_crane.rs"]
+mod rapier_crane;
+
 use std::path::Path;
 use std::sync::Arc;
 use std::time::Instant;
@@ -61,6 +64,61 @@ fn full_run_s(model: &Model, sim_s: f64) -> f64 {
         .map_err(|(_, e)| e)
         .expect("runs");
     t0.elapsed().as_secs_f64()
+}
+
+/// The FMU's path over `sim_s` of `scene`: an importer's loop of `fmi2DoStep`
+/// at the model's default communication step (one mechanics step) reading
+/// every output after each step when `read_outputs` (what a co-simulation
+/// master does), through the same [`cranetwin::fmu::Instance`] the C ABI
+/// wraps. Seconds of stepping (the scene's compile before, as in
+/// [`full_run_s`], not counted).
+fn fmu_run_s(scene: &str, sim_s: f64, read_outputs: bool) -> f64 {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(scene);
+    let text = std::fs::read_to_string(&path).expect("scene");
+    let mut fmu = cranetwin::fmu::Instance::new(&text, &path).expect("instance");
+    fmu.initialise().expect("initialises");
+    let outputs: Vec<u32> = fmu
+        .variables()
+        .iter()
+        .filter(|v| v.causality == cranetwin::fmu::Causality::Output)
+        .map(|v| v.vr)
+        .collect();
+    let h = fmu.step_s();
+    let steps = (sim_s / h).round() as u64;
+    let mut sum = 0.0;
+    let t0 = Instant::now();
+    for k in 0..steps {
+        fmu.do_step(k as f64 * h, h).expect("steps");
+        if read_outputs {
+            for &vr in &outputs {
+                sum += fmu.get_real(vr).expect("output");
+            }
+        }
+    }
+    std::hint::black_box(sum);
+    t0.elapsed().as_secs_f64()
+}
+
+/// The FMU against the CLI's path on the same scene and span, interleaved
+/// over rounds (the machine's speed drifts) and compared by medians.
+fn fmu_against_cli(scene: &str, sim_s: f64) {
+    let model = load(scene);
+    let (mut cli, mut bare, mut read) = (Vec::new(), Vec::new(), Vec::new());
+    for _ in 0..5 {
+        cli.push(full_run_s(&model, sim_s));
+        bare.push(fmu_run_s(scene, sim_s, false));
+        read.push(fmu_run_s(scene, sim_s, true));
+    }
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let (cli, bare, read) = (median(&mut cli), median(&mut bare), median(&mut read));
+    println!(
+        "\nFMU against the CLI, {scene} {sim_s} s (medians of 5, interleaved): CLI path {cli:.3} s, FMU doStep at the mechanics step {bare:.3} s ({:.2}× the CLI's time), the same reading every output after each step {read:.3} s ({:.2}×)",
+        bare / cli,
+        read / cli
+    );
 }
 
 fn split(scene: &str, sim_s: f64) {
@@ -232,7 +290,7 @@ fn split(scene: &str, sim_s: f64) {
 /// impulse-joint crane it replaced (11 bodies) and a rapier multibody chain
 /// (king, boom, jib; Featherstone) with no cylinder bodies. µs per step each.
 fn formulations_us(steps: u64) -> (f64, f64, f64) {
-    use cranetwin::mechanics::reference::RapierCrane;
+    use crate::rapier_crane::RapierCrane;
     let model = load("scenes/default.toml");
     let Plant::Crane(crane) = &model.plant else {
         panic!("crane")
@@ -343,6 +401,7 @@ fn main() {
     );
     split("scenes/default.toml", 20.0);
     split("scenes/thesis_test2_main.toml", 20.0);
+    fmu_against_cli("scenes/default.toml", 60.0);
 
     // long runs: the real-time factor must not fall with run length
     let model = load("scenes/default.toml");

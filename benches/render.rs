@@ -119,14 +119,8 @@ fn main() {
     let save = |name: &str, rgb: &[u8]| {
         if let Some(dir) = &dump {
             std::fs::create_dir_all(dir).expect("dump folder");
-            image::save_buffer(
-                dir.join(format!("{name}.png")),
-                rgb,
-                w,
-                h,
-                image::ExtendedColorType::Rgb8,
-            )
-            .expect("dump");
+            cranetwin::output::write_png_rgb(&dir.join(format!("{name}.png")), w, h, rgb)
+                .expect("dump");
         }
     };
     save("reference", &reference);

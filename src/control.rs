@@ -21,7 +21,7 @@ use crate::mechanics::kinematics::{self, Joints};
 use crate::mechanics::{G, Pose};
 pub use crate::model::control::{ControlModel, Frame, FrameSwitch, Mode, Vertical, Waypoint};
 use crate::model::{CraneModel, Mechanism, Model, Pair};
-use rapier3d_f64::glamx::{DMat3, DVec3};
+use glam::{DMat3, DVec3};
 
 /// What the controller saw and did in a step (signals).
 #[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]

@@ -5,13 +5,15 @@
 //! it saturates and says so.
 
 mod common;
+#[path = "support/rapier_crane.rs"]
+mod rapier_crane;
 
 use common::scene;
 use cranetwin::app::{RunRequest, run};
 use cranetwin::mechanics::kinematics;
-use cranetwin::mechanics::reference::RapierCrane;
+use rapier_crane::RapierCrane;
 use cranetwin::mechanics::{G, Mechanics, Pose, geometry, still_vessel_pose};
-use rapier3d_f64::glamx::{DQuat, DVec3, EulerRot};
+use glam::{DQuat, DVec3, EulerRot};
 
 #[test]
 fn kinematics_match_the_rapier_crane_within_a_millimetre() {

@@ -5,6 +5,8 @@
 //! are bit-identical (also side by side), and a divergent step is caught.
 
 mod common;
+#[path = "support/rapier_crane.rs"]
+mod rapier_crane;
 
 use common::{col, spread};
 use std::path::{Path, PathBuf};
@@ -233,7 +235,7 @@ points = [[1.0, 0.0], [2.0, 1.0], [29.0, 1.0], [30.0, 0.0]]
 /// largest excursion of the tool point the sea causes in the reduced crane [m].
 fn chain_against_rapier(sea_scene: &str, seconds: f64) -> (f64, f64, f64) {
     use cranetwin::mechanics::BaseMotion;
-    use cranetwin::mechanics::reference::RapierCrane;
+    use crate::rapier_crane::RapierCrane;
     use cranetwin::model::{Mechanism, Pair};
     let model: Model = cranetwin::scene::load(&scene(sea_scene)).expect("valid");
     let Plant::Crane(crane) = &model.plant else {

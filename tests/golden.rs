@@ -50,7 +50,7 @@ fn flip_stats(reference: &[u8], actual: &[u8]) -> (f32, f32, Vec<u8>) {
 }
 
 fn save(path: &Path, rgb: &[u8]) {
-    image::save_buffer(path, rgb, WIDTH, HEIGHT, image::ExtendedColorType::Rgb8).expect("save png");
+    cranetwin::output::write_png_rgb(path, WIDTH, HEIGHT, rgb).expect("save png");
 }
 
 fn check(name: &str, model: &Model, camera: &str) {
@@ -63,15 +63,12 @@ fn check(name: &str, model: &Model, camera: &str) {
         save(&reference_path, &actual);
         return;
     }
-    let reference = image::open(&reference_path)
-        .unwrap_or_else(|e| {
-            panic!(
-                "no reference {}: {e} (run with UPDATE_GOLDEN=1)",
-                reference_path.display()
-            )
-        })
-        .to_rgb8()
-        .into_raw();
+    let (_, _, reference) = cranetwin::output::read_png_rgb(&reference_path).unwrap_or_else(|e| {
+        panic!(
+            "no reference {}: {e:#} (run with UPDATE_GOLDEN=1)",
+            reference_path.display()
+        )
+    });
     let (mean, p99, vis) = flip_stats(&reference, &actual);
     if mean > MEAN_MAX || p99 > P99_MAX {
         save(&golden_dir().join(format!("{name}-actual.png")), &actual);
@@ -122,10 +119,8 @@ fn cylinders_close_up() {
 #[test]
 fn the_comparison_fails_when_the_geometry_changes() {
     // the parked reference against the crane with its boom 0.3 m of stroke up
-    let reference = image::open(golden_dir().join("parked.png"))
-        .expect("reference")
-        .to_rgb8()
-        .into_raw();
+    let (_, _, reference) =
+        cranetwin::output::read_png_rgb(&golden_dir().join("parked.png")).expect("reference");
     let moved = rgb(&render_still(
         &scene("initial_main_stroke_m = 0.3", ""),
         "overview",

@@ -297,10 +297,10 @@ fn the_lift_lands_the_container_on_the_supply_vessel() {
 /// the step [s].
 fn hoist_on_deck(
     deck: cranetwin::mechanics::Pose,
-    tool_in_deck: rapier3d_f64::glamx::DVec3,
+    tool_in_deck: glam::DVec3,
 ) -> (
     cranetwin::mechanics::load::Hoist,
-    rapier3d_f64::glamx::DVec3,
+    glam::DVec3,
     f64,
 ) {
     let text = crane_with("[winch]\nstart = \"on_deck\"\nslack_m = 20.0\n[payload]\n");
@@ -330,7 +330,7 @@ fn hoist_on_deck(
 fn slide_on_a_tilted_deck(tilt_deg: f64) -> (f64, f64) {
     use cranetwin::mechanics::Pose;
     use cranetwin::mechanics::load::Deck;
-    use rapier3d_f64::glamx::{DQuat, DVec3};
+    use glam::{DQuat, DVec3};
     let deck_pose = Pose::from_rotation(DQuat::from_rotation_y(tilt_deg.to_radians()));
     let (mut hoist, tool, dt) = hoist_on_deck(deck_pose, DVec3::new(-20.0, 0.0, 30.0));
     let start = deck_pose.inverse_transform_point(hoist.hook_m());
@@ -379,7 +379,7 @@ fn a_deep_penetration_is_pushed_out_gently_not_launched() {
     // 0.5 m/s and comes to rest on the deck, never flying off
     use cranetwin::mechanics::Pose;
     use cranetwin::mechanics::load::Deck;
-    use rapier3d_f64::glamx::DVec3;
+    use glam::DVec3;
     let deck = Pose::IDENTITY;
     let (mut hoist, tool, dt) = hoist_on_deck(deck, DVec3::new(-20.0, 0.0, 30.0));
     let rest_z = hoist.hook_m().z;
@@ -411,7 +411,7 @@ fn a_payload_on_a_heaving_deck_is_carried_by_its_four_corners_alike() {
     // bottom corners (its CoM is over their centre)
     use cranetwin::mechanics::Pose;
     use cranetwin::mechanics::load::Deck;
-    use rapier3d_f64::glamx::DVec3;
+    use glam::DVec3;
     let (amplitude_m, omega) = (0.5, std::f64::consts::TAU / 7.0);
     let z = |t: f64| amplitude_m * (omega * t).sin();
     let pose = |t: f64| Pose::from_translation(DVec3::new(0.0, 0.0, z(t)));

@@ -209,8 +209,8 @@ fn run_writes_signals_and_plots() {
     assert_eq!(csv.lines().count(), 1002);
     for f in ["pressure", "flow", "position", "velocity", "force", "valve"] {
         let png = dir.path().join("plots").join(format!("main_{f}.png"));
-        let img = image::open(&png).expect("png decodes");
-        assert_eq!((img.width(), img.height()), (1200, 700));
+        let (width, height, _) = cranetwin::output::read_png_rgb(&png).expect("png decodes");
+        assert_eq!((width, height), (1200, 700));
     }
 }
 

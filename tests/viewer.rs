@@ -24,8 +24,13 @@ fn the_viewer_runs_scripted_frames_under_xvfb_and_shows_crane_and_hmi() {
             shot.as_os_str(),
         ],
     );
-    let img = image::open(&shot).expect("screenshot written").to_rgb8();
-    assert_eq!((img.width(), img.height()), (1280, 800));
+    let (width, height, rgb) = cranetwin::output::read_png_rgb(&shot).expect("screenshot written");
+    assert_eq!((width, height), (1280, 800));
+    let pixel = |x: u32, y: u32| -> [u8; 3] {
+        let i = ((y * width + x) * 3) as usize;
+        [rgb[i], rgb[i + 1], rgb[i + 2]]
+    };
+    let pixels = || rgb.chunks_exact(3).map(|p| [p[0], p[1], p[2]]);
     // the HMI: egui's dark side panel on the left, with light text on it
     let panel: Vec<_> = (100..700)
         .step_by(7)
@@ -33,11 +38,11 @@ fn the_viewer_runs_scripted_frames_under_xvfb_and_shows_crane_and_hmi() {
         .collect();
     let dark = panel
         .iter()
-        .filter(|&&(x, y)| img.get_pixel(x, y).0.iter().all(|&c| c < 60))
+        .filter(|&&(x, y)| pixel(x, y).iter().all(|&c| c < 60))
         .count();
     let light = panel
         .iter()
-        .filter(|&&(x, y)| img.get_pixel(x, y).0.iter().all(|&c| c > 140))
+        .filter(|&&(x, y)| pixel(x, y).iter().all(|&c| c > 140))
         .count();
     assert!(
         dark * 10 > panel.len() * 6,
@@ -46,21 +51,20 @@ fn the_viewer_runs_scripted_frames_under_xvfb_and_shows_crane_and_hmi() {
     );
     assert!(light > 5, "text on the HMI panel ({light})");
     // the scene: sky at the top of the 3D view and the crane's yellow somewhere in it
-    let sky = img.get_pixel(900, 40).0;
+    let sky = pixel(900, 40);
     assert!(
         sky[2] > 150 && sky[2] >= sky[0],
         "sky-coloured top of the 3D view: {sky:?}"
     );
-    let yellow = img
-        .pixels()
-        .filter(|p| p.0[0] > 150 && p.0[1] > 100 && p.0[2] < 70 && p.0[0] > p.0[2] + 100)
+    let yellow = pixels()
+        .filter(|p| p[0] > 150 && p[1] > 100 && p[2] < 70 && p[0] > p[2] + 100)
         .count();
     assert!(
         yellow > 200,
         "the crane's yellow is on screen ({yellow} pixels)"
     );
     // and it is a picture, not a blank window
-    let mut colours: Vec<[u8; 3]> = img.pixels().step_by(37).map(|p| p.0).collect();
+    let mut colours: Vec<[u8; 3]> = pixels().step_by(37).collect();
     colours.sort_unstable();
     colours.dedup();
     assert!(colours.len() > 500, "{} distinct colours", colours.len());

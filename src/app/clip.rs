@@ -19,7 +19,7 @@ use crate::model::{CameraKind, CameraModel, Model};
 use crate::render::{CameraDesc, FrameDesc, Instance, Renderer};
 
 /// Converts a rapier pose to a glam matrix (f32, for the GPU).
-pub fn pose_matrix(p: &rapier3d_f64::math::Pose) -> Mat4 {
+pub fn pose_matrix(p: &glamx::DPose3) -> Mat4 {
     let q = p.rotation;
     let t = p.translation;
     Mat4::from_rotation_translation(
@@ -68,7 +68,7 @@ pub fn camera_at(cam: &CameraModel, t_s: f64, poses: &CranePoses) -> CameraDesc 
         CameraKind::Cabin => {
             let e = poses
                 .king
-                .transform_point(rapier3d_f64::glamx::DVec3::from_array(
+                .transform_point(glam::DVec3::from_array(
                     crate::model::CABIN_EYE_IN_KING_M,
                 ));
             // the operator watches the load: the hook, or the tool point without one
@@ -97,7 +97,7 @@ pub fn frame_desc(model: &Model, poses: &CranePoses, t_s: f64, cam: &CameraModel
         (mesh_id("main_barrel"), mesh_id("main_rod")),
         (mesh_id("knuckle_barrel"), mesh_id("knuckle_rod")),
     ];
-    let instance = |mesh: usize, pose: &rapier3d_f64::math::Pose| Instance {
+    let instance = |mesh: usize, pose: &glamx::DPose3| Instance {
         mesh,
         world_from_mesh: pose_matrix(pose),
         line: false,
@@ -146,8 +146,8 @@ pub fn frame_desc(model: &Model, poses: &CranePoses, t_s: f64, cam: &CameraModel
 /// The hulls' waterlines (the crane vessel's, the supply vessel's) for the
 /// sea's foam band.
 fn waterlines(model: &Model, poses: &CranePoses) -> Vec<crate::render::Waterline> {
-    let line = |pose: &rapier3d_f64::math::Pose, [half_length_m, half_beam_m, bow_m]: [f64; 3]| {
-        let x = pose.rotation * rapier3d_f64::glamx::DVec3::X;
+    let line = |pose: &glamx::DPose3, [half_length_m, half_beam_m, bow_m]: [f64; 3]| {
+        let x = pose.rotation * glam::DVec3::X;
         crate::render::Waterline {
             centre_m: glam::Vec2::new(pose.translation.x as f32, pose.translation.y as f32),
             heading_rad: x.y.atan2(x.x) as f32,
@@ -182,7 +182,7 @@ fn path_instances(model: &Model, poses: &CranePoses, out: &mut Vec<Instance>) {
         crate::control::Frame::Vessel => Some(poses.vessel),
         // a heave-riding path is drawn where it lies in calm water
         crate::control::Frame::World | crate::control::Frame::SupplyHeave => {
-            Some(rapier3d_f64::math::Pose::IDENTITY)
+            Some(glamx::DPose3::IDENTITY)
         }
         crate::control::Frame::SupplyDeck => poses.supply,
     };
@@ -193,7 +193,7 @@ fn path_instances(model: &Model, poses: &CranePoses, out: &mut Vec<Instance>) {
         .path
         .iter()
         .map(|w| {
-            let p = frame.transform_point(rapier3d_f64::glamx::DVec3::from_array(w.position_m));
+            let p = frame.transform_point(glam::DVec3::from_array(w.position_m));
             Vec3::new(p.x as f32, p.y as f32, p.z as f32)
         })
         .collect();
@@ -235,10 +235,10 @@ fn load_instances(crane: &crate::model::CraneModel, poses: &CranePoses, out: &mu
     const HOOK: usize = mesh_id("hook");
     const CONTAINER: usize = mesh_id("container");
     const SUPPLY: usize = mesh_id("supply_vessel");
-    let f = |v: rapier3d_f64::glamx::DVec3| Vec3::new(v.x as f32, v.y as f32, v.z as f32);
+    let f = |v: glam::DVec3| Vec3::new(v.x as f32, v.y as f32, v.z as f32);
     if let (Some(pose), Some(deck)) = (poses.supply, crane.supply_deck) {
         let [l, b] = crate::assets::SUPPLY_VESSEL_SIZE_M;
-        let lift = rapier3d_f64::math::Pose::from_translation(rapier3d_f64::glamx::DVec3::new(
+        let lift = glamx::DPose3::from_translation(glam::DVec3::new(
             0.0,
             0.0,
             deck.height_m - 1.5,
@@ -265,7 +265,7 @@ fn load_instances(crane: &crate::model::CraneModel, poses: &CranePoses, out: &mu
     out.extend(rope_instance(f(poses.tool_point_m), f(hook.translation)));
     if let Some(p) = load.payload {
         let centre = hook
-            * rapier3d_f64::math::Pose::from_translation(rapier3d_f64::glamx::DVec3::new(
+            * glamx::DPose3::from_translation(glam::DVec3::new(
                 0.0,
                 0.0,
                 -(p.sling_length_m + p.size_m[2] / 2.0),
@@ -282,9 +282,9 @@ fn load_instances(crane: &crate::model::CraneModel, poses: &CranePoses, out: &mu
             line: false,
         });
         // four sling legs from the hook's eye to the top corners
-        let eye = hook.transform_point(rapier3d_f64::glamx::DVec3::new(0.0, 0.0, -1.0));
+        let eye = hook.transform_point(glam::DVec3::new(0.0, 0.0, -1.0));
         for (sx, sy) in [(-1.0, -1.0), (-1.0, 1.0), (1.0, -1.0), (1.0, 1.0)] {
-            let corner = centre.transform_point(rapier3d_f64::glamx::DVec3::new(
+            let corner = centre.transform_point(glam::DVec3::new(
                 sx * (p.size_m[0] / 2.0 - 0.1),
                 sy * (p.size_m[1] / 2.0 - 0.1),
                 p.size_m[2] / 2.0,
@@ -721,7 +721,7 @@ pub fn render_still(
             .vessel_pose()
             .inverse_transform_point(poses.tool_point_m);
         let controller = crate::control::Controller::new(model, c, tool.to_array());
-        poses.target_m = Some(rapier3d_f64::glamx::DVec3::from_array(
+        poses.target_m = Some(glam::DVec3::from_array(
             controller.target_world_at(model, 0.0),
         ));
     }

@@ -5,7 +5,7 @@
 //! their contacts (speculative velocity-level impulses with Coulomb friction)
 //! and the landing monitor.
 
-use rapier3d_f64::glamx::{DMat3, DQuat, DVec3};
+use glam::{DMat3, DQuat, DVec3};
 
 use crate::model::{DeckModel, HOOK_RADIUS_M, LoadModel, LoadStart};
 

@@ -10,16 +10,16 @@
 //! enter by virtual work (`Q = F·dL/dq`), the rope by the tool point's
 //! Jacobian. The hoist's hook and payload are a free body of ours with the
 //! decks' contacts ([`load`]). Knows nothing of hydraulics: it reports
-//! strokes and rates and applies the forces it is given. [`reference`] keeps
-//! the rapier impulse-joint crane this replaced, for tests and benchmarks.
+//! strokes and rates and applies the forces it is given. The rapier
+//! impulse-joint crane this replaced is kept outside the product, in
+//! `tests/support/rapier_crane.rs`, as the tests' and benchmarks' reference.
 
 pub mod geometry;
 pub mod kinematics;
 pub mod load;
-pub mod reference;
 
 use anyhow::{Result, anyhow};
-use rapier3d_f64::glamx::{DMat3, DQuat, DVec3};
+use glam::{DMat3, DQuat, DVec3};
 
 use crate::model::{AxialBodyModel, BodyModel, CraneModel, CylinderPairModel};
 use crate::sea::VesselMotion;
@@ -35,7 +35,7 @@ pub use crate::sea::G;
 pub const DIVERGED_JOINT_RATE_RAD_S: f64 = 20.0;
 
 /// A rigid transform (rapier's f64 pose).
-pub type Pose = rapier3d_f64::math::Pose;
+pub type Pose = glamx::DPose3;
 
 /// Cylinders per pair (main, knuckle), from the drive table (2 without a row).
 pub fn cylinder_counts(crane: &CraneModel) -> Result<(usize, usize)> {

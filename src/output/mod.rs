@@ -253,14 +253,46 @@ pub fn write_png_rgb(path: &Path, width: u32, height: u32, rgb: &[u8]) -> Result
     // fast deflate and the Sub filter: clips write thousands of frames (a
     // 1280×720 frame in ~4 ms, the adaptive filter's size for 3/4 of its
     // time); the bytes stay deterministic
-    let encoder = image::codecs::png::PngEncoder::new_with_quality(
-        &mut png,
-        image::codecs::png::CompressionType::Fast,
-        image::codecs::png::FilterType::Sub,
-    );
-    image::ImageEncoder::write_image(encoder, rgb, width, height, image::ExtendedColorType::Rgb8)
+    let mut encoder = png::Encoder::new(&mut png, width, height);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    encoder.set_compression(png::Compression::Fast);
+    encoder.set_filter(png::Filter::Sub);
+    let writer = encoder
+        .write_header()
+        .and_then(|mut w| w.write_image_data(rgb).map(|()| w))
+        .with_context(|| format!("cannot encode {}", path.display()))?;
+    writer
+        .finish()
         .with_context(|| format!("cannot encode {}", path.display()))?;
     write_atomic_unsynced(path, &png)
+}
+
+/// Reads an 8-bit RGB or RGBA PNG (the twin's frames, screenshots and golden
+/// images) as `(width, height, rgb)`, alpha dropped.
+pub fn read_png_rgb(path: &Path) -> Result<(u32, u32, Vec<u8>)> {
+    let file = std::fs::File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
+    let mut decoder = png::Decoder::new(std::io::BufReader::new(file));
+    decoder.set_transformations(png::Transformations::EXPAND | png::Transformations::STRIP_16);
+    let mut reader = decoder
+        .read_info()
+        .with_context(|| format!("{} is not a PNG", path.display()))?;
+    let size = reader
+        .output_buffer_size()
+        .ok_or_else(|| anyhow::anyhow!("{}: image too large", path.display()))?;
+    let mut buf = vec![0; size];
+    let info = reader
+        .next_frame(&mut buf)
+        .with_context(|| format!("cannot decode {}", path.display()))?;
+    buf.truncate(info.buffer_size());
+    let rgb = match info.color_type {
+        png::ColorType::Rgb => buf,
+        png::ColorType::Rgba => buf.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect(),
+        png::ColorType::Grayscale => buf.iter().flat_map(|&g| [g, g, g]).collect(),
+        png::ColorType::GrayscaleAlpha => buf.chunks_exact(2).flat_map(|p| [p[0], p[0], p[0]]).collect(),
+        png::ColorType::Indexed => anyhow::bail!("{}: an indexed PNG after expansion", path.display()),
+    };
+    Ok((info.width, info.height, rgb))
 }
 
 /// Text from a file or the command line made safe to print: control

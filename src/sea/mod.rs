@@ -403,9 +403,9 @@ struct SupplyHull {
 impl SupplyHull {
     /// World pose for a motion in its own frame: at its placement, turned by
     /// its heading, then heaved, pitched and rolled.
-    fn pose(&self, m: &VesselMotion) -> rapier3d_f64::math::Pose {
-        use rapier3d_f64::glamx::{DQuat, DVec3};
-        let place = rapier3d_f64::math::Pose::from_parts(
+    fn pose(&self, m: &VesselMotion) -> glamx::DPose3 {
+        use glam::{DQuat, DVec3};
+        let place = glamx::DPose3::from_parts(
             DVec3::new(
                 self.placement.position_m[0],
                 self.placement.position_m[1],
@@ -487,7 +487,7 @@ pub struct SeaSample {
     /// The crane vessel's motion, rates and accelerations.
     pub vessel: [VesselMotion; 3],
     /// The supply vessel's world pose, with one.
-    pub supply: Option<rapier3d_f64::math::Pose>,
+    pub supply: Option<glamx::DPose3>,
 }
 
 impl SeaSampler {
@@ -744,13 +744,13 @@ impl SeaModel {
 
     /// The supply vessel's world pose at `t_s`, if any: at its placement,
     /// turned by its heading, then heaved, pitched and rolled.
-    pub fn supply_pose(&self, t_s: f64) -> Option<rapier3d_f64::math::Pose> {
+    pub fn supply_pose(&self, t_s: f64) -> Option<glamx::DPose3> {
         let s = self.supply.as_ref()?;
         Some(s.pose(&motion_of(&s.compiled, self.ramp(t_s), t_s)))
     }
 
     /// The supply vessel's world pose in calm water (its placement), if any.
-    pub fn supply_calm_pose(&self) -> Option<rapier3d_f64::math::Pose> {
+    pub fn supply_calm_pose(&self) -> Option<glamx::DPose3> {
         let s = self.supply.as_ref()?;
         Some(s.pose(&VesselMotion::default()))
     }
@@ -815,11 +815,11 @@ impl SeaModel {
 
     /// The vessel frame's world pose for a motion: translation up by heave,
     /// rotation roll about x then pitch about y.
-    pub fn vessel_pose(motion: &VesselMotion) -> rapier3d_f64::math::Pose {
-        use rapier3d_f64::glamx::{DQuat, DVec3};
+    pub fn vessel_pose(motion: &VesselMotion) -> glamx::DPose3 {
+        use glam::{DQuat, DVec3};
         let rotation =
             DQuat::from_rotation_y(motion.pitch_rad) * DQuat::from_rotation_x(motion.roll_rad);
-        rapier3d_f64::math::Pose::from_parts(DVec3::new(0.0, 0.0, motion.heave_m), rotation)
+        glamx::DPose3::from_parts(DVec3::new(0.0, 0.0, motion.heave_m), rotation)
     }
 
     /// Amplitude and phase of one DOF's response to a single component, for tests.

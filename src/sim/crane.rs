@@ -340,7 +340,7 @@ impl Stepper {
             p.target_m = self
                 .state
                 .control_obs
-                .map(|o| rapier3d_f64::glamx::DVec3::from_array(o.target_world_m));
+                .map(|o| glam::DVec3::from_array(o.target_world_m));
         }
         p
     }

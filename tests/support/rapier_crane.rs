@@ -1,17 +1,20 @@
-//! The rapier crane the reduced-coordinate [`super::Mechanics`] replaced,
+#![allow(dead_code)] // each includer (tests/crane.rs, tests/control.rs, benches/crane.rs) uses a part
+//! The rapier crane the reduced-coordinate `cranetwin::mechanics::Mechanics` replaced,
 //! kept as an independent reference for tests and benchmarks: vessel
 //! (kinematic), king on the slew revolute, boom and jib on their pins, and
 //! each cylinder as a barrel and a piston-rod body joined by a prismatic joint
 //! between their pins, so the luffing loops close through rapier's impulse
-//! joints and the cylinder masses are real bodies. No hoist.
+//! joints and the cylinder masses are real bodies. No hoist. Outside the
+//! product (rapier is a dev-dependency): included by the tests and
+//! benchmarks that compare against it with `#[path]`.
 
 use anyhow::Result;
 use rapier3d_f64::glamx::{DQuat, DVec3};
 use rapier3d_f64::prelude::*;
 
-use super::{CranePoses, Pose, StrokeState, geometry};
-use crate::model::{AxialBodyModel, BodyModel, CraneModel, CylinderPairModel, Pair};
-use crate::model::{Mechanism, UnitModel};
+use cranetwin::mechanics::{CranePoses, Pose, StrokeState, geometry};
+use cranetwin::model::{AxialBodyModel, BodyModel, CraneModel, CylinderPairModel, Pair};
+use cranetwin::model::{Mechanism, UnitModel};
 
 /// Handles of one cylinder's bodies.
 #[derive(Debug, Clone, Copy)]
@@ -150,7 +153,7 @@ impl RapierCrane {
             (jib, crane.jib.mass_kg, DVec3::from_array(crane.jib.com_m)),
         ];
         // cylinder pairs, as many cylinders as the drive has units
-        let (main_count, knuckle_count) = super::cylinder_counts(crane)?;
+        let (main_count, knuckle_count) = cranetwin::mechanics::cylinder_counts(crane)?;
         let main = Self::cylinder_pair(
             &mut world,
             &mut pins,
