@@ -11,9 +11,9 @@ mod rapier_crane;
 use common::scene;
 use cranetwin::app::{RunRequest, run};
 use cranetwin::mechanics::kinematics;
-use rapier_crane::RapierCrane;
 use cranetwin::mechanics::{G, Mechanics, Pose, geometry, still_vessel_pose};
 use glam::{DQuat, DVec3, EulerRot};
+use rapier_crane::RapierCrane;
 
 #[test]
 fn kinematics_match_the_rapier_crane_within_a_millimetre() {

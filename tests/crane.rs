@@ -234,8 +234,8 @@ points = [[1.0, 0.0], [2.0, 1.0], [29.0, 1.0], [30.0, 0.0]]
 /// returns the largest joint-angle and tool-point differences [rad, m] and the
 /// largest excursion of the tool point the sea causes in the reduced crane [m].
 fn chain_against_rapier(sea_scene: &str, seconds: f64) -> (f64, f64, f64) {
-    use cranetwin::mechanics::BaseMotion;
     use crate::rapier_crane::RapierCrane;
+    use cranetwin::mechanics::BaseMotion;
     use cranetwin::model::{Mechanism, Pair};
     let model: Model = cranetwin::scene::load(&scene(sea_scene)).expect("valid");
     let Plant::Crane(crane) = &model.plant else {

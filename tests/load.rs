@@ -298,11 +298,7 @@ fn the_lift_lands_the_container_on_the_supply_vessel() {
 fn hoist_on_deck(
     deck: cranetwin::mechanics::Pose,
     tool_in_deck: glam::DVec3,
-) -> (
-    cranetwin::mechanics::load::Hoist,
-    glam::DVec3,
-    f64,
-) {
+) -> (cranetwin::mechanics::load::Hoist, glam::DVec3, f64) {
     let text = crane_with("[winch]\nstart = \"on_deck\"\nslack_m = 20.0\n[payload]\n");
     let dir = tempfile::tempdir().expect("tmp");
     let path = dir.path().join("s.toml");

@@ -68,9 +68,7 @@ pub fn camera_at(cam: &CameraModel, t_s: f64, poses: &CranePoses) -> CameraDesc 
         CameraKind::Cabin => {
             let e = poses
                 .king
-                .transform_point(glam::DVec3::from_array(
-                    crate::model::CABIN_EYE_IN_KING_M,
-                ));
+                .transform_point(glam::DVec3::from_array(crate::model::CABIN_EYE_IN_KING_M));
             // the operator watches the load: the hook, or the tool point without one
             let at = poses.hook.map_or(tool_point_m, |h| {
                 let t = h.translation;
@@ -238,11 +236,7 @@ fn load_instances(crane: &crate::model::CraneModel, poses: &CranePoses, out: &mu
     let f = |v: glam::DVec3| Vec3::new(v.x as f32, v.y as f32, v.z as f32);
     if let (Some(pose), Some(deck)) = (poses.supply, crane.supply_deck) {
         let [l, b] = crate::assets::SUPPLY_VESSEL_SIZE_M;
-        let lift = glamx::DPose3::from_translation(glam::DVec3::new(
-            0.0,
-            0.0,
-            deck.height_m - 1.5,
-        ));
+        let lift = glamx::DPose3::from_translation(glam::DVec3::new(0.0, 0.0, deck.height_m - 1.5));
         out.push(Instance {
             mesh: SUPPLY,
             world_from_mesh: pose_matrix(&(pose * lift))

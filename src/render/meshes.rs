@@ -8,7 +8,10 @@ pub fn load_glb(path: &Path) -> Result<Vec<[f32; 12]>> {
     // the twin's own GLBs (src/assets/glb.rs): one binary chunk holds every
     // buffer, so no external files, images or data URIs to resolve
     let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
-    let gltf::Gltf { document: doc, blob } = gltf::Gltf::from_slice(&bytes)
+    let gltf::Gltf {
+        document: doc,
+        blob,
+    } = gltf::Gltf::from_slice(&bytes)
         .with_context(|| format!("cannot load glTF {}", path.display()))?;
     let blob = blob.ok_or_else(|| anyhow!("{}: a GLB without its binary chunk", path.display()))?;
     let mut out = Vec::new();

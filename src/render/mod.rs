@@ -9,8 +9,8 @@ mod targets;
 
 pub use device::*;
 pub use meshes::*;
-use targets::*;
 pub use targets::FRAMES_IN_FLIGHT;
+use targets::*;
 
 use std::path::Path;
 

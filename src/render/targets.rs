@@ -138,7 +138,6 @@ impl Targets {
     }
 }
 
-
 /// The FXAA pass: a screen triangle sampling the one-sample frame.
 pub(super) fn post_pass(device: &wgpu::Device, format: wgpu::TextureFormat) -> PostPass {
     let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {

@@ -648,7 +648,6 @@ impl Viewer {
         self.clock.reset();
         Ok(())
     }
-
 }
 
 impl Viewer {

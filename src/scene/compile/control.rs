@@ -9,8 +9,8 @@ pub(super) fn control(
     file: &SceneFile,
     ramp_s: f64,
 ) -> Option<crate::control::ControlModel> {
-    use crate::scene::schema::{ControlModeSpec, FrameSpec, VerticalSpec};
     use crate::control::{ControlModel, Frame, Mode, Vertical, Waypoint};
+    use crate::scene::schema::{ControlModeSpec, FrameSpec, VerticalSpec};
     let s = file.control.as_ref()?;
     let cp = |k: &str| key_path!["control", k];
     if file.crane.is_none() {

@@ -1,11 +1,6 @@
 //! Scene → model: applies the documented defaults, checks every value and
 //! reports each problem at its place in the file. The only builder of a Model.
 
-use crate::scene::schema::{
-    ActuatorKindSpec, ActuatorSpec, BodySpec, BrakeSpec, CommandSpec, CraneSpec, IntegratorSpec,
-    PairSpec, ProgramSpec, SceneFile,
-};
-use crate::scene::schema::{CameraKindSpec, FollowTargetSpec, HpuModelSpec, LoadStartSpec, SeaKindSpec};
 use super::{Diagnostic, Locator, Seg};
 use crate::command::{CommandProgram, ValveCommand};
 use crate::hydraulics::{
@@ -20,6 +15,13 @@ use crate::model::{
     ActuatorModel, BenchModel, BodyModel, BrakeModel, CRANE_DRIVES, CameraKind, CameraModel,
     CraneModel, DeckModel, DriveModel, LoadModel, LoadStart, Mechanism, Model, Pair, PayloadModel,
     Plant, RenderModel, RopeModel, SolverModel, WinchModel,
+};
+use crate::scene::schema::{
+    ActuatorKindSpec, ActuatorSpec, BodySpec, BrakeSpec, CommandSpec, CraneSpec, IntegratorSpec,
+    PairSpec, ProgramSpec, SceneFile,
+};
+use crate::scene::schema::{
+    CameraKindSpec, FollowTargetSpec, HpuModelSpec, LoadStartSpec, SeaKindSpec,
 };
 
 /// The most hydraulic steps per mechanics step.
@@ -40,11 +42,11 @@ mod control;
 mod plant;
 mod world;
 
-pub use bounds::{BOUNDS, bounds_of};
-pub use world::default_cameras;
 use actuators::{actuator, crane_role};
+pub use bounds::{BOUNDS, bounds_of};
 use control::control;
 use plant::{crane, load, pump};
+pub use world::default_cameras;
 use world::{render, sea, supply_vessel};
 
 impl Checker<'_, '_> {

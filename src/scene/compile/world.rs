@@ -176,7 +176,9 @@ pub(super) fn render(c: &mut Checker<'_, '_>, file: &SceneFile) -> RenderModel {
             None => crate::render::Antialiasing::default(),
             Some(crate::scene::schema::AntialiasingSpec::None) => crate::render::Antialiasing::None,
             Some(crate::scene::schema::AntialiasingSpec::Fxaa) => crate::render::Antialiasing::Fxaa,
-            Some(crate::scene::schema::AntialiasingSpec::Msaa4) => crate::render::Antialiasing::Msaa4,
+            Some(crate::scene::schema::AntialiasingSpec::Msaa4) => {
+                crate::render::Antialiasing::Msaa4
+            }
         },
         shadow_map_px,
     };

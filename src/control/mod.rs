@@ -15,6 +15,14 @@
 //! (feedforward), stroke ends respected, and the whole command vector scaled
 //! down when any command would exceed ±1 (the path keeps its direction).
 
+mod feedforward;
+mod mru;
+mod path;
+
+pub use feedforward::*;
+use mru::*;
+pub use path::*;
+
 use crate::hydraulics::{ActuatorParams, MotorParams};
 use crate::mechanics::geometry::rotate;
 use crate::mechanics::kinematics::{self, Joints};
@@ -99,65 +107,6 @@ pub struct Measured<'a> {
     pub drives: &'a [(f64, f64, f64, f64)],
     /// Supply pressure [Pa].
     pub supply_pa: f64,
-}
-
-/// The share of a segment covered and its rate [1/s] at `tau` of `span`
-/// seconds: uniform without an acceleration limit; with one, rest to rest
-/// (accelerate at `a`, cruise, decelerate at `a`) over the same time, the
-/// cruise speed `v = (a·T − √(a²·T² − 4·a·L))/2` for the segment's length L.
-/// A limit the segment cannot meet in its time (`a·T² < 4·L`, refused by the
-/// scene compiler) falls back to the triangle of `4·L/T²`.
-fn segment_progress(length_m: f64, span: f64, tau: f64, accel: Option<f64>) -> (f64, f64) {
-    let uniform = (tau / span, 1.0 / span);
-    let Some(a) = accel else {
-        return uniform;
-    };
-    if length_m <= 0.0 {
-        return uniform;
-    }
-    let a = a.max(4.0 * length_m / (span * span));
-    let v = (a * span - (a * a * span * span - 4.0 * a * length_m).max(0.0).sqrt()) / 2.0;
-    let ramp = v / a;
-    let (s, rate) = if tau < ramp {
-        (0.5 * a * tau * tau, a * tau)
-    } else if tau <= span - ramp {
-        (v * (tau - 0.5 * ramp), v)
-    } else {
-        let left = span - tau;
-        (length_m - 0.5 * a * left * left, a * left)
-    };
-    (s / length_m, rate / length_m)
-}
-
-/// The path's point and velocity at `t` in its own frame: piecewise linear,
-/// each segment at constant speed or, with `accel` [m/s²], rest to rest.
-fn path_at(path: &[Waypoint], t: f64, accel: Option<f64>) -> ([f64; 3], [f64; 3]) {
-    let Some(first) = path.first() else {
-        return ([0.0; 3], [0.0; 3]);
-    };
-    if t <= first.t_s || path.len() == 1 {
-        return (first.position_m, [0.0; 3]);
-    }
-    for w in path.windows(2) {
-        let (a, b) = (w[0], w[1]);
-        if t <= b.t_s {
-            let span = (b.t_s - a.t_s).max(1e-12);
-            let d: [f64; 3] = std::array::from_fn(|k| b.position_m[k] - a.position_m[k]);
-            let length = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-            let (f, rate) = segment_progress(length, span, t - a.t_s, accel);
-            return (
-                std::array::from_fn(|k| a.position_m[k] + f * d[k]),
-                std::array::from_fn(|k| rate * d[k]),
-            );
-        }
-    }
-    (path[path.len() - 1].position_m, [0.0; 3])
-}
-
-/// The acceleration a path segment of `length_m` needs at least to be
-/// covered rest to rest in `span_s` [m/s²].
-pub fn segment_min_accel_m_s2(length_m: f64, span_s: f64) -> f64 {
-    4.0 * length_m / (span_s * span_s)
 }
 
 /// Time constant of the load-pressure low-pass of the dynamic pressure
@@ -300,55 +249,6 @@ pub enum Remote {
     },
     /// The messages stopped (watchdog): the target stops where it is.
     Freeze,
-}
-
-/// The MRU's view of a pose at `t`: the pose at `t − latency`.
-fn mru_pose(model: &Model, t: f64, latency: f64) -> Pose {
-    mru_pose_noisy(model, t, latency, [0.0; 3])
-}
-
-/// The MRU's view with `noise` (heave [m], roll, pitch [rad]) added.
-fn mru_pose_noisy(model: &Model, t: f64, latency: f64, noise: [f64; 3]) -> Pose {
-    let mut m = model.sea.vessel_motion((t - latency).max(0.0));
-    m.heave_m += noise[0];
-    m.roll_rad += noise[1];
-    m.pitch_rad += noise[2];
-    crate::sea::SeaModel::vessel_pose(&m)
-}
-
-/// The MRU's white noise at mechanics step `step`: Gaussian (Box–Muller) from
-/// a generator seeded by the step alone, so it is the same every run and
-/// independent of everything else.
-fn mru_noise(c: &ControlModel, step: u64) -> [f64; 3] {
-    use rand::{RngExt, SeedableRng};
-    if c.mru_noise_m == 0.0 && c.mru_noise_rad == 0.0 {
-        return [0.0; 3];
-    }
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(step ^ 0x6d72_755f_6e6f_6973);
-    let mut gauss = || {
-        let u1: f64 = rng.random::<f64>().max(1e-300);
-        let u2: f64 = rng.random::<f64>();
-        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
-    };
-    [
-        c.mru_noise_m * gauss(),
-        c.mru_noise_rad * gauss(),
-        c.mru_noise_rad * gauss(),
-    ]
-}
-
-fn supply_pose(model: &Model, t: f64, latency: f64) -> Pose {
-    model
-        .sea
-        .supply_pose((t - latency).max(0.0))
-        .unwrap_or(Pose::IDENTITY)
-}
-
-/// [`Frame::SupplyHeave`]: the height the supply vessel's pose `supply`
-/// gives the point of its frame that lies at `p` (world) in calm water.
-fn supply_heave_m(model: &Model, supply: &Pose, p: DVec3) -> f64 {
-    let calm = model.sea.supply_calm_pose().unwrap_or(Pose::IDENTITY);
-    supply.transform_point(calm.inverse_transform_point(p)).z - p.z
 }
 
 impl Controller {
@@ -692,131 +592,6 @@ impl Controller {
             }
         }
     }
-}
-
-/// The drive of `mechanism` when a motor drives it: its index (drive order)
-/// and the motor.
-fn motor_drive<'m>(
-    model: &'m Model,
-    crane: &CraneModel,
-    mechanism: Mechanism,
-) -> Option<(usize, &'m MotorParams)> {
-    crane.drives.iter().enumerate().find_map(|(i, d)| {
-        match (d.mechanism, &model.actuators[d.actuator].params) {
-            (m, ActuatorParams::Motor(mo)) if m == mechanism => Some((i, mo)),
-            _ => None,
-        }
-    })
-}
-
-/// The slew motor's displacement at the king (through the gear) [m³/rad].
-fn slew_displacement(model: &Model, crane: &CraneModel) -> Option<f64> {
-    motor_drive(model, crane, Mechanism::Slew).map(|(_, mo)| mo.output_displacement_m3_per_rad())
-}
-
-/// The rope tension as a PLC sees it, from the winch motor's load pressure
-/// and the drum radius [N] (0 without a winch).
-fn rope_tension_n(model: &Model, crane: &CraneModel, m: &Measured<'_>) -> f64 {
-    let (Some(load), Some((i, mo))) = (&crane.load, motor_drive(model, crane, Mechanism::Winch))
-    else {
-        return 0.0;
-    };
-    let (_, _, p_a, p_b) = m.drives[i];
-    (mo.output_displacement_m3_per_rad() * (p_a - p_b)).abs() / load.winch.drum_radius_m
-}
-
-/// The torque about the king axis [N·m] of the weights of the boom, the jib
-/// and the payload (the rope's `tension_n` hanging from the tool point), for
-/// `gravity` in the vessel frame [m/s²] (tilted by roll and pitch): each
-/// weight m·g at its radius r along the slew direction u gives
-/// m·r·(u × g)·ẑ. The king is on the axis; the cylinders are left out (their
-/// first moment is a few per cent of the boom's).
-pub fn slew_weight_torque_n_m(
-    crane: &CraneModel,
-    q: &Joints,
-    gravity: DVec3,
-    tension_n: f64,
-) -> f64 {
-    let (t1, tj) = (q[1], q[1] + q[2]);
-    let boom_r = crane.main_pin_m[0] + rotate([crane.boom.com_m[0], crane.boom.com_m[2]], t1)[0];
-    let jib_r = crane.main_pin_m[0]
-        + crane.knuckle_pin_x_m * t1.cos()
-        + rotate([crane.jib.com_m[0], crane.jib.com_m[2]], tj)[0];
-    let (tool_r, _) = kinematics::luffing_plane(crane, q);
-    let moment_kg_m =
-        crane.boom.mass_kg * boom_r + crane.jib.mass_kg * jib_r + tension_n / G * tool_r;
-    let (su, cu) = q[0].sin_cos();
-    moment_kg_m * (cu * gravity.y - su * gravity.x)
-}
-
-/// The motor rate [rad/s at the slew] whose flow equals the oil's compression
-/// flow at the measured pressure rates: `(V/β)·ṗ_A` into A and `(V/β)·ṗ_B`
-/// out of B, averaged over both edges, through the displacement D (gear
-/// included). At the wave periods the slew's load pressure swings tens of bar
-/// on a stiff inertia: the flow that builds that pressure is several times the
-/// flow that moves it, and a rate-only feedforward lags by it. Zero for a
-/// cylinder (its oil columns are stiffer and gravity-loaded; measured: the
-/// same feedforward on the boom destabilises it, docs/control.md).
-fn compression_rate(params: &ActuatorParams, (rate_a, rate_b): (f64, f64)) -> f64 {
-    match params {
-        ActuatorParams::Motor(mo) => {
-            let d = mo.output_displacement_m3_per_rad();
-            0.5 * mo.line_volume_m3 * (rate_a - rate_b) / (mo.bulk_modulus_pa * d.max(1e-12))
-        }
-        ActuatorParams::Cylinder(_) => 0.0,
-    }
-}
-
-/// The smallest share of its unloaded value the feedforward's metering
-/// pressure may fall to: bounds its gain to √(1/0.3) ≈ 1.8× the unloaded one, so
-/// a load near what the supply can move (or a pressure peak of the oil
-/// column's resonance) cannot turn the command up without bound.
-pub const MIN_METERING_SHARE: f64 = 0.3;
-
-/// The valve command that gives an actuator the rate `rate` (stroke [m/s] or
-/// slew [rad/s]) in steady state against the load its (low-passed) chamber
-/// pressures carry: both metering edges in series, the meter-in edge from
-/// supply and the meter-out edge to tank, `Q = K·u·√Δp` each, and the load
-/// force `F = A·p_A − a·p_B` held. Extending: `(ẋ/(K·u))²·(A³ + a³) = A·p_s −
-/// a·p_T − F`; retracting: `… = F − A·p_T + a·p_s` (a motor: A = a = its
-/// displacement through the gear). A cylinder at a stroke end is not driven
-/// further into it.
-fn feedforward(
-    params: &ActuatorParams,
-    (supply_pa, tank_pa): (f64, f64),
-    x: f64,
-    rate: f64,
-    (p_a, p_b): (f64, f64),
-) -> f64 {
-    let (area_a, area_b, kv) = match params {
-        ActuatorParams::Cylinder(c) => {
-            if (x >= c.stroke_m - 0.01 && rate > 0.0) || (x <= 0.01 && rate < 0.0) {
-                return 0.0;
-            }
-            (
-                c.piston_area_m2(),
-                c.annulus_area_m2(),
-                c.valve.kv_lpm_per_sqrt_bar,
-            )
-        }
-        ActuatorParams::Motor(mo) => {
-            let d = mo.output_displacement_m3_per_rad();
-            (d, d, mo.valve.kv_lpm_per_sqrt_bar)
-        }
-    };
-    // K in m³/s per √Pa
-    let k = kv.max(1e-9) / 60_000.0 / 1.0e5_f64.sqrt();
-    let force = area_a * p_a - area_b * p_b;
-    let (unloaded, loaded) = if rate >= 0.0 {
-        let u = area_a * supply_pa - area_b * tank_pa;
-        (u, u - force)
-    } else {
-        let u = area_b * supply_pa - area_a * tank_pa;
-        (u, u + force)
-    };
-    let drive = loaded.max(MIN_METERING_SHARE * unloaded).max(1e-9);
-    let cube = area_a.powi(3) + area_b.powi(3);
-    rate / k * (cube / drive).sqrt()
 }
 
 #[cfg(test)]
