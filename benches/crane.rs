@@ -183,7 +183,7 @@ fn split(scene: &str, sim_s: f64) {
     let mut sink = 0.0;
     for k in 0..steps {
         let s = sampler.at(&model.sea, k);
-        sink += s.vessel[0].heave_m + s.supply.map_or(0.0, |p| p.translation.z);
+        sink += s.vessel[0].heave_m + s.supply.map_or(0.0, |p| p.pose.translation.z);
     }
     let sea_s = t0.elapsed().as_secs_f64();
     assert!(sink.is_finite());

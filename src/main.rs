@@ -377,14 +377,28 @@ fn main() -> ExitCode {
     unsafe {
         cranetwin::render::quiet_window_system_probe();
     }
-    tracing_subscriber::fmt()
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_env("CRANETWIN_LOG")
-                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn")),
+    // `CRANETWIN_LOG`: a level (`info`) or `target=level` directives, comma
+    // separated (tracing-subscriber's `Targets`, no regular expressions)
+    let filter = match std::env::var("CRANETWIN_LOG") {
+        Ok(text) => text.parse::<tracing_subscriber::filter::Targets>().unwrap_or_else(|e| {
+            eprintln!(
+                "CRANETWIN_LOG=`{}` is not a log filter ({e}; e.g. `info` or `cranetwin::sim=debug`): logging warnings only",
+                cranetwin::output::escape(&text)
+            );
+            tracing_subscriber::filter::Targets::new().with_default(tracing::Level::WARN)
+        }),
+        Err(_) => tracing_subscriber::filter::Targets::new().with_default(tracing::Level::WARN),
+    };
+    use tracing_subscriber::layer::SubscriberExt as _;
+    use tracing_subscriber::util::SubscriberInitExt as _;
+    tracing_subscriber::registry()
+        .with(
+            tracing_subscriber::fmt::layer()
+                .with_writer(std::io::stderr)
+                .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
+                .without_time(),
         )
-        .with_writer(std::io::stderr)
-        .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
-        .without_time()
+        .with(filter)
         .init();
     let cli = Cli::parse();
     // SIGINT and SIGTERM stop a run at the next step boundary; it keeps what it

@@ -1,7 +1,7 @@
 """The ctypes mirrors of cranetwin's iceoryx2 message layouts (docs/ipc.md,
-layout version 2) and the service opening both example clients use.
+layout version 3) and the service opening both example clients use.
 
-The payload type names match the Rust side's (`cranetwin.CommandMsg.v2`, …),
+The payload type names match the Rust side's (`cranetwin.CommandMsg.v3`, …),
 so iceoryx2 connects the Python and Rust ends of each service.
 """
 
@@ -9,7 +9,7 @@ import ctypes
 
 import iceoryx2 as iox2
 
-LAYOUT_VERSION = 2
+LAYOUT_VERSION = 3
 
 
 class ValveCommand(ctypes.Structure):
@@ -27,7 +27,7 @@ class CommandMsg(ctypes.Structure):
 
     @staticmethod
     def type_name() -> str:
-        return "cranetwin.CommandMsg.v2"
+        return "cranetwin.CommandMsg.v3"
 
 
 class ToolPointMsg(ctypes.Structure):
@@ -44,7 +44,7 @@ class ToolPointMsg(ctypes.Structure):
 
     @staticmethod
     def type_name() -> str:
-        return "cranetwin.ToolPointMsg.v2"
+        return "cranetwin.ToolPointMsg.v3"
 
 
 class ActuatorState(ctypes.Structure):
@@ -71,9 +71,12 @@ class StateMsg(ctypes.Structure):
         ("jib_angle_rad", ctypes.c_double),
         ("slew_angle_rad", ctypes.c_double),
         ("tool_point_m", ctypes.c_double * 3),
+        ("vessel_surge_m", ctypes.c_double),
+        ("vessel_sway_m", ctypes.c_double),
         ("vessel_heave_m", ctypes.c_double),
         ("vessel_roll_rad", ctypes.c_double),
         ("vessel_pitch_rad", ctypes.c_double),
+        ("vessel_yaw_rad", ctypes.c_double),
         ("has_hoist", ctypes.c_uint32),
         ("payload_contact", ctypes.c_uint32),
         ("rope_length_m", ctypes.c_double),
@@ -87,7 +90,7 @@ class StateMsg(ctypes.Structure):
 
     @staticmethod
     def type_name() -> str:
-        return "cranetwin.StateMsg.v2"
+        return "cranetwin.StateMsg.v3"
 
 
 def open_service(node, instance, topic, payload):

@@ -94,7 +94,7 @@ def main() -> int:
 
     seq = 1
     s = advance(seq, None)  # the state at t = 0
-    if abs(s.vessel_heave_m) + abs(s.vessel_roll_rad) + abs(s.vessel_pitch_rad) > 1e-9:
+    if any(abs(v) > 1e-9 for v in (s.vessel_surge_m, s.vessel_sway_m, s.vessel_heave_m, s.vessel_roll_rad, s.vessel_pitch_rad, s.vessel_yaw_rad)):
         print("the sea moves the vessel: this example needs a still sea", file=sys.stderr)
         return 2
     p0 = list(s.tool_point_m)

@@ -305,7 +305,8 @@ pub fn sea_waves(model: &Model, t_s: f64) -> Vec<[f32; 5]> {
                 (k * s) as f32,
                 c.omega_rad_s as f32,
                 (c.amplitude_m * ramp) as f32,
-                c.phase_rad as f32,
+                // the shader sums a·cos(k·x − ωt + φ′), the elevation with φ′ = −φ
+                -c.phase_rad as f32,
             ]
         })
         .collect()

@@ -303,7 +303,13 @@ impl Controller {
 
     /// The target in the vessel frame at `t` as the MRU sees it (with its
     /// noise), and in the world.
-    fn target(&self, model: &Model, t: f64, latency: f64, noise: [f64; 3]) -> (DVec3, DVec3) {
+    fn target(
+        &self,
+        model: &Model,
+        t: f64,
+        latency: f64,
+        noise: [f64; crate::sea::DOFS],
+    ) -> (DVec3, DVec3) {
         let p = match self.fixed {
             Some(f) => f.at(t),
             None => path_at(&self.path, t, self.model.path_accel_m_s2).0,
@@ -325,7 +331,7 @@ impl Controller {
     /// The target's world position and the tool point's error, in the path's
     /// frame axes, from the true poses (for measurement, not for control).
     fn error(&self, model: &Model, t: f64, tool_world: DVec3) -> ([f64; 3], [f64; 3]) {
-        let (_, world) = self.target(model, t, 0.0, [0.0; 3]);
+        let (_, world) = self.target(model, t, 0.0, [0.0; crate::sea::DOFS]);
         let e = tool_world - world;
         let e = match self.model.frame {
             Frame::Vessel => mru_pose(model, t, 0.0).rotation.inverse() * e,
@@ -349,7 +355,7 @@ impl Controller {
     ) -> ControlObservation {
         if let Some(s) = self.model.switch.filter(|s| m.t_s >= s.t_s) {
             // hold where the target is now, in the new frame
-            let (_, world) = self.target(model, m.t_s, 0.0, [0.0; 3]);
+            let (_, world) = self.target(model, m.t_s, 0.0, [0.0; crate::sea::DOFS]);
             let p = Self::world_to_frame(model, s.frame, m.t_s, world);
             self.path = vec![Waypoint {
                 t_s: 0.0,
@@ -551,7 +557,9 @@ impl Controller {
 
     /// The target at `t` in the world, from the true poses (a still's overlay).
     pub fn target_world_at(&self, model: &Model, t: f64) -> [f64; 3] {
-        self.target(model, t, 0.0, [0.0; 3]).1.to_array()
+        self.target(model, t, 0.0, [0.0; crate::sea::DOFS])
+            .1
+            .to_array()
     }
 
     /// The target at `t` in the controller's frame (the path, or a target given
@@ -655,8 +663,15 @@ mod tests {
         assert_eq!(mru_noise(&c, 7), mru_noise(&c, 7));
         assert_ne!(mru_noise(&c, 7), mru_noise(&c, 8));
         let n = 20_000;
-        let samples: Vec<[f64; 3]> = (0..n).map(|k| mru_noise(&c, k)).collect();
-        for (axis, sigma) in [(0, 0.02), (1, 0.001), (2, 0.001)] {
+        let samples: Vec<[f64; 6]> = (0..n).map(|k| mru_noise(&c, k)).collect();
+        for (axis, sigma) in [
+            (0, 0.02),
+            (1, 0.02),
+            (2, 0.02),
+            (3, 0.001),
+            (4, 0.001),
+            (5, 0.001),
+        ] {
             let mean = samples.iter().map(|s| s[axis]).sum::<f64>() / n as f64;
             let var = samples
                 .iter()
@@ -671,7 +686,7 @@ mod tests {
             samples.windows(2).map(|w| w[0][0] * w[1][0]).sum::<f64>() / (n as f64 * 0.02 * 0.02);
         assert!(r.abs() < 0.03, "lag-1 correlation {r}");
         // and without noise none is drawn
-        assert_eq!(mru_noise(&model(0.0, 0.0), 3), [0.0; 3]);
+        assert_eq!(mru_noise(&model(0.0, 0.0), 3), [0.0; 6]);
     }
 
     #[test]

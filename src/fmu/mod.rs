@@ -105,6 +105,43 @@ pub struct Tunable {
     pub start: f64,
 }
 
+/// A file of the FMU's `resources/`: its name and bytes.
+type PackagedFile = (String, Vec<u8>);
+
+/// The scene text as the FMU carries it, with the RAO tables it names: each
+/// table beside the scene in `resources/` and its key pointing there (the
+/// scene's own folder is not in the FMU).
+fn with_packaged_tables(text: &str, model: &Model) -> Result<(String, Vec<PackagedFile>)> {
+    let mut hulls = vec![("vessel.rao_table", "rao_vessel.4", &model.sea.response)];
+    if let Some((response, _)) = model.sea.supply() {
+        hulls.push((
+            "supply_vessel.response.rao_table",
+            "rao_supply_vessel.4",
+            response,
+        ));
+    }
+    let mut doc: Option<toml_edit::DocumentMut> = None;
+    let mut tables = Vec::new();
+    for (key, name, response) in hulls {
+        let crate::sea::HullResponse::Table(t) = response else {
+            continue;
+        };
+        let bytes = std::fs::read(&t.path)
+            .with_context(|| format!("cannot read the RAO table {}", t.path.display()))?;
+        let d = match doc.as_mut() {
+            Some(d) => d,
+            None => doc.insert(text.parse().context("scene")?),
+        };
+        crate::sweep::set_key(d, key, &toml::Value::String(name.to_string()))
+            .map_err(|e| anyhow!("{key}: {e}"))?;
+        tables.push((name.to_string(), bytes));
+    }
+    Ok((
+        doc.map_or_else(|| text.to_string(), |d| d.to_string()),
+        tables,
+    ))
+}
+
 /// Where the FMU's shared library is: `CRANETWIN_FMU_LIB`, else beside the
 /// running executable (`target/release/libcranetwin_fmu.so` next to
 /// `target/release/cranetwin`).
@@ -131,6 +168,7 @@ pub fn library_path() -> Result<PathBuf> {
 pub fn package(scene: &Path, out: &Path) -> Result<Vec<PathBuf>> {
     let text = crate::output::read_text_limited(scene, crate::scene::MAX_SCENE_BYTES)?;
     let model = crate::scene::load_str(&text, scene)?;
+    let (text, tables) = with_packaged_tables(&text, &model)?;
     if out.extension().is_none_or(|e| e != "fmu") {
         bail!("{}: an FMU file ends in .fmu", out.display());
     }
@@ -164,6 +202,9 @@ pub fn package(scene: &Path, out: &Path) -> Result<Vec<PathBuf>> {
         text.as_bytes(),
         0o644,
     )?;
+    for (name, bytes) in &tables {
+        add(&format!("resources/{name}"), bytes, 0o644)?;
+    }
     add(
         "documentation/index.html",
         format!(

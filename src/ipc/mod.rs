@@ -8,7 +8,7 @@ pub mod ports;
 use iceoryx2::prelude::*;
 
 /// Version of every message layout below; a message with another is rejected.
-pub const LAYOUT_VERSION: u32 = 2;
+pub const LAYOUT_VERSION: u32 = 3;
 
 /// Valves in a command and actuators in a state message: the crane's drives,
 /// in the order of [`crate::model::CRANE_DRIVES`].
@@ -33,7 +33,7 @@ pub struct ValveCommandMsg {
 
 /// Controller → twin, service `cranetwin/INSTANCE/commands`.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
-#[type_name("cranetwin.CommandMsg.v2")]
+#[type_name("cranetwin.CommandMsg.v3")]
 #[repr(C)]
 pub struct CommandMsg {
     /// Must equal [`LAYOUT_VERSION`].
@@ -74,7 +74,7 @@ pub struct ActuatorStateMsg {
 
 /// Twin → controller, service `cranetwin/INSTANCE/state`.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
-#[type_name("cranetwin.StateMsg.v2")]
+#[type_name("cranetwin.StateMsg.v3")]
 #[repr(C)]
 pub struct StateMsg {
     /// [`LAYOUT_VERSION`].
@@ -101,12 +101,18 @@ pub struct StateMsg {
     pub slew_angle_rad: f64,
     /// Tool point in the world [m].
     pub tool_point_m: [f64; 3],
-    /// Vessel heave [m].
+    /// Crane vessel surge, forward [m].
+    pub vessel_surge_m: f64,
+    /// Crane vessel sway, to port [m].
+    pub vessel_sway_m: f64,
+    /// Crane vessel heave [m].
     pub vessel_heave_m: f64,
-    /// Vessel roll [rad].
+    /// Crane vessel roll [rad].
     pub vessel_roll_rad: f64,
-    /// Vessel pitch [rad].
+    /// Crane vessel pitch [rad].
     pub vessel_pitch_rad: f64,
+    /// Crane vessel yaw (heading change, bow to port) [rad].
+    pub vessel_yaw_rad: f64,
     /// 1 when the crane has a hoist (the fields below up to `landings` are valid).
     pub has_hoist: u32,
     /// 1 while the payload (or hook) touches a deck.
@@ -132,7 +138,7 @@ pub struct StateMsg {
 /// moves main, knuckle and slew to it). The target at time t is
 /// `position_m + velocity_m_s · (t − t_received)` until the next message.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
-#[type_name("cranetwin.ToolPointMsg.v2")]
+#[type_name("cranetwin.ToolPointMsg.v3")]
 #[repr(C)]
 pub struct ToolPointMsg {
     /// Must equal [`LAYOUT_VERSION`].
@@ -215,7 +221,7 @@ pub mod event {
 
 /// Twin → controller, service `cranetwin/INSTANCE/events`.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
-#[type_name("cranetwin.EventMsg.v2")]
+#[type_name("cranetwin.EventMsg.v3")]
 #[repr(C)]
 pub struct EventMsg {
     /// [`LAYOUT_VERSION`].
@@ -412,7 +418,7 @@ mod tests {
         assert_eq!(std::mem::size_of::<CommandMsg>(), 88);
         assert_eq!(
             std::mem::size_of::<StateMsg>(),
-            48 + 4 * 72 + 9 * 8 + 8 + 11 * 8
+            48 + 4 * 72 + 12 * 8 + 8 + 11 * 8
         );
         assert_eq!(std::mem::size_of::<EventMsg>(), 32);
         assert_eq!(std::mem::size_of::<ToolPointMsg>(), 80);

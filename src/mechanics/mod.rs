@@ -153,7 +153,7 @@ impl CranePoses {
 /// The crane's base is prescribed by it; the sea gives it at every step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BaseMotion {
-    /// Heave, roll and pitch (what the pose is made of).
+    /// The six values (what the pose is made of).
     pub motion: VesselMotion,
     /// The vessel frame's world pose.
     pub pose: Pose,
@@ -168,7 +168,7 @@ pub struct BaseMotion {
 }
 
 impl BaseMotion {
-    /// At rest at `pose` (heave, roll and pitch read as zero).
+    /// At rest at `pose` (the six values read as zero).
     pub fn at_rest(pose: Pose) -> Self {
         Self {
             motion: VesselMotion::default(),
@@ -180,46 +180,41 @@ impl BaseMotion {
         }
     }
 
-    /// From heave, roll and pitch and their first two time derivatives
+    /// From the six values and their first two time derivatives
     /// (`[motion, rate, acceleration]`, [`crate::sea::SeaModel::vessel_motion_rates`]):
-    /// the pose of [`crate::sea::SeaModel::vessel_pose`], `R = R_y(pitch)·R_x(roll)`,
-    /// so `ω = ṗ·y + R_y(p)·ṙ·x` and `α = p̈·y + R_y(p)·r̈·x + ṗ·y × R_y(p)·ṙ·x`.
+    /// the pose of [`crate::sea::SeaModel::vessel_pose`], `R = R_z(y)·R_y(p)·R_x(r)`,
+    /// so `ω = ẏ·z + R_z·ṗ·y + R_z R_y·ṙ·x` and, with `ω_zy = ẏ·z + R_z·ṗ·y`,
+    /// `α = ÿ·z + R_z·p̈·y + ẏ·z × R_z·ṗ·y + R_z R_y·r̈·x + ω_zy × R_z R_y·ṙ·x`;
+    /// the origin moves with the translations' rates.
     pub fn from_motion(m: &[VesselMotion; 3]) -> Self {
         let [x, v, a] = m;
         let pose = crate::sea::SeaModel::vessel_pose(x);
-        let pitch = DQuat::from_rotation_y(x.pitch_rad);
-        let roll_axis = pitch.mul_vec3(DVec3::X);
-        let pitch_rate = DVec3::Y * v.pitch_rad;
+        let yaw = DQuat::from_rotation_z(x.yaw_rad);
+        let yaw_pitch = yaw * DQuat::from_rotation_y(x.pitch_rad);
+        let (pitch_axis, roll_axis) = (yaw.mul_vec3(DVec3::Y), yaw_pitch.mul_vec3(DVec3::X));
+        let yaw_rate = DVec3::Z * v.yaw_rad;
+        let pitch_rate = pitch_axis * v.pitch_rad;
         let roll_rate = roll_axis * v.roll_rad;
+        let omega_zy = yaw_rate + pitch_rate;
         Self {
             motion: *x,
             pose,
-            angvel_rad_s: pitch_rate + roll_rate,
-            angacc_rad_s2: DVec3::Y * a.pitch_rad
+            angvel_rad_s: omega_zy + roll_rate,
+            angacc_rad_s2: DVec3::Z * a.yaw_rad
+                + pitch_axis * a.pitch_rad
+                + yaw_rate.cross(pitch_rate)
                 + roll_axis * a.roll_rad
-                + pitch_rate.cross(roll_rate),
-            linvel_m_s: DVec3::new(0.0, 0.0, v.heave_m),
-            linacc_m_s2: DVec3::new(0.0, 0.0, a.heave_m),
+                + omega_zy.cross(roll_rate),
+            linvel_m_s: DVec3::new(v.surge_m, v.sway_m, v.heave_m),
+            linacc_m_s2: DVec3::new(a.surge_m, a.sway_m, a.heave_m),
         }
     }
 
-    fn to_array(self) -> [f64; 22] {
+    fn to_array(self) -> [f64; 25] {
         let (t, r) = (self.pose.translation, self.pose.rotation);
-        let m = self.motion;
-        let mut out = [0.0; 22];
-        let parts = [
-            m.heave_m,
-            m.roll_rad,
-            m.pitch_rad,
-            t.x,
-            t.y,
-            t.z,
-            r.x,
-            r.y,
-            r.z,
-            r.w,
-        ];
-        out[..10].copy_from_slice(&parts);
+        let mut out = [0.0; 25];
+        out[..6].copy_from_slice(&self.motion.dofs());
+        out[6..13].copy_from_slice(&[t.x, t.y, t.z, r.x, r.y, r.z, r.w]);
         for (i, v) in [
             self.angvel_rad_s,
             self.angacc_rad_s2,
@@ -229,24 +224,20 @@ impl BaseMotion {
         .iter()
         .enumerate()
         {
-            out[10 + 3 * i..13 + 3 * i].copy_from_slice(&v.to_array());
+            out[13 + 3 * i..16 + 3 * i].copy_from_slice(&v.to_array());
         }
         out
     }
 
-    fn from_array(a: &[f64; 22]) -> Self {
+    fn from_array(a: &[f64; 25]) -> Self {
         let v = |i: usize| DVec3::new(a[i], a[i + 1], a[i + 2]);
         Self {
-            motion: VesselMotion {
-                heave_m: a[0],
-                roll_rad: a[1],
-                pitch_rad: a[2],
-            },
-            pose: Pose::from_parts(v(3), DQuat::from_xyzw(a[6], a[7], a[8], a[9])),
-            angvel_rad_s: v(10),
-            angacc_rad_s2: v(13),
-            linvel_m_s: v(16),
-            linacc_m_s2: v(19),
+            motion: VesselMotion::from_dofs(std::array::from_fn(|d| a[d])),
+            pose: Pose::from_parts(v(6), DQuat::from_xyzw(a[9], a[10], a[11], a[12])),
+            angvel_rad_s: v(13),
+            angacc_rad_s2: v(16),
+            linvel_m_s: v(19),
+            linacc_m_s2: v(22),
         }
     }
 }
@@ -700,9 +691,9 @@ impl Mechanics {
                 "the mechanics state is of another crane (the hoist differs)"
             ));
         }
-        let base: [f64; 22] = saved.base.as_slice().try_into().map_err(|_| {
+        let base: [f64; 25] = saved.base.as_slice().try_into().map_err(|_| {
             anyhow!(
-                "the mechanics state's vessel motion has {} numbers, not 22",
+                "the mechanics state's vessel motion has {} numbers, not 25",
                 saved.base.len()
             )
         })?;
@@ -750,5 +741,62 @@ impl Mechanics {
     pub fn is_finite(&self) -> bool {
         self.q.iter().chain(&self.qd).all(|v| v.is_finite())
             && self.hoist.as_ref().is_none_or(load::Hoist::is_finite)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A six-DOF motion of harmonics, with its exact rates and accelerations.
+    fn harmonic(t: f64) -> [VesselMotion; 3] {
+        // amplitude, ω, phase per DOF: surge, sway, heave [m]; roll, pitch, yaw [rad]
+        const H: [(f64, f64, f64); 6] = [
+            (0.4, 0.7, 0.1),
+            (0.6, 0.9, 1.3),
+            (1.2, 0.8, 2.0),
+            (0.15, 0.55, 0.4),
+            (0.08, 1.1, 2.9),
+            (0.05, 0.6, 5.0),
+        ];
+        std::array::from_fn(|order| {
+            VesselMotion::from_dofs(std::array::from_fn(|d| {
+                let (a, w, p) = H[d];
+                let x = w * t + p;
+                match order {
+                    0 => a * x.sin(),
+                    1 => a * w * x.cos(),
+                    _ => -a * w * w * x.sin(),
+                }
+            }))
+        })
+    }
+
+    #[test]
+    fn the_base_motion_is_the_derivative_of_the_pose_in_six_dof() {
+        // central differences of the pose of crate::sea::SeaModel::vessel_pose
+        // against the analytic velocities and accelerations of from_motion
+        let h = 1e-4;
+        for t in [0.3, 2.0, 7.7, 13.1] {
+            let at = |t: f64| BaseMotion::from_motion(&harmonic(t));
+            let (b, before, after) = (at(t), at(t - h), at(t + h));
+            let fd_v = (after.pose.translation - before.pose.translation) / (2.0 * h);
+            let fd_a = (after.linvel_m_s - before.linvel_m_s) / (2.0 * h);
+            // ω from R(t+h)·R(t−h)ᵀ ≈ exp([ω]·2h) in the world frame
+            let turn = after.pose.rotation * before.pose.rotation.inverse();
+            let fd_w = turn.to_scaled_axis() / (2.0 * h);
+            let fd_alpha = (after.angvel_rad_s - before.angvel_rad_s) / (2.0 * h);
+            for (name, got, want, scale) in [
+                ("velocity", b.linvel_m_s, fd_v, 1.0),
+                ("acceleration", b.linacc_m_s2, fd_a, 1.0),
+                ("angular velocity", b.angvel_rad_s, fd_w, 0.1),
+                ("angular acceleration", b.angacc_rad_s2, fd_alpha, 0.1),
+            ] {
+                assert!(
+                    (got - want).length() < 1e-6 * scale,
+                    "t = {t}: {name} {got} against the pose's derivative {want}"
+                );
+            }
+        }
     }
 }

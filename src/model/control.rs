@@ -83,9 +83,9 @@ pub struct ControlModel {
     pub damping_m: f64,
     /// MRU latency [s].
     pub mru_latency_s: f64,
-    /// MRU heave noise, standard deviation [m] (white, per mechanics step).
+    /// MRU translation noise (surge, sway, heave), standard deviation [m] (white, per mechanics step).
     pub mru_noise_m: f64,
-    /// MRU roll and pitch noise, standard deviation [rad].
+    /// MRU angle noise (roll, pitch, yaw), standard deviation [rad].
     pub mru_noise_rad: f64,
     /// Tracking statistics count from this time on (after the ramp-in), and
     /// never before `engage_s` [s].

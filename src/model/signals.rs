@@ -86,12 +86,14 @@ pub enum SignalSource {
     SlewAngleDeg,
     /// A quantity of drive `.0`.
     Drive(usize, Quantity),
-    /// Vessel heave [m].
-    VesselHeave,
-    /// Vessel roll [deg].
-    VesselRollDeg,
-    /// Vessel pitch [deg].
-    VesselPitchDeg,
+    /// DOF `.0` of the crane vessel (0–5: surge, sway, heave [m]; roll, pitch, yaw [deg]).
+    Vessel(usize),
+    /// DOF `.0` of the supply vessel, in its own frame (units as [`SignalSource::Vessel`]).
+    SupplyVessel(usize),
+    /// The wave elevation at the crane vessel's origin [m].
+    WaveElevation,
+    /// The wave elevation at the supply vessel's origin [m].
+    SupplyWaveElevation,
     /// Tool point world coordinate `.0` (0 x, 1 y, 2 z) [m].
     ToolPoint(usize),
     /// A quantity of the hoist (crane with a winch).
@@ -332,6 +334,50 @@ pub struct TableExtras {
     pub load: bool,
     /// Tool-point control (target, error, command scale).
     pub control: bool,
+    /// A supply vessel (its six values and the wave at its origin).
+    pub supply_vessel: bool,
+}
+
+/// The six DOF columns of a hull (`prefix` `vessel` or `supply`), the wave
+/// elevation at its origin after them.
+fn hull_signals(
+    prefix: &str,
+    whose: &str,
+    dof: fn(usize) -> SignalSource,
+    elevation: SignalSource,
+) -> Vec<SignalModel> {
+    const DOF: [(&str, &str, &str, &str); 6] = [
+        ("surge", "m", "surge, forward", "m"),
+        ("sway", "m", "sway, to port", "m"),
+        ("heave", "m", "heave, up", "m"),
+        ("roll", "deg", "roll, port side up", "deg"),
+        ("pitch", "deg", "pitch, bow down", "deg"),
+        ("yaw", "deg", "yaw, bow to port", "deg"),
+    ];
+    let mut out: Vec<SignalModel> = DOF
+        .iter()
+        .enumerate()
+        .map(|(k, &(name, unit, what, suffix))| {
+            signal(
+                format!("{prefix}_{name}_{suffix}"),
+                unit,
+                format!("{whose} {what} (its own frame, at its waterline origin)"),
+                dof(k),
+            )
+        })
+        .collect();
+    let wave = if prefix == "vessel" {
+        "wave_elevation_m".to_string()
+    } else {
+        format!("{prefix}_wave_elevation_m")
+    };
+    out.push(signal(
+        wave,
+        "m",
+        format!("wave elevation at the {whose}'s origin (the incident wave its motion answers)"),
+        elevation,
+    ));
+    out
 }
 
 /// The signal table of a crane: time, joint angles, each drive (command order),
@@ -362,25 +408,21 @@ pub fn crane_table(drives: &[DriveColumns], extras: TableExtras) -> Vec<SignalMo
     for (d, drive) in drives.iter().enumerate() {
         t.extend(drive_signals(d, drive));
     }
+    t.extend(hull_signals(
+        "vessel",
+        "crane vessel",
+        SignalSource::Vessel,
+        SignalSource::WaveElevation,
+    ));
+    if extras.supply_vessel {
+        t.extend(hull_signals(
+            "supply",
+            "supply vessel",
+            SignalSource::SupplyVessel,
+            SignalSource::SupplyWaveElevation,
+        ));
+    }
     t.extend([
-        signal(
-            "vessel_heave_m",
-            "m",
-            "vessel heave",
-            SignalSource::VesselHeave,
-        ),
-        signal(
-            "vessel_roll_deg",
-            "deg",
-            "vessel roll",
-            SignalSource::VesselRollDeg,
-        ),
-        signal(
-            "vessel_pitch_deg",
-            "deg",
-            "vessel pitch",
-            SignalSource::VesselPitchDeg,
-        ),
         signal(
             "tool_x_m",
             "m",

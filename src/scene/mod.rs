@@ -123,7 +123,8 @@ pub fn load_str(text: &str, path: &Path) -> Result<Model, SceneError> {
             locator.diagnostic_at(span, e.message().trim().to_string()),
         ])
     })?;
-    compile::compile(&file, &locator).map_err(invalid)
+    let base_dir = path.parent().unwrap_or(Path::new(""));
+    compile::compile(&file, &locator, base_dir).map_err(invalid)
 }
 
 /// A path segment into the TOML document.

@@ -667,10 +667,15 @@ pub struct SeaSpec {
     pub ramp_s: Option<f64>,
 }
 
-/// `[vessel]`: the parametric RAO (natural periods and damping ratios).
+/// `[vessel]`: the hull's response, a RAO table (WAMIT `.4`) or the
+/// parametric RAO (natural periods and damping ratios).
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct VesselSpec {
+    /// A WAMIT `.4` motion RAO table, relative to the scene file.
+    pub rao_table: Option<String>,
+    /// The table's length scale ULEN: its rotations are per A/ULEN [m], default 1.
+    pub rao_ulen_m: Option<f64>,
     /// Heave natural period [s].
     pub heave_period_s: Option<f64>,
     /// Heave damping ratio [-].

@@ -1,14 +1,19 @@
 //! Sea state and vessel motion: a wave field as a sum of seeded Airy
-//! components (still, regular, or JONSWAP with directional spreading), and the
-//! vessel's heave, roll and pitch from it through a parametric RAO model.
-//! Everything is a function of simulated time only: same seed, same sea.
+//! components (still, regular, or JONSWAP with directional spreading),
+//! `η = Σ a·cos(ωt − k·(x cos β + y sin β) + φ)`, and each hull's motion in six
+//! degrees of freedom from it through its RAO — a WAMIT `.4` table ([`rao`]) or
+//! the parametric model — as `ξ = Re{Σ a·X(ω, β)·e^{i(ωt + φ₀)}}`, φ₀ the phase at
+//! the hull's origin. Everything is a function of simulated time only: same
+//! seed, same sea. docs/vessel-motion.md.
 
 use std::f64::consts::{PI, TAU};
 
 use rand::{RngExt, SeedableRng};
 
+mod rao;
 mod waves;
 
+pub use rao::*;
 pub use waves::*;
 
 /// Gravity [m/s²].
@@ -25,7 +30,9 @@ pub struct DofResponse {
 }
 
 impl DofResponse {
-    /// The oscillator's transfer function H(ω) = 1 / (1 − r² + 2iζr), r = ω/ωn, as (re, im).
+    /// The oscillator's transfer function H(ω) = 1 / (1 − r² + 2iζr), r = ω/ωn,
+    /// as (re, im): causal in the `e^{iωt}` convention of the sea (the
+    /// response lags its forcing by arg H ∈ [−π, 0]).
     pub fn transfer(&self, omega: f64) -> (f64, f64) {
         let r = omega * self.natural_period_s / TAU;
         let (re, im) = (1.0 - r * r, 2.0 * self.damping_ratio * r);
@@ -34,7 +41,10 @@ impl DofResponse {
     }
 }
 
-/// The vessel's response model (RAO parameters and its waterplane size).
+/// The parametric RAO (the no-table option): heave, roll and pitch as damped
+/// oscillators driven by the surface's height and slopes, surge and sway
+/// following the water's horizontal excursion, every DOF attenuated by the
+/// hull's waterplane; no yaw.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct VesselResponse {
     /// Heave.
@@ -70,20 +80,115 @@ impl Default for VesselResponse {
     }
 }
 
+impl VesselResponse {
+    /// The response per unit amplitude at `omega` and heading `beta_rad` (the
+    /// direction the wave travels to in the hull's frame), in the table's
+    /// convention ([`RaoTable`]): the long-wave responses — surge `−i·cos β`,
+    /// sway `−i·sin β` (the water's horizontal excursion), heave 1, roll
+    /// `∂η/∂y = −i·k·sin β`, pitch `−∂η/∂x = i·k·cos β` — each attenuated by
+    /// sinc(k·L·|cos β|/2)·sinc(k·B·|sin β|/2), heave, roll and pitch through
+    /// their oscillators.
+    pub fn rao(&self, omega: f64, beta_rad: f64) -> [Complex; DOFS] {
+        let k = omega * omega / G;
+        let (sb, cb) = beta_rad.sin_cos();
+        let att = sinc(k * self.length_m * cb.abs() / 2.0) * sinc(k * self.beam_m * sb.abs() / 2.0);
+        [
+            (0.0, -cb * att),
+            (0.0, -sb * att),
+            mul((att, 0.0), self.heave.transfer(omega)),
+            mul((0.0, -k * sb * att), self.roll.transfer(omega)),
+            mul((0.0, k * cb * att), self.pitch.transfer(omega)),
+            (0.0, 0.0),
+        ]
+    }
+}
+
+/// A hull's response to the waves: a RAO table, or the parametric model.
+#[derive(Debug, Clone, PartialEq)]
+pub enum HullResponse {
+    /// The parametric RAO.
+    Parametric(VesselResponse),
+    /// A WAMIT `.4` table.
+    Table(std::sync::Arc<RaoTable>),
+}
+
+impl Default for HullResponse {
+    fn default() -> Self {
+        Self::Parametric(VesselResponse::default())
+    }
+}
+
+impl From<VesselResponse> for HullResponse {
+    fn from(r: VesselResponse) -> Self {
+        Self::Parametric(r)
+    }
+}
+
+impl HullResponse {
+    /// The response per unit wave amplitude (rotations in rad/m) at `omega`
+    /// and heading `beta_rad` in the hull's frame: `ξ = Re{X·A·e^{iωt}}`.
+    pub fn rao(&self, omega: f64, beta_rad: f64) -> [Complex; DOFS] {
+        match self {
+            Self::Parametric(p) => p.rao(omega, beta_rad),
+            Self::Table(t) => t.at(omega, beta_rad),
+        }
+    }
+}
+
 fn sinc(x: f64) -> f64 {
     if x.abs() < 1e-9 { 1.0 } else { x.sin() / x }
 }
 
-/// The vessel's motion at an instant (vessel frame at its waterline origin).
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+/// A hull's motion at an instant, in its own frame at its waterline origin:
+/// translations of the origin, rotations `R = R_z(yaw)·R_y(pitch)·R_x(roll)`
+/// ([`SeaModel::vessel_pose`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct VesselMotion {
+    /// Surge, forward (+x) [m].
+    pub surge_m: f64,
+    /// Sway, to port (+y) [m].
+    pub sway_m: f64,
     /// Heave, up [m].
     pub heave_m: f64,
     /// Roll about x, port side up positive (right-handed about +x) [rad].
     pub roll_rad: f64,
     /// Pitch about y, bow down positive (right-handed about +y) [rad].
     pub pitch_rad: f64,
+    /// Yaw about z, bow to port positive (right-handed about +z) [rad].
+    pub yaw_rad: f64,
 }
+
+impl VesselMotion {
+    /// From the six values in mode order (surge, sway, heave, roll, pitch, yaw).
+    pub fn from_dofs(d: [f64; DOFS]) -> Self {
+        let [surge_m, sway_m, heave_m, roll_rad, pitch_rad, yaw_rad] = d;
+        Self {
+            surge_m,
+            sway_m,
+            heave_m,
+            roll_rad,
+            pitch_rad,
+            yaw_rad,
+        }
+    }
+
+    /// The six values in mode order.
+    pub fn dofs(&self) -> [f64; DOFS] {
+        [
+            self.surge_m,
+            self.sway_m,
+            self.heave_m,
+            self.roll_rad,
+            self.pitch_rad,
+            self.yaw_rad,
+        ]
+    }
+}
+
+/// Channels of a hull's sums: the six DOFs and the wave elevation at its origin.
+const CHANNELS: usize = DOFS + 1;
+/// The elevation's channel.
+const ELEVATION: usize = DOFS;
 
 /// Components per lane of a hull's sums.
 const LANES: usize = 4;
@@ -107,9 +212,9 @@ struct CompiledHull {
 struct HullLane {
     omega: Lanes,
     phase: Lanes,
-    /// Real and imaginary parts of heave, roll and pitch.
-    re: [Lanes; 3],
-    im: [Lanes; 3],
+    /// Real and imaginary parts of each channel's coefficient.
+    re: [Lanes; CHANNELS],
+    im: [Lanes; CHANNELS],
 }
 
 /// The phasors (sin ψ, cos ψ) of a lane's components.
@@ -128,7 +233,7 @@ impl CompiledHull {
                 for (j, c) in chunk.iter().enumerate() {
                     l.omega[j] = c.omega;
                     l.phase[j] = c.phase;
-                    for (k, z) in [c.heave, c.roll, c.pitch].into_iter().enumerate() {
+                    for (k, z) in c.channels.iter().enumerate() {
                         l.re[k][j] = z.0;
                         l.im[k][j] = z.1;
                     }
@@ -142,13 +247,13 @@ impl CompiledHull {
         }
     }
 
-    /// The exact phasors at `t_s`: ψ = phase − ω·t.
+    /// The exact phasors at `t_s`: ψ = ω·t + phase.
     fn phasors_at(&self, t_s: f64) -> Vec<LanePhasors> {
         self.lanes
             .iter()
             .map(|l| {
                 let sc: [(f64, f64); LANES] =
-                    std::array::from_fn(|j| (l.phase[j] - l.omega[j] * t_s).sin_cos());
+                    std::array::from_fn(|j| (l.omega[j] * t_s + l.phase[j]).sin_cos());
                 LanePhasors {
                     sin: sc.map(|p| p.0),
                     cos: sc.map(|p| p.1),
@@ -157,13 +262,13 @@ impl CompiledHull {
             .collect()
     }
 
-    /// Per lane, the phasors of a rotation by `−ω·dt`.
+    /// Per lane, the phasors of a rotation by `ω·dt`.
     fn rotation(&self, dt_s: f64) -> Vec<LanePhasors> {
         self.lanes
             .iter()
             .map(|l| {
                 let sc: [(f64, f64); LANES] =
-                    std::array::from_fn(|j| (-l.omega[j] * dt_s).sin_cos());
+                    std::array::from_fn(|j| (l.omega[j] * dt_s).sin_cos());
                 LanePhasors {
                     sin: sc.map(|p| p.0),
                     cos: sc.map(|p| p.1),
@@ -172,8 +277,8 @@ impl CompiledHull {
             .collect()
     }
 
-    /// Component `index`'s heave, roll and pitch coefficients.
-    fn component(&self, index: usize) -> Option<[(f64, f64); 3]> {
+    /// Component `index`'s six DOF coefficients (`X·a` at the hull's origin).
+    fn component(&self, index: usize) -> Option<[Complex; DOFS]> {
         if index >= self.count {
             return None;
         }
@@ -182,14 +287,16 @@ impl CompiledHull {
     }
 }
 
-/// The sums over a hull's components with each one's phasor: per DOF (heave,
-/// roll, pitch) `Σ Re(z e^{iψ})` and, with `RATES`, its first and second time
-/// derivatives (ψ̇ = −ω). Lanes are summed apart and added as
-/// `(l0 + l1) + (l2 + l3)`, so the motion is the same bits with and without
-/// the rates.
-fn hull_sums<const RATES: bool>(hull: &CompiledHull, phasors: &[LanePhasors]) -> [[f64; 3]; 3] {
-    // one DOF at a time: few enough accumulators to stay in registers
-    let dof = |k: usize| {
+/// Per order (value, first and second time derivative), per channel.
+type Sums = [[f64; CHANNELS]; 3];
+
+/// The sums over a hull's components with each one's phasor: per channel
+/// `Σ Re(z e^{iψ})` and, with `RATES`, its first and second time derivatives
+/// (ψ̇ = ω). Lanes are summed apart and added as `(l0 + l1) + (l2 + l3)`, so
+/// the motion is the same bits with and without the rates.
+fn hull_sums<const RATES: bool>(hull: &CompiledHull, phasors: &[LanePhasors]) -> Sums {
+    // one channel at a time: few enough accumulators to stay in registers
+    let channel = |k: usize| {
         let (mut x_sum, mut r_sum, mut a_sum) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
         for (l, p) in hull.lanes.iter().zip(phasors) {
             let (re, im, w) = (&l.re[k], &l.im[k], &l.omega);
@@ -198,35 +305,34 @@ fn hull_sums<const RATES: bool>(hull: &CompiledHull, phasors: &[LanePhasors]) ->
                 let x = re[j] * p.cos[j] - im[j] * p.sin[j];
                 x_sum[j] += x;
                 if RATES {
-                    r_sum[j] += w[j] * (re[j] * p.sin[j] + im[j] * p.cos[j]);
+                    r_sum[j] -= w[j] * (re[j] * p.sin[j] + im[j] * p.cos[j]);
                     a_sum[j] -= (w[j] * w[j]) * x;
                 }
             }
         }
         [x_sum, r_sum, a_sum].map(|a| (a[0] + a[1]) + (a[2] + a[3]))
     };
-    let [heave, roll, pitch] = [dof(0), dof(1), dof(2)];
-    std::array::from_fn(|order| [heave[order], roll[order], pitch[order]])
+    let per: [[f64; 3]; CHANNELS] = std::array::from_fn(channel);
+    std::array::from_fn(|order| std::array::from_fn(|k| per[k][order]))
 }
 
-/// Per-component complex response coefficients of heave, roll and pitch: the
-/// compiled RAO, so a step costs three cosines per component.
+/// Per-component complex coefficients of the six DOFs and the elevation at
+/// the hull's origin: the compiled RAO, so a step costs a cosine per
+/// component (and none between exact sums, [`SeaSampler`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct ComponentResponse {
     omega: f64,
     phase: f64,
-    heave: (f64, f64),
-    roll: (f64, f64),
-    pitch: (f64, f64),
+    channels: [Complex; CHANNELS],
 }
 
-/// The sea of a scene: its wave field, the vessel's response and the ramp-in.
+/// The sea of a scene: its wave field, the crane vessel's response and the ramp-in.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SeaModel {
     /// The wave field.
     pub field: WaveField,
-    /// The response model.
-    pub response: VesselResponse,
+    /// The crane vessel's response.
+    pub response: HullResponse,
     /// The sea ramps in over this time from t = 0 [s] (0: at once).
     pub ramp_s: f64,
     compiled: CompiledHull,
@@ -249,14 +355,14 @@ pub struct HullPlacement {
 /// phasors ([`SeaSampler`]).
 #[derive(Debug, Clone, PartialEq)]
 struct SupplyHull {
-    response: VesselResponse,
+    response: HullResponse,
     placement: HullPlacement,
     compiled: CompiledHull,
 }
 
 impl SupplyHull {
     /// World pose for a motion in its own frame: at its placement, turned by
-    /// its heading, then heaved, pitched and rolled.
+    /// its heading, then moved by its six values.
     fn pose(&self, m: &VesselMotion) -> glamx::DPose3 {
         use glam::{DQuat, DVec3};
         let place = glamx::DPose3::from_parts(
@@ -274,7 +380,7 @@ impl SupplyHull {
 /// Both hulls' motions at the steps `t = k·dt` of a run, cheaply. The sums
 /// over the components are made exactly (with their first and second time
 /// derivatives) at the ends of intervals of [`SeaSampler::INTERVAL_S`] or less
-/// (a whole number of steps), and each DOF is the quintic that matches its
+/// (a whole number of steps), and each channel is the quintic that matches its
 /// value, rate and acceleration at both ends in between: the vessel's motion
 /// is band-limited far below 1/h, so the quintic is within 10⁻¹⁰ of the exact
 /// sums (module tests), for a polynomial per step instead of a pass over
@@ -289,7 +395,7 @@ pub struct SeaSampler {
     dt_s: f64,
     /// Steps per interval.
     steps: u64,
-    /// Per lane: the phasors of a rotation by `−ω·h` (one interval).
+    /// Per lane: the phasors of a rotation by `ω·h` (one interval).
     rotation: Vec<LanePhasors>,
     /// The interval of the last sample.
     span: Option<Span>,
@@ -299,9 +405,9 @@ pub struct SeaSampler {
 #[derive(Debug, Clone)]
 struct Span {
     index: u64,
-    /// Per hull (crane vessel, supply vessel) and DOF: the quintic's
+    /// Per hull (crane vessel, supply vessel) and channel: the quintic's
     /// coefficients in s = (t − t₀)/h, of the sums without the ramp.
-    coefficients: [[[f64; 6]; 3]; 2],
+    coefficients: [[[f64; 6]; CHANNELS]; 2],
     /// The phasors at the interval's end (the supply vessel's coefficients
     /// carry its phase shift, so both hulls use these), and the sums there.
     end_phasors: Vec<LanePhasors>,
@@ -309,7 +415,7 @@ struct Span {
 }
 
 /// Per hull (crane vessel, supply vessel): the sums of [`hull_sums`] with rates.
-type HullSums = [[[f64; 3]; 3]; 2];
+type HullSums = [Sums; 2];
 
 /// The coefficients in s ∈ [0, 1] of the quintic with value, rate and
 /// acceleration `a` at s = 0 and `b` at s = 1 (rates per second, over `h_s`).
@@ -335,13 +441,26 @@ fn quintic_at(c: &[f64; 6], s: f64) -> [f64; 3] {
     [p, v, a]
 }
 
+/// The supply vessel at one step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SupplySample {
+    /// Its world pose.
+    pub pose: glamx::DPose3,
+    /// Its motion in its own frame.
+    pub motion: VesselMotion,
+    /// The wave elevation at its origin [m].
+    pub wave_elevation_m: f64,
+}
+
 /// Both hulls at one step.
 #[derive(Debug, Clone, Copy)]
 pub struct SeaSample {
     /// The crane vessel's motion, rates and accelerations.
     pub vessel: [VesselMotion; 3],
-    /// The supply vessel's world pose, with one.
-    pub supply: Option<glamx::DPose3>,
+    /// The wave elevation at the crane vessel's origin [m].
+    pub wave_elevation_m: f64,
+    /// The supply vessel, with one.
+    pub supply: Option<SupplySample>,
 }
 
 impl SeaSampler {
@@ -356,7 +475,7 @@ impl SeaSampler {
             hull_sums::<true>(&sea.compiled, p),
             sea.supply
                 .as_ref()
-                .map_or([[0.0; 3]; 3], |s| hull_sums::<true>(&s.compiled, p)),
+                .map_or([[0.0; CHANNELS]; 3], |s| hull_sums::<true>(&s.compiled, p)),
         ]
     }
 
@@ -403,8 +522,8 @@ impl SeaSampler {
         let end_sums = Self::sums(sea, &end_phasors);
         let h_s = self.steps as f64 * self.dt_s;
         let coefficients = std::array::from_fn(|hull| {
-            std::array::from_fn(|dof| {
-                let at = |s: &HullSums| std::array::from_fn(|order| s[hull][order][dof]);
+            std::array::from_fn(|ch| {
+                let at = |s: &HullSums| std::array::from_fn(|order| s[hull][order][ch]);
                 quintic(at(&start_sums), at(&end_sums), h_s)
             })
         });
@@ -426,24 +545,30 @@ impl SeaSampler {
         let h_s = steps as f64 * dt_s;
         let span = self.span(sea, i);
         // the sums and their time derivatives at t, per hull
-        let sums = |hull: usize| -> [[f64; 3]; 3] {
-            let per_dof: [[f64; 3]; 3] =
-                std::array::from_fn(|dof| quintic_at(&span.coefficients[hull][dof], s));
+        let sums = |hull: usize| -> Sums {
+            let per: [[f64; 3]; CHANNELS] =
+                std::array::from_fn(|ch| quintic_at(&span.coefficients[hull][ch], s));
             std::array::from_fn(|order| {
                 let scale = [1.0, 1.0 / h_s, 1.0 / (h_s * h_s)][order];
-                std::array::from_fn(|dof| per_dof[dof][order] * scale)
+                std::array::from_fn(|ch| per[ch][order] * scale)
             })
         };
-        let vessel = ramped(sums(0), ramp_rates);
+        let own = sums(0);
+        let vessel = ramped(&own, ramp_rates);
         let supply = sea.supply.as_ref().map(|hull| {
             let [m, _, _] = sums(1);
-            hull.pose(&VesselMotion {
-                heave_m: m[0] * ramp,
-                roll_rad: m[1] * ramp,
-                pitch_rad: m[2] * ramp,
-            })
+            let motion = VesselMotion::from_dofs(std::array::from_fn(|d| m[d] * ramp));
+            SupplySample {
+                pose: hull.pose(&motion),
+                motion,
+                wave_elevation_m: m[ELEVATION] * ramp,
+            }
         });
-        SeaSample { vessel, supply }
+        SeaSample {
+            vessel,
+            wave_elevation_m: own[0][ELEVATION] * ramp,
+            supply,
+        }
     }
 }
 
@@ -453,7 +578,7 @@ impl SeaSampler {
 /// crane vessel is at the origin with heading 0, where both shifts are exactly 0.
 fn compile_hull(
     field: &WaveField,
-    response: &VesselResponse,
+    response: &HullResponse,
     position_m: [f64; 2],
     heading_rad: f64,
 ) -> Vec<ComponentResponse> {
@@ -463,22 +588,19 @@ fn compile_hull(
         .map(|c| {
             let (sw, cw) = c.direction_rad.sin_cos();
             let k = c.wavenumber_per_m;
-            let phase = c.phase_rad + k * (position_m[0] * cw + position_m[1] * sw);
-            let (sb, cb) = (c.direction_rad - heading_rad).sin_cos();
-            let att = sinc(k * response.length_m * cb.abs() / 2.0)
-                * sinc(k * response.beam_m * sb.abs() / 2.0);
-            let a = c.amplitude_m * att;
-            // η = Re(a e^{i(φ − ωt)}); ∂η/∂x = Re(i k cosβ · a e^{i(…)}), ∂η/∂y likewise with sinβ.
-            // Following the surface: pitch = −∂η/∂x, roll = ∂η/∂y.
-            let heave = mul((a, 0.0), response.heave.transfer(c.omega_rad_s));
-            let roll = mul((0.0, a * k * sb), response.roll.transfer(c.omega_rad_s));
-            let pitch = mul((0.0, -a * k * cb), response.pitch.transfer(c.omega_rad_s));
+            // η = Re{a·e^{i(ωt − k(x cos β + y sin β) + φ)}}: the phase at the hull's origin
+            let phase = c.phase_rad - k * (position_m[0] * cw + position_m[1] * sw);
+            let x = response.rao(c.omega_rad_s, c.direction_rad - heading_rad);
+            let a = c.amplitude_m;
+            let mut channels = [(0.0, 0.0); CHANNELS];
+            for (ch, z) in channels.iter_mut().zip(x) {
+                *ch = (a * z.0, a * z.1);
+            }
+            channels[ELEVATION] = (a, 0.0);
             ComponentResponse {
                 omega: c.omega_rad_s,
                 phase,
-                heave,
-                roll,
-                pitch,
+                channels,
             }
         })
         .collect()
@@ -486,34 +608,13 @@ fn compile_hull(
 
 /// A hull's motion from its compiled response at `t_s`, scaled by the ramp.
 fn motion_of(hull: &CompiledHull, ramp: f64, t_s: f64) -> VesselMotion {
-    motion_from(hull, &hull.phasors_at(t_s), ramp)
-}
-
-/// A hull's motion from its phasors, scaled by the ramp.
-fn motion_from(hull: &CompiledHull, phasors: &[LanePhasors], ramp: f64) -> VesselMotion {
-    let [m, _, _] = hull_sums::<false>(hull, phasors);
-    VesselMotion {
-        heave_m: m[0] * ramp,
-        roll_rad: m[1] * ramp,
-        pitch_rad: m[2] * ramp,
-    }
-}
-
-/// A hull's motion and its first and second time derivatives at `t_s`, ramp
-/// included (the product rule through the ramp). The motion itself is
-/// [`motion_of`]'s, bit for bit; the derivatives cost no further sines.
-fn motion_rates_of(hull: &CompiledHull, ramp: [f64; 3], t_s: f64) -> [VesselMotion; 3] {
-    rates_from(hull, &hull.phasors_at(t_s), ramp)
-}
-
-/// [`motion_rates_of`] from each lane's phasors.
-fn rates_from(hull: &CompiledHull, phasors: &[LanePhasors], ramp: [f64; 3]) -> [VesselMotion; 3] {
-    ramped(hull_sums::<true>(hull, phasors), ramp)
+    let [m, _, _] = hull_sums::<false>(hull, &hull.phasors_at(t_s));
+    VesselMotion::from_dofs(std::array::from_fn(|d| m[d] * ramp))
 }
 
 /// A hull's motion, rates and accelerations from its sums (per order: value,
-/// first and second time derivative; per DOF) and the ramp's (the product rule).
-fn ramped(m: [[f64; 3]; 3], ramp: [f64; 3]) -> [VesselMotion; 3] {
+/// first and second time derivative; per channel) and the ramp's (the product rule).
+fn ramped(m: &Sums, ramp: [f64; 3]) -> [VesselMotion; 3] {
     let [r, r1, r2] = ramp;
     let at = |k: usize| {
         [
@@ -522,25 +623,21 @@ fn ramped(m: [[f64; 3]; 3], ramp: [f64; 3]) -> [VesselMotion; 3] {
             r2 * m[0][k] + 2.0 * r1 * m[1][k] + r * m[2][k],
         ]
     };
-    let (h, ro, p) = (at(0), at(1), at(2));
-    std::array::from_fn(|d| VesselMotion {
-        heave_m: h[d],
-        roll_rad: ro[d],
-        pitch_rad: p[d],
-    })
+    let per: [[f64; 3]; DOFS] = std::array::from_fn(at);
+    std::array::from_fn(|order| VesselMotion::from_dofs(std::array::from_fn(|d| per[d][order])))
 }
 
-fn mul(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
+fn mul(a: Complex, b: Complex) -> Complex {
     (a.0 * b.0 - a.1 * b.1, a.0 * b.1 + a.1 * b.0)
 }
 
 impl SeaModel {
-    /// Compiles the response coefficients. Per component of amplitude a,
-    /// wave number k and heading β (wave direction in the vessel frame), the
-    /// equilibrium (long-wave) responses are heave a, roll a·k·sin β and pitch
-    /// −a·k·cos β with the phase of the slope, each attenuated by
-    /// sinc(k·L·|cos β|/2)·sinc(k·B·|sin β|/2) and filtered by its oscillator.
-    pub fn new(field: WaveField, response: VesselResponse, ramp_s: f64) -> Self {
+    /// Compiles the response coefficients: per component of amplitude a and
+    /// heading β (its direction in the hull's frame), `a·X(ω, β)` of the
+    /// hull's response ([`HullResponse::rao`]) with the component's phase at
+    /// the hull's origin, and `a` for the elevation there.
+    pub fn new(field: WaveField, response: impl Into<HullResponse>, ramp_s: f64) -> Self {
+        let response = response.into();
         let compiled = CompiledHull::new(&compile_hull(&field, &response, [0.0, 0.0], 0.0));
         Self {
             field,
@@ -553,25 +650,28 @@ impl SeaModel {
 
     /// The same sea with a second hull (the supply vessel) at a world
     /// position and heading, with its own response to the same waves.
-    pub fn with_supply(mut self, response: VesselResponse, placement: HullPlacement) -> Self {
+    pub fn with_supply(
+        mut self,
+        response: impl Into<HullResponse>,
+        placement: HullPlacement,
+    ) -> Self {
+        let response = response.into();
         let own = compile_hull(
             &self.field,
             &response,
             placement.position_m,
             placement.heading_rad,
         );
-        let crane = compile_hull(&self.field, &self.response, [0.0, 0.0], 0.0);
         let shifted: Vec<ComponentResponse> = own
             .iter()
-            .zip(&crane)
-            .map(|(c, at_crane)| {
-                let turn = (c.phase - at_crane.phase).sin_cos();
+            .zip(&self.field.components)
+            .map(|(c, wave)| {
+                // the crane vessel's phase is the component's own (it sits at the origin)
+                let turn = (c.phase - wave.phase_rad).sin_cos();
                 let turn = (turn.1, turn.0);
                 ComponentResponse {
-                    phase: at_crane.phase,
-                    heave: mul(c.heave, turn),
-                    roll: mul(c.roll, turn),
-                    pitch: mul(c.pitch, turn),
+                    phase: wave.phase_rad,
+                    channels: c.channels.map(|z| mul(z, turn)),
                     ..*c
                 }
             })
@@ -585,7 +685,7 @@ impl SeaModel {
     }
 
     /// The supply vessel's placement and response, if the scene has one.
-    pub fn supply(&self) -> Option<(&VesselResponse, HullPlacement)> {
+    pub fn supply(&self) -> Option<(&HullResponse, HullPlacement)> {
         self.supply.as_ref().map(|s| (&s.response, s.placement))
     }
 
@@ -597,7 +697,7 @@ impl SeaModel {
     }
 
     /// The supply vessel's world pose at `t_s`, if any: at its placement,
-    /// turned by its heading, then heaved, pitched and rolled.
+    /// turned by its heading, then moved by its six values.
     pub fn supply_pose(&self, t_s: f64) -> Option<glamx::DPose3> {
         let s = self.supply.as_ref()?;
         Some(s.pose(&motion_of(&s.compiled, self.ramp(t_s), t_s)))
@@ -659,7 +759,10 @@ impl SeaModel {
     /// (`[motion, rate, acceleration]`); the motion equals
     /// [`SeaModel::vessel_motion`]'s bit for bit.
     pub fn vessel_motion_rates(&self, t_s: f64) -> [VesselMotion; 3] {
-        motion_rates_of(&self.compiled, self.ramp_rates(t_s), t_s)
+        ramped(
+            &hull_sums::<true>(&self.compiled, &self.compiled.phasors_at(t_s)),
+            self.ramp_rates(t_s),
+        )
     }
 
     /// The vessel's motion at `t_s`.
@@ -667,17 +770,28 @@ impl SeaModel {
         motion_of(&self.compiled, self.ramp(t_s), t_s)
     }
 
-    /// The vessel frame's world pose for a motion: translation up by heave,
-    /// rotation roll about x then pitch about y.
-    pub fn vessel_pose(motion: &VesselMotion) -> glamx::DPose3 {
-        use glam::{DQuat, DVec3};
-        let rotation =
-            DQuat::from_rotation_y(motion.pitch_rad) * DQuat::from_rotation_x(motion.roll_rad);
-        glamx::DPose3::from_parts(DVec3::new(0.0, 0.0, motion.heave_m), rotation)
+    /// The wave elevation at the crane vessel's origin at `t_s` (ramp included) [m].
+    pub fn wave_elevation_m(&self, t_s: f64) -> f64 {
+        let [m, _, _] = hull_sums::<false>(&self.compiled, &self.compiled.phasors_at(t_s));
+        m[ELEVATION] * self.ramp(t_s)
     }
 
-    /// Amplitude and phase of one DOF's response to a single component, for tests.
-    pub fn component_response(&self, index: usize) -> Option<[(f64, f64); 3]> {
+    /// A hull frame's pose for a motion (the crane vessel's world pose):
+    /// translation by surge, sway and heave, rotation
+    /// `R = R_z(yaw)·R_y(pitch)·R_x(roll)`.
+    pub fn vessel_pose(motion: &VesselMotion) -> glamx::DPose3 {
+        use glam::{DQuat, DVec3};
+        let rotation = DQuat::from_rotation_z(motion.yaw_rad)
+            * DQuat::from_rotation_y(motion.pitch_rad)
+            * DQuat::from_rotation_x(motion.roll_rad);
+        glamx::DPose3::from_parts(
+            DVec3::new(motion.surge_m, motion.sway_m, motion.heave_m),
+            rotation,
+        )
+    }
+
+    /// One component's six DOF coefficients at the crane vessel (`a·X`), for tests.
+    pub fn component_response(&self, index: usize) -> Option<[Complex; DOFS]> {
         self.compiled.component(index)
     }
 }
@@ -685,6 +799,7 @@ impl SeaModel {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::f64::consts::FRAC_PI_2;
 
     /// The worst differences of a sampler from the exact sea over `steps`,
     /// relative to the largest exact value, per order (motion, rate,
@@ -696,18 +811,16 @@ mod tests {
             let s = sampler.at(sea, k);
             let exact = sea.vessel_motion_rates(k as f64 * dt);
             for (order, (a, b)) in s.vessel.iter().zip(&exact).enumerate() {
-                for (x, y) in [
-                    (a.heave_m, b.heave_m),
-                    (a.roll_rad, b.roll_rad),
-                    (a.pitch_rad, b.pitch_rad),
-                ] {
+                for (x, y) in a.dofs().into_iter().zip(b.dofs()) {
                     worst[order] = worst[order].max((x - y).abs());
                     size[order] = size[order].max(y.abs());
                 }
             }
+            let eta = sea.wave_elevation_m(k as f64 * dt);
+            worst[0] = worst[0].max((s.wave_elevation_m - eta).abs());
             let supply = sea.supply_pose(k as f64 * dt).expect("supply");
             let got = s.supply.expect("supply");
-            worst[3] = worst[3].max((got.translation - supply.translation).length());
+            worst[3] = worst[3].max((got.pose.translation - supply.translation).length());
             size[3] = size[3].max(supply.translation.z.abs());
         }
         std::array::from_fn(|o| worst[o] / size[o])
@@ -765,11 +878,7 @@ mod tests {
         for t in [0.3, 7.0, 41.5, 600.25] {
             let a = motion_of(&own, sea.ramp(t), t);
             let b = sea.supply_motion(t).expect("supply");
-            for (x, y) in [
-                (a.heave_m, b.heave_m),
-                (a.roll_rad, b.roll_rad),
-                (a.pitch_rad, b.pitch_rad),
-            ] {
+            for (x, y) in a.dofs().into_iter().zip(b.dofs()) {
                 assert!(
                     (x - y).abs() < 1e-12 * (1.0 + x.abs()),
                     "t = {t}: {x} vs {y}"
@@ -787,7 +896,7 @@ mod tests {
                 kept.push((
                     k,
                     s.vessel[1].roll_rad,
-                    s.supply.expect("supply").translation.z,
+                    s.supply.expect("supply").pose.translation.z,
                 ));
             }
         }
@@ -799,7 +908,7 @@ mod tests {
                 "step {k}"
             );
             assert_eq!(
-                s.supply.expect("supply").translation.z.to_bits(),
+                s.supply.expect("supply").pose.translation.z.to_bits(),
                 z.to_bits()
             );
         }
@@ -816,10 +925,40 @@ mod tests {
 
     #[test]
     fn regular_wave_elevation_hand_value() {
-        let f = WaveField::regular(2.0, 8.0, 0.0, 0.0);
-        let k = (TAU / 8.0).powi(2) / G;
-        assert!((f.elevation_m(0.0, 0.0, 0.0) - 1.0).abs() < 1e-12);
-        assert!((f.elevation_m(10.0, 0.0, 2.0) - (k * 10.0 - TAU / 8.0 * 2.0).cos()).abs() < 1e-12);
+        // η = a·cos(ωt − k·(x cos β + y sin β) + φ)
+        let (w, phase, beta) = (TAU / 8.0, 0.7, 0.4_f64);
+        let f = WaveField::regular(2.0, 8.0, beta, phase);
+        let k = w * w / G;
+        assert!((f.elevation_m(0.0, 0.0, 0.0) - phase.cos()).abs() < 1e-12);
+        let (x, y, t) = (10.0, -3.0, 2.0);
+        let want = (w * t - k * (x * beta.cos() + y * beta.sin()) + phase).cos();
+        assert!((f.elevation_m(x, y, t) - want).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_parametric_heave_at_resonance_lags_its_wave_a_quarter_period() {
+        // a regular 2 m beam wave at the heave natural period (7.5 s, ζ 0.25):
+        // heave = a·sinc(kB/2)/(2ζ)·sin ωt = +1.834·sin ωt against η = cos ωt
+        let (w, r) = (TAU / 7.5, VesselResponse::default());
+        let sea = SeaModel::new(WaveField::regular(2.0, 7.5, FRAC_PI_2, 0.0), r, 0.0);
+        let k = w * w / G;
+        let x = k * r.beam_m / 2.0;
+        let amp = x.sin() / x / (2.0 * r.heave.damping_ratio);
+        assert!((amp - 1.834).abs() < 1e-3, "{amp}");
+        for t in [0.0, 1.0, 1.875, 3.3, 100.0] {
+            let h = sea.vessel_motion(t).heave_m;
+            assert!(
+                (h - amp * (w * t).sin()).abs() < 1e-9,
+                "heave({t}) = {h}, a causal response {}",
+                amp * (w * t).sin()
+            );
+        }
+        // and sway follows the water's excursion, a·sinc·sin ωt, a quarter period behind η
+        let sway = sea.vessel_motion(1.0).sway_m;
+        assert!(
+            (sway - x.sin() / x * (w * 1.0).sin()).abs() < 1e-9,
+            "{sway}"
+        );
     }
 
     #[test]

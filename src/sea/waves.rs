@@ -3,7 +3,8 @@
 #[allow(clippy::wildcard_imports)]
 use super::*;
 
-/// One Airy (linear, deep-water) component: `a·cos(k·(x cosθ + y sinθ) − ω t + φ)`.
+/// One Airy (linear, deep-water) component: `a·cos(ωt − k·(x cosβ + y sinβ) + φ)`,
+/// β the direction it travels to (from +x towards +y).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WaveComponent {
     /// Amplitude [m].
@@ -63,7 +64,8 @@ impl WaveField {
         Self::default()
     }
 
-    /// A regular wave of height H (crest to trough) and period T.
+    /// A regular wave of height H (crest to trough) and period T, with phase
+    /// φ at the origin: `η(0, 0, t) = H/2·cos(ωt + φ)`.
     pub fn regular(height_m: f64, period_s: f64, direction_rad: f64, phase_rad: f64) -> Self {
         let omega = TAU / period_s;
         Self {
@@ -90,7 +92,9 @@ impl WaveField {
         let mut components: Vec<WaveComponent> = (0..n)
             .map(|i| {
                 let omega = lo + (i as f64 + rng.random::<f64>()) * d_omega;
-                let phase_rad = TAU * rng.random::<f64>();
+                // the draw of the earlier convention a·cos(k·x − ωt + φ'), as φ = −φ':
+                // the same surface, so seeds keep their seas
+                let phase_rad = -TAU * rng.random::<f64>();
                 let direction_rad = p.direction_rad + spread_sample(&mut rng, p.spreading_s);
                 WaveComponent {
                     amplitude_m: (2.0 * jonswap_shape(omega, omega_p, p.gamma) * d_omega).sqrt(),
@@ -124,7 +128,7 @@ impl WaveField {
             .map(|c| {
                 let (s, co) = c.direction_rad.sin_cos();
                 c.amplitude_m
-                    * (c.wavenumber_per_m * (x_m * co + y_m * s) - c.omega_rad_s * t_s
+                    * (c.omega_rad_s * t_s - c.wavenumber_per_m * (x_m * co + y_m * s)
                         + c.phase_rad)
                         .cos()
             })

@@ -516,7 +516,8 @@ impl Stepper {
             step.is_multiple_of(model.solver.mechanics_steps_per_output) && io.signals.is_some();
         let external = io.sources.external.is_some();
         if record || external || io.observe {
-            let obs = self.observe(t, &commands);
+            let sea = (!model.sea.is_still()).then(|| self.sea.at(&model.sea, step));
+            let obs = self.observe(t, &commands, sea.as_ref());
             if record && let Some(s) = io.signals.as_deref_mut() {
                 s.push_observation(&model.signals, &obs);
             }
@@ -612,8 +613,8 @@ impl Stepper {
         if !self.model.sea.is_still() {
             let next = self.sea.at(&self.model.sea, self.state.step + 1);
             m.set_vessel_motion(crate::mechanics::BaseMotion::from_motion(&next.vessel));
-            if let Some(pose) = next.supply {
-                m.set_supply_pose(pose);
+            if let Some(s) = next.supply {
+                m.set_supply_pose(s.pose);
             }
         }
         m.step(t_s);
@@ -691,7 +692,14 @@ impl Stepper {
     }
 
     /// The observation of the step about to be taken, at its start.
-    fn observe(&self, t_s: f64, commands: &Commands) -> Observation {
+    /// The observation at the step's start; `sea`: the hulls at this step
+    /// (`None` in still water).
+    fn observe(
+        &self,
+        t_s: f64,
+        commands: &Commands,
+        sea: Option<&crate::sea::SeaSample>,
+    ) -> Observation {
         let m = &self.state.mechanics;
         let torques = m.brake_torques();
         let mut obs = Observation {
@@ -724,10 +732,14 @@ impl Stepper {
                 brake_n_m: brake.unwrap_or(0.0),
             };
         }
-        let motion = m.vessel_motion().motion;
-        obs.vessel_heave_m = motion.heave_m;
-        obs.vessel_roll_rad = motion.roll_rad;
-        obs.vessel_pitch_rad = motion.pitch_rad;
+        obs.vessel = m.vessel_motion().motion;
+        if let Some(s) = sea {
+            obs.wave_elevation_m = s.wave_elevation_m;
+            obs.supply_vessel = s.supply.map(|s| s.motion);
+            obs.supply_wave_elevation_m = s.supply.map_or(0.0, |s| s.wave_elevation_m);
+        } else if self.model.sea.supply().is_some() {
+            obs.supply_vessel = Some(crate::sea::VesselMotion::default());
+        }
         let poses = m.poses();
         obs.tool_point_m = poses.tool_point_m.to_array();
         obs.supply = self.now.supply;
@@ -855,9 +867,12 @@ fn state_msg(step: u64, obs: &Observation) -> crate::ipc::StateMsg {
         jib_angle_rad: obs.jib_angle_rad,
         slew_angle_rad: obs.slew_angle_rad,
         tool_point_m: obs.tool_point_m,
-        vessel_heave_m: obs.vessel_heave_m,
-        vessel_roll_rad: obs.vessel_roll_rad,
-        vessel_pitch_rad: obs.vessel_pitch_rad,
+        vessel_surge_m: obs.vessel.surge_m,
+        vessel_sway_m: obs.vessel.sway_m,
+        vessel_heave_m: obs.vessel.heave_m,
+        vessel_roll_rad: obs.vessel.roll_rad,
+        vessel_pitch_rad: obs.vessel.pitch_rad,
+        vessel_yaw_rad: obs.vessel.yaw_rad,
         supply_pressure_pa: obs.supply.pressure_pa,
         pump_flow_m3_s: obs.supply.pump_flow_m3_s,
         ..crate::ipc::StateMsg::default()

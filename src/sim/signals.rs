@@ -186,12 +186,14 @@ pub struct Observation {
     pub jib_angle_rad: f64,
     /// Slew angle [rad].
     pub slew_angle_rad: f64,
-    /// Vessel heave [m].
-    pub vessel_heave_m: f64,
-    /// Vessel roll [rad].
-    pub vessel_roll_rad: f64,
-    /// Vessel pitch [rad].
-    pub vessel_pitch_rad: f64,
+    /// The crane vessel's six values.
+    pub vessel: crate::sea::VesselMotion,
+    /// The wave elevation at the crane vessel's origin [m].
+    pub wave_elevation_m: f64,
+    /// The supply vessel's six values (in its own frame), with one.
+    pub supply_vessel: Option<crate::sea::VesselMotion>,
+    /// The wave elevation at the supply vessel's origin [m].
+    pub supply_wave_elevation_m: f64,
     /// Tool point in the world [m].
     pub tool_point_m: [f64; 3],
     /// The hoist, with a winch.
@@ -200,6 +202,12 @@ pub struct Observation {
     pub supply: crate::hydraulics::task::SupplyOutput,
     /// The tool-point controller, with a `[control]` table.
     pub control: Option<crate::control::ControlObservation>,
+}
+
+/// A hull's DOF `k` as its signal gives it: translations [m], rotations [deg].
+fn dof_signal(m: &crate::sea::VesselMotion, k: usize) -> f64 {
+    let v = m.dofs()[k.min(5)];
+    if k >= 3 { v.to_degrees() } else { v }
 }
 
 impl Observation {
@@ -211,9 +219,13 @@ impl Observation {
             SignalSource::JibAngleDeg => self.jib_angle_rad.to_degrees(),
             SignalSource::SlewAngleDeg => self.slew_angle_rad.to_degrees(),
             SignalSource::Drive(d, q) => self.drives[d].read(q),
-            SignalSource::VesselHeave => self.vessel_heave_m,
-            SignalSource::VesselRollDeg => self.vessel_roll_rad.to_degrees(),
-            SignalSource::VesselPitchDeg => self.vessel_pitch_rad.to_degrees(),
+            SignalSource::Vessel(k) => dof_signal(&self.vessel, k),
+            SignalSource::SupplyVessel(k) => self
+                .supply_vessel
+                .as_ref()
+                .map_or(f64::NAN, |m| dof_signal(m, k)),
+            SignalSource::WaveElevation => self.wave_elevation_m,
+            SignalSource::SupplyWaveElevation => self.supply_wave_elevation_m,
             SignalSource::ToolPoint(k) => self.tool_point_m[k],
             SignalSource::Load(q) => {
                 let Some(l) = &self.load else {

@@ -78,6 +78,27 @@ impl Viewer {
                 m.jib_angle_rad().to_degrees(),
                 m.slew().0.to_degrees()
             ));
+            if let Some(o) = last.as_ref()
+                && !self.model.sea.is_still()
+            {
+                let hull = |name: &str, v: &crate::sea::VesselMotion, eta: f64| {
+                    format!(
+                        "{name}: surge {:+.2} sway {:+.2} heave {:+.2} m   roll {:+.2}° pitch {:+.2}° yaw {:+.2}°   wave {:+.2} m",
+                        v.surge_m,
+                        v.sway_m,
+                        v.heave_m,
+                        v.roll_rad.to_degrees(),
+                        v.pitch_rad.to_degrees(),
+                        v.yaw_rad.to_degrees(),
+                        eta
+                    )
+                };
+                let mut text = hull("vessel", &o.vessel, o.wave_elevation_m);
+                if let Some(s) = &o.supply_vessel {
+                    text = format!("{text}\n{}", hull("supply", s, o.supply_wave_elevation_m));
+                }
+                ui.label(egui::RichText::new(text).small());
+            }
             if let Some(l) = last.as_ref().and_then(|o| o.load) {
                 ui.separator();
                 ui.label(egui::RichText::new("hoist").strong());

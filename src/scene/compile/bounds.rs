@@ -8,6 +8,12 @@ use super::Seg;
 /// key is forgotten: a key missing here is caught by `every_numeric_key_is_bounded`.
 pub const BOUNDS: &[(&str, f64, f64, &str)] = &[
     (
+        "rao_ulen_m",
+        0.01,
+        1.0e4,
+        "a RAO table's length scale (WAMIT's ULEN)",
+    ),
+    (
         "duration_s",
         0.0,
         1.0e6,

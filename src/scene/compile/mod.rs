@@ -34,6 +34,8 @@ pub const MAX_TABLE_POINTS: usize = 100_000;
 struct Checker<'l, 'a> {
     loc: &'l Locator<'a>,
     diags: Vec<Diagnostic>,
+    /// The scene file's folder: files a scene names are relative to it.
+    base_dir: &'l std::path::Path,
 }
 
 mod actuators;
@@ -154,10 +156,15 @@ impl Checker<'_, '_> {
 }
 
 /// Compiles a parsed scene; every problem found is returned, in file order.
-pub fn compile(file: &SceneFile, loc: &Locator<'_>) -> Result<Model, Vec<Diagnostic>> {
+pub fn compile(
+    file: &SceneFile,
+    loc: &Locator<'_>,
+    base_dir: &std::path::Path,
+) -> Result<Model, Vec<Diagnostic>> {
     let mut c = Checker {
         loc,
         diags: Vec::new(),
+        base_dir,
     };
 
     let duration_s = c.positive(
@@ -449,6 +456,7 @@ pub fn compile(file: &SceneFile, loc: &Locator<'_>) -> Result<Model, Vec<Diagnos
                             pump: hpu.pump.is_some(),
                             load: crane.load.is_some(),
                             control: control.is_some(),
+                            supply_vessel: crane.supply_deck.is_some(),
                         },
                     ),
                 }

@@ -11,7 +11,7 @@ pub(super) fn supply_vessel(
     file: &SceneFile,
 ) -> Option<(
     DeckModel,
-    crate::sea::VesselResponse,
+    crate::sea::HullResponse,
     crate::sea::HullPlacement,
 )> {
     use crate::sea::{DofResponse, VesselResponse};
@@ -335,25 +335,58 @@ pub(super) fn render(c: &mut Checker<'_, '_>, file: &SceneFile) -> RenderModel {
 
 /// A hull's RAO from `[vessel]` or `[supply_vessel.response]` (`root` is the
 /// table's path), each key defaulting to `d`'s.
+/// A hull's response: its `rao_table` (WAMIT `.4`, relative to the scene
+/// file) or the parametric RAO from its keys over `d`'s defaults.
 fn response(
     c: &mut Checker<'_, '_>,
     v: Option<&crate::scene::schema::VesselSpec>,
     root: &[&str],
     d: crate::sea::VesselResponse,
-) -> crate::sea::VesselResponse {
-    use crate::sea::DofResponse;
+) -> crate::sea::HullResponse {
+    use crate::sea::{DofResponse, HullResponse, RaoTable};
     let path = |k: &str| -> Vec<Seg> {
         root.iter()
             .map(|r| Seg::from(*r))
             .chain(std::iter::once(Seg::from(k)))
             .collect()
     };
+    if let Some(v) = v
+        && let Some(table) = v.rao_table.as_deref()
+    {
+        for (k, present) in [
+            ("heave_period_s", v.heave_period_s.is_some()),
+            ("heave_damping", v.heave_damping.is_some()),
+            ("roll_period_s", v.roll_period_s.is_some()),
+            ("roll_damping", v.roll_damping.is_some()),
+            ("pitch_period_s", v.pitch_period_s.is_some()),
+            ("pitch_damping", v.pitch_damping.is_some()),
+        ] {
+            if present {
+                c.error(
+                    path(k),
+                    format!("`{k}` is a key of the parametric RAO: with `rao_table` the table gives the response"),
+                );
+            }
+        }
+        let ulen = c.positive(path("rao_ulen_m"), v.rao_ulen_m, 1.0);
+        let file = c.base_dir.join(table);
+        return match RaoTable::read(&file, ulen) {
+            Ok(t) => HullResponse::Table(std::sync::Arc::new(t)),
+            Err(e) => {
+                c.error(path("rao_table"), format!("RAO table {e}"));
+                HullResponse::Parametric(d)
+            }
+        };
+    }
+    if v.is_some_and(|v| v.rao_ulen_m.is_some()) {
+        c.error(path("rao_ulen_m"), "`rao_ulen_m` applies to a `rao_table`");
+    }
     let mut dof =
         |pk: &str, dk: &str, p: Option<f64>, z: Option<f64>, def: DofResponse| DofResponse {
             natural_period_s: c.positive(path(pk), p, def.natural_period_s),
             damping_ratio: c.positive(path(dk), z, def.damping_ratio),
         };
-    crate::sea::VesselResponse {
+    HullResponse::Parametric(crate::sea::VesselResponse {
         heave: dof(
             "heave_period_s",
             "heave_damping",
@@ -376,7 +409,7 @@ fn response(
             d.pitch,
         ),
         ..d
-    }
+    })
 }
 
 pub(super) fn sea(c: &mut Checker<'_, '_>, file: &SceneFile) -> crate::sea::SeaModel {
