@@ -66,6 +66,78 @@ fn full_run_s(model: &Model, sim_s: f64) -> f64 {
     t0.elapsed().as_secs_f64()
 }
 
+/// The long version of tests/sea.rs's JONSWAP check, through the run's own
+/// path: 3 h of the default crane vessel (its capytaine table) in the sea of
+/// the default scene's kind (Hs 2 m, Tp 8 s, 120°, long-crested, 128
+/// components), sampled at every 1 ms mechanics step by the `SeaSampler`;
+/// each DOF's standard deviation against `√∫|X|²·S dω` from the same table
+/// and spectrum. Prints the ratios and the sampler's cost per step.
+fn sea_statistics() {
+    use cranetwin::sea::{
+        DOF_NAMES, HullResponse, JONSWAP_BAND, JonswapParams, RaoTable, SeaModel, WaveField,
+        jonswap_shape,
+    };
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/rao/crane_vessel.4");
+    let table = RaoTable::read(&path, 1.0).expect("table");
+    let (hs, tp, beta) = (2.0, 8.0, 120f64.to_radians());
+    let field = WaveField::jonswap(&JonswapParams {
+        hs_m: hs,
+        tp_s: tp,
+        gamma: 3.3,
+        direction_rad: beta,
+        spreading_s: 0.0,
+        components: 128,
+        seed: 3,
+    });
+    let sea = SeaModel::new(field, HullResponse::Table(Arc::new(table.clone())), 0.0);
+    let dt = 1e-3;
+    let steps = (3.0 * 3600.0 / dt) as u64;
+    let mut sampler = sea.sampler(dt);
+    let mut sum2 = [0.0; 6];
+    let t0 = Instant::now();
+    for k in 0..steps {
+        let d = sampler.at(&sea, k).vessel[0].dofs();
+        for (s, v) in sum2.iter_mut().zip(d) {
+            *s += v * v;
+        }
+    }
+    let per_step_ns = t0.elapsed().as_secs_f64() / steps as f64 * 1e9;
+    let wp = std::f64::consts::TAU / tp;
+    let (lo, hi) = (JONSWAP_BAND.0 * wp, JONSWAP_BAND.1 * wp);
+    let m = 20_000;
+    let dw = (hi - lo) / m as f64;
+    let shape: Vec<(f64, f64)> = (0..m)
+        .map(|i| {
+            let w = lo + (i as f64 + 0.5) * dw;
+            (w, jonswap_shape(w, wp, 3.3))
+        })
+        .collect();
+    let m0: f64 = shape.iter().map(|(_, s)| s * dw).sum();
+    let scale = (hs / 4.0).powi(2) / m0;
+    let ratios: Vec<String> = sum2
+        .iter()
+        .enumerate()
+        .map(|(d, sum)| {
+            let var_f: f64 = shape
+                .iter()
+                .map(|&(w, s)| {
+                    let x = table.at(w, beta)[d];
+                    (x.0 * x.0 + x.1 * x.1) * s * scale * dw
+                })
+                .sum();
+            format!(
+                "{} {:.4}",
+                DOF_NAMES[d],
+                (sum / steps as f64).sqrt() / var_f.sqrt()
+            )
+        })
+        .collect();
+    println!(
+        "\nsea statistics, 3 h JONSWAP (Hs 2 m, Tp 8 s, 120°, 128 components) of the crane vessel's table at every 1 ms step: σ time / σ frequency domain: {}; the sampler {per_step_ns:.0} ns a step",
+        ratios.join(", ")
+    );
+}
+
 /// The FMU's path over `sim_s` of `scene`: an importer's loop of `fmi2DoStep`
 /// at the model's default communication step (one mechanics step) reading
 /// every output after each step when `read_outputs` (what a co-simulation
@@ -402,6 +474,7 @@ fn main() {
     split("scenes/default.toml", 20.0);
     split("scenes/thesis_test2_main.toml", 20.0);
     fmu_against_cli("scenes/default.toml", 60.0);
+    sea_statistics();
 
     // long runs: the real-time factor must not fall with run length
     let model = load("scenes/default.toml");

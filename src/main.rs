@@ -246,7 +246,8 @@ enum Command {
     /// Package a crane scene as an FMI 2.0 co-simulation FMU (docs/fmu.md).
     ///
     /// Writes FILE.fmu (modelDescription.xml, binaries/linux64/cranetwin_fmu.so,
-    /// resources/scene.toml) and FILE_OspModelDescription.xml beside it. The
+    /// resources/scene.toml and the RAO tables it names) and
+    /// FILE_OspModelDescription.xml beside it. The
     /// library is found beside this executable or at CRANETWIN_FMU_LIB.
     Fmu {
         /// Scene file (TOML), a crane scene.

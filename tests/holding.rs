@@ -38,7 +38,8 @@ fn the_slew_brake_holds_the_king_still_in_a_sea_and_the_oil_alone_does_not() {
     // (they only fill from tank to its 1.2 bar through their check valves)
     let torque = col(&braked, "slew_brake_n_m");
     let peak = torque.iter().fold(0.0f64, |m, t| m.max(t.abs()));
-    assert!(peak > 2.0e4, "the heel loads the brake: {peak} N·m");
+    // (19.9 kN·m in the capytaine hull's motion: heel, sway and yaw together)
+    assert!(peak > 1.0e4, "the sea loads the brake: {peak} N·m");
     for p in ["slew_p_a", "slew_p_b"] {
         assert!(spread(&col(&braked, p)) < 2.0e5, "{p} moves");
     }
@@ -58,7 +59,8 @@ fn the_slew_brake_holds_the_king_still_in_a_sea_and_the_oil_alone_does_not() {
         "oil-held king turns {} rad",
         spread(&col(&free, "slew_x"))
     );
-    assert!(spread(&col(&free, "slew_p_a")) > 50.0e5);
+    // (44 bar in the capytaine hull's motion: the sea's 20 kN·m on the oil spring)
+    assert!(spread(&col(&free, "slew_p_a")) > 20.0e5);
     assert!(
         free.column("slew_brake_n_m").is_none(),
         "no brake, no column"
@@ -171,9 +173,16 @@ fn the_winch_brake_carries_a_hanging_load_with_its_weight_times_the_drum_radius(
 
 #[test]
 fn the_p_port_check_keeps_a_line_above_the_supply_out_of_the_supply() {
-    // the default lift: the slew's lines reach their 280 bar reliefs as the
-    // king is stopped, above the 250 bar supply
+    // the default lift with the slew reversed while it turns (plugging): the
+    // king's inertia drives the new meter-in line, open to P, past the 250 bar
+    // supply to its 280 bar relief
     let text = std::fs::read_to_string(common::scene("default.toml")).expect("default scene");
+    let stop = "points = [[0.0, 0.0], [22.0, 0.0], [26.0, -0.175], [38.0, -0.175], [42.0, 0.0]]";
+    assert!(text.contains(stop), "the default slew program");
+    let text = text.replace(
+        stop,
+        "points = [[0.0, 0.0], [22.0, 0.0], [26.0, -0.175], [38.0, -0.175], [38.5, 0.175], [40.0, 0.175], [41.0, 0.0]]",
+    );
     let checked = common::run_text(&text, 45.0).expect("runs");
     let mut doc: toml_edit::DocumentMut = text.parse().expect("toml");
     doc["actuators"]["slew"]["valve"]["supply_check"] = false.into();

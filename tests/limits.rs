@@ -66,7 +66,14 @@ fn the_heavy_sea_that_diverged_runs_ten_minutes_within_the_reliefs() {
     let s = run_text(&text, 600.0).expect("runs without diverging");
     assert!(s.stats("t").expect("t").last >= 600.0 - 1e-9);
     assert!(peak_bar(&s) <= 280.0 * 1.1, "{} bar", peak_bar(&s));
-    // the same sea without reliefs still diverges (the case this fixes)
-    let e = run_text(&without_reliefs(&text), 120.0).expect_err("diverges without reliefs");
+    // the sea it diverged in: the same waves on the parametric hull of then
+    // (roll 11 s, 6 % of critical: 30° of roll; the capytaine hull rolls less)
+    let table = "rao_table = \"rao/crane_vessel.4\"";
+    assert!(text.contains(table));
+    let then = text.replace(table, "roll_period_s = 11.0\nroll_damping = 0.06");
+    let s = run_text(&then, 600.0).expect("runs without diverging");
+    assert!(peak_bar(&s) <= 280.0 * 1.1, "{} bar", peak_bar(&s));
+    // and without reliefs it still diverges (the case this fixes)
+    let e = run_text(&without_reliefs(&then), 120.0).expect_err("diverges without reliefs");
     assert!(e.contains("diverged") && e.contains("slew"), "{e}");
 }

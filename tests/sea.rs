@@ -260,11 +260,11 @@ fn a_regular_wave_between_table_points_moves_each_dof_by_the_interpolated_value(
 }
 
 /// The default crane vessel's table (capytaine), as the scenes name it.
-const CRANE_VESSEL_TABLE: &str = "[vessel]\nrao_table = \"{root}/assets/rao/crane_vessel.4\"\n";
+/// (Relative to the asset folder: the scene is written to a temporary one.)
+const CRANE_VESSEL_TABLE: &str = "[vessel]\nrao_table = \"rao/crane_vessel.4\"\n";
 
 fn with_default_table(sea: &str) -> String {
-    let table = CRANE_VESSEL_TABLE.replace("{root}", env!("CARGO_MANIFEST_DIR"));
-    format!("{CRANE}{table}{sea}")
+    format!("{CRANE}{CRANE_VESSEL_TABLE}{sea}")
 }
 
 #[test]
@@ -429,7 +429,9 @@ fn still_sea_leaves_the_vessel_exactly_at_rest() {
 
 #[test]
 fn same_seed_same_signals_and_the_crane_feels_the_deck() {
-    let sea = "[sea]\nkind = \"jonswap\"\nhs_m = 3.0\ntp_s = 8.0\ndirection_deg = 90.0\nspreading_s = 4.0\nseed = 5\nramp_s = 2.0\n";
+    // the slew's lines have reliefs: in a beam sea the hull sways, and the
+    // locked motor's oil alone would have to hold the boom's swing (1000 bar)
+    let sea = "[actuators.slew.relief]\n[sea]\nkind = \"jonswap\"\nhs_m = 3.0\ntp_s = 8.0\ndirection_deg = 90.0\nspreading_s = 4.0\nseed = 5\nramp_s = 2.0\n";
     let a = run_text(&format!("{CRANE}{sea}"), 12.0);
     let b = run_text(&format!("{CRANE}{sea}"), 12.0);
     assert_eq!(a.to_csv(), b.to_csv());

@@ -66,13 +66,7 @@ pub struct RunRequest {
     pub csv_precision: crate::sim::signals::CsvPrecision,
 }
 
-/// The repository's asset folder.
-pub fn default_assets_dir() -> PathBuf {
-    std::env::var_os("CRANETWIN_ASSETS").map_or_else(
-        || PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets"),
-        PathBuf::from,
-    )
-}
+pub use crate::model::default_assets_dir;
 
 /// Parses `WxH`.
 pub fn parse_size(s: &str) -> Result<(u32, u32)> {

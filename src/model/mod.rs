@@ -526,3 +526,12 @@ pub struct RenderModel {
     /// Anti-aliasing and shadow map of clips, stills and the viewer.
     pub quality: render::Quality,
 }
+
+/// The asset folder: `CRANETWIN_ASSETS`, else the repository's `assets/`
+/// (meshes, and the RAO tables a scene names by a path relative to it).
+pub fn default_assets_dir() -> std::path::PathBuf {
+    std::env::var_os("CRANETWIN_ASSETS").map_or_else(
+        || std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets"),
+        std::path::PathBuf::from,
+    )
+}

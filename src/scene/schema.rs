@@ -672,7 +672,8 @@ pub struct SeaSpec {
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct VesselSpec {
-    /// A WAMIT `.4` motion RAO table, relative to the scene file.
+    /// A WAMIT `.4` motion RAO table: a path relative to the scene file, or
+    /// to the asset folder when no such file is beside the scene.
     pub rao_table: Option<String>,
     /// The table's length scale ULEN: its rotations are per A/ULEN [m], default 1.
     pub rao_ulen_m: Option<f64>,

@@ -40,8 +40,9 @@ pub const MAX_TABLE_BYTES: u64 = 16 << 20;
 pub const MAX_HEADING_GAP_DEG: f64 = 45.0;
 
 /// A motion RAO table: the complex response per unit wave amplitude on a grid
-/// of frequencies × headings.
-#[derive(Clone, PartialEq)]
+/// of frequencies × headings. (Its Debug text holds every value: the
+/// fingerprint of a model's dynamics hashes it.)
+#[derive(Debug, Clone, PartialEq)]
 pub struct RaoTable {
     /// Where it was read from (messages, the FMU's packager).
     pub path: PathBuf,
@@ -53,28 +54,6 @@ pub struct RaoTable {
     pub heading_rad: Vec<f64>,
     /// Per frequency, per heading, per DOF: `X` (rotations in rad/m).
     pub values: Vec<Vec<[Complex; DOFS]>>,
-}
-
-impl std::fmt::Debug for RaoTable {
-    // the fingerprint of a model's dynamics hashes its Debug text: every value
-    // of the table takes part, in a stable form
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(
-            f,
-            "RaoTable(ulen {:?}, ω {:?}, β {:?}, ",
-            self.ulen_m, self.omega_rad_s, self.heading_rad
-        )?;
-        let mut h = crate::output::FNV_OFFSET;
-        for row in &self.values {
-            for at in row {
-                for (re, im) in at {
-                    h = crate::output::fnv1a(&re.to_le_bytes(), h);
-                    h = crate::output::fnv1a(&im.to_le_bytes(), h);
-                }
-            }
-        }
-        write!(f, "values {h:016x})")
-    }
 }
 
 /// Where a table is wrong: line and column in its file (1-based; line 0: the

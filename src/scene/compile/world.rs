@@ -369,7 +369,18 @@ fn response(
             }
         }
         let ulen = c.positive(path("rao_ulen_m"), v.rao_ulen_m, 1.0);
-        let file = c.base_dir.join(table);
+        // beside the scene file, else in the asset folder (a scene copied
+        // elsewhere still finds the default hulls' tables)
+        let beside = c.base_dir.join(table);
+        let in_assets = crate::model::default_assets_dir().join(table);
+        let file = if beside.exists()
+            || std::path::Path::new(table).is_absolute()
+            || !in_assets.exists()
+        {
+            beside
+        } else {
+            in_assets
+        };
         return match RaoTable::read(&file, ulen) {
             Ok(t) => HullResponse::Table(std::sync::Arc::new(t)),
             Err(e) => {
