@@ -295,8 +295,9 @@ type Sums = [[f64; CHANNELS]; 3];
 /// (ψ̇ = ω). Lanes are summed apart and added as `(l0 + l1) + (l2 + l3)`, so
 /// the motion is the same bits with and without the rates.
 fn hull_sums<const RATES: bool>(hull: &CompiledHull, phasors: &[LanePhasors]) -> Sums {
+    let mut out = [[0.0; CHANNELS]; 3];
     // one channel at a time: few enough accumulators to stay in registers
-    let channel = |k: usize| {
+    for k in 0..CHANNELS {
         let (mut x_sum, mut r_sum, mut a_sum) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
         for (l, p) in hull.lanes.iter().zip(phasors) {
             let (re, im, w) = (&l.re[k], &l.im[k], &l.omega);
@@ -310,10 +311,11 @@ fn hull_sums<const RATES: bool>(hull: &CompiledHull, phasors: &[LanePhasors]) ->
                 }
             }
         }
-        [x_sum, r_sum, a_sum].map(|a| (a[0] + a[1]) + (a[2] + a[3]))
-    };
-    let per: [[f64; 3]; CHANNELS] = std::array::from_fn(channel);
-    std::array::from_fn(|order| std::array::from_fn(|k| per[k][order]))
+        for (order, a) in [x_sum, r_sum, a_sum].iter().enumerate() {
+            out[order][k] = (a[0] + a[1]) + (a[2] + a[3]);
+        }
+    }
+    out
 }
 
 /// Per-component complex coefficients of the six DOFs and the elevation at
