@@ -297,6 +297,8 @@ type Sums = [[f64; CHANNELS]; 3];
 fn hull_sums<const RATES: bool>(hull: &CompiledHull, phasors: &[LanePhasors]) -> Sums {
     let mut out = [[0.0; CHANNELS]; 3];
     // one channel at a time: few enough accumulators to stay in registers
+    // (a plain loop: through `array::from_fn` the closure cost 40 % more)
+    #[allow(clippy::needless_range_loop)]
     for k in 0..CHANNELS {
         let (mut x_sum, mut r_sum, mut a_sum) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
         for (l, p) in hull.lanes.iter().zip(phasors) {
