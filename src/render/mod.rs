@@ -1,6 +1,8 @@
 //! The wgpu renderer: draws a plain [`FrameDesc`] (mesh instances with world
 //! transforms, a camera, the sun, time) offscreen and reads the pixels back.
-//! It knows nothing of rapier, hydraulics or scenes.
+//! It knows nothing of hydraulics or scenes. (Over 800 lines: the one
+//! pipeline's construction and its frame stay together; the device, targets,
+//! meshes and frame description are apart.)
 
 mod device;
 pub mod frame;

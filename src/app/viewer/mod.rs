@@ -6,6 +6,8 @@
 //! physics states. Steps go through the same [`Stepper`] as headless runs (with
 //! its divergence checks); the operator's valves are the last command source.
 //! Reset and bookmarks restore a [`Snapshot`] of the state: no thread restarts.
+//! (Over 800 lines: the session — its state, stepping and window events — is
+//! one struct's; input, the HMI and the GPU side are apart.)
 
 use std::collections::VecDeque;
 use std::path::PathBuf;
