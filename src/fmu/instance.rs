@@ -332,11 +332,14 @@ impl Instance {
             }
             Source::ControlTarget(k) => Ok(self.control.map_or(0.0, |c| c.target_m[k])),
             Source::Signal(i) => {
-                let held = self.held();
+                let fresh = self.running.as_ref().is_some_and(|r| r.outputs.is_some());
+                // the command log the preview needs is built once per change,
+                // not for every output read
+                let held = (!fresh).then(|| self.held());
                 let r = self.running.as_mut().ok_or_else(|| {
                     anyhow!("outputs exist after initialisation (fmi2ExitInitializationMode)")
                 })?;
-                if r.outputs.is_none() {
+                if let Some(held) = held {
                     let obs = r
                         .stepper
                         .preview(CommandSources {
