@@ -20,8 +20,11 @@ demo: deps
 	@echo "demo outputs are in $(OUT)/: video $(OUT)/default.mp4, frames $(OUT)/frames/, signals $(OUT)/default.csv, plots $(OUT)/plots/"
 
 # The whole test suite, lints included.
+# The FMU's library (the fmu tests load it) is built in the same invocation as the test
+# targets, so both see one feature set (the dev-dependencies' features unified in) and
+# `cargo test` after it compiles nothing again.
 test: deps python-deps lint
-	$(CARGO) build --locked -p cranetwin-fmu
+	$(CARGO) build --locked --workspace --lib --bins --tests --examples
 	$(CARGO) test --locked
 
 lint: deps
