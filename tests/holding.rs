@@ -261,28 +261,81 @@ fn every_scene_s_pose_held_at_neutral_in_calm_water_comes_to_rest() {
     assert!(checked >= 12, "{checked} crane scenes");
 }
 
-/// The default scene's pose at neutral in its sea for 600 s: no joint drifts
-/// by more than 0.5° once the first ringing has died away, no relief opens.
+/// Every crane scene with a sea, at its starting pose with every valve neutral
+/// and no controller, for 600 s of its own sea: no joint drifts by more than
+/// 0.5° once the first ringing has died away (10 s), no relief opens. And
+/// `heavy_sea` also at the pose its programs unfold the crane to (held from
+/// 45 s): its storm asks the most of the slew brake.
 #[test]
-fn the_default_pose_holds_in_its_sea_for_ten_minutes() {
-    let s = common::run_text(&default_scene(|_| {}), 600.0).expect("runs");
-    let n = s.len();
+fn every_sea_scene_s_pose_holds_in_its_sea_for_ten_minutes() {
+    let mut cases = Vec::new();
+    for entry in std::fs::read_dir(common::scene("")).expect("scenes") {
+        let path = entry.expect("entry").path();
+        let text = std::fs::read_to_string(&path).expect("scene");
+        let mut doc: toml_edit::DocumentMut = text.parse().expect("toml");
+        if doc.get("crane").is_none() || doc.get("sea").is_none() {
+            continue;
+        }
+        let name = path
+            .file_stem()
+            .expect("stem")
+            .to_string_lossy()
+            .into_owned();
+        if name == "heavy_sea" {
+            cases.push((format!("{name}, unfolded"), text.clone(), 4500));
+        }
+        doc.remove("control");
+        if let Some(actuators) = doc.get_mut("actuators").and_then(|a| a.as_table_like_mut()) {
+            for (_, a) in actuators.iter_mut() {
+                if let Some(a) = a.as_table_like_mut() {
+                    a.remove("command");
+                }
+            }
+        }
+        cases.push((name, doc.to_string(), 1000));
+    }
+    cases.sort();
+    assert!(cases.len() >= 10, "{} cases", cases.len());
+    let failures: Vec<String> = std::thread::scope(|scope| {
+        let runs: Vec<_> = cases
+            .iter()
+            .map(|(name, text, from)| scope.spawn(move || holds_for_ten_minutes(name, text, *from)))
+            .collect();
+        runs.into_iter()
+            .flat_map(|r| r.join().expect("case thread"))
+            .collect()
+    });
+    assert!(failures.is_empty(), "{failures:#?}");
+}
+
+/// What drifts or opens in 600 s of `text` from row `from` on (none: holds).
+fn holds_for_ten_minutes(name: &str, text: &str, from: usize) -> Vec<String> {
+    let s = common::run_text(text, 600.0).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let mut failures = Vec::new();
     for c in ["boom_angle_deg", "jib_angle_deg", "slew_angle_deg"] {
         let a = col(&s, c);
-        let drift = a[1000..]
+        let drift = a[from..]
             .iter()
-            .map(|x| (x - a[1000]).abs())
+            .map(|x| (x - a[from]).abs())
             .fold(0.0, f64::max);
-        assert!(drift < 0.5, "{c} drifts {drift}° over {n} rows");
+        if drift >= 0.5 {
+            failures.push(format!("{name}: {c} drifts {drift}°"));
+        }
     }
     for a in ["main", "knuckle", "slew", "winch"] {
         for side in ["a", "b"] {
             let c = format!("{a}_q_relief_{side}");
-            let stats = s.stats(&c).expect("relief column");
-            assert_eq!(stats.rises, 0, "{c} opens");
-            assert!(stats.max <= 0.0, "{c} passes {} m³/s", stats.max);
+            if let Some(stats) = s.stats(&c) {
+                if stats.rises > 0 || stats.max > 0.0 {
+                    failures.push(format!(
+                        "{name}: {c} opens {} times, up to {} m³/s",
+                        stats.rises, stats.max
+                    ));
+                }
+            }
         }
     }
+    failures
 }
 
 /// A bench's relief flows are recorded (they were zeros: the bench's sample

@@ -67,10 +67,22 @@ fn the_heavy_sea_that_diverged_runs_ten_minutes_within_the_reliefs() {
     assert!(s.stats("t").expect("t").last >= 600.0 - 1e-9);
     assert!(peak_bar(&s) <= 280.0 * 1.1, "{} bar", peak_bar(&s));
     // the sea it diverged in: the same waves on the parametric hull of then
-    // (roll 11 s, 6 % of critical: 30° of roll; the capytaine hull rolls less)
+    // (roll 11 s, 6 % of critical: 30° of roll; the capytaine hull rolls less),
+    // and the circuit of then: no slew brake, the king held by its oil alone
     let table = "rao_table = \"rao/crane_vessel.4\"";
     assert!(text.contains(table));
-    let then = text.replace(table, "roll_period_s = 11.0\nroll_damping = 0.06");
+    let mut then: toml_edit::DocumentMut = text
+        .replace(table, "roll_period_s = 11.0\nroll_damping = 0.06")
+        .parse()
+        .expect("toml");
+    assert!(
+        then["actuators"]["slew"]
+            .as_table_mut()
+            .expect("slew")
+            .remove("brake")
+            .is_some()
+    );
+    let then = then.to_string();
     let s = run_text(&then, 600.0).expect("runs without diverging");
     assert!(peak_bar(&s) <= 280.0 * 1.1, "{} bar", peak_bar(&s));
     // and without reliefs it still diverges (the case this fixes)
