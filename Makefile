@@ -20,16 +20,21 @@ demo: deps
 	@echo "demo outputs are in $(OUT)/: video $(OUT)/default.mp4, frames $(OUT)/frames/, signals $(OUT)/default.csv, plots $(OUT)/plots/"
 
 # The whole test suite, lints included.
-# The FMU's library (the fmu tests load it) is built in the same invocation as the test
-# targets, so both see one feature set (the dev-dependencies' features unified in) and
-# `cargo test` after it compiles nothing again.
-test: deps python-deps lint
-	$(CARGO) build --locked --workspace --lib --bins --tests --examples
-	$(CARGO) test --locked
+# Clippy runs as the compiler of the workspace's own crates while the test targets build
+# (RUSTC_WORKSPACE_WRAPPER and CLIPPY_ARGS, the mechanism `cargo clippy` itself uses), so the
+# lints cost no second pass over the dependencies; `cargo test` after it, under the same
+# wrapper, compiles nothing again. The FMU's library (the fmu tests load it) is built in the
+# same invocation as the test targets, so both see one feature set.
+LINT_ENV := RUSTC_WORKSPACE_WRAPPER=clippy-driver CLIPPY_ARGS=-D__CLIPPY_HACKERY__warnings__CLIPPY_HACKERY__
+test: deps python-deps
+	$(CARGO) fmt --check
+	$(LINT_ENV) $(CARGO) build --locked --workspace --all-targets
+	$(LINT_ENV) $(CARGO) test --locked
 
+# The lints alone (what `make test` checks while it builds).
 lint: deps
 	$(CARGO) fmt --check
-	$(CARGO) clippy --locked --all-targets -- -D warnings
+	$(CARGO) clippy --locked --workspace --all-targets -- -D warnings
 
 bench: deps
 	$(CARGO) bench --locked
@@ -45,6 +50,7 @@ python-deps:
 # Installs missing Debian packages (as root, or through sudo) and checks cargo.
 deps:
 	@command -v $(CARGO) >/dev/null || { echo "cargo not found: install Rust 1.95 with rustup (https://rustup.rs)"; exit 1; }
+	@command -v clippy-driver >/dev/null && command -v rustfmt >/dev/null || { echo "clippy or rustfmt not found: rustup component add clippy rustfmt"; exit 1; }
 	@missing=""; for p in $(APT_PACKAGES); do dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q "ok installed" || missing="$$missing $$p"; done; \
 	if [ -n "$$missing" ]; then \
 	  if ! command -v apt-get >/dev/null; then echo "missing system packages:$$missing (install them with your package manager)"; exit 1; fi; \

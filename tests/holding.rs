@@ -325,13 +325,13 @@ fn holds_for_ten_minutes(name: &str, text: &str, from: usize) -> Vec<String> {
     for a in ["main", "knuckle", "slew", "winch"] {
         for side in ["a", "b"] {
             let c = format!("{a}_q_relief_{side}");
-            if let Some(stats) = s.stats(&c) {
-                if stats.rises > 0 || stats.max > 0.0 {
-                    failures.push(format!(
-                        "{name}: {c} opens {} times, up to {} m³/s",
-                        stats.rises, stats.max
-                    ));
-                }
+            if let Some(stats) = s.stats(&c)
+                && (stats.rises > 0 || stats.max > 0.0)
+            {
+                failures.push(format!(
+                    "{name}: {c} opens {} times, up to {} m³/s",
+                    stats.rises, stats.max
+                ));
             }
         }
     }
