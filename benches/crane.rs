@@ -148,7 +148,7 @@ fn fmu_run_s(scene: &str, sim_s: f64, read_outputs: bool) -> f64 {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(scene);
     let text = std::fs::read_to_string(&path).expect("scene");
     let mut fmu = cranetwin::fmu::Instance::new(&text, &path).expect("instance");
-    fmu.initialise().expect("initialises");
+    fmu.exit_initialisation().expect("initialises");
     let outputs: Vec<u32> = fmu
         .variables()
         .iter()

@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 
 use clap::{Parser, Subcommand};
 use cranetwin::app;
@@ -16,7 +16,8 @@ use cranetwin::app;
 macro_rules! out {
     ($($arg:tt)*) => {{
         use std::io::Write as _;
-        if let Err(e) = write!(std::io::stdout().lock(), $($arg)*) {
+        let text = cranetwin::output::escape_lines(&format!($($arg)*));
+        if let Err(e) = write!(std::io::stdout().lock(), "{text}") {
             stdout_failed(e);
         }
     }};
@@ -26,18 +27,15 @@ macro_rules! out {
 macro_rules! outln {
     ($($arg:tt)*) => {{
         use std::io::Write as _;
-        if let Err(e) = writeln!(std::io::stdout().lock(), $($arg)*) {
+        let text = cranetwin::output::escape_lines(&format!($($arg)*));
+        if let Err(e) = writeln!(std::io::stdout().lock(), "{text}") {
             stdout_failed(e);
         }
     }};
 }
 
 fn stdout_failed(e: std::io::Error) -> ! {
-    if e.kind() == std::io::ErrorKind::BrokenPipe {
-        std::process::exit(0);
-    }
-    eprintln!("error: cannot write to standard output: {e}");
-    std::process::exit(1);
+    cranetwin::output::stdout_failed(&e)
 }
 
 #[derive(Parser)]
@@ -197,7 +195,7 @@ enum Command {
         )]
         watchdog_ms: f64,
         /// Real time: SCHED_FIFO at this priority (1–99) for the sim and hydraulic threads.
-        #[arg(long, value_name = "N", requires = "realtime")]
+        #[arg(long, value_name = "N", requires = "realtime", value_parser = clap::value_parser!(u8).range(1..=99))]
         rt_priority: Option<u8>,
         /// Real time: pin the sim thread to this CPU.
         #[arg(long, value_name = "CPU", requires = "realtime")]
@@ -334,8 +332,9 @@ fn sweep_command(
         },
     };
     let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    let report = |line: &str| eprintln!("{line}");
+    let report = |line: &str| eprintln!("{}", cranetwin::output::escape_lines(line));
     let started = std::time::Instant::now();
+    let polling = app::interrupt::polling();
     let o = sweep::run(&sweep::SweepRequest {
         sweep: file,
         out,
@@ -344,6 +343,7 @@ fn sweep_command(
         interrupt: Some(interrupt),
         report: &report,
     })?;
+    drop(polling);
     let minutes = started.elapsed().as_secs_f64() / 60.0;
     outln!(
         "ran {} cases ({} pass, {} fail), skipped {} done before, in {:.1} min ({:.1} cases/min); results in {}",
@@ -370,7 +370,7 @@ fn sweep_command(
 }
 
 /// Exit status of a run stopped by SIGINT or SIGTERM (its outputs were kept).
-const EXIT_INTERRUPTED: u8 = 130;
+const EXIT_INTERRUPTED: u8 = app::interrupt::EXIT_INTERRUPTED;
 
 fn main() -> ExitCode {
     // SAFETY: first thing in `main`, before any thread exists.
@@ -402,19 +402,9 @@ fn main() -> ExitCode {
         .with(filter)
         .init();
     let cli = Cli::parse();
-    // SIGINT and SIGTERM stop a run at the next step boundary; it keeps what it
-    // computed and exits with EXIT_INTERRUPTED. A second signal ends at once.
-    let interrupt = Arc::new(AtomicBool::new(false));
-    {
-        let flag = Arc::clone(&interrupt);
-        if let Err(e) = ctrlc::set_handler(move || {
-            if flag.swap(true, Ordering::SeqCst) {
-                std::process::exit(i32::from(EXIT_INTERRUPTED));
-            }
-        }) {
-            tracing::warn!("no Ctrl-C handler: {e}");
-        }
-    }
+    // SIGINT and SIGTERM: app::interrupt (a polling loop stops at its next
+    // boundary and keeps what it computed; anything else ends at once)
+    let interrupt = app::interrupt::install();
     let mut interrupted = false;
     let result = match cli.command {
         Command::Check { scene, signals } => app::check(&scene, signals).map(|s| out!("{s}")),
@@ -453,6 +443,7 @@ fn main() -> ExitCode {
                     signals,
                     log_commands,
                     record,
+                    interrupt: Some(Arc::clone(&interrupt)),
                 })
             }),
         Command::Run {
@@ -516,6 +507,7 @@ fn main() -> ExitCode {
                             rt_priority,
                             pin_cpu,
                             tool_point: Default::default(),
+                            interrupt: Some(Arc::clone(&interrupt)),
                         }
                     }),
                     latency_csv: latency,
@@ -540,6 +532,7 @@ fn main() -> ExitCode {
                     )
                 );
                 if let Some(t) = outcome.interrupted_at_s {
+                    let t = cranetwin::output::time_text(t, 1e-6);
                     outln!("  interrupted at t = {t} s: the results above cover 0 … {t} s");
                     interrupted = true;
                 }
@@ -580,7 +573,11 @@ fn main() -> ExitCode {
         Ok(()) if interrupted => ExitCode::from(EXIT_INTERRUPTED),
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            // every message reaches the terminal escaped, whatever user text it holds
+            eprintln!(
+                "error: {}",
+                cranetwin::output::escape_lines(&format!("{e:#}"))
+            );
             ExitCode::FAILURE
         }
     }

@@ -231,6 +231,62 @@ fn the_model_description_is_consistent() {
     assert!(cranetwin::fmu::variables(&bench).is_err());
 }
 
+/// Every crane scene's FMU has unique variable names (FMI 2.0 §2.2.7): the
+/// hanging-rope scenes had `rope_length_m` twice (the output and the
+/// parameter), and fmpy refused the model. fmpy reads one of them.
+#[test]
+fn every_crane_scene_s_variables_have_unique_names_and_fmpy_reads_a_hanging_rope_s() {
+    let mut checked = 0;
+    for entry in std::fs::read_dir(repo().join("scenes")).expect("scenes") {
+        let path = entry.expect("entry").path();
+        let model = cranetwin::scene::load(&path).expect("scene");
+        if !matches!(model.plant, cranetwin::model::Plant::Crane(_)) {
+            continue;
+        }
+        let vars = cranetwin::fmu::variables(&model)
+            .unwrap_or_else(|e| panic!("{}: {e:#}", path.display()));
+        let mut names: Vec<&str> = vars.iter().map(|v| v.name.as_str()).collect();
+        names.sort_unstable();
+        let n = names.len();
+        names.dedup();
+        assert_eq!(names.len(), n, "{}", path.display());
+        checked += 1;
+    }
+    assert!(checked >= 12, "{checked} crane scenes");
+
+    let lib = library();
+    let dir = tempfile::tempdir().expect("tmp");
+    let fmu = dir.path().join("compensation.fmu");
+    let out = Command::new(BIN)
+        .args(["fmu", "scenes/compensation.toml", "-o"])
+        .arg(&fmu)
+        .env("CRANETWIN_FMU_LIB", &lib)
+        .current_dir(repo())
+        .output()
+        .expect("cranetwin fmu");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let py = Command::new("python3")
+        .args([
+            "-c",
+            "import sys; from fmpy import read_model_description as r; \
+             m = r(sys.argv[1]); \
+             print(sorted(v.causality for v in m.modelVariables if v.name.endswith('rope_length_m')))",
+        ])
+        .arg(&fmu)
+        .output()
+        .expect("python3 (make python-deps installs fmpy)");
+    let text = String::from_utf8_lossy(&py.stdout);
+    assert!(
+        py.status.success() && text.trim() == "['output', 'parameter']",
+        "{text}{}",
+        String::from_utf8_lossy(&py.stderr)
+    );
+}
+
 #[test]
 fn an_instance_refuses_bad_calls_with_messages() {
     let path = repo().join("scenes/lift.toml");
@@ -256,12 +312,20 @@ fn an_instance_refuses_bad_calls_with_messages() {
     assert!(format!("{e}").contains("initialisation"), "{e}");
     // a heavier payload: the parameter reaches the model (the hanging tension
     // after lift-off follows the mass)
-    i.set_real(mass, 7000.0).expect("parameter");
+    i.set_real(mass, 6000.0).expect("parameter");
     i.initialise().expect("init");
-    // before the first step a parameter may still change (importers set
-    // initial values after reading outputs in initialisation mode)
+    // in initialisation mode a parameter may still change (importers set
+    // initial values after reading outputs there): the twin is built again
     i.set_real(mass, 7000.0).expect("still settable");
-    i.initialise().expect("init");
+    i.exit_initialisation().expect("exit init");
+    // after it the parameter is fixed (FMI 2.0): refused, and the instance
+    // goes on with the value it had (it used to drop the twin: every later
+    // call failed)
+    let e = i
+        .set_real(mass, 3000.0)
+        .expect_err("fixed after initialisation");
+    assert!(format!("{e}").contains("fixed parameter"), "{e}");
+    assert_eq!(i.get_real(mass).expect("mass"), 7000.0);
     let e = i.do_step(0.0, 0.0015).expect_err("1.5 steps");
     assert!(format!("{e}").contains("whole number"), "{e}");
     let e = i.do_step(1.0, 0.01).expect_err("wrong time");
@@ -270,7 +334,7 @@ fn an_instance_refuses_bad_calls_with_messages() {
     i.set_real(vr("winch_command"), 0.6).expect("winch");
     i.do_step(0.0, 15.0).expect("15 s");
     let e = i.set_real(mass, 3000.0).expect_err("fixed once stepped");
-    assert!(format!("{e}").contains("once the twin has stepped"), "{e}");
+    assert!(format!("{e}").contains("fixed parameter"), "{e}");
     let t = i.get_real(tension).expect("tension");
     let hook = vr("hook_mass_kg");
     let w = (7000.0 + i.get_real(hook).expect("hook mass")) * 9.81;
@@ -329,7 +393,7 @@ fn the_controller_follows_its_fmu_target_and_mode() {
             .map(|v| (v.name.clone(), v.vr))
             .collect();
         let vr = |name: &str| vars.iter().find(|v| v.0 == name).map(|v| v.1).expect(name);
-        i.initialise().expect("init");
+        i.exit_initialisation().expect("init");
         let tool = |i: &mut cranetwin::fmu::Instance| {
             ["tool_x_m", "tool_y_m", "tool_z_m"].map(|n| i.get_real(vr(n)).expect(n))
         };

@@ -426,6 +426,7 @@ fn a_closed_stdout_ends_quietly() {
     for args in [
         vec!["check", "scenes/default.toml", "--signals"],
         vec!["fmu", "scenes/default.toml", "--variables"],
+        vec!["run", "scenes/default.toml", "--duration", "0.05"],
     ] {
         let mut child = Command::new(BIN)
             .args(&args)
@@ -441,4 +442,421 @@ fn a_closed_stdout_ends_quietly() {
         assert!(!err.contains("panicked"), "{args:?}: {err}");
         assert_eq!(out.status.code(), Some(0), "{args:?}: {err}");
     }
+}
+
+// ---- Hardening II: the rows of the second adversarial probe ----
+
+/// Sends `signal` to `pid`.
+fn kill(signal: &str, pid: u32) {
+    let _ = Command::new("kill")
+        .args([signal, &pid.to_string()])
+        .status();
+}
+
+/// Waits at most `limit` for `child` and returns its exit code and output.
+fn ends_within(
+    mut child: std::process::Child,
+    limit: Duration,
+    what: &str,
+) -> (Option<i32>, String) {
+    let started = Instant::now();
+    loop {
+        if let Some(s) = child.try_wait().expect("status") {
+            let mut out = String::new();
+            if let Some(mut o) = child.stdout.take() {
+                let _ = o.read_to_string(&mut out);
+            }
+            if let Some(mut e) = child.stderr.take() {
+                let _ = e.read_to_string(&mut out);
+            }
+            return (s.code(), out);
+        }
+        if started.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("{what}: still running {limit:?} after the signal");
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+fn spawn(args: &[&std::ffi::OsStr]) -> std::process::Child {
+    Command::new(BIN)
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("starts")
+}
+
+/// Row 3: SIGINT on a compensating scene also stops the uncompensated
+/// reference run beside it (it ran on for ~33 s; a `--duration 1e6` run for
+/// hours).
+#[test]
+fn sigint_stops_a_compensating_run_and_its_reference_at_once() {
+    let s = scene("compensation.toml");
+    let child = spawn(&[
+        "run".as_ref(),
+        s.as_os_str(),
+        "--duration".as_ref(),
+        "3000".as_ref(),
+    ]);
+    std::thread::sleep(Duration::from_secs(2));
+    kill("-INT", child.id());
+    let (code, out) = ends_within(child, Duration::from_secs(5), "compensation run");
+    assert_eq!(code, Some(130), "{out}");
+    assert!(out.contains("interrupted at t ="), "{out}");
+    // the time as the step writes it, not 23.400000000000002
+    let t = out
+        .split("interrupted at t = ")
+        .nth(1)
+        .and_then(|r| r.split(' ').next())
+        .expect("time");
+    assert!(t.len() <= 10, "{t}");
+}
+
+/// Row 4: SIGINT while the lockstep twin waits for its first command (up to
+/// --startup-timeout-s, 3600 s) ends it at once with the interrupted status.
+#[test]
+fn sigint_ends_the_lockstep_start_up_wait() {
+    let s = scene("default.toml");
+    let instance = format!("wait{}", std::process::id());
+    let child = spawn(&[
+        "run".as_ref(),
+        s.as_os_str(),
+        "--control".as_ref(),
+        "external".as_ref(),
+        "--lockstep".as_ref(),
+        "--instance".as_ref(),
+        instance.as_ref(),
+        "--startup-timeout-s".as_ref(),
+        "3600".as_ref(),
+    ]);
+    std::thread::sleep(Duration::from_millis(1500));
+    kill("-INT", child.id());
+    let (code, out) = ends_within(child, Duration::from_secs(3), "lockstep wait");
+    assert_eq!(code, Some(130), "{out}");
+    assert!(!out.contains("panicked"), "{out}");
+}
+
+/// Row 5: SIGTERM while the twin blocks reading a FIFO nobody writes (a
+/// scene, a state file) ends it at once: nothing there polls the flag.
+#[test]
+fn sigterm_ends_a_read_blocked_on_a_fifo() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let fifo = dir.path().join("f");
+    assert!(
+        Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .expect("mkfifo")
+            .success()
+    );
+    let s = scene("default.toml");
+    for args in [
+        vec!["check".as_ref(), fifo.as_os_str()],
+        vec![
+            "run".as_ref(),
+            s.as_os_str(),
+            "--from-state".as_ref(),
+            fifo.as_os_str(),
+        ],
+    ] {
+        let child = spawn(&args);
+        std::thread::sleep(Duration::from_millis(700));
+        kill("-TERM", child.id());
+        let (code, out) = ends_within(child, Duration::from_secs(2), "FIFO read");
+        assert_eq!(code, Some(130), "{args:?}: {out}");
+    }
+}
+
+/// Row 6: 100 000 invalid table points are located in linear time (104 s of
+/// CPU before: the line/column lookup was quadratic), the first hundred
+/// printed with file:line:col and the rest counted.
+#[test]
+fn a_hundred_thousand_errors_are_located_fast_and_summarised() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let path = dir.path().join("many.toml");
+    let mut text = String::from(
+        "[scene]\nname = \"many\"\nduration_s = 1.0\n[crane]\n[actuators.main.command]\nprogram = \"table\"\npoints = [",
+    );
+    for k in 0..100_000 {
+        text.push_str(&format!("[{k}.0, 5.0], "));
+    }
+    text.push_str("]\n");
+    std::fs::write(&path, &text).expect("write");
+    let (code, out, took) = run_bin(
+        &["check", path.to_str().expect("utf8")],
+        Duration::from_secs(60),
+    );
+    assert_eq!(code, Some(1), "{}", &out[..out.len().min(2000)]);
+    assert!(took < Duration::from_secs(20), "took {took:?}");
+    let lines: Vec<&str> = out.lines().collect();
+    assert!(lines.len() <= 105, "{} lines printed", lines.len());
+    // the first point is on line 7, at its column
+    let col = text
+        .lines()
+        .nth(6)
+        .expect("line 7")
+        .find("[0.0")
+        .expect("the first point")
+        + 1;
+    assert!(
+        out.contains(&format!("many.toml:7:{col}:")),
+        "{}",
+        &out[..out.len().min(600)]
+    );
+    assert!(
+        out.contains("and 99900 more problems"),
+        "{}",
+        lines.last().unwrap_or(&"")
+    );
+}
+
+/// Row 7: two Ctrl-C in a row during `run --signals` keep the signals up to
+/// the stop (it left a 9.5 MB `.part` and no CSV): the second signal waits
+/// for the loop to stop and the outputs to be finished.
+#[test]
+fn two_sigints_in_a_row_still_keep_the_signals() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let csv = dir.path().join("s.csv");
+    let s = scene("default.toml");
+    let child = spawn(&[
+        "run".as_ref(),
+        s.as_os_str(),
+        "--duration".as_ref(),
+        "600".as_ref(),
+        "--signals".as_ref(),
+        csv.as_os_str(),
+    ]);
+    std::thread::sleep(Duration::from_secs(2));
+    kill("-INT", child.id());
+    std::thread::sleep(Duration::from_millis(2));
+    kill("-INT", child.id());
+    let (code, out) = ends_within(child, Duration::from_secs(5), "double Ctrl-C");
+    assert_eq!(code, Some(130), "{out}");
+    let text = std::fs::read_to_string(&csv).expect("the signals were kept");
+    assert!(text.lines().count() > 10, "{} lines", text.lines().count());
+    let leftovers: Vec<_> = std::fs::read_dir(dir.path())
+        .expect("dir")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".part"))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+}
+
+/// Row 10: an output never replaces an input (the scene, a replay log, the
+/// state it resumes from) or another output; the scene is left as it was.
+#[test]
+fn outputs_that_alias_inputs_are_refused_and_the_input_kept() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let victim = dir.path().join("victim.toml");
+    let text = std::fs::read_to_string(scene("default.toml")).expect("scene");
+    std::fs::write(&victim, &text).expect("write");
+    let v = victim.to_str().expect("utf8");
+    let linked = dir.path().join("link.csv");
+    std::os::unix::fs::symlink(&victim, &linked).expect("symlink");
+    let l = linked.to_str().expect("utf8");
+    let other = dir.path().join("o.csv");
+    let o = other.to_str().expect("utf8");
+    for args in [
+        vec!["run", v, "--duration", "0.1", "--signals", v],
+        vec!["run", v, "--duration", "0.1", "--signals", l],
+        vec![
+            "run",
+            v,
+            "--duration",
+            "0.1",
+            "--save-state",
+            v,
+            "--at",
+            "0",
+        ],
+        vec![
+            "run",
+            v,
+            "--duration",
+            "0.1",
+            "--signals",
+            o,
+            "--save-state",
+            o,
+            "--at",
+            "0",
+        ],
+    ] {
+        let (code, out, _) = run_bin(&args, Duration::from_secs(20));
+        assert_eq!(code, Some(1), "{args:?}: {out}");
+        assert!(
+            out.contains("never replaces an input") || out.contains("its own file"),
+            "{args:?}: {out}"
+        );
+        assert_eq!(std::fs::read_to_string(&victim).expect("kept"), text);
+    }
+    let (code, out, _) = run_bin(&["fmu", v, "-o", v], Duration::from_secs(20));
+    assert_eq!(code, Some(1), "{out}");
+    assert_eq!(std::fs::read_to_string(&victim).expect("kept"), text);
+}
+
+/// Row 14: user text reaches the terminal escaped everywhere: unknown keys
+/// and tables, camera names, flags' values, and the format and separator
+/// characters (U+061C, U+2028, U+200B) as well as controls.
+#[test]
+fn user_text_in_every_message_is_escaped() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let path = dir.path().join("e.toml");
+    std::fs::write(
+        &path,
+        "[scene]\nname = \"a\\u061cb\\u2028c\\u200bd\"\nduration_s = 1.0\n[crane]\n\"k\\u001b[31m\" = 1\n[\"t\\u202e\"]\nx = 1\n",
+    )
+    .expect("write");
+    let p = path.to_str().expect("utf8");
+    let raw = ['\u{1b}', '\u{202e}', '\u{061c}', '\u{2028}', '\u{200b}'];
+    let (code, out, _) = run_bin(&["check", p], Duration::from_secs(10));
+    assert_eq!(code, Some(1), "{out}");
+    assert!(!out.contains(raw), "raw control text: {out:?}");
+    assert!(out.contains("\\u{1b}"), "{out}");
+    // an unknown table's name
+    std::fs::write(
+        &path,
+        "[scene]\nname = \"a\"\nduration_s = 1.0\n[crane]\n[\"t\\u202e\\u2028\"]\nx = 1\n",
+    )
+    .expect("write");
+    let (code, out, _) = run_bin(&["check", p], Duration::from_secs(10));
+    assert_eq!(code, Some(1), "{out}");
+    assert!(!out.contains(raw), "raw control text: {out:?}");
+    assert!(out.contains("\\u{202e}"), "{out}");
+    // a name with only format characters passes the checker: its summary too
+    std::fs::write(
+        &path,
+        "[scene]\nname = \"a\\u061cb\\u2028c\\u200bd\"\nduration_s = 1.0\n[crane]\n",
+    )
+    .expect("write");
+    let (_, out, _) = run_bin(&["check", p], Duration::from_secs(10));
+    assert!(!out.contains(raw), "raw format text: {out:?}");
+    assert!(
+        out.contains("\\u{61c}") && out.contains("\\u{2028}"),
+        "{out}"
+    );
+    let d = scene("default.toml");
+    let d = d.to_str().expect("utf8");
+    let frames = dir.path().join("frames");
+    let frames = frames.to_str().expect("utf8");
+    for args in [
+        vec![
+            "run",
+            d,
+            "--duration",
+            "0.1",
+            "--frames",
+            frames,
+            "--camera",
+            "x\u{1b}[2J\u{2028}",
+        ],
+        vec![
+            "run",
+            d,
+            "--control",
+            "external",
+            "--instance",
+            "i\u{1b}[2J",
+        ],
+    ] {
+        let (code, out, _) = run_bin(&args, Duration::from_secs(10));
+        assert_eq!(code, Some(1), "{args:?}: {out}");
+        assert!(!out.contains(raw), "{args:?}: raw text: {out:?}");
+    }
+}
+
+/// Row 15: what `check` calls valid runs: an initial pressure above the
+/// divergence limit (4× supply) and a load placed beyond the rope's reach are
+/// refused by `check`, with their keys; the divergence hint names a relief
+/// valve only where there is none.
+#[test]
+fn check_refuses_what_would_diverge_at_the_first_step() {
+    refused(
+        "[scene]\nname = \"p\"\nduration_s = 1.0\n[hpu]\nsupply_pressure_pa = 2.0e6\n[crane]\n[actuators.main]\ninitial_pressure_a_pa = 1.0e7\n",
+        "initial_pressure_a_pa",
+    );
+    let text = std::fs::read_to_string(scene("default.toml")).expect("scene");
+    let mut doc: toml_edit::DocumentMut = text.parse().expect("toml");
+    doc["winch"]["clearance_m"] = toml_edit::value(100.0);
+    refused(&doc.to_string(), "clearance_m = 100 m puts the load above");
+}
+
+/// Row 17: the smaller ones.
+#[test]
+fn the_small_refusals_are_clear() {
+    let d = scene("default.toml");
+    let d = d.to_str().expect("utf8");
+    // a real-time priority beyond SCHED_FIFO's 1–99 is refused, not clamped
+    let (code, out, _) = run_bin(
+        &[
+            "run",
+            d,
+            "--control",
+            "external",
+            "--realtime",
+            "--rt-priority",
+            "200",
+        ],
+        Duration::from_secs(10),
+    );
+    assert_eq!(code, Some(2), "{out}");
+    assert!(out.contains("rt-priority") && out.contains("200"), "{out}");
+    // a relief below the tank pressure
+    refused(
+        &format!("{CRANE}[actuators.main.relief]\nrelief_pressure_pa = 1.0e5\n"),
+        "not above the tank pressure",
+    );
+    // a winch gain nothing reads
+    refused(
+        &format!("{CRANE}[control]\nmode = \"hold\"\nrope_gain_per_s = 3.0\n"),
+        "rope_gain_per_s is the winch's gain",
+    );
+    // two waypoints at one time: said as such, not "at least inf m/s²"
+    refused(
+        &format!(
+            "{CRANE}[control]\nmode = \"hold\"\npath_accel_m_s2 = 1.0\npath = [[0.0, -30.0, -27.5, 14.0], [0.0, -29.0, -27.5, 14.0]]\n"
+        ),
+        "path times must increase",
+    );
+    // a huge number printed as such
+    refused(
+        "[scene]\nname = \"n\"\nduration_s = 1e300\n[crane]\n",
+        "1e300",
+    );
+    // not UTF-8: said once
+    let dir = tempfile::tempdir().expect("tmp");
+    let bin = dir.path().join("b.toml");
+    std::fs::write(&bin, b"\xff\xfe[scene]\n").expect("write");
+    let (code, out, _) = run_bin(
+        &["check", bin.to_str().expect("utf8")],
+        Duration::from_secs(10),
+    );
+    assert_eq!(code, Some(1), "{out}");
+    assert_eq!(out.matches("UTF-8").count(), 1, "{out}");
+    // resuming a state with less than an output interval left to run
+    let state = dir.path().join("s.bin");
+    let s = state.to_str().expect("utf8");
+    let (code, out, _) = run_bin(
+        &[
+            "run",
+            d,
+            "--duration",
+            "0.5",
+            "--save-state",
+            s,
+            "--at",
+            "0.5",
+        ],
+        Duration::from_secs(30),
+    );
+    assert_eq!(code, Some(0), "{out}");
+    let (code, out, _) = run_bin(
+        &["run", d, "--from-state", s, "--duration", "0.505"],
+        Duration::from_secs(30),
+    );
+    assert_eq!(code, Some(1), "{out}");
+    assert!(out.contains("at least one output interval"), "{out}");
 }

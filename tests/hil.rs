@@ -295,7 +295,16 @@ fn a_second_twin_on_a_live_instance_is_refused() {
     let _guard = KillOnDrop(first.id());
     std::thread::sleep(Duration::from_millis(1500));
     let started = Instant::now();
-    let second = twin(&["--duration", "1"]).wait_with_output().expect("ends");
+    // from a shell with another TMPDIR: the lock lives with the services
+    // (iceoryx2's root), so it is found all the same
+    let other_tmp = tempfile::tempdir().expect("tmp");
+    let second = external_twin(&scene, &instance)
+        .args(["--duration", "1"])
+        .env("TMPDIR", other_tmp.path())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .output()
+        .expect("ends");
     assert!(!second.status.success(), "the second twin must not run");
     let err = String::from_utf8_lossy(&second.stderr);
     assert!(

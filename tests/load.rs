@@ -316,7 +316,8 @@ fn hoist_on_deck(
         tool,
         (deck, &crane.deck),
         None,
-    );
+    )
+    .expect("hoist");
     (hoist, tool, dt)
 }
 

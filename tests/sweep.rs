@@ -785,3 +785,157 @@ fn a_case_records_what_the_run_summary_says() {
         metric("max_chamber_pressure_bar")
     );
 }
+
+/// Copies a sweep output folder (its description and case files).
+fn copy_sweep_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to.join("cases")).expect("mkdir");
+    std::fs::copy(from.join("sweep.json"), to.join("sweep.json")).expect("cp");
+    for f in case_files(from) {
+        std::fs::copy(&f, to.join("cases").join(f.file_name().expect("n"))).expect("cp");
+    }
+}
+
+/// Hardening II row 8: a case file copied over another's name, edited, or
+/// forged consistently (its checksum recomputed) is not merged and not
+/// skipped by a rerun: merge wrote case A twice and B never, and a `pass`
+/// with 1e308 bar went into the table.
+#[test]
+fn copied_edited_or_forged_case_files_are_refused_and_rerun() {
+    let (ref_dir, table) = reference();
+    let manifest = cranetwin::sweep::merge::read_manifest(ref_dir.path()).expect("manifest");
+    let files = case_files(ref_dir.path());
+    let dir = tempfile::tempdir().expect("tmp");
+    copy_sweep_dir(ref_dir.path(), dir.path());
+    let (a, b) = (&files[0], &files[1]);
+    let b_name = b.file_name().expect("n");
+    std::fs::copy(a, dir.path().join("cases").join(b_name)).expect("cp");
+    let merge = |d: &Path| {
+        cranetwin(&["sweep", "merge", d.to_str().expect("utf-8")])
+            .output()
+            .expect("merge")
+    };
+    let out = merge(dir.path());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{err}");
+    assert!(err.contains("holds case"), "{err}");
+    assert!(!dir.path().join("results.csv").exists(), "no table");
+
+    // edited: a failing case made to pass with an absurd pressure
+    let dir2 = tempfile::tempdir().expect("tmp");
+    copy_sweep_dir(ref_dir.path(), dir2.path());
+    let target = dir2.path().join("cases").join(b_name);
+    let text = std::fs::read_to_string(&target).expect("case");
+    let mut r: cranetwin::sweep::CaseResult = serde_json::from_str(&text).expect("json");
+    r.status = Status::Pass;
+    r.metrics
+        .insert("max_chamber_pressure_bar".into(), "1e308".into());
+    std::fs::write(&target, serde_json::to_string_pretty(&r).expect("json")).expect("write");
+    let out = merge(dir2.path());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{err}");
+    assert!(err.contains("checksum"), "{err}");
+    // forged with the checksum recomputed: the status does not follow
+    let id = b_name
+        .to_string_lossy()
+        .trim_end_matches(".json")
+        .to_string();
+    let e = r.clone().seal().check(&manifest, &id).expect_err("forged");
+    assert!(e.contains("does not follow"), "{e}");
+    // the reference's own files pass the same check
+    for f in &files {
+        let id = f.file_stem().expect("stem").to_string_lossy().into_owned();
+        let r: cranetwin::sweep::CaseResult =
+            serde_json::from_slice(&std::fs::read(f).expect("case")).expect("json");
+        r.check(&manifest, &id).expect("an honest case file");
+    }
+    // a rerun runs the refused case again, and the merge is the reference's
+    let s = smoke();
+    let text = ok(
+        cranetwin(&[
+            "sweep",
+            s.to_str().expect("utf-8"),
+            "--jobs",
+            "1",
+            "--out",
+            dir2.path().to_str().expect("utf-8"),
+        ])
+        .output()
+        .expect("rerun"),
+        "rerun",
+    );
+    assert!(text.contains("7 done before, 1 to run"), "{text}");
+    assert!(text.contains("not current results and run again"), "{text}");
+    ok(merge(dir2.path()), "merge");
+    assert_eq!(
+        &std::fs::read(dir2.path().join("results.csv")).expect("results"),
+        table
+    );
+}
+
+/// Hardening II row 9: a second, different sweep on an output folder a sweep
+/// is running in is refused at once (both ran and the second overwrote the
+/// first's description); shards of the same sweep share it (the shard tests).
+/// And `sweep merge DIR | head -1` (row 2) ends quietly.
+#[test]
+fn a_second_sweep_on_a_busy_folder_is_refused() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let out = dir.path().join("out");
+    let o = out.to_str().expect("utf-8");
+    let s = smoke();
+    let mut first = cranetwin(&[
+        "sweep",
+        s.to_str().expect("utf-8"),
+        "--jobs",
+        "1",
+        "--out",
+        o,
+    ])
+    .stdout(Stdio::null())
+    .stderr(Stdio::null())
+    .spawn()
+    .expect("spawn");
+    let start = Instant::now();
+    while !out.join("cases").is_dir() {
+        assert!(start.elapsed() < Duration::from_secs(60), "no start");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    // the same sweep with another limit: another fingerprint
+    let text = std::fs::read_to_string(&s)
+        .expect("smoke")
+        .replace("max = 70.0", "max = 71.0")
+        .replace("../scenes/", &format!("{}/scenes/", repo().display()));
+    let other = dir.path().join("other.toml");
+    std::fs::write(&other, text).expect("write");
+    let started = Instant::now();
+    let second = cranetwin(&[
+        "sweep",
+        other.to_str().expect("utf-8"),
+        "--jobs",
+        "1",
+        "--out",
+        o,
+    ])
+    .output()
+    .expect("second");
+    let err = String::from_utf8_lossy(&second.stderr);
+    assert!(!second.status.success(), "{err}");
+    assert!(err.contains("another sweep is running"), "{err}");
+    assert!(started.elapsed() < Duration::from_secs(5));
+    // a merge waits for nobody: refused while the sweep runs
+    let m = cranetwin(&["sweep", "merge", o]).output().expect("merge");
+    assert!(!m.status.success());
+    assert!(String::from_utf8_lossy(&m.stderr).contains("still running"));
+    assert!(first.wait().expect("first").success());
+    // and after it, a merge into a closed stdout ends quietly
+    let mut child = cranetwin(&["sweep", "merge", o])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("merge");
+    drop(child.stdout.take());
+    let done = child.wait_with_output().expect("ends");
+    let e = String::from_utf8_lossy(&done.stderr);
+    assert!(!e.contains("panicked"), "{e}");
+    assert_eq!(done.status.code(), Some(0), "{e}");
+    assert!(out.join("results.csv").is_file());
+}

@@ -321,7 +321,7 @@ pub unsafe extern "C" fn fmi2ExitInitializationMode(c: *mut c_void) -> Status {
                 &anyhow::anyhow!("fmi2ExitInitializationMode outside initialisation mode"),
             );
         }
-        match comp.instance.initialise() {
+        match comp.instance.exit_initialisation() {
             Ok(()) => {
                 comp.phase = Phase::Stepping;
                 OK

@@ -2,6 +2,7 @@
 //! tests: load the scene, run it, write outputs, print a summary.
 
 pub mod clip;
+pub mod interrupt;
 pub mod summary;
 pub mod viewer;
 
@@ -115,7 +116,14 @@ type Reference = (Option<crate::control::TrackingStats>, Option<Signals>);
 
 /// Runs `model` without outputs and returns its controller's statistics (and
 /// its rows when `keep_rows`).
-fn reference_tracking(model: &Model, duration_s: f64, keep_rows: bool) -> Result<Reference> {
+/// Stops at the run's interrupt, as the run does (an error: no efficiency
+/// from a reference that covers less than the run).
+fn reference_tracking(
+    model: &Model,
+    duration_s: f64,
+    keep_rows: bool,
+    interrupt: Option<&std::sync::atomic::AtomicBool>,
+) -> Result<Reference> {
     let mut progress = |_: f64| {};
     let mut options = RunOptions {
         duration_s,
@@ -124,7 +132,7 @@ fn reference_tracking(model: &Model, duration_s: f64, keep_rows: bool) -> Result
         external: None,
         replay: None,
         state: sim::crane::StateIo::default(),
-        interrupt: None,
+        interrupt,
         sink: None,
         stream_only: !keep_rows,
         placement: None,
@@ -177,6 +185,15 @@ fn comparison_table(run: &Signals, reference: &Signals) -> Option<(Signals, &'st
 /// signal table too).
 pub fn check(scene: &Path, signals: bool) -> Result<String> {
     let model = crate::scene::load(scene)?;
+    // the initial state too: what only the crane's pose decides (a load
+    // placed beyond the rope's reach) is found here, not at the run's start
+    if matches!(model.plant, Plant::Crane(_)) {
+        sim::crane::Stepper::placed(
+            std::sync::Arc::new(model.clone()),
+            crate::hydraulics::task::Placement::SimThread,
+        )
+        .with_context(|| format!("{}: the initial state", scene.display()))?;
+    }
     let mut text = summary::describe(&model);
     if signals {
         text.push_str(&summary::signal_table(&model));
@@ -228,6 +245,25 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
             bail!("an output path is empty");
         }
     }
+    // no output replaces an input or another output
+    let inputs: Vec<(&str, &Path)> = [
+        ("scene", Some(&req.scene)),
+        ("--replay", req.replay.as_ref()),
+        ("--from-state", req.from_state.as_ref()),
+    ]
+    .into_iter()
+    .filter_map(|(w, p)| Some((w, p?.as_path())))
+    .collect();
+    let outputs: Vec<(&str, &Path)> = [
+        ("--signals", req.signals.as_ref()),
+        ("--latency", req.latency_csv.as_ref()),
+        ("--video", req.video.as_ref()),
+        ("--save-state", req.save_state.as_ref()),
+    ]
+    .into_iter()
+    .filter_map(|(w, p)| Some((w, p?.as_path())))
+    .collect();
+    output::refuse_aliases(&inputs, &outputs)?;
     // every output is checked before the run spends its time
     for path in [&req.signals, &req.latency_csv, &req.video]
         .into_iter()
@@ -335,11 +371,12 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
         }
     };
     if let Some(snap) = &from_state
-        && snap.time_s(&model) >= duration_s
+        && snap.time_s(&model) + model.solver.output_interval_s > duration_s + 1e-9
     {
         bail!(
-            "--duration {duration_s} s: a run from a state saved at t = {} s must end after it (--duration is the end time)",
-            snap.time_s(&model)
+            "--duration {duration_s} s: a run from a state saved at t = {} s must end at least one output interval after it ({} s; --duration is the end time)",
+            output::time_text(snap.time_s(&model), model.solver.mechanics_step_s),
+            model.solver.output_interval_s
         );
     }
     let save_at_step = match (&req.save_state, req.save_at_s) {
@@ -422,13 +459,17 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
     // run beside it on the other core (a run pins itself to one), from the
     // start also when this run resumes a state (which holds the controller's
     // statistics so far: the efficiency is the straight run's)
+    let polling = interrupt::polling();
     let reference = model
         .uncompensated()
         .map(|off| {
             let keep_rows = req.plots.is_some();
+            let interrupt = req.interrupt.clone();
             std::thread::Builder::new()
                 .name("reference".into())
-                .spawn(move || reference_tracking(&off, duration_s, keep_rows))
+                .spawn(move || {
+                    reference_tracking(&off, duration_s, keep_rows, interrupt.as_deref())
+                })
         })
         .transpose()
         .context("cannot start the reference run")?;
@@ -436,7 +477,13 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
     let (reference_tracking, reference_rows) = match reference.map(std::thread::JoinHandle::join) {
         Some(Ok(Ok(r))) => r,
         Some(Ok(Err(e))) => {
-            tracing::warn!("the uncompensated reference run failed: {e:#}");
+            if !req
+                .interrupt
+                .as_ref()
+                .is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed))
+            {
+                tracing::warn!("the uncompensated reference run failed: {e:#}");
+            }
             (None, None)
         }
         Some(Err(_)) => {
@@ -445,6 +492,7 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
         }
         None => (None, None),
     };
+    drop(polling);
     if let Some(x) = &external
         && req
             .control

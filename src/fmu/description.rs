@@ -33,7 +33,8 @@ pub fn tunables(model: &Model) -> Vec<Tunable> {
             });
             if matches!(l.start, crate::model::LoadStart::Hanging) {
                 t.push(Tunable {
-                    name: "rope_length_m".into(),
+                    // not `rope_length_m`: that is the output (the length now)
+                    name: "initial_rope_length_m".into(),
                     key: "winch.rope_length_m".into(),
                     unit: "m",
                     description: "initial rope length, sheave to hook".into(),
@@ -182,6 +183,15 @@ pub fn variables(model: &Model) -> Result<Vec<Variable>> {
                 description: t.description,
                 source: Source::Parameter(i),
             },
+        );
+    }
+    // FMI 2.0 §2.2.7: every name unique (importers refuse the model otherwise)
+    let mut names: Vec<&str> = v.iter().map(|x| x.name.as_str()).collect();
+    names.sort_unstable();
+    if let Some(w) = names.windows(2).find(|w| w[0] == w[1]) {
+        bail!(
+            "two FMU variables are named `{}` (an output and a parameter?): rename one",
+            w[0]
         );
     }
     Ok(v)

@@ -21,6 +21,9 @@ pub struct Instance {
     control_start: Option<ControlInputs>,
     dt_s: f64,
     running: Option<Running>,
+    /// Initialisation is over (`fmi2ExitInitializationMode`): the fixed
+    /// parameters are fixed.
+    parameters_fixed: bool,
 }
 
 /// The tool-point controller's inputs.
@@ -92,6 +95,7 @@ impl Instance {
             control_start,
             dt_s: model.solver.mechanics_step_s,
             running: None,
+            parameters_fixed: false,
         })
     }
 
@@ -149,6 +153,16 @@ impl Instance {
         Ok(())
     }
 
+    /// Ends initialisation (`fmi2ExitInitializationMode`): the twin starts
+    /// (if outputs read during initialisation have not started it already)
+    /// and its parameters are fixed from here on (FMI 2.0: variability
+    /// `fixed`); setting one is refused and leaves the instance as it was.
+    pub fn exit_initialisation(&mut self) -> Result<()> {
+        self.initialise()?;
+        self.parameters_fixed = true;
+        Ok(())
+    }
+
     /// True once initialised.
     pub fn is_running(&self) -> bool {
         self.running.is_some()
@@ -179,13 +193,10 @@ impl Instance {
                 }
             }
             Source::Parameter(i) => {
-                if self
-                    .running
-                    .as_ref()
-                    .is_some_and(|r| r.stepper.step_index() > 0)
-                {
+                if self.parameters_fixed {
                     bail!(
-                        "`{}` is a parameter: it cannot change once the twin has stepped",
+                        "`{}` is a fixed parameter: set it before fmi2ExitInitializationMode \
+                         (or fmi2Reset and initialise again); the instance goes on unchanged",
                         v.name
                     );
                 }
@@ -416,12 +427,14 @@ impl Instance {
         self.commands.clone_from(&s.commands);
         self.enables.clone_from(&s.enables);
         self.control = s.control;
+        self.parameters_fixed = true;
         Ok(())
     }
 
     /// Back to the state after instantiation (`fmi2Reset`).
     pub fn reset(&mut self) {
         self.running = None;
+        self.parameters_fixed = false;
         self.params = self.tunables.iter().map(|t| t.start).collect();
         self.commands.iter_mut().for_each(|u| *u = 0.0);
         self.enables.iter_mut().for_each(|e| *e = true);

@@ -172,6 +172,7 @@ pub fn package(scene: &Path, out: &Path) -> Result<Vec<PathBuf>> {
     if out.extension().is_none_or(|e| e != "fmu") {
         bail!("{}: an FMU file ends in .fmu", out.display());
     }
+    crate::output::refuse_aliases(&[("scene", scene)], &[("-o", out)])?;
     crate::output::probe_writable(out)?;
     let lib = library_path()?;
     let lib_bytes =

@@ -7,7 +7,7 @@
 
 use std::time::{Duration, Instant};
 
-use anyhow::{Context, Result, anyhow};
+use anyhow::{Context, Result, anyhow, bail};
 use iceoryx2::prelude::*;
 
 use super::{
@@ -28,6 +28,10 @@ pub enum Pacing {
     /// The twin advances `steps` steps per command message.
     Lockstep,
 }
+
+/// Lockstep: the most commands waiting for their steps (each in force for at
+/// least one step: ≥ 4 s ahead at the 1 ms step); more are rejected (code 8).
+pub const MAX_PENDING: usize = 4096;
 
 /// Settings of external control.
 #[derive(Debug, Clone)]
@@ -53,6 +57,17 @@ pub struct ControlConfig {
     pub pin_cpu: Option<usize>,
     /// What the scene offers tool-point messages (set from the model).
     pub tool_point: ToolPointSupport,
+    /// The run's interrupt flag (SIGINT, SIGTERM): the lockstep waits for
+    /// the controller end when it is set.
+    pub interrupt: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
+}
+
+impl ControlConfig {
+    fn interrupted(&self) -> bool {
+        self.interrupt
+            .as_ref()
+            .is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed))
+    }
 }
 
 /// Step-time statistics of a real-time run.
@@ -156,8 +171,12 @@ impl ExternalControl {
     /// releases when its holder dies, so a crashed twin leaves nothing stale).
     pub fn open(config: ControlConfig) -> Result<Self> {
         super::validate_instance(&config.instance).map_err(|e| anyhow!(e))?;
+        // the node first: it makes iceoryx2's root folder, where the lock
+        // lives beside the services it guards (not in $TMPDIR, which differs
+        // between users and shells while the services do not)
+        let node = super::ports::node()?;
         let lock_path =
-            std::env::temp_dir().join(format!("cranetwin-instance-{}.lock", config.instance));
+            super::ports::root_dir().join(format!("cranetwin-instance-{}.lock", config.instance));
         let lock = std::fs::OpenOptions::new()
             .create(true)
             .truncate(false)
@@ -187,7 +206,6 @@ impl ExternalControl {
             // set before the hydraulic task is spawned: it inherits the class
             realtime_setup.push(set_fifo(p));
         }
-        let node = super::ports::node()?;
         let commands = super::ports::open::<CommandMsg>(&node, &config.instance, "commands")?
             .subscriber_builder()
             .create()
@@ -265,7 +283,21 @@ impl ExternalControl {
                             .or(self.current.as_ref())
                             .map(|c| c.sequence);
                         if last != Some(cmd.sequence) {
-                            self.pending.push_back(cmd);
+                            if self.pending.len() < MAX_PENDING {
+                                self.pending.push_back(cmd);
+                            } else {
+                                // bounded: a flood costs a counter, not memory
+                                let why = crate::ipc::Rejection::QueueFull(MAX_PENDING);
+                                self.rejected += 1;
+                                if self.rejected.is_power_of_two() {
+                                    tracing::warn!(
+                                        "rejected command {}: {why} ({} rejected so far)",
+                                        cmd.sequence,
+                                        self.rejected
+                                    );
+                                }
+                                self.event(event::COMMAND_REJECTED, step, t, why.code());
+                            }
                         }
                     } else {
                         self.current = Some(cmd);
@@ -292,6 +324,9 @@ impl ExternalControl {
             let wait_from = Instant::now();
             let mut polls = 0u32;
             while self.pending.is_empty() {
+                if self.config.interrupted() {
+                    bail!("interrupted while waiting for the controller's first command");
+                }
                 if wait_from.elapsed().as_secs_f64() > self.config.startup_timeout_s {
                     return Err(anyhow!(
                         "lockstep: no valid command from a controller on instance `{}` within {} s of the start (--startup-timeout-s)",
@@ -318,6 +353,9 @@ impl ExternalControl {
                 && self.pending.is_empty()
                 && wait_from.elapsed().as_secs_f64() < self.config.watchdog_s
             {
+                if self.config.interrupted() {
+                    bail!("interrupted while waiting for the controller");
+                }
                 // spin for a while (a fast controller answers within a step's
                 // time; a sleep costs ~50 µs of timer slack), then sleep in short
                 // naps so the controller gets the core on small machines

@@ -262,6 +262,10 @@ pub enum Rejection {
     /// A non-finite or absurd target.
     #[error("tool-point message: target position or velocity not finite or beyond 10 km / 100 m/s")]
     BadTarget,
+    /// Lockstep: the queue of commands waiting for their steps is full (a
+    /// controller sending far ahead of the twin); the command is dropped.
+    #[error("the lockstep queue holds {0} commands waiting for their steps: dropped")]
+    QueueFull(usize),
 }
 
 impl Rejection {
@@ -275,6 +279,7 @@ impl Rejection {
             Rejection::NoController => 5.0,
             Rejection::BadModeOrFrame(..) => 6.0,
             Rejection::BadTarget => 7.0,
+            Rejection::QueueFull(_) => 8.0,
         }
     }
 }

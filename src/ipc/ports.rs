@@ -20,6 +20,13 @@ pub fn node() -> Result<Node<ipc::Service>> {
         .map_err(|e| anyhow!("cannot create the iceoryx2 node: {e:?}"))
 }
 
+/// iceoryx2's root folder for the configuration [`node`] uses (its services'
+/// and nodes' records live there; `/tmp/iceoryx2/` by default).
+pub fn root_dir() -> std::path::PathBuf {
+    let config = iceoryx2::config::Config::default();
+    std::path::PathBuf::from(config.global.root_path().to_string())
+}
+
 /// Opens or creates `cranetwin/INSTANCE/TOPIC` with the documented settings:
 /// subscriber buffers of 64, history 1 (events: 16).
 pub fn open<T: std::fmt::Debug + ZeroCopySend + 'static>(

@@ -250,7 +250,7 @@ impl Hoist {
         tool_m: DVec3,
         (vessel_pose, deck): (super::Pose, &DeckModel),
         supply: Option<(super::Pose, &DeckModel)>,
-    ) -> Self {
+    ) -> anyhow::Result<Self> {
         let mut decks = vec![(Deck::Own, *deck)];
         let mut poses = vec![vessel_pose];
         if let Some((pose, d)) = supply {
@@ -271,6 +271,18 @@ impl Hoist {
                 // straight down in the vessel frame, onto (or above) the deck
                 let local = vessel_pose.inverse_transform_point(tool_m);
                 let z = deck.height_m + clearance_m + hook_above_bottom_m(load);
+                let most_m = local.z
+                    - hook_above_bottom_m(load)
+                    - deck.height_m
+                    - load.winch.min_rope_length_m;
+                if z > local.z - load.winch.min_rope_length_m {
+                    anyhow::bail!(
+                        "[winch] clearance_m = {clearance_m} m puts the load above what the rope reaches: the tool point is {:.2} m above the deck, so at most {:.2} m of clearance leaves the rope its {} m minimum (min_rope_length_m)",
+                        local.z - deck.height_m,
+                        most_m.max(0.0),
+                        load.winch.min_rope_length_m
+                    );
+                }
                 let hook = vessel_pose.transform_point(DVec3::new(local.x, local.y, z));
                 (hook, (tool_m - hook).length() + slack_m)
             }
@@ -301,7 +313,7 @@ impl Hoist {
             .map(|p| (*p - com).length())
             .fold(HOOK_RADIUS_M, f64::max)
             + HOOK_RADIUS_M;
-        Self {
+        Ok(Self {
             model: *load,
             decks,
             reach_m,
@@ -325,7 +337,7 @@ impl Hoist {
             },
             next_decks: poses,
             applied: (RopeState::default(), 0.0),
-        }
+        })
     }
 
     /// The hook body now.

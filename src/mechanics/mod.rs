@@ -351,7 +351,7 @@ impl Mechanics {
                 tool,
                 (base.pose, &crane.deck),
                 supply,
-            ));
+            )?);
         }
         Ok(mechanics)
     }

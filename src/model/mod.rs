@@ -8,6 +8,10 @@ pub mod signals;
 use crate::command::ValveCommand;
 use crate::hydraulics::{ActuatorParams, HpuParams, Integrator};
 
+/// A chamber pressure above this many times the supply means divergence
+/// (the run stops); the scene checker refuses initial pressures above it.
+pub const DIVERGED_PRESSURE_FACTOR: f64 = 4.0;
+
 /// Mechanics steps above this are warned about (docs/hydraulics.md).
 pub const MECHANICS_STEP_WARN_S: f64 = 2.0e-3;
 

@@ -187,6 +187,11 @@ pub trait RowSink: std::fmt::Debug {
     fn write_line(&mut self, line: &str) -> anyhow::Result<()>;
     /// Completes the output (flushed and in place under its final name).
     fn finish(self: Box<Self>) -> anyhow::Result<()>;
+    /// Pushes what is buffered to the file (after the header: a target that
+    /// cannot take data, such as `/dev/full`, fails at the start, not at the end).
+    fn flush(&mut self) -> anyhow::Result<()> {
+        Ok(())
+    }
     /// How the lines' numbers are to be written.
     fn precision(&self) -> CsvPrecision {
         CsvPrecision::default()

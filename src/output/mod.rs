@@ -117,6 +117,62 @@ pub fn probe_folder(dir: &Path) -> Result<()> {
     probe
 }
 
+/// Refuses outputs that would replace an input or each other (`run
+/// scene.toml --signals scene.toml`, `--save-state` over the state it
+/// resumes from, two outputs on one file): the same file is recognised by
+/// its identity (device and inode, so links and `./` spellings are caught),
+/// a file not there yet by its canonical folder and name. Devices and FIFOs
+/// are written through and are never refused. Each entry is `(what, path)`,
+/// `what` the flag or role named in the message.
+pub fn refuse_aliases(inputs: &[(&str, &Path)], outputs: &[(&str, &Path)]) -> Result<()> {
+    let id = |p: &Path| -> Option<FileId> {
+        if is_special(p) {
+            return None;
+        }
+        #[cfg(unix)]
+        if let Ok(m) = std::fs::metadata(p) {
+            use std::os::unix::fs::MetadataExt;
+            return Some(FileId::Inode(m.dev(), m.ino()));
+        }
+        let name = p.file_name()?;
+        let dir = match p.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d,
+            _ => Path::new("."),
+        };
+        Some(FileId::Path(std::fs::canonicalize(dir).ok()?.join(name)))
+    };
+    let ins: Vec<_> = inputs.iter().map(|(w, p)| (*w, *p, id(p))).collect();
+    let mut outs: Vec<(&str, &Path, Option<FileId>)> = Vec::new();
+    for (what, path) in outputs {
+        let me = id(path);
+        if me.is_none() {
+            continue;
+        }
+        if let Some((w, p, _)) = ins.iter().find(|(_, _, i)| *i == me) {
+            anyhow::bail!(
+                "{what} {} is the {w} {}: an output never replaces an input; choose another file",
+                escape(&path.display().to_string()),
+                escape(&p.display().to_string())
+            );
+        }
+        if let Some((w, _, _)) = outs.iter().find(|(_, _, i)| *i == me) {
+            anyhow::bail!(
+                "{what} and {w} are both {}: each output needs its own file",
+                escape(&path.display().to_string())
+            );
+        }
+        outs.push((what, path, me));
+    }
+    Ok(())
+}
+
+/// A file's identity for [`refuse_aliases`].
+#[derive(Debug, PartialEq, Eq)]
+enum FileId {
+    Inode(u64, u64),
+    Path(std::path::PathBuf),
+}
+
 /// Writes `bytes` to `path` atomically (temporary file in the same folder, then
 /// rename). A device or FIFO (`/dev/null`, `/dev/stdout`) is written through
 /// instead, so it stays what it is.
@@ -137,6 +193,25 @@ pub fn write_atomic_unsynced(path: &Path, bytes: &[u8]) -> Result<()> {
     file.sync = false;
     file.write_bytes(bytes)?;
     Box::new(file).finish()
+}
+
+/// The temporary files of the outputs being written, so that a process ended
+/// at once by a signal removes them ([`remove_unfinished`]).
+static UNFINISHED: std::sync::Mutex<Vec<std::path::PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+fn unfinished() -> std::sync::MutexGuard<'static, Vec<std::path::PathBuf>> {
+    UNFINISHED
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+/// Removes the temporary files of every output not finished yet (a process
+/// about to end at once: nothing half-written stays behind; finished files
+/// are untouched).
+pub fn remove_unfinished() {
+    for p in unfinished().drain(..) {
+        let _ = std::fs::remove_file(p);
+    }
 }
 
 /// A file written as a run goes: to a temporary file beside its target,
@@ -189,6 +264,7 @@ impl StreamFile {
                 .with_context(|| format!("cannot set permissions of {}", path.display()))?;
         }
         let (file, temp) = tmp.into_parts();
+        unfinished().push(temp.to_path_buf());
         Ok(Self {
             path: path.to_path_buf(),
             writer: std::io::BufWriter::with_capacity(1 << 16, file),
@@ -222,6 +298,12 @@ impl csv::RowSink for StreamFile {
         self.precision
     }
 
+    fn flush(&mut self) -> Result<()> {
+        self.writer
+            .flush()
+            .with_context(|| format!("cannot write {}", self.path.display()))
+    }
+
     fn finish(self: Box<Self>) -> Result<()> {
         let Self {
             path,
@@ -230,19 +312,27 @@ impl csv::RowSink for StreamFile {
             sync,
             precision: _,
         } = *self;
-        let file = writer
-            .into_inner()
-            .map_err(|e| anyhow::anyhow!("cannot write {}: {}", path.display(), e.error()))?;
-        if let Some(temp) = temp {
-            if sync {
-                file.sync_data()
-                    .with_context(|| format!("cannot write {}", path.display()))?;
+        let temp_path = temp.as_ref().map(|t| t.to_path_buf());
+        let done = (|| {
+            let file = writer
+                .into_inner()
+                .map_err(|e| anyhow::anyhow!("cannot write {}: {}", path.display(), e.error()))?;
+            if let Some(temp) = temp {
+                if sync {
+                    file.sync_data()
+                        .with_context(|| format!("cannot write {}", path.display()))?;
+                }
+                temp.persist(&path).map_err(|e| e.error).with_context(|| {
+                    format!("cannot move the finished file to {}", path.display())
+                })?;
             }
-            temp.persist(&path)
-                .map_err(|e| e.error)
-                .with_context(|| format!("cannot move the finished file to {}", path.display()))?;
+            Ok(())
+        })();
+        // finished (renamed) or failed (the temporary file dropped): not ours
+        if let Some(p) = temp_path {
+            unfinished().retain(|q| *q != p);
         }
-        Ok(())
+        done
     }
 }
 
@@ -304,20 +394,99 @@ pub fn read_png_rgb(path: &Path) -> Result<(u32, u32, Vec<u8>)> {
     Ok((info.width, info.height, rgb))
 }
 
+/// Prints a line on standard output for the user; a closed stdout (`… | head
+/// -1`) ends the process quietly with status 0, as a Unix tool ends on
+/// SIGPIPE, instead of panicking as `println!` does; any other write error is
+/// one line on stderr and status 1. The command line's `out!` is the same.
+pub fn say(line: &str) {
+    if let Err(e) = writeln!(std::io::stdout().lock(), "{}", escape_lines(line)) {
+        stdout_failed(&e);
+    }
+}
+
+/// What a failed write to standard output does (see [`say`]).
+pub fn stdout_failed(e: &std::io::Error) -> ! {
+    if e.kind() == std::io::ErrorKind::BrokenPipe {
+        std::process::exit(0);
+    }
+    eprintln!("error: cannot write to standard output: {e}");
+    std::process::exit(1);
+}
+
 /// Text from a file or the command line made safe to print: control
-/// characters (ESC, NUL, …) and bidirectional overrides are shown as escapes,
-/// so a name cannot clear the screen or reorder what the terminal shows.
+/// characters (Unicode Cc: ESC, NUL, CR, tab, …), format characters (Cf:
+/// bidirectional marks and overrides, the Arabic letter mark, zero-width
+/// spaces and joiners, the BOM, tags) and the line and paragraph separators
+/// (Zl, Zp) are shown as escapes, so a name can neither clear the screen,
+/// nor reorder or hide what the terminal shows, nor start a line of its own.
 pub fn escape(s: &str) -> String {
     let mut out = String::with_capacity(s.len());
     for c in s.chars() {
-        let bidi = matches!(c, '\u{200e}' | '\u{200f}' | '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}');
-        if c.is_control() || bidi {
+        if c.is_control() || is_format_or_separator(c) {
             out.extend(c.escape_unicode());
         } else {
             out.push(c);
         }
     }
     out
+}
+
+/// A number for a message: as Rust writes it within 1e-4..1e15, in
+/// scientific notation beyond (`1e300`, not 301 digits).
+pub fn number(v: f64) -> String {
+    let a = v.abs();
+    if v != 0.0 && a.is_finite() && !(1e-4..1e15).contains(&a) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
+/// A simulated time for a message, to the step's resolution (`23.4`, not
+/// `23.400000000000002`).
+pub fn time_text(t_s: f64, step_s: f64) -> String {
+    let decimals = (-step_s.log10()).ceil().clamp(0.0, 9.0) as usize;
+    let s = format!("{t_s:.decimals$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
+/// [`escape`] for text of several lines: each line escaped, the line breaks
+/// kept (what every message the command line prints goes through).
+pub fn escape_lines(s: &str) -> String {
+    s.split('\n').map(escape).collect::<Vec<_>>().join("\n")
+}
+
+/// Unicode's format characters (general category Cf, Unicode 15.1) and the
+/// line and paragraph separators (Zl, Zp).
+fn is_format_or_separator(c: char) -> bool {
+    matches!(
+        c,
+        '\u{00ad}'
+            | '\u{0600}'..='\u{0605}'
+            | '\u{061c}'
+            | '\u{06dd}'
+            | '\u{070f}'
+            | '\u{0890}'..='\u{0891}'
+            | '\u{08e2}'
+            | '\u{180e}'
+            | '\u{200b}'..='\u{200f}'
+            | '\u{2028}'..='\u{202e}'
+            | '\u{2060}'..='\u{2064}'
+            | '\u{2066}'..='\u{206f}'
+            | '\u{feff}'
+            | '\u{fff9}'..='\u{fffb}'
+            | '\u{110bd}'
+            | '\u{110cd}'
+            | '\u{13430}'..='\u{1343f}'
+            | '\u{1bca0}'..='\u{1bca3}'
+            | '\u{1d173}'..='\u{1d17a}'
+            | '\u{e0001}'
+            | '\u{e0020}'..='\u{e007f}'
+    )
 }
 
 /// FNV-1a's 64-bit offset basis: [`fnv1a`]'s seed for a fresh hash.

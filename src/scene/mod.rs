@@ -27,12 +27,12 @@ pub struct Diagnostic {
 #[derive(Debug, thiserror::Error)]
 pub enum SceneError {
     /// The file could not be read.
-    #[error("{}: cannot read scene file: {source}", path.display())]
+    #[error("{}: cannot read scene file: {error}", path.display())]
     Io {
         /// The file.
         path: PathBuf,
-        /// The OS error.
-        source: std::io::Error,
+        /// The OS error (in the message, not a source: said once).
+        error: std::io::Error,
     },
     /// The file has one or more problems.
     #[error("{}", render_diagnostics(path, diagnostics))]
@@ -44,9 +44,14 @@ pub enum SceneError {
     },
 }
 
+/// The most diagnostics an error prints; the rest are counted (all stay in
+/// [`SceneError::Invalid`]).
+const PRINTED_DIAGNOSTICS: usize = 100;
+
 fn render_diagnostics(path: &Path, diagnostics: &[Diagnostic]) -> String {
-    let lines: Vec<String> = diagnostics
+    let mut lines: Vec<String> = diagnostics
         .iter()
+        .take(PRINTED_DIAGNOSTICS)
         .map(|d| {
             let key = if d.key_path.is_empty() {
                 String::new()
@@ -63,6 +68,13 @@ fn render_diagnostics(path: &Path, diagnostics: &[Diagnostic]) -> String {
             )
         })
         .collect();
+    if diagnostics.len() > PRINTED_DIAGNOSTICS {
+        lines.push(format!(
+            "{}: … and {} more problems (the first {PRINTED_DIAGNOSTICS} shown)",
+            path.display(),
+            diagnostics.len() - PRINTED_DIAGNOSTICS
+        ));
+    }
     lines.join("\n")
 }
 
@@ -79,9 +91,9 @@ impl fmt::Display for Diagnostic {
 /// Reads and compiles a scene file.
 pub fn load(path: &Path) -> Result<Model, SceneError> {
     use std::io::Read;
-    let io = |source| SceneError::Io {
+    let io = |error| SceneError::Io {
         path: path.to_path_buf(),
-        source,
+        error,
     };
     // read at most the limit: `check /dev/zero` or a huge file is refused, not swallowed
     let file = std::fs::File::open(path).map_err(io)?;
@@ -158,6 +170,53 @@ macro_rules! key_path {
 pub struct Locator<'a> {
     text: &'a str,
     doc: Option<toml_edit::Document<&'a str>>,
+    /// Built on the first diagnostic: where each line starts, and how many
+    /// characters precede every [`CHUNK`]-th byte. A lookup is then a binary
+    /// search and at most one chunk's count, so a file with 100 000 errors is
+    /// located in linear time (it was quadratic: 104 s for 1.5 MB).
+    index: std::sync::OnceLock<TextIndex>,
+}
+
+const CHUNK: usize = 256;
+
+struct TextIndex {
+    line_starts: Vec<usize>,
+    chars_before_chunk: Vec<usize>,
+}
+
+impl TextIndex {
+    fn new(text: &str) -> Self {
+        let bytes = text.as_bytes();
+        let mut line_starts = vec![0];
+        line_starts.extend(
+            bytes
+                .iter()
+                .enumerate()
+                .filter(|(_, b)| **b == b'\n')
+                .map(|(i, _)| i + 1),
+        );
+        let mut chars_before_chunk = Vec::with_capacity(bytes.len() / CHUNK + 1);
+        let mut n = 0;
+        for chunk in bytes.chunks(CHUNK) {
+            chars_before_chunk.push(n);
+            n += chars_in(chunk);
+        }
+        chars_before_chunk.push(n);
+        Self {
+            line_starts,
+            chars_before_chunk,
+        }
+    }
+
+    fn chars_before(&self, bytes: &[u8], offset: usize) -> usize {
+        let k = offset / CHUNK;
+        self.chars_before_chunk[k] + chars_in(&bytes[k * CHUNK..offset])
+    }
+}
+
+/// Characters in UTF-8 bytes: the bytes that are not continuation bytes.
+fn chars_in(bytes: &[u8]) -> usize {
+    bytes.iter().filter(|b| (**b & 0xC0) != 0x80).count()
 }
 
 impl<'a> Locator<'a> {
@@ -166,15 +225,18 @@ impl<'a> Locator<'a> {
         Self {
             text,
             doc: toml_edit::Document::parse(text).ok(),
+            index: std::sync::OnceLock::new(),
         }
     }
 
     fn line_col(&self, offset: usize) -> (usize, usize) {
         let offset = offset.min(self.text.len());
-        let before = &self.text[..offset];
-        let line = before.matches('\n').count() + 1;
-        let line_start = before.rfind('\n').map_or(0, |i| i + 1);
-        (line, before[line_start..].chars().count() + 1)
+        let index = self.index.get_or_init(|| TextIndex::new(self.text));
+        let line = index.line_starts.partition_point(|s| *s <= offset);
+        let start = index.line_starts[line - 1];
+        let bytes = self.text.as_bytes();
+        let column = index.chars_before(bytes, offset) - index.chars_before(bytes, start) + 1;
+        (line, column)
     }
 
     /// A diagnostic at a byte span; the key path is the innermost item there.

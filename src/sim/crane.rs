@@ -39,8 +39,7 @@ use crate::hydraulics::task::{
 use crate::mechanics::{CranePoses, Mechanics};
 use crate::model::{CraneModel, Model, UnitModel};
 
-/// A chamber pressure above this many times the supply means divergence.
-pub const DIVERGED_PRESSURE_FACTOR: f64 = 4.0;
+pub use crate::model::DIVERGED_PRESSURE_FACTOR;
 
 /// Everything of a crane run that changes while stepping: a value (the
 /// hydraulic task keeps nothing between steps).

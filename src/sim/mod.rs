@@ -16,7 +16,7 @@ use crate::model::{Model, Plant};
 pub enum SimError {
     /// A state quantity became NaN or infinite.
     #[error(
-        "non-finite {quantity} of `{actuator}` ({value}) at t = {time_s} s (step {step}); the run was stopped"
+        "non-finite {quantity} of `{actuator}` ({value}) at t = {} s (step {step}); the run was stopped", crate::output::time_text(*time_s, 1e-6)
     )]
     NonFinite {
         /// Simulated time [s].
@@ -32,7 +32,7 @@ pub enum SimError {
     },
     /// The state left the physically possible range: the step is too large
     /// for the coupled system (docs/hydraulics.md: about 25 ms diverges).
-    #[error("diverged at t = {time_s} s (step {step}): {what}; the run was stopped ({cause})")]
+    #[error("diverged at t = {} s (step {step}): {what}; the run was stopped ({cause})", crate::output::time_text(*time_s, 1e-6))]
     Diverged {
         /// Simulated time [s].
         time_s: f64,
@@ -45,7 +45,7 @@ pub enum SimError {
     },
     /// The user stopped the run (SIGINT, SIGTERM); the state up to the step
     /// boundary is what an uninterrupted run computes.
-    #[error("interrupted at t = {time_s} s (step {step})")]
+    #[error("interrupted at t = {} s (step {step})", crate::output::time_text(*time_s, 1e-6))]
     Interrupted {
         /// Simulated time [s].
         time_s: f64,
@@ -53,7 +53,7 @@ pub enum SimError {
         step: u64,
     },
     /// The run could not start or its hydraulic link failed.
-    #[error("at t = {time_s} s (step {step}): {message}")]
+    #[error("at t = {} s (step {step}): {message}", crate::output::time_text(*time_s, 1e-6))]
     Setup {
         /// Simulated time [s].
         time_s: f64,

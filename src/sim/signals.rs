@@ -318,6 +318,7 @@ impl Signals {
         let mut header = self.columns.join(",");
         header.push('\n');
         sink.write_line(&header)?;
+        sink.flush()?;
         self.stream = Some(Box::new(Stream {
             precision: sink.precision(),
             sink,
@@ -332,6 +333,12 @@ impl Signals {
     /// memory stays flat however long the run.
     pub fn drop_rows(&mut self) {
         self.drop_rows = true;
+    }
+
+    /// The stream's first write error, if one happened (the run stops on it:
+    /// nothing it computes after could be kept).
+    pub fn stream_error(&self) -> Option<&str> {
+        self.stream.as_ref().and_then(|s| s.error.as_deref())
     }
 
     /// Takes the stream back (to finish it), with the first write error, if any.

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 
-use super::{CaseResult, FORMAT_VERSION, Status, SweepManifest, case_path, read_case};
+use super::{CaseResult, FORMAT_VERSION, Status, SweepManifest, current_case};
 
 /// What a merge wrote.
 #[derive(Debug, Clone, PartialEq)]
@@ -44,15 +44,29 @@ pub fn read_manifest(dir: &Path) -> Result<SweepManifest> {
 pub fn read_results(dir: &Path, m: &SweepManifest) -> Result<Vec<CaseResult>> {
     let mut results = Vec::with_capacity(m.cases.len());
     let mut missing = Vec::new();
+    let mut refused = Vec::new();
     let mut ids: Vec<&String> = m.cases.keys().collect();
     ids.sort();
     for id in ids {
-        match read_case(&case_path(dir, id)) {
-            Some(r) if r.fingerprint == m.fingerprint && r.version == FORMAT_VERSION => {
-                results.push(r);
-            }
-            _ => missing.push(id.as_str()),
+        match current_case(dir, m, id) {
+            Ok(Some(r)) => results.push(r),
+            Ok(None) => missing.push(id.as_str()),
+            Err(why) => refused.push(format!("{id}: {why}")),
         }
+    }
+    if !refused.is_empty() {
+        bail!(
+            "{} of {} case files in {} are not current results of their cases, so nothing was merged:\n  {}\nrun the sweep again: it reruns them",
+            refused.len(),
+            m.cases.len(),
+            dir.join("cases").display(),
+            refused
+                .iter()
+                .take(10)
+                .cloned()
+                .collect::<Vec<_>>()
+                .join("\n  ")
+        );
     }
     if !missing.is_empty() {
         bail!(
@@ -121,6 +135,14 @@ pub fn table(m: &SweepManifest, results: &[CaseResult]) -> String {
 /// Merges `dir`: writes `results.csv` and the operability plots.
 pub fn merge(dir: &Path) -> Result<MergeOutcome> {
     let m = read_manifest(dir)?;
+    // not while a sweep still writes its cases here
+    let _setup = super::FolderLock::exclusive(dir, super::SETUP_LOCK)?;
+    if super::FolderLock::try_exclusive(dir, super::RUN_LOCK)?.is_none() {
+        bail!(
+            "a sweep is still running on {}: merge when it has finished",
+            dir.display()
+        );
+    }
     let results = read_results(dir, &m)?;
     let csv = table(&m, &results);
     let path = dir.join("results.csv");

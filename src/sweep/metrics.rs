@@ -211,6 +211,72 @@ pub struct CaseResult {
     pub metrics: IndexMap<String, String>,
     /// Why the run stopped early, if it did.
     pub message: String,
+    /// FNV-1a 64 (hex) of the result's compact JSON with this field empty:
+    /// a case file edited or damaged after it was written is not counted.
+    #[serde(default)]
+    pub checksum: String,
+}
+
+impl CaseResult {
+    fn digest(&self) -> String {
+        let mut bare = self.clone();
+        bare.checksum.clear();
+        let json = serde_json::to_vec(&bare).unwrap_or_default();
+        format!(
+            "{:016x}",
+            crate::output::fnv1a(&json, crate::output::FNV_OFFSET)
+        )
+    }
+
+    /// Sets the checksum (the last thing before the file is written).
+    pub fn seal(mut self) -> Self {
+        self.checksum = self.digest();
+        self
+    }
+
+    /// Whether this is an intact, current result of case `id` of the sweep
+    /// `m` describes: the reason when not (the case runs again; a merge
+    /// refuses it).
+    pub fn check(&self, m: &SweepManifest, id: &str) -> std::result::Result<(), String> {
+        if self.version != FORMAT_VERSION {
+            return Err(format!("format version {}", self.version));
+        }
+        if self.checksum != self.digest() {
+            return Err("its checksum does not match its contents (edited or damaged)".into());
+        }
+        if self.sweep != m.name || self.fingerprint != m.fingerprint {
+            return Err(format!(
+                "a result of sweep `{}` as it was (fingerprint {}), not of this one",
+                crate::output::escape(&self.sweep),
+                crate::output::escape(&self.fingerprint)
+            ));
+        }
+        if self.id != id {
+            return Err(format!(
+                "it holds case `{}`'s result",
+                crate::output::escape(&self.id)
+            ));
+        }
+        if m.cases.get(id) != Some(&self.params) {
+            return Err("its parameter values are not the case's".into());
+        }
+        if !self.metrics.keys().eq(m.metrics.iter()) {
+            return Err("its metrics are not the sweep's".into());
+        }
+        // the status follows from the metrics and the limits
+        let holds = m.limits.iter().all(|(name, bound)| {
+            let v = self.metrics.get(name).and_then(|t| t.parse::<f64>().ok());
+            bound.holds(v)
+        });
+        let pass = holds && self.message.is_empty();
+        if (self.status == Status::Pass) != pass {
+            return Err(format!(
+                "its status `{}` does not follow from its metrics and the sweep's limits",
+                self.status.word()
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// Runs a case's model to its duration and computes its metrics (`None`:

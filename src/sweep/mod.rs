@@ -40,7 +40,7 @@ const MAX_AXIS_VALUES: usize = 10_000;
 /// The largest sweep file read.
 const MAX_SWEEP_BYTES: u64 = 1 << 20;
 /// Version of the files in a sweep's output folder.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 
 /// The description of a sweep in its output folder (`DIR/sweep.json`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -229,10 +229,82 @@ pub fn case_path(out: &Path, id: &str) -> PathBuf {
     out.join("cases").join(format!("{id}.json"))
 }
 
-/// Reads a case result; `None` when absent or not readable as one.
-pub fn read_case(path: &Path) -> Option<CaseResult> {
-    let bytes = crate::output::read_bytes_limited(path, 1 << 20).ok()?;
-    serde_json::from_slice(&bytes).ok()
+/// Case `id`'s result in `out` as it must be to count: `Ok(None)` when there
+/// is none, `Err(why)` when the file is there but is not an intact, current
+/// result of that case of the sweep `m` describes ([`CaseResult::check`]).
+pub fn current_case(
+    out: &Path,
+    m: &SweepManifest,
+    id: &str,
+) -> std::result::Result<Option<CaseResult>, String> {
+    let path = case_path(out, id);
+    if !path.exists() {
+        return Ok(None);
+    }
+    let bytes = crate::output::read_bytes_limited(&path, 1 << 20).map_err(|e| format!("{e:#}"))?;
+    let r: CaseResult =
+        serde_json::from_slice(&bytes).map_err(|e| format!("not a case result: {e}"))?;
+    r.check(m, id)?;
+    Ok(Some(r))
+}
+
+/// The lock file a sweep holds (shared) while it runs in its folder.
+pub(crate) const RUN_LOCK: &str = ".running.lock";
+/// The lock file held (exclusive) while a sweep claims its folder or a merge
+/// reads it.
+pub(crate) const SETUP_LOCK: &str = ".setup.lock";
+
+/// An advisory lock on a file of a sweep folder (flock: the OS releases it
+/// when the process ends, however it ends).
+pub(crate) struct FolderLock(std::fs::File, PathBuf);
+
+impl FolderLock {
+    fn open(dir: &Path, name: &str) -> Result<(std::fs::File, PathBuf)> {
+        let path = dir.join(name);
+        let f = std::fs::OpenOptions::new()
+            .create(true)
+            .truncate(false)
+            .read(true)
+            .write(true)
+            .open(&path)
+            .with_context(|| format!("cannot open the lock file {}", path.display()))?;
+        Ok((f, path))
+    }
+
+    /// Waits for the lock (held briefly by whoever has it).
+    pub(crate) fn exclusive(dir: &Path, name: &str) -> Result<Self> {
+        let (f, path) = Self::open(dir, name)?;
+        f.lock()
+            .with_context(|| format!("cannot lock {}", path.display()))?;
+        Ok(Self(f, path))
+    }
+
+    /// The lock if nobody holds it, else `None`.
+    pub(crate) fn try_exclusive(dir: &Path, name: &str) -> Result<Option<Self>> {
+        let (f, path) = Self::open(dir, name)?;
+        match f.try_lock() {
+            Ok(()) => Ok(Some(Self(f, path))),
+            Err(std::fs::TryLockError::WouldBlock) => Ok(None),
+            Err(std::fs::TryLockError::Error(e)) => {
+                Err(e).with_context(|| format!("cannot lock {}", path.display()))
+            }
+        }
+    }
+
+    fn shared(dir: &Path, name: &str) -> Result<Self> {
+        let (f, path) = Self::open(dir, name)?;
+        f.lock_shared()
+            .with_context(|| format!("cannot lock {}", path.display()))?;
+        Ok(Self(f, path))
+    }
+
+    /// The same lock, shared (under the setup lock, so nobody slips in).
+    fn into_shared(self) -> Result<Self> {
+        self.0
+            .lock_shared()
+            .with_context(|| format!("cannot lock {}", self.1.display()))?;
+        Ok(self)
+    }
 }
 
 /// `cranetwin sweep`: runs this shard's cases not yet done, `jobs` at a time,
@@ -248,6 +320,28 @@ pub fn run(req: &SweepRequest<'_>) -> Result<SweepOutcome> {
         .unwrap_or_else(|| Path::new("out").join("sweeps").join(&sweep.name));
     let manifest = sweep.manifest()?;
     let manifest_path = out.join("sweep.json");
+    std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
+    // held to the end of the run: the folder is this sweep's (shards of the
+    // same sweep share it)
+    let setup = FolderLock::exclusive(&out, SETUP_LOCK)?;
+    let running = match FolderLock::try_exclusive(&out, RUN_LOCK)? {
+        Some(alone) => alone.into_shared()?,
+        None => {
+            // another process is running a sweep here: join it only if it
+            // is this sweep (another shard), never replace its description
+            let same = crate::output::read_bytes_limited(&manifest_path, 64 << 20)
+                .ok()
+                .and_then(|b| serde_json::from_slice::<SweepManifest>(&b).ok())
+                .is_some_and(|m| m.name == manifest.name && m.fingerprint == manifest.fingerprint);
+            if !same {
+                bail!(
+                    "another sweep is running on {} (its sweep.json is not this sweep's); wait for it or choose another --out",
+                    out.display()
+                );
+            }
+            FolderLock::shared(&out, RUN_LOCK)?
+        }
+    };
     if let Ok(bytes) = crate::output::read_bytes_limited(&manifest_path, 64 << 20) {
         let old: SweepManifest = serde_json::from_slice(&bytes).with_context(|| {
             format!(
@@ -268,6 +362,7 @@ pub fn run(req: &SweepRequest<'_>) -> Result<SweepOutcome> {
     crate::output::write_atomic(&manifest_path, json.as_bytes())?;
     std::fs::create_dir_all(out.join("cases"))
         .with_context(|| format!("cannot create {}", out.join("cases").display()))?;
+    drop(setup);
 
     let cases = sweep.cases()?;
     let mine: Vec<&Case> = cases
@@ -276,14 +371,25 @@ pub fn run(req: &SweepRequest<'_>) -> Result<SweepOutcome> {
         .filter(|(i, _)| req.shard.takes(*i))
         .map(|(_, c)| c)
         .collect();
+    let mut not_current = Vec::new();
     let todo: Vec<&Case> = mine
         .iter()
         .copied()
-        .filter(|c| {
-            read_case(&case_path(&out, &c.id))
-                .is_none_or(|r| r.fingerprint != sweep.fingerprint || r.version != FORMAT_VERSION)
+        .filter(|c| match current_case(&out, &manifest, &c.id) {
+            Ok(Some(_)) => false,
+            Ok(None) => true,
+            Err(why) => {
+                not_current.push(format!("{}: {why}", c.id));
+                true
+            }
         })
         .collect();
+    if let Some(first) = not_current.first() {
+        (req.report)(&format!(
+            "{} case file(s) are not current results and run again (e.g. {first})",
+            not_current.len()
+        ));
+    }
     let skipped = mine.len() - todo.len();
     (req.report)(&format!(
         "sweep `{}`: {} cases, shard {}/{} has {}: {} done before, {} to run on {} job(s)",
@@ -338,6 +444,7 @@ pub fn run(req: &SweepRequest<'_>) -> Result<SweepOutcome> {
         }
     });
     let ran = finished.load(Ordering::Relaxed);
+    drop(running);
     Ok(SweepOutcome {
         in_shard: mine.len(),
         skipped,
@@ -384,7 +491,9 @@ fn run_one(
             .map(|(&m, v)| (METRICS[m].name.to_string(), num_text(*v)))
             .collect(),
         message,
-    };
+        checksum: String::new(),
+    }
+    .seal();
     let json = serde_json::to_string_pretty(&result)? + "\n";
     crate::output::write_atomic(&case_path(out, &case.id), json.as_bytes())?;
     Ok(Some(result))

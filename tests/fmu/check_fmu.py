@@ -12,6 +12,8 @@ usage: check_fmu.py FMU OUTDIR
    the outputs bit for bit.
 5. A communication step that is not a whole number of mechanics steps is an
    error (fmi2Error), not a crash, and the instance goes on afterwards.
+6. A fixed parameter set after fmi2ExitInitializationMode: fmi2Error, the
+   value unchanged, and the instance goes on.
 Prints one line per check; exits 1 on the first failure.
 """
 import sys
@@ -135,6 +137,20 @@ except Exception as e:  # fmpy raises FMICallException for fmi2Error
         fail(f"unexpected exception {e!r}")
 c.doStep(currentCommunicationPoint=t, communicationStepSize=H)
 print("bad step: refused with fmi2Error, the instance goes on")
+
+# a fixed parameter set after initialisation: refused, the instance goes on
+t += H
+try:
+    c.setReal([vr["payload_mass_kg"]], [9000.0])
+    fail("a fixed parameter was set after fmi2ExitInitializationMode")
+except Exception as e:
+    if "Error" not in str(e) and "error" not in str(e) and "3" not in str(e):
+        fail(f"unexpected exception {e!r}")
+before = c.getReal([vr["main_x"]])
+c.doStep(currentCommunicationPoint=t, communicationStepSize=H)
+if c.getReal([vr["payload_mass_kg"]]) == [9000.0] or not np.isfinite(before[0]):
+    fail("the refused parameter reached the model")
+print("fixed parameter after initialisation: refused with fmi2Error, the instance goes on")
 c.terminate()
 c.freeInstance()
 print("all FMU checks passed")

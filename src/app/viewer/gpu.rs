@@ -239,7 +239,7 @@ impl Viewer {
             }
             drop(data);
             crate::output::write_png_rgb(path, w, h, &rgb)?;
-            println!("screenshot {}", path.display());
+            crate::output::say(&format!("screenshot {}", path.display()));
         } else if let Some(path) = &shot {
             tracing::warn!(
                 "this surface cannot be read back; no screenshot {}",

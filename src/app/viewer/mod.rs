@@ -65,6 +65,9 @@ pub struct ViewRequest {
     pub log_commands: Option<PathBuf>,
     /// Record the session as an MP4 (frames at 30 per simulated second, without the HMI).
     pub record: Option<PathBuf>,
+    /// Closes the window as its close button does when set (SIGINT, SIGTERM):
+    /// the session's outputs are written.
+    pub interrupt: Option<Arc<std::sync::atomic::AtomicBool>>,
 }
 
 /// Frames per simulated second of `--record`.
@@ -195,6 +198,16 @@ fn new_sim(model: &Arc<Model>) -> Result<Sim> {
 impl Viewer {
     /// Loads the scene and prepares the simulation (the window opens on resume).
     pub fn new(req: ViewRequest) -> Result<Self> {
+        let outputs: Vec<(&str, &std::path::Path)> = [
+            ("--signals", req.signals.as_ref()),
+            ("--log-commands", req.log_commands.as_ref()),
+            ("--record", req.record.as_ref()),
+            ("--screenshot", req.screenshot.as_ref()),
+        ]
+        .into_iter()
+        .filter_map(|(w, p)| Some((w, p?.as_path())))
+        .collect();
+        crate::output::refuse_aliases(&[("scene", &req.scene)], &outputs)?;
         let model = Arc::new(crate::scene::load(&req.scene)?);
         if !matches!(model.plant, crate::model::Plant::Crane(_)) {
             return Err(anyhow!(
@@ -662,6 +675,15 @@ impl Viewer {
 
 impl ApplicationHandler for Viewer {
     fn about_to_wait(&mut self, event_loop: &ActiveEventLoop) {
+        if self
+            .req
+            .interrupt
+            .as_ref()
+            .is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed))
+        {
+            event_loop.exit();
+            return;
+        }
         if self.idle() {
             // look at the gamepad a few times a second; draw on events only
             event_loop.set_control_flow(ControlFlow::WaitUntil(
@@ -780,13 +802,14 @@ pub fn view(req: ViewRequest) -> Result<()> {
         let initial = viewer.sim.initial.clone();
         viewer.jump_to(&initial)?;
     }
-    event_loop
-        .run_app(&mut viewer)
-        .context("the window's event loop failed")?;
+    let polling = super::interrupt::polling();
+    let ran = event_loop.run_app(&mut viewer);
+    drop(polling);
+    ran.context("the window's event loop failed")?;
     if let Some(mut r) = viewer.recorder.take() {
         r.finish()?;
         if let Some(p) = &viewer.req.record {
-            println!("wrote {} ({} frames)", p.display(), r.frames);
+            crate::output::say(&format!("wrote {} ({} frames)", p.display(), r.frames));
         }
     }
     if let Some(path) = &viewer.req.signals {
@@ -798,11 +821,11 @@ pub fn view(req: ViewRequest) -> Result<()> {
                 .to_csv_at(crate::sim::signals::CsvPrecision::default())
                 .as_bytes(),
         )?;
-        println!("wrote {}", path.display());
+        crate::output::say(&format!("wrote {}", path.display()));
     }
     if let Some(path) = &viewer.req.log_commands {
         crate::output::write_atomic(path, viewer.sim.command_log.to_csv().as_bytes())?;
-        println!("wrote {}", path.display());
+        crate::output::say(&format!("wrote {}", path.display()));
     }
     match viewer.error.take() {
         Some(e) => Err(e),

@@ -225,17 +225,47 @@ pub(super) fn actuator(
         params,
         count: role.map_or(1, |r| r.count),
         command,
-        initial_pressure_a_pa: c.non_negative(
-            p("initial_pressure_a_pa"),
+        initial_pressure_a_pa: initial_pressure(
+            c,
+            name,
+            "a",
             a.initial_pressure_a_pa,
-            0.0,
+            supply_pressure_pa,
         ),
-        initial_pressure_b_pa: c.non_negative(
-            p("initial_pressure_b_pa"),
+        initial_pressure_b_pa: initial_pressure(
+            c,
+            name,
+            "b",
             a.initial_pressure_b_pa,
-            0.0,
+            supply_pressure_pa,
         ),
     })
+}
+
+/// A chamber's initial pressure: at most the pressure at which a run stops
+/// as diverged (it would stop at its first step, blaming the valve).
+fn initial_pressure(
+    c: &mut Checker<'_, '_>,
+    name: &str,
+    side: &str,
+    value: Option<f64>,
+    supply_pressure_pa: f64,
+) -> f64 {
+    let key = format!("initial_pressure_{side}_pa");
+    let p = c.non_negative(key_path!["actuators", name, key.as_str()], value, 0.0);
+    let most = crate::model::DIVERGED_PRESSURE_FACTOR * supply_pressure_pa;
+    if p > most {
+        c.error(
+            key_path!["actuators", name, key.as_str()],
+            format!(
+                "{:.0} bar is above {}× the supply pressure ({:.0} bar), where a run stops as diverged: it would stop at its first step",
+                p / 1e5,
+                crate::model::DIVERGED_PRESSURE_FACTOR,
+                most / 1e5
+            ),
+        );
+    }
+    p
 }
 
 fn valve(c: &mut Checker<'_, '_>, name: &str, a: &ActuatorSpec) -> ValveParams {

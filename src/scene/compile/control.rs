@@ -93,6 +93,12 @@ pub(super) fn control(
             Vertical::Winch
         }
     };
+    if s.rope_gain_per_s.is_some() && vertical != Vertical::Winch {
+        c.error(
+            cp("rope_gain_per_s"),
+            "rope_gain_per_s is the winch's gain under vertical = \"winch\"; without it nothing reads it",
+        );
+    }
     let mut path = Vec::new();
     if let Some(rows) = &s.path {
         if rows.len() > MAX_TABLE_POINTS {
@@ -103,10 +109,14 @@ pub(super) fn control(
             let pos: [f64; 3] = std::array::from_fn(|k| {
                 c.finite(key_path!["control", "path", i, k + 1], Some(r[k + 1]), 0.0)
             });
-            if path.last().is_some_and(|w: &Waypoint| w.t_s > t) {
+            if let Some(last) = path.last().map(|w: &Waypoint| w.t_s)
+                && last >= t
+            {
                 c.error(
                     key_path!["control", "path", i],
-                    "path times must not decrease",
+                    format!(
+                        "path times must increase: this waypoint's t = {t} s is not after the previous one's ({last} s)"
+                    ),
                 );
             }
             path.push(Waypoint {
@@ -126,7 +136,7 @@ pub(super) fn control(
                 .sqrt();
             let span = w[1].t_s - w[0].t_s;
             let need = crate::control::segment_min_accel_m_s2(d, span);
-            if d > 0.0 && (span <= 0.0 || need > a) {
+            if d > 0.0 && span > 0.0 && need > a {
                 c.error(
                     key_path!["control", "path", i + 1],
                     format!(

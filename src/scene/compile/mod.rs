@@ -75,13 +75,19 @@ impl Checker<'_, '_> {
             bounds.map_or(1.0, |(lo, hi, _)| if ok(lo) { lo } else { hi })
         };
         if !ok(v) {
-            self.error(path, format!("must be {what}, got {v}"));
+            self.error(
+                path,
+                format!("must be {what}, got {}", crate::output::number(v)),
+            );
             return stand_in;
         }
         if let Some((lo, hi, why)) = bounds
             && !(lo..=hi).contains(&v)
         {
-            self.error(path, format!("{v} is out of range: {why}"));
+            self.error(
+                path,
+                format!("{} is out of range: {why}", crate::output::number(v)),
+            );
             return stand_in;
         }
         v
@@ -130,7 +136,10 @@ impl Checker<'_, '_> {
         if !(value.is_finite() && (-1.0..=1.0).contains(&value)) {
             self.error(
                 path,
-                format!("valve command must be a finite number in [-1, 1], got {value}"),
+                format!(
+                    "valve command must be a finite number in [-1, 1], got {}",
+                    crate::output::number(value)
+                ),
             );
             return 0.0;
         }
@@ -261,7 +270,8 @@ pub fn compile(
             key_path!["hpu", "tank_pressure_pa"],
             format!(
                 "tank pressure {} Pa must be below supply pressure {} Pa",
-                hpu.tank_pressure_pa, hpu.supply_pressure_pa
+                crate::output::number(hpu.tank_pressure_pa),
+                crate::output::number(hpu.supply_pressure_pa)
             ),
         );
     }
@@ -318,6 +328,22 @@ pub fn compile(
         }
         if let Some(a) = actuator(&mut c, name, spec, None, hpu.supply_pressure_pa) {
             actuators.push(a);
+        }
+    }
+
+    // a relief opens above the tank pressure (it relieves to tank)
+    for a in &actuators {
+        if let Some(l) = a.params.limits()
+            && l.relief_pressure_pa <= hpu.tank_pressure_pa
+        {
+            c.error(
+                key_path!["actuators", a.name.as_str(), "relief", "relief_pressure_pa"],
+                format!(
+                    "{} Pa is not above the tank pressure ({} Pa): a relief valve relieves to tank, so it could never close",
+                    crate::output::number(l.relief_pressure_pa),
+                    crate::output::number(hpu.tank_pressure_pa)
+                ),
+            );
         }
     }
 

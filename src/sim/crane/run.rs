@@ -103,6 +103,17 @@ pub fn run(model: &Model, options: &mut RunOptions<'_>) -> Result<Signals, (Sign
             observe: false,
         };
         if let Err(e) = stepper.step(&mut io) {
+            // a wait inside the step (lockstep: the controller) ended by the
+            // interrupt: the step did not happen
+            if options.interrupted() {
+                return Err((
+                    signals,
+                    SimError::Interrupted {
+                        time_s: stepper.time_s(),
+                        step,
+                    },
+                ));
+            }
             if let Some(x) = options.external.as_deref() {
                 let (time_s, step) = e.place();
                 x.report_error(step, time_s);
@@ -113,6 +124,17 @@ pub fn run(model: &Model, options: &mut RunOptions<'_>) -> Result<Signals, (Sign
         }
         if step.is_multiple_of(per_row) {
             (options.progress)((step - first_step) as f64 / span);
+            if let Some(e) = signals.stream_error() {
+                let message = format!("the signals could not be written, so the run stopped: {e}");
+                return Err((
+                    signals,
+                    SimError::Setup {
+                        time_s: stepper.time_s(),
+                        step: stepper.step_index(),
+                        message,
+                    },
+                ));
+            }
         }
         if last {
             signals.landings = stepper.landings().to_vec();

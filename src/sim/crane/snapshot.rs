@@ -1,5 +1,5 @@
 //! The twin's state as a value ([`Snapshot`]) and its file: magic, format
-//! version, the fingerprint of the dynamics it belongs to.
+//! version, the fingerprint of the dynamics it belongs to, a checksum.
 #[allow(clippy::wildcard_imports)]
 use super::*;
 
@@ -28,7 +28,7 @@ pub struct Snapshot {
 /// The first bytes of a state file.
 pub const SNAPSHOT_MAGIC: &[u8; 16] = b"cranetwin-state\n";
 /// The state file format's version; another is refused.
-pub const SNAPSHOT_VERSION: u32 = 5;
+pub const SNAPSHOT_VERSION: u32 = 6;
 
 /// A fingerprint of everything in a model that shapes its dynamics (not its
 /// name, cameras or duration): a state file is only valid for the same one.
@@ -60,8 +60,10 @@ impl Snapshot {
         self.step as f64 * model.solver.mechanics_step_s
     }
 
-    /// The state file: magic, format version, then the state with the model's
-    /// fingerprint.
+    /// The state file: magic, format version, the state with the model's
+    /// fingerprint (postcard), then a checksum of everything before it
+    /// (FNV-1a 64, little-endian: any changed byte is detected, and a random
+    /// damage escapes it with a probability of 2⁻⁶⁴).
     pub fn to_bytes(&self, model: &Model) -> Result<Vec<u8>> {
         let mut out = SNAPSHOT_MAGIC.to_vec();
         out.extend_from_slice(&SNAPSHOT_VERSION.to_le_bytes());
@@ -79,6 +81,8 @@ impl Snapshot {
         })
         .map_err(|e| anyhow!("cannot encode the state: {e}"))?;
         out.extend_from_slice(&body);
+        let sum = crate::output::fnv1a(&out, crate::output::FNV_OFFSET);
+        out.extend_from_slice(&sum.to_le_bytes());
         Ok(out)
     }
 
@@ -97,7 +101,18 @@ impl Snapshot {
                 "state file format version {version}; this cranetwin reads version {SNAPSHOT_VERSION}"
             ));
         }
-        let f: SnapshotFile = postcard::from_bytes(&bytes[head + 4..])
+        let Some(end) = bytes.len().checked_sub(8).filter(|e| *e >= head + 4) else {
+            return Err(anyhow!("the state file is truncated (no checksum)"));
+        };
+        let mut sum = [0u8; 8];
+        sum.copy_from_slice(&bytes[end..]);
+        if u64::from_le_bytes(sum) != crate::output::fnv1a(&bytes[..end], crate::output::FNV_OFFSET)
+        {
+            return Err(anyhow!(
+                "the state file is damaged: its checksum does not match its contents (changed or truncated since it was written)"
+            ));
+        }
+        let f: SnapshotFile = postcard::from_bytes(&bytes[head + 4..end])
             .map_err(|e| anyhow!("the state file is damaged: {e}"))?;
         if f.fingerprint != dynamics_fingerprint(model)
             || f.mechanics_step_s != model.solver.mechanics_step_s
