@@ -625,13 +625,15 @@ fn two_sigints_in_a_row_still_keep_the_signals() {
         "run".as_ref(),
         s.as_os_str(),
         "--duration".as_ref(),
-        "600".as_ref(),
+        "3000".as_ref(),
         "--signals".as_ref(),
         csv.as_os_str(),
     ]);
-    std::thread::sleep(Duration::from_secs(2));
+    // tens of MB by then: the finish (flush, sync, rename) takes long enough
+    // for the second signal to arrive during it
+    std::thread::sleep(Duration::from_secs(4));
     kill("-INT", child.id());
-    std::thread::sleep(Duration::from_millis(2));
+    std::thread::sleep(Duration::from_millis(1));
     kill("-INT", child.id());
     let (code, out) = ends_within(child, Duration::from_secs(5), "double Ctrl-C");
     assert_eq!(code, Some(130), "{out}");

@@ -468,3 +468,55 @@ fn the_python_square_client_draws_a_square_through_the_tool_point_service() {
         "square {dx} × {dz} m"
     );
 }
+
+/// Hardening II row 12: a controller flooding a lockstep twin with commands
+/// far ahead of its steps fills a bounded queue (4096), and the rest are
+/// rejected and counted (the queue grew without bound: RSS 18.6 → 22.3 MB
+/// and rising in 20 s).
+#[test]
+fn a_command_flood_in_lockstep_is_bounded_and_counted() {
+    let instance = format!("flood{}", std::process::id());
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/default.toml");
+    let mut twin = external_twin(&scene, &instance)
+        .args(["--lockstep", "--duration", "3000", "--watchdog-ms", "5000"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("twin starts");
+    let _guard = KillOnDrop(twin.id());
+    std::thread::sleep(Duration::from_millis(500));
+    let ctl = Controller::connect(&instance).expect("controller");
+    let valve = |command| ValveCommandMsg {
+        command,
+        enabled: 1,
+        reserved: 0,
+    };
+    let deadline = Instant::now() + Duration::from_secs(30);
+    let mut seq = 0u64;
+    let mut rejected = 0u64;
+    while rejected == 0 {
+        assert!(
+            Instant::now() < deadline,
+            "nothing rejected after {seq} commands"
+        );
+        for _ in 0..256 {
+            seq += 1;
+            ctl.send(CommandMsg {
+                layout_version: LAYOUT_VERSION,
+                // each in force for 1000 steps: far more than the twin can take
+                steps: 1000,
+                sequence: seq,
+                sender_time_ns: 0,
+                valves: [valve(0.0); 4],
+            })
+            .expect("send");
+        }
+        while let Some(s) = ctl.state().expect("receive") {
+            rejected = rejected.max(s.rejected_commands);
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    assert!(seq > 4096, "rejected after only {seq} commands");
+    twin.kill().expect("kill");
+    twin.wait().expect("reaped");
+}
