@@ -55,6 +55,8 @@ enum ControlArg {
     Scene,
     /// Commands from the iceoryx2 service cranetwin/INSTANCE/commands.
     External,
+    /// A Beckhoff TwinCAT PLC over ADS (--ads-route; docs/plc.md).
+    Ads,
 }
 
 /// `--csv-digits`: `exact` or a number of significant digits in range.
@@ -180,6 +182,23 @@ enum Command {
         /// Instance name in the IPC service names (cranetwin/INSTANCE/...).
         #[arg(long, value_name = "NAME", default_value = "default")]
         instance: String,
+        /// --control ads: the PLC, HOST[:TCPPORT]/AMSNETID:AMSPORT (TwinCAT 3 PLC 1: port 851).
+        #[arg(long, value_name = "ROUTE")]
+        ads_route: Option<String>,
+        /// --control ads: rename or leave out symbols ([symbols] KEY = "NAME" or "").
+        #[arg(long, value_name = "FILE.toml", requires = "ads_route")]
+        ads_map: Option<PathBuf>,
+        /// --control ads: the twin's AMS NetID (its route's entry on the PLC).
+        #[arg(long, value_name = "NETID", requires = "ads_route")]
+        ads_local_netid: Option<String>,
+        /// --control ads: the PLC cycle [ms], a whole number of mechanics steps.
+        #[arg(
+            long,
+            value_name = "MS",
+            default_value_t = 1.0,
+            allow_negative_numbers = true
+        )]
+        ads_cycle_ms: f64,
         /// Pace the physics step to the wall clock (watchdog in wall time).
         #[arg(long, conflicts_with = "lockstep")]
         realtime: bool,
@@ -459,6 +478,10 @@ fn main() -> ExitCode {
             assets,
             control,
             instance,
+            ads_route,
+            ads_map,
+            ads_local_netid,
+            ads_cycle_ms,
             realtime,
             lockstep,
             watchdog_ms,
@@ -478,6 +501,26 @@ fn main() -> ExitCode {
             .map(app::parse_size)
             .transpose()
             .and_then(|size| {
+                if (control == ControlArg::Ads) != ads_route.is_some() {
+                    anyhow::bail!("--control ads and --ads-route ROUTE go together");
+                }
+                let ads = ads_route.map(|route| cranetwin::ipc::ads::AdsConfig {
+                    route,
+                    map: ads_map,
+                    local_netid: ads_local_netid,
+                    pacing: if lockstep {
+                        cranetwin::ipc::control::Pacing::Lockstep
+                    } else {
+                        cranetwin::ipc::control::Pacing::Realtime
+                    },
+                    cycle_s: ads_cycle_ms / 1000.0,
+                    watchdog_s: watchdog_ms / 1000.0,
+                    startup_timeout_s,
+                    rt_priority,
+                    pin_cpu,
+                    dt_s: 1e-3,
+                    interrupt: Some(Arc::clone(&interrupt)),
+                });
                 app::run(&app::RunRequest {
                     scene,
                     duration_s: duration,
@@ -510,6 +553,7 @@ fn main() -> ExitCode {
                             interrupt: Some(Arc::clone(&interrupt)),
                         }
                     }),
+                    ads,
                     latency_csv: latency,
                     replay,
                     save_state,

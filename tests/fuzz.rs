@@ -144,3 +144,108 @@ proptest! {
         );
     }
 }
+
+/// A state file of the default scene after 50 steps, and its model.
+fn state_file() -> &'static (cranetwin::model::Model, Vec<u8>) {
+    static STATE: std::sync::OnceLock<(cranetwin::model::Model, Vec<u8>)> =
+        std::sync::OnceLock::new();
+    STATE.get_or_init(|| {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/default.toml");
+        let model = cranetwin::scene::load(&path).expect("scene");
+        let mut s = cranetwin::sim::crane::Stepper::new(std::sync::Arc::new(model.clone()))
+            .expect("stepper");
+        for _ in 0..50 {
+            s.step(&mut cranetwin::sim::crane::StepIo::default())
+                .expect("step");
+        }
+        let bytes = s
+            .snapshot()
+            .expect("snapshot")
+            .to_bytes(&model)
+            .expect("bytes");
+        (model, bytes)
+    })
+}
+
+/// A sweep's description and one sealed case file of it (as JSON text).
+fn case_file() -> (cranetwin::sweep::SweepManifest, String) {
+    let manifest: cranetwin::sweep::SweepManifest = serde_json::from_str(
+        r#"{"version": 2, "name": "s", "description": "", "fingerprint": "f0",
+            "axes": ["sea.hs_m"], "metrics": ["max_chamber_pressure_bar", "slack_events"],
+            "limits": {"max_chamber_pressure_bar": {"Max": 300.0}},
+            "cases": {"c1": {"sea.hs_m": "1.5"}}}"#,
+    )
+    .expect("manifest");
+    let r: cranetwin::sweep::CaseResult = serde_json::from_str(
+        r#"{"version": 2, "sweep": "s", "fingerprint": "f0", "id": "c1",
+            "params": {"sea.hs_m": "1.5"}, "status": "pass", "limiting": "max_chamber_pressure_bar",
+            "utilisation": "0.9", "metrics": {"max_chamber_pressure_bar": "270", "slack_events": "0"},
+            "message": ""}"#,
+    )
+    .expect("case");
+    let r = r.seal();
+    r.check(&manifest, "c1").expect("the honest file passes");
+    (manifest, serde_json::to_string_pretty(&r).expect("json"))
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 1500, ..ProptestConfig::default() })]
+
+    /// A state file with bytes overwritten, cut or appended never panics the
+    /// reader, and is accepted only if nothing changed (the checksum).
+    #[test]
+    fn damaged_state_files_are_refused_never_misread(
+        at in 0usize..1_000_000,
+        bytes in proptest::collection::vec(any::<u8>(), 0..8),
+        cut in proptest::option::of(0usize..1_000_000),
+        append in proptest::collection::vec(any::<u8>(), 0..4),
+    ) {
+        let (model, clean) = state_file();
+        let mut b = clean.clone();
+        let at = at % b.len();
+        for (k, x) in bytes.iter().enumerate() {
+            if let Some(slot) = b.get_mut(at + k) {
+                *slot = *x;
+            }
+        }
+        if let Some(c) = cut {
+            b.truncate(c % (clean.len() + 1));
+        }
+        b.extend_from_slice(&append);
+        let read = cranetwin::sim::crane::Snapshot::from_bytes(&b, model);
+        prop_assert_eq!(read.is_ok(), b == *clean);
+    }
+
+    /// Arbitrary bytes behind a valid head are refused, never a panic or a
+    /// huge allocation.
+    #[test]
+    fn arbitrary_state_bodies_are_refused(body in proptest::collection::vec(any::<u8>(), 0..600)) {
+        let (model, clean) = state_file();
+        let mut b = clean[..20].to_vec();
+        b.extend_from_slice(&body);
+        prop_assert!(cranetwin::sim::crane::Snapshot::from_bytes(&b, model).is_err());
+    }
+
+    /// A case file with its text changed anywhere is either not a case
+    /// result or refused by the check — unless the change left its meaning
+    /// (whitespace): it is never counted with other values.
+    #[test]
+    fn changed_case_files_are_refused_or_unchanged(
+        at in 0usize..100_000,
+        with in "[ -~]{0,6}",
+        delete in 0usize..6,
+    ) {
+        let (manifest, text) = case_file();
+        let original: cranetwin::sweep::CaseResult = serde_json::from_str(&text).expect("json");
+        let mut chars: Vec<char> = text.chars().collect();
+        let at = at % chars.len();
+        let end = (at + delete).min(chars.len());
+        chars.splice(at..end, with.chars());
+        let changed: String = chars.into_iter().collect();
+        if let Ok(r) = serde_json::from_str::<cranetwin::sweep::CaseResult>(&changed)
+            && r.check(&manifest, "c1").is_ok()
+        {
+            prop_assert_eq!(r, original);
+        }
+    }
+}

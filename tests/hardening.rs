@@ -314,13 +314,15 @@ fn unwritable_outputs_are_found_before_the_run_and_devices_stay_devices() {
         Duration::from_secs(30),
     );
     assert_eq!(code, Some(0), "{out}");
-    // a full device: a clear write error, and it too stays a device
-    let (code, out, _) = run_bin(
-        &["run", d, "--duration", "0.2", "--signals", "/dev/full"],
-        Duration::from_secs(30),
+    // a full device: a clear write error at the start (the header is
+    // flushed), not after a 600 s run, and it too stays a device
+    let (code, out, took) = run_bin(
+        &["run", d, "--duration", "600", "--signals", "/dev/full"],
+        Duration::from_secs(60),
     );
     assert_eq!(code, Some(1), "{out}");
     assert!(out.contains("cannot write /dev/full"), "{out}");
+    assert!(took < Duration::from_secs(3), "refused after {took:?}");
     for dev in ["/dev/null", "/dev/full"] {
         let meta = std::fs::metadata(dev).expect("device");
         assert!(
@@ -744,6 +746,31 @@ fn user_text_in_every_message_is_escaped() {
     let d = d.to_str().expect("utf8");
     let frames = dir.path().join("frames");
     let frames = frames.to_str().expect("utf8");
+    // a sweep's case labels (its axis values) in the progress lines
+    let sweep = dir.path().join("sw.toml");
+    std::fs::write(
+        &sweep,
+        format!(
+            "[sweep]\nname = \"esc\"\nscene = \"{d}\"\nmetrics = [\"diverged\"]\n[set]\n\"scene.duration_s\" = 0.05\n[axes]\n\"scene.name\" = [\"a\\u001b[2J\\u2028b\"]\n"
+        ),
+    )
+    .expect("write");
+    let sweep_out = dir.path().join("sw");
+    let (code, out, _) = run_bin(
+        &[
+            "sweep",
+            sweep.to_str().expect("utf8"),
+            "--out",
+            sweep_out.to_str().expect("utf8"),
+        ],
+        Duration::from_secs(60),
+    );
+    assert_eq!(code, Some(0), "{out}");
+    assert!(
+        out.contains("\\u{1b}"),
+        "the label is shown, escaped: {out}"
+    );
+    assert!(!out.contains(raw), "raw text in a case label: {out:?}");
     for args in [
         vec![
             "run",
@@ -838,6 +865,28 @@ fn the_small_refusals_are_clear() {
     );
     assert_eq!(code, Some(1), "{out}");
     assert_eq!(out.matches("UTF-8").count(), 1, "{out}");
+    // a sweep naming a file that is not a scene: where, never its text
+    let secret = dir.path().join("shadow");
+    std::fs::write(&secret, "root:$6$SECRETHASH:19000:0:99999:7:::\n").expect("write");
+    let sweep = dir.path().join("s.toml");
+    std::fs::write(
+        &sweep,
+        "[sweep]\nname = \"x\"\nscene = \"shadow\"\nmetrics = [\"diverged\"]\n[axes]\n\"sea.hs_m\" = [0.5]\n",
+    )
+    .expect("write");
+    let out_dir = dir.path().join("out");
+    let (code, out, _) = run_bin(
+        &[
+            "sweep",
+            sweep.to_str().expect("utf8"),
+            "--out",
+            out_dir.to_str().expect("utf8"),
+        ],
+        Duration::from_secs(10),
+    );
+    assert_eq!(code, Some(1), "{out}");
+    assert!(out.contains("shadow:1:"), "{out}");
+    assert!(!out.contains("SECRETHASH"), "the file's text echoed: {out}");
     // resuming a state with less than an output interval left to run
     let state = dir.path().join("s.bin");
     let s = state.to_str().expect("utf8");

@@ -520,3 +520,31 @@ fn a_command_flood_in_lockstep_is_bounded_and_counted() {
     twin.kill().expect("kill");
     twin.wait().expect("reaped");
 }
+
+/// The ADS link against pyads' ADS test server as the PLC (tests/plc/ads_plc.py,
+/// docs/plc.md): a Python PLC program's P loop raises the boom through the
+/// twin, the sensor symbols it reads equal the CSV bit for bit, lockstep on
+/// the heartbeat twice gives identical signals, the watchdog trips when the
+/// heartbeat stops, a missing or mistyped symbol is refused before the run.
+#[test]
+fn a_plc_over_ads_drives_the_twin() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let out = Command::new("python3")
+        .arg(repo.join("tests/plc/ads_plc.py"))
+        .arg(env!("CARGO_BIN_EXE_cranetwin"))
+        .arg(repo.join("scenes/default.toml"))
+        .arg(dir.path())
+        .output()
+        .expect("python3 (make python-deps installs pyads)");
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        out.status.success() && text.contains("all ADS checks passed"),
+        "{text}"
+    );
+    println!("{text}");
+}

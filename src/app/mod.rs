@@ -45,6 +45,8 @@ pub struct RunRequest {
     pub assets: Option<PathBuf>,
     /// External control over iceoryx2 instead of the scene's command programs.
     pub control: Option<crate::ipc::control::ControlConfig>,
+    /// A PLC over ADS as the controller (`--control ads`).
+    pub ads: Option<crate::ipc::ads::AdsConfig>,
     /// Real-time runs: where to write the per-step latency CSV.
     pub latency_csv: Option<PathBuf>,
     /// Replay a viewer's command log (`step,main,knuckle,slew`) instead of the programs.
@@ -416,19 +418,24 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
         }
         Ok(())
     };
-    let mut external = match &req.control {
-        None => None,
-        Some(c) => {
-            if !matches!(model.plant, Plant::Crane(_)) {
-                bail!("--control external needs a crane scene");
-            }
+    let mut external: Option<Box<dyn crate::ipc::Link>> = match (&req.control, &req.ads) {
+        (None, None) => None,
+        (Some(_), Some(_)) => bail!("one controller at a time: iceoryx2 or ADS"),
+        (Some(c), None) => {
+            need_crane("--control external")?;
             let mut c = c.clone();
             c.dt_s = model.solver.mechanics_step_s;
             c.tool_point = crate::ipc::ToolPointSupport {
                 controller: model.control.is_some(),
                 supply_vessel: model.sea.supply().is_some(),
             };
-            Some(crate::ipc::control::ExternalControl::open(c)?)
+            Some(Box::new(crate::ipc::control::ExternalControl::open(c)?))
+        }
+        (None, Some(a)) => {
+            need_crane("--control ads")?;
+            let mut a = a.clone();
+            a.dt_s = model.solver.mechanics_step_s;
+            Some(Box::new(crate::ipc::ads::AdsLink::open(a)?))
         }
     };
     let mut options = RunOptions {
@@ -438,7 +445,7 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
             fps,
             on_frame: &mut on_frame,
         }),
-        external: external.as_mut(),
+        external: external.as_deref_mut(),
         replay: replay.as_ref(),
         state: sim::crane::StateIo {
             save_at_step,
@@ -493,27 +500,30 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
         None => (None, None),
     };
     drop(polling);
-    if let Some(x) = &external
-        && req
-            .control
-            .as_ref()
-            .is_some_and(|c| c.pacing == crate::ipc::control::Pacing::Realtime)
+    if let Some(x) = external.as_deref() {
+        for line in x.report() {
+            eprintln!("{}", output::escape_lines(&line));
+        }
+    }
+    if let Some(x) = external.as_deref()
+        && x.is_realtime()
     {
-        let [p50, p99, p999, max] = x.latency.percentiles_us();
-        let setup = if x.realtime_setup.is_empty() {
+        let p = x.pacer();
+        let [p50, p99, p999, max] = p.latency.percentiles_us();
+        let setup = if p.realtime_setup.is_empty() {
             "normal scheduling, not pinned".to_string()
         } else {
-            x.realtime_setup.join(", ")
+            p.realtime_setup.join(", ")
         };
         eprintln!(
             "real time ({setup}): {} steps, step latency p50 {p50} µs, p99 {p99} µs, p99.9 {p999} µs, max {max} µs, {} overruns; {} commands rejected",
-            x.latency.step_latency_us.len(),
-            x.latency.overruns,
+            p.latency.step_latency_us.len(),
+            p.latency.overruns,
             x.rejected()
         );
         if let Some(path) = &req.latency_csv {
             let mut csv = String::from("step,latency_us\n");
-            for (k, v) in x.latency.step_latency_us.iter().enumerate() {
+            for (k, v) in p.latency.step_latency_us.iter().enumerate() {
                 csv.push_str(&format!("{k},{v}\n"));
             }
             output::write_atomic(path, csv.as_bytes())?;

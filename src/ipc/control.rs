@@ -93,6 +93,66 @@ impl LatencyStats {
     }
 }
 
+/// Real-time pacing of a twin driven from outside (the iceoryx2 services, a
+/// PLC over ADS): each step ends at its wall-clock due time, and how late it
+/// ended is recorded.
+#[derive(Debug, Clone, Default)]
+pub struct Pacer {
+    start: Option<Instant>,
+    dt_s: f64,
+    pin_cpu: Option<usize>,
+    /// Real-time statistics.
+    pub latency: LatencyStats,
+    /// What the real-time set-up got (scheduling class, pinning), for the report.
+    pub realtime_setup: Vec<String>,
+}
+
+impl Pacer {
+    /// A pacer for steps of `dt_s`, the calling thread put under SCHED_FIFO at
+    /// `rt_priority` now (before the hydraulic task is spawned: it inherits
+    /// the class) and pinned to `pin_cpu` at the first step.
+    pub fn new(dt_s: f64, rt_priority: Option<u8>, pin_cpu: Option<usize>) -> Self {
+        Self {
+            start: None,
+            dt_s,
+            pin_cpu,
+            latency: LatencyStats::default(),
+            realtime_setup: rt_priority.map(set_fifo).into_iter().collect(),
+        }
+    }
+
+    /// Waits for the end time of step `step` and records how late it finished.
+    pub fn pace(&mut self, step: u64) {
+        if self.start.is_none()
+            && let Some(cpu) = self.pin_cpu
+        {
+            // pinned after the hydraulic task started, so it keeps the other CPUs
+            self.realtime_setup.push(pin_to(cpu));
+        }
+        let start = *self.start.get_or_insert_with(Instant::now);
+        let due = start + Duration::from_secs_f64((step + 1) as f64 * self.dt_s);
+        let now = Instant::now();
+        let begin = due - Duration::from_secs_f64(self.dt_s);
+        let late_us = now
+            .saturating_duration_since(begin)
+            .as_micros()
+            .min(u128::from(u32::MAX)) as u32;
+        self.latency.step_latency_us.push(late_us);
+        if now > due {
+            self.latency.overruns += 1;
+        } else {
+            // sleep most of the way, spin the rest
+            let left = due - now;
+            if left > Duration::from_micros(300) {
+                std::thread::sleep(left - Duration::from_micros(200));
+            }
+            while Instant::now() < due {
+                std::hint::spin_loop();
+            }
+        }
+    }
+}
+
 /// How long a lockstep twin spins for its controller's next command before it
 /// sleeps between looks: longer than a controller's usual turnaround, short
 /// enough that a slow controller does not cost a core.
@@ -150,7 +210,6 @@ pub struct ExternalControl {
     rejected: u64,
     lockstep_budget: u64,
     pending: std::collections::VecDeque<CommandMsg>,
-    start: Option<Instant>,
     /// The newest valid tool-point message not yet given to the controller.
     tool_point_new: Option<ToolPointMsg>,
     /// A tool-point target is in force (messages have come and not timed out).
@@ -159,10 +218,8 @@ pub struct ExternalControl {
     tool_point_freeze: bool,
     tool_point_last_sim_s: f64,
     tool_point_last_wall: Instant,
-    /// Real-time statistics.
-    pub latency: LatencyStats,
-    /// What the real-time set-up got (scheduling class, pinning), for the report.
-    pub realtime_setup: Vec<String>,
+    /// Real-time pacing and its statistics.
+    pacer: Pacer,
 }
 
 impl ExternalControl {
@@ -199,13 +256,11 @@ impl ExternalControl {
                 ));
             }
         }
-        let mut realtime_setup = Vec::new();
-        if config.pacing == Pacing::Realtime
-            && let Some(p) = config.rt_priority
-        {
-            // set before the hydraulic task is spawned: it inherits the class
-            realtime_setup.push(set_fifo(p));
-        }
+        let pacer = if config.pacing == Pacing::Realtime {
+            Pacer::new(config.dt_s, config.rt_priority, config.pin_cpu)
+        } else {
+            Pacer::new(config.dt_s, None, None)
+        };
         let commands = super::ports::open::<CommandMsg>(&node, &config.instance, "commands")?
             .subscriber_builder()
             .create()
@@ -237,14 +292,12 @@ impl ExternalControl {
             rejected: 0,
             lockstep_budget: 0,
             pending: std::collections::VecDeque::new(),
-            start: None,
             tool_point_new: None,
             tool_point_active: false,
             tool_point_freeze: false,
             tool_point_last_sim_s: 0.0,
             tool_point_last_wall: Instant::now(),
-            latency: LatencyStats::default(),
-            realtime_setup,
+            pacer,
         })
     }
 
@@ -510,35 +563,8 @@ impl ExternalControl {
     /// Real-time pacing after step `step` has been computed: waits for its end
     /// time and records how late the step finished.
     pub fn pace(&mut self, step: u64) {
-        if self.config.pacing != Pacing::Realtime {
-            return;
-        }
-        if self.start.is_none()
-            && let Some(cpu) = self.config.pin_cpu
-        {
-            // pinned after the hydraulic task started, so it keeps the other CPUs
-            self.realtime_setup.push(pin_to(cpu));
-        }
-        let start = *self.start.get_or_insert_with(Instant::now);
-        let due = start + Duration::from_secs_f64((step + 1) as f64 * self.config.dt_s);
-        let now = Instant::now();
-        let begin = due - Duration::from_secs_f64(self.config.dt_s);
-        let late_us = now
-            .saturating_duration_since(begin)
-            .as_micros()
-            .min(u128::from(u32::MAX)) as u32;
-        self.latency.step_latency_us.push(late_us);
-        if now > due {
-            self.latency.overruns += 1;
-        } else {
-            // sleep most of the way, spin the rest
-            let left = due - now;
-            if left > Duration::from_micros(300) {
-                std::thread::sleep(left - Duration::from_micros(200));
-            }
-            while Instant::now() < due {
-                std::hint::spin_loop();
-            }
+        if self.config.pacing == Pacing::Realtime {
+            self.pacer.pace(step);
         }
     }
 
@@ -560,5 +586,38 @@ impl ExternalControl {
     /// Reports a landing with its approach speed normal to the deck [m/s].
     pub fn report_landing(&self, step: u64, t: f64, normal_speed_m_s: f64) {
         self.event(event::LANDING, step, t, normal_speed_m_s);
+    }
+}
+
+impl super::Link for ExternalControl {
+    fn commands(&mut self, step: u64, t: f64) -> Result<[f64; VALVES]> {
+        ExternalControl::commands(self, step, t)
+    }
+    fn in_force(&self) -> [f64; VALVES] {
+        ExternalControl::in_force(self)
+    }
+    fn take_tool_point(&mut self) -> Option<crate::control::Remote> {
+        ExternalControl::take_tool_point(self)
+    }
+    fn publish_state(&mut self, msg: StateMsg) -> Result<()> {
+        ExternalControl::publish_state(self, msg)
+    }
+    fn pace(&mut self, step: u64) {
+        ExternalControl::pace(self, step);
+    }
+    fn is_realtime(&self) -> bool {
+        ExternalControl::is_realtime(self)
+    }
+    fn rejected(&self) -> u64 {
+        ExternalControl::rejected(self)
+    }
+    fn report_error(&self, step: u64, t: f64) {
+        ExternalControl::report_error(self, step, t);
+    }
+    fn report_landing(&self, step: u64, t: f64, normal_speed_m_s: f64) {
+        ExternalControl::report_landing(self, step, t, normal_speed_m_s);
+    }
+    fn pacer(&self) -> &Pacer {
+        &self.pacer
     }
 }

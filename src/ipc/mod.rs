@@ -2,8 +2,58 @@
 //! loop): the `#[repr(C)]` message layouts of `docs/ipc.md`, their service
 //! names, and command validation. Layout changes bump [`LAYOUT_VERSION`].
 
+pub mod ads;
 pub mod control;
 pub mod ports;
+
+/// A control system outside the twin that drives it, step by step: the
+/// iceoryx2 services ([`control::ExternalControl`]) or a PLC over ADS
+/// ([`ads::AdsLink`]). The stepper calls it at every step: for the commands,
+/// with the state it observed, and for the pacing after the step.
+pub trait Link {
+    /// True when the state at a step's start is handed over before that
+    /// step's commands are taken (a PLC reads its inputs, computes, then
+    /// writes its outputs): [`Link::publish_state`] is then called before
+    /// [`Link::commands`], with the commands that brought the crane there.
+    /// Otherwise after, with the commands just taken.
+    fn state_first(&self) -> bool {
+        false
+    }
+    /// The valve commands for the step starting at `t` (main, knuckle, slew,
+    /// winch); it may wait for them (lockstep) and ends the run with an error
+    /// when the link fails.
+    fn commands(&mut self, step: u64, t: f64) -> anyhow::Result<[f64; VALVES]>;
+    /// The commands in force, without taking or waiting for new ones (the
+    /// last row of a run, which starts no step).
+    fn in_force(&self) -> [f64; VALVES];
+    /// What the tool-point controller is to do, if anything new.
+    fn take_tool_point(&mut self) -> Option<crate::control::Remote> {
+        None
+    }
+    /// Whether the state of step `step` is to be handed over (a link with a
+    /// slower cycle than the step skips the others' observation).
+    fn state_due(&self, _step: u64) -> bool {
+        true
+    }
+    /// The state of step `step` (sent when it is due).
+    fn publish_state(&mut self, msg: StateMsg) -> anyhow::Result<()>;
+    /// After step `step`: real-time pacing, if the link runs at the wall clock.
+    fn pace(&mut self, step: u64);
+    /// True when the run is paced to the wall clock.
+    fn is_realtime(&self) -> bool;
+    /// Commands refused so far.
+    fn rejected(&self) -> u64;
+    /// The run stopped on an error at `step`.
+    fn report_error(&self, step: u64, t: f64);
+    /// A landing at `t` with its approach speed normal to the deck [m/s].
+    fn report_landing(&self, step: u64, t: f64, normal_speed_m_s: f64);
+    /// The pacing's statistics, for the report.
+    fn pacer(&self) -> &control::Pacer;
+    /// Lines the report adds (the link's own statistics), if any.
+    fn report(&self) -> Vec<String> {
+        Vec::new()
+    }
+}
 
 use iceoryx2::prelude::*;
 

@@ -20,7 +20,7 @@
 
 use anyhow::{Result, anyhow};
 
-use crate::ipc::control::ExternalControl;
+use crate::ipc::Link;
 use crate::model::CraneModel;
 use crate::model::Model;
 
@@ -35,8 +35,8 @@ pub type Commands = [f64; MAX_COMMANDS];
 pub struct CommandSources<'a> {
     /// 2: a recorded session.
     pub replay: Option<&'a ReplayLog>,
-    /// 3: an external controller.
-    pub external: Option<&'a mut ExternalControl>,
+    /// 3: an external controller (iceoryx2, a PLC over ADS).
+    pub external: Option<&'a mut (dyn Link + 'static)>,
     /// 4: operator overrides per drive (`None`: follow the sources before).
     pub overrides: Option<&'a [Option<f64>]>,
 }

@@ -491,6 +491,19 @@ impl Stepper {
         let step = self.state.step;
         let crane = Arc::clone(&self.crane);
         let measured = self.state.controller.as_ref().map(|_| self.measured(t));
+        // a link that hands the state over before it gives the commands (a
+        // PLC's cycle): the state at this step's start, with the commands
+        // that brought the crane here
+        if !io.last
+            && let Some(x) = io.sources.external.as_deref_mut()
+            && x.state_first()
+            && x.state_due(step)
+        {
+            let sea = (!model.sea.is_still()).then(|| self.sea.at(&model.sea, step));
+            let obs = self.observe(t, &self.state.last_commands, sea.as_ref());
+            x.publish_state(state_msg(step, &obs))
+                .map_err(|e| self.error(format!("{e:#}")))?;
+        }
         let (controller, control_obs) = (&mut self.state.controller, &mut self.state.control_obs);
         let mechanics = &self.state.mechanics;
         let commands = io
@@ -515,14 +528,20 @@ impl Stepper {
         self.check(t)?;
         let record =
             step.is_multiple_of(model.solver.mechanics_steps_per_output) && io.signals.is_some();
-        let external = io.sources.external.is_some();
+        let external = io
+            .sources
+            .external
+            .as_deref()
+            .is_some_and(|x| !x.state_first());
         if record || external || io.observe {
             let sea = (!model.sea.is_still()).then(|| self.sea.at(&model.sea, step));
             let obs = self.observe(t, &commands, sea.as_ref());
             if record && let Some(s) = io.signals.as_deref_mut() {
                 s.push_observation(&model.signals, &obs);
             }
-            if let Some(x) = io.sources.external.as_mut() {
+            if let Some(x) = io.sources.external.as_deref_mut()
+                && !x.state_first()
+            {
                 x.publish_state(state_msg(step, &obs))
                     .map_err(|e| self.error(format!("{e:#}")))?;
             }

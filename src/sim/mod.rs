@@ -111,8 +111,9 @@ pub struct RunOptions<'a> {
     pub progress: &'a mut dyn FnMut(f64),
     /// Frame sampling for clips (crane scenes); `None` renders nothing.
     pub frames: Option<FrameHook<'a>>,
-    /// External control over iceoryx2 (crane scenes); `None` follows the scene's programs.
-    pub external: Option<&'a mut crate::ipc::control::ExternalControl>,
+    /// External control: iceoryx2 or a PLC over ADS (crane scenes); `None`
+    /// follows the scene's programs.
+    pub external: Option<&'a mut (dyn crate::ipc::Link + 'static)>,
     /// A recorded command log to replay (a viewer session), by step.
     pub replay: Option<&'a commands::ReplayLog>,
     /// Saving the state during the run, or starting from a saved one (crane scenes).

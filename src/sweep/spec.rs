@@ -529,10 +529,19 @@ impl Sweep {
 
     /// The scene text of a case: the base with `[set]` and the case's values.
     pub fn scene_text(&self, case: &Case) -> Result<String> {
-        let mut doc: toml_edit::DocumentMut = self
-            .scene_text
-            .parse()
-            .with_context(|| format!("{}: not a TOML document", self.scene_path.display()))?;
+        let mut doc: toml_edit::DocumentMut =
+            self.scene_text.parse().map_err(|e: toml_edit::TomlError| {
+                // where and what, never the file's text (a sweep may name any file)
+                let d = crate::scene::Locator::new(&self.scene_text)
+                    .diagnostic_at(e.span().unwrap_or(0..0), e.message().trim().to_string());
+                anyhow::anyhow!(
+                    "{}:{}:{}: not a scene file: {}",
+                    self.scene_path.display(),
+                    d.line,
+                    d.column,
+                    d.message
+                )
+            })?;
         for (k, v) in self.set.iter().chain(&case.params) {
             set_key(&mut doc, k, v)
                 .map_err(|m| anyhow::anyhow!("case {} ({}): `{k}`: {m}", case.id, case.label()))?;

@@ -1,0 +1,780 @@
+//! The twin as an ADS client of a Beckhoff TwinCAT PLC (docs/plc.md): the PLC
+//! program's command symbols are read and the twin's sensor symbols written
+//! by name over AMS/TCP, one sum-up read and one sum-up write per PLC cycle.
+//! The PLC is the controller; the twin is its plant.
+//!
+//! Per cycle (every `cycle_steps` mechanics steps), as a PLC's I/O runs: the
+//! twin writes the state at the cycle's start (its sensors), then reads the
+//! commands and the heartbeat and steps the cycle with them. In lockstep it
+//! waits for the heartbeat to change before it reads, so the PLC's cycle is
+//! the clock: each command is computed from the state the cycle starts at and
+//! is in force over it, and the same command sequence gives the same signals.
+//! In real time the twin steps at the wall clock and takes whatever the PLC
+//! last wrote. A heartbeat that stops for `watchdog_s` sets the valves
+//! neutral until it moves again.
+//!
+//! The protocol is the `ads` crate's (AMS/TCP framing, routes, sum commands);
+//! what is ours is the symbol table, its type check and the pacing.
+
+use std::path::Path;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result, anyhow, bail};
+
+use super::control::{Pacer, Pacing};
+use super::{StateMsg, VALVES};
+
+/// The ADS index group of a symbol's information by name (its location,
+/// size, type name): `ADSIGRP_SYM_INFOBYNAMEEX`.
+const SYM_INFO_BY_NAME_EX: u32 = 0xF009;
+/// Reads of several symbols in one request: `ADSIGRP_SUMUP_READ` (the
+/// `ads` crate's `read_multi` uses the extended 0xF083, which TwinCAT
+/// serves but not every ADS server does).
+const SUMUP_READ: u32 = 0xF080;
+
+/// Which way a symbol goes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Dir {
+    /// The PLC writes it, the twin reads it.
+    FromPlc,
+    /// The twin writes it, the PLC reads it.
+    ToPlc,
+}
+
+/// One symbol of the default `GVL_Twin` (docs/plc.md).
+struct SymbolSpec {
+    /// Its key in `--ads-map`.
+    key: &'static str,
+    /// The default symbol name.
+    name: &'static str,
+    /// The PLC type, as TwinCAT's symbol table names it.
+    plc_type: &'static str,
+    /// Bytes.
+    size: usize,
+    dir: Dir,
+}
+
+const fn sym(
+    key: &'static str,
+    name: &'static str,
+    plc_type: &'static str,
+    size: usize,
+    dir: Dir,
+) -> SymbolSpec {
+    SymbolSpec {
+        key,
+        name,
+        plc_type,
+        size,
+        dir,
+    }
+}
+
+/// The default symbols; their order is the sum-up requests' order.
+const SYMBOLS: [SymbolSpec; 12] = [
+    sym(
+        "valve_cmd",
+        "GVL_Twin.aValveCmd",
+        "ARRAY [0..3] OF LREAL",
+        32,
+        Dir::FromPlc,
+    ),
+    sym(
+        "valve_enable",
+        "GVL_Twin.aValveEnable",
+        "ARRAY [0..3] OF BOOL",
+        4,
+        Dir::FromPlc,
+    ),
+    sym("heartbeat", "GVL_Twin.nHeartbeat", "UDINT", 4, Dir::FromPlc),
+    sym("sim_time", "GVL_Twin.fSimTime", "LREAL", 8, Dir::ToPlc),
+    sym(
+        "joint_deg",
+        "GVL_Twin.aJointDeg",
+        "ARRAY [0..2] OF LREAL",
+        24,
+        Dir::ToPlc,
+    ),
+    sym(
+        "stroke",
+        "GVL_Twin.aStroke",
+        "ARRAY [0..3] OF LREAL",
+        32,
+        Dir::ToPlc,
+    ),
+    sym(
+        "stroke_rate",
+        "GVL_Twin.aStrokeRate",
+        "ARRAY [0..3] OF LREAL",
+        32,
+        Dir::ToPlc,
+    ),
+    sym(
+        "pressure_a",
+        "GVL_Twin.aPressureA",
+        "ARRAY [0..3] OF LREAL",
+        32,
+        Dir::ToPlc,
+    ),
+    sym(
+        "pressure_b",
+        "GVL_Twin.aPressureB",
+        "ARRAY [0..3] OF LREAL",
+        32,
+        Dir::ToPlc,
+    ),
+    sym(
+        "rope_tension",
+        "GVL_Twin.fRopeTension",
+        "LREAL",
+        8,
+        Dir::ToPlc,
+    ),
+    sym(
+        "hook_pos",
+        "GVL_Twin.aHookPos",
+        "ARRAY [0..2] OF LREAL",
+        24,
+        Dir::ToPlc,
+    ),
+    sym(
+        "mru",
+        "GVL_Twin.aMru",
+        "ARRAY [0..5] OF LREAL",
+        48,
+        Dir::ToPlc,
+    ),
+];
+
+/// `--control ads` settings.
+#[derive(Debug, Clone)]
+pub struct AdsConfig {
+    /// `HOST[:TCPPORT]/AMSNETID:AMSPORT`.
+    pub route: String,
+    /// `--ads-map FILE.toml`: symbol names by key (`""` leaves one out).
+    pub map: Option<std::path::PathBuf>,
+    /// The twin's own AMS NetID (the route's entry on the PLC); default from
+    /// the local IP address with `.1.1`.
+    pub local_netid: Option<String>,
+    /// Real time (the default) or lockstep on the heartbeat.
+    pub pacing: Pacing,
+    /// The PLC cycle [s] (a whole number of mechanics steps).
+    pub cycle_s: f64,
+    /// Heartbeat silence that sets the valves neutral [s].
+    pub watchdog_s: f64,
+    /// Lockstep: how long the twin waits for the first heartbeat [s].
+    pub startup_timeout_s: f64,
+    /// Real time: SCHED_FIFO priority of the sim thread.
+    pub rt_priority: Option<u8>,
+    /// Real time: pin the sim thread to this CPU.
+    pub pin_cpu: Option<usize>,
+    /// The mechanics step [s] (set from the model).
+    pub dt_s: f64,
+    /// The run's interrupt flag: the lockstep wait ends when it is set.
+    pub interrupt: Option<Arc<AtomicBool>>,
+}
+
+/// A symbol found in the PLC's symbol table.
+#[derive(Debug, Clone, Copy)]
+struct Located {
+    spec: usize,
+    index_group: u32,
+    index_offset: u32,
+}
+
+/// The twin's end of an ADS link to a PLC.
+pub struct AdsLink {
+    client: ads::Client,
+    target: ads::AmsAddr,
+    route: String,
+    config: AdsConfig,
+    cycle_steps: u64,
+    from_plc: Vec<Located>,
+    to_plc: Vec<Located>,
+    /// Read buffers, one per symbol read from the PLC (reused).
+    read_bufs: Vec<Vec<u8>>,
+    /// The commands read last, with their enables applied.
+    current: [f64; VALVES],
+    heartbeat: Option<u32>,
+    /// When the heartbeat last moved.
+    heartbeat_wall: Instant,
+    started: bool,
+    tripped: bool,
+    trips: u64,
+    cycles: u64,
+    /// Wall time of each exchange (one sum-up write + one sum-up read) [µs].
+    exchange_us: Vec<u32>,
+    /// The write of the exchange under way [µs].
+    write_us: u32,
+    pacer: Pacer,
+}
+
+/// `HOST[:TCPPORT]/NETID:AMSPORT` → the socket address and the target.
+fn parse_route(route: &str) -> Result<(String, ads::AmsAddr)> {
+    let bad = || {
+        anyhow!(
+            "--ads-route `{}`: expected HOST[:TCPPORT]/AMSNETID:AMSPORT, e.g. 192.168.1.10/5.33.160.54.1.1:851",
+            crate::output::escape(route)
+        )
+    };
+    let (host, ams) = route.split_once('/').ok_or_else(bad)?;
+    if host.is_empty() {
+        return Err(bad());
+    }
+    let target: ads::AmsAddr = ams.parse().map_err(|_| bad())?;
+    if ams
+        .split(':')
+        .next()
+        .is_none_or(|n| n.split('.').count() != 6)
+    {
+        return Err(bad());
+    }
+    let host = if host.contains(':') {
+        host.to_string()
+    } else {
+        format!("{host}:{}", ads::PORT)
+    };
+    Ok((host, target))
+}
+
+/// The symbol names by key: the defaults, renamed or left out by `--ads-map`.
+fn symbol_names(map: Option<&Path>) -> Result<Vec<Option<String>>> {
+    let mut names: Vec<Option<String>> = SYMBOLS.iter().map(|s| Some(s.name.into())).collect();
+    let Some(path) = map else {
+        return Ok(names);
+    };
+    #[derive(serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct MapFile {
+        symbols: std::collections::BTreeMap<String, String>,
+    }
+    let text = crate::output::read_text_limited(path, 1 << 20)?;
+    let file: MapFile = toml::from_str(&text).map_err(|e| {
+        let at = e
+            .span()
+            .map(|s| {
+                let before = &text[..s.start.min(text.len())];
+                let line = before.matches('\n').count() + 1;
+                let col = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
+                format!(":{line}:{col}")
+            })
+            .unwrap_or_default();
+        anyhow!("{}{at}: {}", path.display(), e.message().trim())
+    })?;
+    for (key, name) in file.symbols {
+        let Some(i) = SYMBOLS.iter().position(|s| s.key == key) else {
+            let keys: Vec<&str> = SYMBOLS.iter().map(|s| s.key).collect();
+            bail!(
+                "{}: [symbols] `{}` is not a symbol of the twin; they are {}",
+                path.display(),
+                crate::output::escape(&key),
+                keys.join(", ")
+            );
+        };
+        names[i] = (!name.is_empty()).then_some(name);
+    }
+    Ok(names)
+}
+
+/// The link failed mid-run: the run stops with this (its signals are kept).
+fn lost(route: &str, e: &ads::Error) -> anyhow::Error {
+    anyhow!(
+        "ADS: the link to the PLC {} failed ({e}); the signals so far are kept",
+        crate::output::escape(route)
+    )
+}
+
+/// `ARRAY [0..3] OF LREAL` and `array[0..3] of lreal` are one type.
+fn same_type(a: &str, b: &str) -> bool {
+    let norm = |s: &str| {
+        s.chars()
+            .filter(|c| !c.is_whitespace())
+            .collect::<String>()
+            .to_ascii_uppercase()
+    };
+    norm(a) == norm(b)
+}
+
+impl AdsLink {
+    fn device(&self) -> ads::Device<'_> {
+        self.client.device(self.target)
+    }
+
+    /// Connects to the PLC, checks it is in RUN, and finds every symbol in its
+    /// symbol table with the type the twin needs; any that is missing or of
+    /// another type is refused by name before the run.
+    pub fn open(config: AdsConfig) -> Result<Self> {
+        let (host, target) = parse_route(&config.route)?;
+        let ms = config.watchdog_s * 1e3;
+        if !(ms.is_finite() && (1.0..=60_000.0).contains(&ms)) {
+            bail!(
+                "--watchdog-ms {ms}: the watchdog must trip after 1 to 60000 ms of a still heartbeat"
+            );
+        }
+        if !(config.startup_timeout_s.is_finite()
+            && (0.001..=3600.0).contains(&config.startup_timeout_s))
+        {
+            bail!(
+                "--startup-timeout-s {}: must be 0.001 to 3600 s",
+                config.startup_timeout_s
+            );
+        }
+        let route = config.route.clone();
+        let steps = config.cycle_s / config.dt_s;
+        if !(config.cycle_s.is_finite()
+            && steps >= 1.0 - 1e-9
+            && (steps - steps.round()).abs() < 1e-6)
+        {
+            bail!(
+                "--ads-cycle-ms {}: the PLC cycle must be a whole number of mechanics steps ({} ms)",
+                config.cycle_s * 1e3,
+                config.dt_s * 1e3
+            );
+        }
+        let cycle_steps = steps.round() as u64;
+        let names = symbol_names(config.map.as_deref())?;
+        for key in ["valve_cmd", "heartbeat"] {
+            let i = SYMBOLS.iter().position(|s| s.key == key).unwrap_or(0);
+            if names[i].is_none() {
+                bail!("--ads-map leaves out `{key}`: the twin cannot run without it");
+            }
+        }
+        let source = match &config.local_netid {
+            Some(id) => ads::Source::Addr(ads::AmsAddr::new(
+                id.parse().map_err(|_| {
+                    anyhow!(
+                        "--ads-local-netid `{}`: expected six numbers a.b.c.d.e.f",
+                        crate::output::escape(id)
+                    )
+                })?,
+                58913,
+            )),
+            None => ads::Source::Auto,
+        };
+        let timeouts = ads::Timeouts::new(Duration::from_secs(2));
+        let client = ads::Client::new(host.as_str(), timeouts, source).map_err(|e| {
+            anyhow!(
+                "ADS: cannot connect to {host} for the route {} ({e}); is the PLC's machine reachable, TCP port {} open, and a route to this machine set up on it (docs/plc.md)?",
+                crate::output::escape(&route),
+                ads::PORT
+            )
+        })?;
+        let mut link = Self {
+            client,
+            target,
+            route: route.clone(),
+            cycle_steps,
+            from_plc: Vec::new(),
+            to_plc: Vec::new(),
+            read_bufs: Vec::new(),
+            current: [0.0; VALVES],
+            heartbeat: None,
+            heartbeat_wall: Instant::now(),
+            started: false,
+            tripped: false,
+            trips: 0,
+            cycles: 0,
+            exchange_us: Vec::new(),
+            write_us: 0,
+            pacer: if config.pacing == Pacing::Realtime {
+                Pacer::new(config.dt_s, config.rt_priority, config.pin_cpu)
+            } else {
+                Pacer::new(config.dt_s, None, None)
+            },
+            config,
+        };
+        let (state, _) = link.device().get_state().map_err(|e| {
+            anyhow!(
+                "ADS: the PLC {} does not answer ({e}): no route to this machine on it, or the AMS NetID/port is wrong",
+                crate::output::escape(&route)
+            )
+        })?;
+        if state != ads::AdsState::Run {
+            bail!(
+                "ADS: the PLC {} is in state {state:?}, not RUN: start its PLC program (TwinCAT: Activate Configuration, then Login and Start)",
+                crate::output::escape(&route)
+            );
+        }
+        for (i, name) in names.iter().enumerate() {
+            let Some(name) = name else { continue };
+            let located = link
+                .locate(i, name)
+                .with_context(|| format!("ADS symbol `{}`", crate::output::escape(name)))?;
+            match SYMBOLS[i].dir {
+                Dir::FromPlc => {
+                    link.from_plc.push(located);
+                    link.read_bufs.push(vec![0; SYMBOLS[i].size]);
+                }
+                Dir::ToPlc => link.to_plc.push(located),
+            }
+        }
+        // the heartbeat's value now: the first change after it starts the run
+        let (_, _, hb) = link.read_commands()?;
+        link.heartbeat = hb;
+        link.heartbeat_wall = Instant::now();
+        Ok(link)
+    }
+
+    /// Looks `name` up in the PLC's symbol table and checks its type and size.
+    fn locate(&self, spec: usize, name: &str) -> Result<Located> {
+        let s = &SYMBOLS[spec];
+        let mut info = vec![0u8; 1024];
+        let n = self
+            .device()
+            .write_read(SYM_INFO_BY_NAME_EX, 0, name.as_bytes(), &mut info)
+            .map_err(|e| match e {
+                ads::Error::Ads(_, _, 0x710) => anyhow!(
+                    "not in the PLC's symbol table (declare it in the PLC project: docs/plc.md has the GVL)"
+                ),
+                e => anyhow!("the PLC did not give its symbol information: {e}"),
+            })?;
+        // AdsSymbolEntry: length, group, offset, size, data type, flags (u32),
+        // name, type and comment lengths (u16), then the NUL-terminated texts
+        if n < 30 {
+            bail!("the PLC's symbol information is {n} bytes, too short");
+        }
+        let u32_at =
+            |k: usize| u32::from_le_bytes([info[k], info[k + 1], info[k + 2], info[k + 3]]);
+        let u16_at = |k: usize| usize::from(u16::from_le_bytes([info[k], info[k + 1]]));
+        let (group, offset, size) = (u32_at(4), u32_at(8), u32_at(12) as usize);
+        let (name_len, type_len) = (u16_at(24), u16_at(26));
+        let type_at = 30 + name_len + 1;
+        let plc_type = info
+            .get(type_at..type_at + type_len)
+            .map(|b| String::from_utf8_lossy(b).into_owned())
+            .ok_or_else(|| anyhow!("the PLC's symbol information is cut short"))?;
+        if !same_type(&plc_type, s.plc_type) || size != s.size {
+            bail!(
+                "is `{}` ({size} bytes) in the PLC; the twin needs `{}` ({} bytes)",
+                crate::output::escape(&plc_type),
+                s.plc_type,
+                s.size
+            );
+        }
+        Ok(Located {
+            spec,
+            index_group: group,
+            index_offset: offset,
+        })
+    }
+
+    /// One sum-up read of the PLC's symbols (`ADSIGRP_SUMUP_READ`: the
+    /// requests' group, offset and length, answered by one result code per
+    /// request and the data in their order): commands (enables applied),
+    /// whether they are valid, and the heartbeat.
+    fn read_commands(&mut self) -> Result<([f64; VALVES], bool, Option<u32>)> {
+        let n = self.from_plc.len();
+        let mut request = Vec::with_capacity(12 * n);
+        for (l, b) in self.from_plc.iter().zip(&self.read_bufs) {
+            for w in [l.index_group, l.index_offset, b.len() as u32] {
+                request.extend_from_slice(&w.to_le_bytes());
+            }
+        }
+        let total: usize = self.read_bufs.iter().map(Vec::len).sum();
+        let mut reply = vec![0u8; 4 * n + total];
+        let got = self
+            .client
+            .device(self.target)
+            .write_read(SUMUP_READ, n as u32, &request, &mut reply)
+            .map_err(|e| lost(&self.route, &e))?;
+        if got != reply.len() {
+            bail!(
+                "ADS: the PLC {} answered the sum-up read with {got} bytes, not {}",
+                crate::output::escape(&self.route),
+                reply.len()
+            );
+        }
+        let mut at = 4 * n;
+        for (k, (l, b)) in self
+            .from_plc
+            .iter()
+            .zip(self.read_bufs.iter_mut())
+            .enumerate()
+        {
+            let code = u32::from_le_bytes([
+                reply[4 * k],
+                reply[4 * k + 1],
+                reply[4 * k + 2],
+                reply[4 * k + 3],
+            ]);
+            if code != 0 {
+                bail!(
+                    "ADS: reading `{}` failed with ADS error {code:#x}",
+                    SYMBOLS[l.spec].name
+                );
+            }
+            let len = b.len();
+            b.copy_from_slice(&reply[at..at + len]);
+            at += len;
+        }
+        let mut values = [0.0; VALVES];
+        let mut enables = [true; VALVES];
+        let mut heartbeat = None;
+        for (l, data) in self.from_plc.iter().zip(&self.read_bufs) {
+            match SYMBOLS[l.spec].key {
+                "valve_cmd" => {
+                    for (k, v) in values.iter_mut().enumerate() {
+                        let mut b = [0u8; 8];
+                        b.copy_from_slice(&data[8 * k..8 * k + 8]);
+                        *v = f64::from_le_bytes(b);
+                    }
+                }
+                "valve_enable" => {
+                    for (k, e) in enables.iter_mut().enumerate() {
+                        *e = data[k] != 0;
+                    }
+                }
+                "heartbeat" => {
+                    heartbeat = Some(u32::from_le_bytes([data[0], data[1], data[2], data[3]]));
+                }
+                _ => {}
+            }
+        }
+        // a command the valves cannot take is refused whole, as iceoryx2's are
+        let valid = values
+            .iter()
+            .all(|v| v.is_finite() && (-1.0..=1.0).contains(v));
+        let mut u = [0.0; VALVES];
+        for k in 0..VALVES {
+            u[k] = if enables[k] { values[k] } else { 0.0 };
+        }
+        Ok((u, valid, heartbeat))
+    }
+
+    fn interrupted(&self) -> bool {
+        self.config
+            .interrupt
+            .as_ref()
+            .is_some_and(|f| f.load(Ordering::Relaxed))
+    }
+
+    /// The heartbeat moved: the watchdog resets (and a tripped one recovers).
+    fn heartbeat_moved(&mut self, t: f64) {
+        self.heartbeat_wall = Instant::now();
+        if self.tripped {
+            self.tripped = false;
+            tracing::warn!("ADS watchdog: the heartbeat moves again at t = {t} s; commands resume");
+        }
+    }
+
+    fn trip(&mut self, t: f64) {
+        if !self.tripped {
+            self.tripped = true;
+            self.trips += 1;
+            tracing::warn!(
+                "ADS watchdog: the heartbeat has not moved for {:.0} ms at t = {t} s; valves neutral until it moves",
+                self.config.watchdog_s * 1e3
+            );
+        }
+    }
+}
+
+impl super::Link for AdsLink {
+    fn state_first(&self) -> bool {
+        true
+    }
+
+    fn state_due(&self, step: u64) -> bool {
+        step.is_multiple_of(self.cycle_steps)
+    }
+
+    fn commands(&mut self, step: u64, t: f64) -> Result<[f64; VALVES]> {
+        if !step.is_multiple_of(self.cycle_steps) {
+            return Ok(self.in_force());
+        }
+        let lockstep = self.config.pacing == Pacing::Lockstep;
+        let wait_from = Instant::now();
+        let mut polls = 0u32;
+        let mut read_us;
+        let (u, valid) = loop {
+            let read_began = Instant::now();
+            let (u, valid, hb) = self.read_commands()?;
+            read_us = read_began.elapsed().as_micros().min(u128::from(u32::MAX)) as u32;
+            let moved = hb != self.heartbeat;
+            if moved {
+                self.heartbeat = hb;
+                self.started = true;
+                self.heartbeat_moved(t);
+                break (u, valid);
+            }
+            let silent_s = self.heartbeat_wall.elapsed().as_secs_f64();
+            if !lockstep {
+                if self.started && silent_s >= self.config.watchdog_s {
+                    self.trip(t);
+                }
+                break (u, valid);
+            }
+            // lockstep: the PLC's next cycle is the clock
+            if self.interrupted() {
+                bail!("interrupted while waiting for the PLC's heartbeat");
+            }
+            if !self.started {
+                if wait_from.elapsed().as_secs_f64() > self.config.startup_timeout_s {
+                    bail!(
+                        "ADS lockstep: the heartbeat of {} did not move within {} s of the start (--startup-timeout-s): is the PLC program incrementing it?",
+                        crate::output::escape(&self.route),
+                        self.config.startup_timeout_s
+                    );
+                }
+            } else if silent_s >= self.config.watchdog_s {
+                // the twin runs on with neutral valves until the heartbeat returns
+                self.trip(t);
+                break (u, valid);
+            }
+            polls += 1;
+            if polls > 20 {
+                std::thread::sleep(Duration::from_micros(200));
+            }
+        };
+        if !valid {
+            tracing::warn!(
+                "ADS: a valve command outside [-1, 1] or not finite at t = {t} s; the last valid commands stay"
+            );
+        } else {
+            self.current = u;
+        }
+        self.cycles += 1;
+        // the exchange's cost: the state's write and the read that took the
+        // commands (not the wait for the PLC's cycle before it)
+        self.exchange_us
+            .push(std::mem::take(&mut self.write_us).saturating_add(read_us));
+        Ok(self.in_force())
+    }
+
+    fn in_force(&self) -> [f64; VALVES] {
+        if self.tripped {
+            [0.0; VALVES]
+        } else {
+            self.current
+        }
+    }
+
+    fn publish_state(&mut self, msg: StateMsg) -> Result<()> {
+        if !msg.step.is_multiple_of(self.cycle_steps) {
+            return Ok(());
+        }
+        let began = Instant::now();
+        let deg = f64::to_degrees;
+        let a = &msg.actuators;
+        let mut blocks: Vec<Vec<u8>> = Vec::with_capacity(self.to_plc.len());
+        for l in &self.to_plc {
+            let values: Vec<f64> = match SYMBOLS[l.spec].key {
+                "sim_time" => vec![msg.sim_time_s],
+                "joint_deg" => vec![
+                    deg(msg.boom_angle_rad),
+                    deg(msg.jib_angle_rad),
+                    deg(msg.slew_angle_rad),
+                ],
+                "stroke" => a.iter().map(|x| x.position).collect(),
+                "stroke_rate" => a.iter().map(|x| x.velocity).collect(),
+                "pressure_a" => a.iter().map(|x| x.pressure_a_pa).collect(),
+                "pressure_b" => a.iter().map(|x| x.pressure_b_pa).collect(),
+                "rope_tension" => vec![msg.rope_tension_n],
+                "hook_pos" => msg.hook_vessel_m.to_vec(),
+                "mru" => vec![
+                    msg.vessel_surge_m,
+                    msg.vessel_sway_m,
+                    msg.vessel_heave_m,
+                    deg(msg.vessel_roll_rad),
+                    deg(msg.vessel_pitch_rad),
+                    deg(msg.vessel_yaw_rad),
+                ],
+                _ => Vec::new(),
+            };
+            blocks.push(values.iter().flat_map(|v| v.to_le_bytes()).collect());
+        }
+        let device = self.client.device(self.target);
+        let mut requests: Vec<ads::client::WriteRequest<'_>> = self
+            .to_plc
+            .iter()
+            .zip(&blocks)
+            .map(|(l, b)| ads::client::WriteRequest::new(l.index_group, l.index_offset, b))
+            .collect();
+        if !requests.is_empty() {
+            device
+                .write_multi(&mut requests)
+                .map_err(|e| lost(&self.route, &e))?;
+            for (l, r) in self.to_plc.iter().zip(&requests) {
+                r.ensure()
+                    .map_err(|e| anyhow!("ADS: writing `{}` failed: {e}", SYMBOLS[l.spec].name))?;
+            }
+        }
+        self.write_us = began.elapsed().as_micros().min(u128::from(u32::MAX)) as u32;
+        Ok(())
+    }
+
+    fn pace(&mut self, step: u64) {
+        if self.config.pacing == Pacing::Realtime {
+            self.pacer.pace(step);
+        }
+    }
+
+    fn is_realtime(&self) -> bool {
+        self.config.pacing == Pacing::Realtime
+    }
+
+    fn rejected(&self) -> u64 {
+        0
+    }
+
+    fn report_error(&self, _step: u64, _t: f64) {}
+
+    fn report_landing(&self, _step: u64, _t: f64, _normal_speed_m_s: f64) {}
+
+    fn pacer(&self) -> &Pacer {
+        &self.pacer
+    }
+
+    fn report(&self) -> Vec<String> {
+        let mut v = self.exchange_us.clone();
+        v.sort_unstable();
+        let at = |q: f64| {
+            v.get(((v.len().max(1) - 1) as f64 * q).round() as usize)
+                .copied()
+                .unwrap_or(0)
+        };
+        vec![format!(
+            "ADS {}: {} cycles of {} step(s); exchange (sum-up write + read) p50 {} µs, p99 {} µs, max {} µs; watchdog tripped {} time(s)",
+            crate::output::escape(&self.route),
+            self.cycles,
+            self.cycle_steps,
+            at(0.5),
+            at(0.99),
+            v.last().copied().unwrap_or(0),
+            self.trips
+        )]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn routes_parse_and_bad_ones_are_refused() {
+        let (host, target) = parse_route("192.168.1.10/5.33.160.54.1.1:851").expect("route");
+        assert_eq!(host, "192.168.1.10:48898");
+        assert_eq!(target.port(), 851);
+        let (host, _) = parse_route("localhost:4000/127.0.0.1.1.1:851").expect("route");
+        assert_eq!(host, "localhost:4000");
+        for bad in [
+            "",
+            "host",
+            "/1.2.3.4.5.6:851",
+            "h/1.2.3:851",
+            "h/1.2.3.4.5.6",
+            "h/a.b.c.d.e.f:1",
+        ] {
+            assert!(parse_route(bad).is_err(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn type_names_compare_as_twincat_writes_them() {
+        assert!(same_type("ARRAY [0..3] OF LREAL", "array[0..3] of lreal"));
+        assert!(!same_type("ARRAY [0..2] OF LREAL", "ARRAY [0..3] OF LREAL"));
+        assert!(!same_type("UINT", "UDINT"));
+    }
+}
