@@ -1,6 +1,7 @@
 # The cranetwin binary with what a case needs to render its clip (Mesa's
 # lavapipe for Vulkan without a GPU, the ffmpeg CLI), the scenes, sweeps and
-# assets: the image the cluster manifests in deploy/ run.
+# assets: the image the cluster manifests in deploy/ run. Sites without Docker:
+# deploy/apptainer/cranetwin.def builds the same image with Apptainer.
 #   docker build -t cranetwin:latest .
 #   docker run --rm -v "$PWD/out:/opt/cranetwin/out" cranetwin:latest sweep sweeps/smoke.toml
 FROM rust:1.95-bookworm AS build
@@ -10,6 +11,7 @@ RUN apt-get update -qq \
 WORKDIR /src
 COPY Cargo.toml Cargo.lock ./
 COPY src src
+COPY fmu fmu
 COPY benches benches
 COPY examples examples
 COPY shaders shaders

@@ -374,6 +374,42 @@ fn the_kubernetes_indexed_job_runs_its_shards_and_merges_to_the_table() {
     let job = yaml(&repo().join("deploy/kubernetes/sweep-job.yaml"));
     assert_eq!(job["kind"].as_str(), Some("Job"));
     assert_eq!(job["spec"]["completionMode"].as_str(), Some("Indexed"));
+    // what a user trips on: a locally loaded image pulled Always, a failed
+    // index retried without bound, Jobs kept for ever, no claim to mount
+    let merge_job = yaml(&repo().join("deploy/kubernetes/merge-job.yaml"));
+    for j in [&job, &merge_job] {
+        let pod = &j["spec"]["template"]["spec"];
+        assert_eq!(
+            pod["containers"][0]["imagePullPolicy"].as_str(),
+            Some("IfNotPresent")
+        );
+        assert!(j["spec"]["ttlSecondsAfterFinished"].as_i64().is_some());
+        let claim = pod["volumes"][0]["persistentVolumeClaim"]["claimName"]
+            .as_str()
+            .expect("a claim");
+        let pvc = yaml(&repo().join("deploy/kubernetes/results-pvc.yaml"));
+        assert_eq!(pvc["kind"].as_str(), Some("PersistentVolumeClaim"));
+        assert_eq!(pvc["metadata"]["name"].as_str(), Some(claim));
+        assert_eq!(
+            pvc["spec"]["accessModes"][0].as_str(),
+            Some("ReadWriteMany")
+        );
+    }
+    assert!(job["spec"]["backoffLimitPerIndex"].as_i64().is_some());
+    // per-index backoff counts failed pods: the pods are never restarted in place
+    assert_eq!(
+        job["spec"]["template"]["spec"]["restartPolicy"].as_str(),
+        Some("Never")
+    );
+    // the run script waits for completion or failure, not for one alone
+    let run = std::fs::read_to_string(repo().join("deploy/kubernetes/run.sh")).expect("run.sh");
+    assert!(run.contains("condition=complete") && run.contains("condition=failed"));
+    let syntax = Command::new("bash")
+        .arg("-n")
+        .arg(repo().join("deploy/kubernetes/run.sh"))
+        .output()
+        .expect("bash -n");
+    assert!(syntax.status.success());
     let completions = job["spec"]["completions"].as_i64().expect("completions") as usize;
     let dir = tempfile::tempdir().expect("tmp");
     let out = dir.path().to_str().expect("utf-8").to_string();
@@ -480,6 +516,42 @@ fn the_slurm_array_runs_its_tasks_and_merges_to_the_table() {
         &std::fs::read(dir.path().join("results.csv")).expect("results"),
         table
     );
+    // two tasks failed (their cases lost): resubmitted by id, `--array=3,5`,
+    // Slurm numbering them 3 and 5 of an array from 3 of 2 tasks
+    let mine = |shard: usize| {
+        case_files(dir.path())
+            .into_iter()
+            .enumerate()
+            .filter(move |(k, _)| k % 8 == shard)
+            .map(|(_, f)| f)
+    };
+    let lost: Vec<PathBuf> = mine(3).chain(mine(5)).collect();
+    assert!(!lost.is_empty());
+    for f in &lost {
+        std::fs::remove_file(f).expect("rm");
+    }
+    for i in [3, 5] {
+        let mut c = Command::new("bash");
+        c.arg(&script);
+        common(&mut c);
+        c.env("SLURM_ARRAY_TASK_ID", i.to_string())
+            .env("SLURM_ARRAY_TASK_MIN", "3")
+            .env("SLURM_ARRAY_TASK_MAX", "5")
+            .env("SLURM_ARRAY_TASK_COUNT", "2");
+        let text = ok(c.output().expect("task"), "resubmitted task");
+        assert!(text.contains(&format!("shard {i}/8 from Slurm")), "{text}");
+    }
+    let mut c = Command::new("bash");
+    c.arg(repo().join("deploy/slurm/merge.sbatch"));
+    common(&mut c);
+    ok(c.output().expect("merge"), "merge after the resubmission");
+    assert_eq!(
+        &std::fs::read(dir.path().join("results.csv")).expect("results"),
+        table
+    );
+    // the merge waits for every task, failed or not (afterok never ran it)
+    let submit = std::fs::read_to_string(repo().join("deploy/slurm/submit.sh")).expect("submit");
+    assert!(submit.contains("--dependency=\"afterany:"), "{submit}");
     // the submit script at least parses
     let syntax = Command::new("bash")
         .arg("-n")
@@ -489,22 +561,77 @@ fn the_slurm_array_runs_its_tasks_and_merges_to_the_table() {
     assert!(syntax.status.success());
 }
 
+/// A container build's context as its build stage sees it: the files it
+/// copies into the source folder, copied into a fresh folder, must load the
+/// whole workspace (`cargo metadata`, offline) — the Dockerfile once forgot
+/// the `fmu` member and the cluster path could not start. The Dockerfile and
+/// the Apptainer definition, each without a container runtime.
 #[test]
-fn the_container_build_copies_what_exists() {
-    let text = std::fs::read_to_string(repo().join("Dockerfile")).expect("Dockerfile");
-    for line in text
+fn the_container_builds_copy_a_workspace_that_loads() {
+    let docker = std::fs::read_to_string(repo().join("Dockerfile")).expect("Dockerfile");
+    let build_stage = docker.split("\nFROM ").nth(1).expect("the build stage");
+    let docker_sources: Vec<String> = build_stage
         .lines()
         .filter(|l| l.starts_with("COPY ") && !l.contains("--from"))
-    {
-        let parts: Vec<&str> = line.split_whitespace().collect();
-        for src in &parts[1..parts.len() - 1] {
-            assert!(
-                repo().join(src).exists(),
-                "{line}: {src} is not in the repository"
-            );
+        .flat_map(|l| {
+            let parts: Vec<&str> = l.split_whitespace().collect();
+            parts[1..parts.len() - 1]
+                .iter()
+                .map(|s| s.to_string())
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    let def = std::fs::read_to_string(repo().join("deploy/apptainer/cranetwin.def"))
+        .expect("the Apptainer definition");
+    let build = def.split("Stage: final").next().expect("the build stage");
+    let files = build
+        .split("%files")
+        .nth(1)
+        .and_then(|f| f.split("\n%").next())
+        .expect("%files");
+    let apptainer_sources: Vec<String> = files
+        .lines()
+        .filter_map(|l| l.split_whitespace().next().map(String::from))
+        .collect();
+    for (what, sources) in [
+        ("Dockerfile", docker_sources),
+        ("Apptainer", apptainer_sources),
+    ] {
+        assert!(sources.iter().any(|s| s == "src"), "{what}: {sources:?}");
+        let ctx = tempfile::tempdir().expect("tmp");
+        for src in &sources {
+            let from = repo().join(src);
+            assert!(from.exists(), "{what}: {src} is not in the repository");
+            let st = Command::new("cp")
+                .arg("-r")
+                .arg(&from)
+                .arg(ctx.path().join(src))
+                .status()
+                .expect("cp");
+            assert!(st.success());
         }
+        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+        let out = Command::new(cargo)
+            .args([
+                "metadata",
+                "--offline",
+                "--locked",
+                "--no-deps",
+                "--format-version",
+                "1",
+            ])
+            .arg("--manifest-path")
+            .arg(ctx.path().join("Cargo.toml"))
+            .output()
+            .expect("cargo metadata");
+        assert!(
+            out.status.success(),
+            "{what}'s build context does not load the workspace:\n{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
     }
-    assert!(text.contains("mesa-vulkan-drivers") && text.contains("ffmpeg"));
+    assert!(docker.contains("mesa-vulkan-drivers") && docker.contains("ffmpeg"));
+    assert!(def.contains("mesa-vulkan-drivers") && def.contains("ffmpeg"));
 }
 
 #[test]
@@ -539,6 +666,35 @@ fn scheduler_indices_map_to_shards() {
     .expect("ok")
     .expect("some");
     assert_eq!(aws.0, Shard { index: 0, count: 2 });
+    // Slurm, the failed tasks resubmitted by id (`--array=3,5`): Slurm sets
+    // MIN 3 and COUNT 2, the shards are still those of the whole sweep
+    let resubmitted = Shard::from_env(&env(&[
+        ("SLURM_ARRAY_TASK_ID", "5"),
+        ("SLURM_ARRAY_TASK_MIN", "3"),
+        ("SLURM_ARRAY_TASK_COUNT", "2"),
+        ("CRANETWIN_SHARDS", "8"),
+    ]))
+    .expect("ok")
+    .expect("some");
+    assert_eq!(resubmitted.0, Shard { index: 5, count: 8 });
+    // a stepped array `0-6:2`: four tasks, four shards
+    let stepped = Shard::from_env(&env(&[
+        ("SLURM_ARRAY_TASK_ID", "4"),
+        ("SLURM_ARRAY_TASK_MIN", "0"),
+        ("SLURM_ARRAY_TASK_STEP", "2"),
+        ("SLURM_ARRAY_TASK_COUNT", "4"),
+    ]))
+    .expect("ok")
+    .expect("some");
+    assert_eq!(stepped.0, Shard { index: 2, count: 4 });
+    // a list without CRANETWIN_SHARDS cannot be placed: said so
+    let e = Shard::from_env(&env(&[
+        ("SLURM_ARRAY_TASK_ID", "5"),
+        ("SLURM_ARRAY_TASK_MIN", "3"),
+        ("SLURM_ARRAY_TASK_COUNT", "2"),
+    ]))
+    .expect_err("a list");
+    assert!(format!("{e}").contains("CRANETWIN_SHARDS"), "{e}");
     assert!(Shard::from_env(&env(&[])).expect("ok").is_none());
     // mistakes are errors that say what to set
     let e = Shard::from_env(&env(&[("JOB_COMPLETION_INDEX", "1")])).expect_err("no count");

@@ -10,6 +10,7 @@ metadata:
 spec:
   completions: 1
   backoffLimit: 2
+  ttlSecondsAfterFinished: 86400
   template:
     metadata:
       labels:
@@ -19,6 +20,7 @@ spec:
       containers:
         - name: merge
           image: cranetwin:latest
+          imagePullPolicy: IfNotPresent
           workingDir: /opt/cranetwin
           command: ["cranetwin"]
           args: ["sweep", "merge", "$(OUT)"]

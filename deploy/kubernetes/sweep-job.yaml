@@ -5,10 +5,12 @@
 # shard has not written yet. When the Job completes, run merge-job.yaml.
 #
 #   docker build -t REGISTRY/cranetwin:TAG . && docker push REGISTRY/cranetwin:TAG
-#   (set `image:` below and in merge-job.yaml, and a ReadWriteMany claim `cranetwin-results`)
-#   kubectl apply -f deploy/kubernetes/sweep-job.yaml
-#   kubectl wait --for=condition=complete --timeout=24h job/cranetwin-sweep
-#   kubectl apply -f deploy/kubernetes/merge-job.yaml
+#   (set `image:` below and in merge-job.yaml; a locally loaded image, as with
+#   kind or minikube, works as `cranetwin:latest`: imagePullPolicy IfNotPresent)
+#   deploy/kubernetes/run.sh   (the claim, the Job, a wait that ends on success
+#                               or failure, the merge)
+# A failed index is retried 3 times on its own (backoffLimitPerIndex); the
+# Job is removed a day after it finished (ttlSecondsAfterFinished).
 apiVersion: batch/v1
 kind: Job
 metadata:
@@ -19,16 +21,18 @@ spec:
   completionMode: Indexed
   completions: 8
   parallelism: 8
-  backoffLimit: 24
+  backoffLimitPerIndex: 3
+  ttlSecondsAfterFinished: 86400
   template:
     metadata:
       labels:
         app: cranetwin
     spec:
-      restartPolicy: OnFailure
+      restartPolicy: Never
       containers:
         - name: sweep
           image: cranetwin:latest
+          imagePullPolicy: IfNotPresent
           workingDir: /opt/cranetwin
           command: ["cranetwin"]
           args: ["sweep", "$(SWEEP)", "--jobs", "$(JOBS)", "--out", "$(OUT)"]

@@ -158,14 +158,27 @@ impl Shard {
                 "Kubernetes JOB_COMPLETION_INDEX",
             ))
         } else if let Some(id) = num("SLURM_ARRAY_TASK_ID")? {
-            let min = num("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0);
-            let count = num("SLURM_ARRAY_TASK_COUNT")?.ok_or_else(|| {
-                anyhow::anyhow!("SLURM_ARRAY_TASK_ID is set but SLURM_ARRAY_TASK_COUNT is not")
-            })?;
-            let i = id.checked_sub(min).ok_or_else(|| {
-                anyhow::anyhow!("SLURM_ARRAY_TASK_ID {id} is below SLURM_ARRAY_TASK_MIN {min}")
-            })?;
-            Some((i, count, "Slurm SLURM_ARRAY_TASK_ID"))
+            if let Some(count) = num("CRANETWIN_SHARDS")? {
+                // the task id is the shard: a resubmitted subset of the tasks
+                // (`--array=3,5`) runs the same shards as the first submission
+                Some((id, count, "Slurm SLURM_ARRAY_TASK_ID"))
+            } else {
+                // the task's place in the array: `0-7`, `10-13`, `0-6:2`
+                let min = num("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0);
+                let step = num("SLURM_ARRAY_TASK_STEP")?.unwrap_or(1).max(1);
+                let count = num("SLURM_ARRAY_TASK_COUNT")?.ok_or_else(|| {
+                    anyhow::anyhow!("SLURM_ARRAY_TASK_ID is set but SLURM_ARRAY_TASK_COUNT is not (or set CRANETWIN_SHARDS)")
+                })?;
+                let from_min = id.checked_sub(min).ok_or_else(|| {
+                    anyhow::anyhow!("SLURM_ARRAY_TASK_ID {id} is below SLURM_ARRAY_TASK_MIN {min}")
+                })?;
+                if !from_min.is_multiple_of(step) || from_min / step >= count {
+                    bail!(
+                        "Slurm task {id} of an array of {count} from {min} (step {step}) is not one shard of {count}: an array that is a list or a resubmitted subset needs CRANETWIN_SHARDS (the shards of the whole sweep; the task id is then the shard)"
+                    );
+                }
+                Some((from_min / step, count, "Slurm SLURM_ARRAY_TASK_ID"))
+            }
         } else if let Some(i) = num("AWS_BATCH_JOB_ARRAY_INDEX")? {
             Some((
                 i,
