@@ -264,7 +264,7 @@ enum Command {
     ///
     /// Writes FILE.fmu (modelDescription.xml, binaries/linux64/cranetwin_fmu.so,
     /// resources/scene.toml and the RAO tables it names) and
-    /// FILE_OspModelDescription.xml beside it. The
+    /// MODELNAME_OspModelDescription.xml (the scene's name, as libcosim looks for it) beside it. The
     /// library is found beside this executable or at CRANETWIN_FMU_LIB.
     Fmu {
         /// Scene file (TOML), a crane scene.

@@ -131,7 +131,13 @@ fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
 #[test]
 fn fmpy_validates_simulates_and_matches_a_replayed_run_bit_for_bit() {
     let (dir, fmu) = default_fmu();
-    assert!(dir.path().join("crane_OspModelDescription.xml").is_file());
+    // named after the model (libcosim's lookup), not the FMU file
+    assert!(dir.path().join("default_OspModelDescription.xml").is_file());
+    assert!(!dir.path().join("crane_OspModelDescription.xml").exists());
+    osp_description_follows_the_schema(
+        &std::fs::read_to_string(dir.path().join("default_OspModelDescription.xml"))
+            .expect("OSP description"),
+    );
     importer("check_fmu.py", &fmu, dir.path(), "all FMU checks passed");
 
     // the commands fmpy applied: the FMU's `<drive>_u_cmd` after each 10 ms step
@@ -186,6 +192,64 @@ fn fmpy_validates_simulates_and_matches_a_replayed_run_bit_for_bit() {
     assert!(compared > 6000 * 60, "{compared} values compared");
 }
 
+/// The OSP-IS VariableGroups sequence (OspModelDescription schema): only
+/// its element names, in its order, and a port holds its two parts.
+fn osp_description_follows_the_schema(xml: &str) {
+    const ORDER: [&str; 21] = [
+        "Generic",
+        "Force",
+        "Torque",
+        "Voltage",
+        "Pressure",
+        "LinearVelocity",
+        "AngularVelocity",
+        "Current",
+        "VolumeFlowRate",
+        "LinearDisplacement",
+        "AngularDisplacement",
+        "Charge",
+        "Volume",
+        "LinearMechanicalPort",
+        "AngularMechanicalPort",
+        "ElectromagneticPort",
+        "HydraulicPort",
+        "LinearMechanicalQuasiPort",
+        "AngularMechanicalQuasiPort",
+        "ElectromagneticQuasiPort",
+        "HydraulicQuasiPort",
+    ];
+    let groups = xml
+        .split("<VariableGroups>")
+        .nth(1)
+        .and_then(|g| g.split("</VariableGroups>").next())
+        .expect("VariableGroups");
+    // the top-level groups: lines indented by four spaces
+    let tops: Vec<&str> = groups
+        .lines()
+        .filter(|l| l.starts_with("    <") && !l.starts_with("     ") && !l.starts_with("    </"))
+        .map(|l| {
+            l.trim_start_matches("    <")
+                .split([' ', '>'])
+                .next()
+                .unwrap_or("")
+        })
+        .collect();
+    assert!(tops.len() >= 3, "{tops:?}");
+    let mut last = 0;
+    for t in &tops {
+        let at = ORDER
+            .iter()
+            .position(|o| o == t)
+            .unwrap_or_else(|| panic!("`{t}` is not an OSP-IS variable group"));
+        assert!(at >= last, "`{t}` out of the schema's order: {tops:?}");
+        last = at;
+    }
+    assert!(
+        !xml.contains("<Position"),
+        "Position is not an OSP-IS element"
+    );
+}
+
 #[test]
 fn the_variable_table_in_the_docs_is_the_signal_tables() {
     let model = cranetwin::scene::load(&repo().join("scenes/default.toml")).expect("scene");
@@ -221,6 +285,26 @@ fn the_model_description_is_consistent() {
     }
     // the parameters start at the scene's values
     assert!(xml.contains("name=\"payload_mass_kg\""));
+    // every variable with a physical unit declares it (N.m torques had none),
+    // and the valve commands their range (refused outside it)
+    for v in &vars {
+        let declared = xml
+            .split(&format!("name=\"{}\" valueReference", v.name))
+            .nth(1)
+            .and_then(|r| r.split("</ScalarVariable>").next())
+            .expect("the variable's XML");
+        if !matches!(v.unit, "" | "-") {
+            assert!(
+                declared.contains(&format!("unit=\"{}\"", v.unit)),
+                "`{}` [{}] has no unit: {declared}",
+                v.name,
+                v.unit
+            );
+        }
+        if v.name.ends_with("_command") {
+            assert!(declared.contains(r#"min="-1" max="1""#), "{declared}");
+        }
+    }
     // a GUID changes with the scene
     assert_ne!(
         cranetwin::fmu::guid(&text),

@@ -548,3 +548,38 @@ fn a_plc_over_ads_drives_the_twin() {
     );
     println!("{text}");
 }
+
+/// docs/ipc.md's iceoryx2 type names are the Rust definitions' and the Python
+/// client's (a client written from the doc alone failed with
+/// `IncompatibleTypes`: the names were not written down).
+#[test]
+fn the_documented_payload_type_names_are_the_ones_in_use() {
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let rust = std::fs::read_to_string(repo.join("src/ipc/mod.rs")).expect("ipc");
+    let doc = std::fs::read_to_string(repo.join("docs/ipc.md")).expect("doc");
+    let python =
+        std::fs::read_to_string(repo.join("examples/python/cranetwin_ipc.py")).expect("python");
+    let mut names = Vec::new();
+    for chunk in rust.split("#[type_name(\"").skip(1) {
+        let name = chunk.split('"').next().expect("name");
+        let ty = chunk
+            .split("pub struct ")
+            .nth(1)
+            .and_then(|r| r.split([' ', '{']).next())
+            .expect("struct");
+        names.push((ty.to_string(), name.to_string()));
+    }
+    assert_eq!(names.len(), 4, "{names:?}");
+    for (ty, name) in &names {
+        assert!(
+            doc.contains(&format!("| `{ty}` | `{name}` |")),
+            "docs/ipc.md lacks {ty} = {name}"
+        );
+        if ty != "EventMsg" {
+            assert!(
+                python.contains(&format!("return \"{name}\"")),
+                "the Python client's {ty} is not {name}"
+            );
+        }
+    }
+}

@@ -255,7 +255,7 @@ fn base_unit(unit: &str) -> Option<(&'static str, f64)> {
         "deg/s" => (r#"rad="1" s="-1""#, std::f64::consts::PI / 180.0),
         "Pa" => (r#"kg="1" m="-1" s="-2""#, 1.0),
         "N" => (r#"kg="1" m="1" s="-2""#, 1.0),
-        "N·m" | "N m" | "Nm" => (r#"kg="1" m="2" s="-2""#, 1.0),
+        "N·m" | "N.m" | "N m" | "Nm" => (r#"kg="1" m="2" s="-2""#, 1.0),
         "m3/s" => (r#"m="3" s="-1""#, 1.0),
         "m3" => (r#"m="3""#, 1.0),
         "W" => (r#"kg="1" m="2" s="-3""#, 1.0),
@@ -380,7 +380,11 @@ pub fn model_description(model: &Model, scene_text: &str) -> Result<String> {
             Source::ControlMode => {
                 let _ = write!(x, r#"<Integer start="{}"/>"#, mode_number(model));
             }
-            Source::Command(_) | Source::ControlTarget(_) => {
+            // a valve command outside [-1, 1] is refused: said in the bounds
+            Source::Command(_) => {
+                let _ = write!(x, r#"<Real start="0" min="-1" max="1"{unit}/>"#);
+            }
+            Source::ControlTarget(_) => {
                 let _ = write!(x, r#"<Real start="0"{unit}/>"#);
             }
             Source::Parameter(i) => {
@@ -412,9 +416,12 @@ pub fn model_description(model: &Model, scene_text: &str) -> Result<String> {
     Ok(x)
 }
 
-/// `OspModelDescription.xml`: OSP's variable groups (the valve commands as
-/// one group, the tool point and hook positions as linear positions, the
-/// rope's tension as a force).
+/// `OspModelDescription.xml`: OSP-IS variable groups, in the schema's order
+/// (Generic, Force, …, LinearDisplacement, …): the valve commands as one
+/// generic group, the rope's tension as a force, the tool point's and the
+/// hook's positions as linear displacements. No mechanical port: an OSP-IS
+/// port pairs a force with a velocity at one point, and the FMU has no such
+/// pair (its tool point is driven by the valves, not by a force).
 pub fn osp_model_description(model: &Model) -> Result<String> {
     let vars = variables(model)?;
     let has = |n: &str| vars.iter().any(|v| v.name == n);
@@ -439,29 +446,6 @@ pub fn osp_model_description(model: &Model) -> Result<String> {
         }
         let _ = writeln!(x, "    </{kind}>");
     };
-    if has("tool_x_m") {
-        let _ = writeln!(x, r#"    <LinearMechanicalPort name="tool_point">"#);
-        group(
-            &mut x,
-            "Position",
-            "tool_point_position",
-            &["tool_x_m", "tool_y_m", "tool_z_m"],
-            "m",
-        );
-        let _ = writeln!(x, "    </LinearMechanicalPort>");
-    }
-    if has("hook_x_m") {
-        group(
-            &mut x,
-            "Position",
-            "hook_position",
-            &["hook_x_m", "hook_y_m", "hook_z_m"],
-            "m",
-        );
-    }
-    if has("rope_tension_n") {
-        group(&mut x, "Force", "rope_tension", &["rope_tension_n"], "N");
-    }
     let _ = writeln!(x, r#"    <Generic name="valve_commands">"#);
     for v in vars
         .iter()
@@ -470,6 +454,27 @@ pub fn osp_model_description(model: &Model) -> Result<String> {
         let _ = writeln!(x, r#"      <Variable ref="{}"/>"#, xml(&v.name));
     }
     let _ = writeln!(x, "    </Generic>");
+    if has("rope_tension_n") {
+        group(&mut x, "Force", "rope_tension", &["rope_tension_n"], "N");
+    }
+    if has("tool_x_m") {
+        group(
+            &mut x,
+            "LinearDisplacement",
+            "tool_point_position",
+            &["tool_x_m", "tool_y_m", "tool_z_m"],
+            "m",
+        );
+    }
+    if has("hook_x_m") {
+        group(
+            &mut x,
+            "LinearDisplacement",
+            "hook_position",
+            &["hook_x_m", "hook_y_m", "hook_z_m"],
+            "m",
+        );
+    }
     let _ = writeln!(x, "  </VariableGroups>");
     let _ = writeln!(x, "</OspModelDescription>");
     Ok(x)

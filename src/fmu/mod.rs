@@ -164,7 +164,8 @@ pub fn library_path() -> Result<PathBuf> {
 }
 
 /// `cranetwin fmu SCENE -o FILE.fmu`: packages the scene with the library;
-/// writes `STEM_OspModelDescription.xml` beside it. Returns the files written.
+/// writes `MODELNAME_OspModelDescription.xml` (the scene's name, as libcosim
+/// looks for it) beside it. Returns the files written.
 pub fn package(scene: &Path, out: &Path) -> Result<Vec<PathBuf>> {
     let text = crate::output::read_text_limited(scene, crate::scene::MAX_SCENE_BYTES)?;
     let model = crate::scene::load_str(&text, scene)?;
@@ -219,8 +220,9 @@ pub fn package(scene: &Path, out: &Path) -> Result<Vec<PathBuf>> {
     )?;
     let bytes = zip.finish().context("zip")?.into_inner();
     crate::output::write_atomic(out, &bytes)?;
-    let stem = out.file_stem().and_then(|s| s.to_str()).unwrap_or("crane");
-    let osp = out.with_file_name(format!("{stem}_OspModelDescription.xml"));
+    // libcosim looks for `<modelName>_OspModelDescription.xml` beside the FMU
+    // (modelName: the scene's name), whatever the FMU file is called
+    let osp = out.with_file_name(format!("{}_OspModelDescription.xml", model.name));
     crate::output::write_atomic(&osp, osp_model_description(&model)?.as_bytes())?;
     Ok(vec![out.to_path_buf(), osp])
 }
