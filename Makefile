@@ -41,10 +41,11 @@ bench: deps
 
 # The Python packages of the tests: the client example's iceoryx2 (same version as the
 # crate), fmpy and OSP's libcosimpy, the independent FMI importers the FMU is validated with,
-# and pyads, whose ADS test server is the PLC the ADS link is tested against.
-PYTHON_PACKAGES ?= iceoryx2==0.10.0 fmpy==0.3.32 libcosimpy==0.0.6 pyads==3.6.0
+# pyads, whose ADS test server is the PLC the ADS link is tested against, and pythonfmu,
+# which builds the controller FMU the OSP group connection is tested with.
+PYTHON_PACKAGES ?= iceoryx2==0.10.0 fmpy==0.3.32 libcosimpy==0.0.6 pyads==3.6.0 pythonfmu==0.7.0
 python-deps:
-	@python3 -c "import iceoryx2, fmpy, libcosimpy, pyads" 2>/dev/null || python3 -m pip install --quiet $(PYTHON_PACKAGES) \
+	@python3 -c "import iceoryx2, fmpy, libcosimpy, pyads, pythonfmu" 2>/dev/null || python3 -m pip install --quiet $(PYTHON_PACKAGES) \
 	  || python3 -m pip install --quiet --break-system-packages $(PYTHON_PACKAGES) \
 	  || { echo "cannot install the Python packages (python3 -m pip install $(PYTHON_PACKAGES))"; exit 1; }
 

@@ -465,6 +465,21 @@ fn osp_libcosim_runs_it_from_a_system_structure_and_matches_a_run() {
 
 /// The controller's inputs: a target set through the FMU is reached; off
 /// does not follow it; a mode that does not fit the frame is refused.
+/// libcosim with the FMU's OSP description as written: a pythonfmu controller
+/// FMU drives it through a `VariableGroupConnection` of the valve commands
+/// (libcosim could not find the description when it was named after the FMU
+/// file: "Cannot find extended model description").
+#[test]
+fn osp_libcosim_connects_a_controller_fmu_through_the_variable_groups() {
+    let (dir, fmu) = default_fmu();
+    importer(
+        "check_osp_groups.py",
+        &fmu,
+        dir.path(),
+        "OSP group checks passed",
+    );
+}
+
 #[test]
 fn the_controller_follows_its_fmu_target_and_mode() {
     let path = repo().join("scenes/tool_point_square.toml");
