@@ -10,13 +10,19 @@ impl Viewer {
         egui::Panel::top("status").show(root, |ui| {
             ui.horizontal(|ui| {
                 let rtf = if self.paused { 0.0 } else { self.time_scale };
+                // the setting and what the machine achieves (they differ when
+                // the steps do not fit the frames)
+                let achieved = self
+                    .speed
+                    .speed()
+                    .map_or_else(String::new, |v| format!(" (achieved {v:.2}×)"));
                 ui.label(format!(
                     "t = {t:8.3} s   {}   speed {}   step cost {:.1} µs   frame {:.1} ms",
                     if self.paused { "PAUSED" } else { "running" },
                     if self.fast {
-                        "as fast as possible".to_string()
+                        format!("as fast as possible{achieved}")
                     } else {
-                        format!("{rtf:.2}×")
+                        format!("{rtf:.2}×{achieved}")
                     },
                     self.step_cost_us,
                     self.frame_time_ms

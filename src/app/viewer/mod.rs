@@ -76,8 +76,10 @@ const RECORD_FPS: u32 = 30;
 const PLOT_SECONDS: f64 = 30.0;
 /// How fast the jog keys move the tool-point target [m/s].
 const JOG_SPEED_M_S: f64 = 0.5;
-/// The longest wall time one frame may advance the simulation (a stall never makes it jump).
-const MAX_FRAME_DELTA_S: f64 = 0.1;
+use crate::sim::clock::MAX_FRAME_DELTA_S;
+/// Wall time a frame may spend stepping; beyond it the backlog is dropped and
+/// the status line shows the speed achieved falling behind the setting.
+const FRAME_STEP_BUDGET_S: f64 = 0.05;
 
 /// One actuator's HMI state.
 #[derive(Debug, Clone, Copy)]
@@ -151,6 +153,10 @@ pub struct Viewer {
     fast: bool,
     step_cost_us: f64,
     frame_time_ms: f64,
+    /// The speed achieved (simulated over wall time), for the status line.
+    speed: crate::sim::clock::SpeedMeter,
+    /// When the session began (the meter's wall clock).
+    began: Instant,
     frames: u64,
     help: bool,
     drag: Option<(MouseButton, (f64, f64))>,
@@ -273,6 +279,8 @@ impl Viewer {
             fast,
             step_cost_us: 0.0,
             frame_time_ms: 0.0,
+            speed: crate::sim::clock::SpeedMeter::new(2.0),
+            began: Instant::now(),
             frames: 0,
             help: false,
             drag: None,
@@ -321,6 +329,10 @@ impl Viewer {
         self.with_record_hook(|sim, hook| Self::run_steps(sim, hook, &overrides, steps))?;
         let per_step_us = started.elapsed().as_secs_f64() * 1e6 / steps as f64;
         self.step_cost_us = 0.9 * self.step_cost_us + 0.1 * per_step_us;
+        self.speed.record(
+            self.began.elapsed().as_secs_f64(),
+            self.sim.stepper.time_s(),
+        );
         self.sim.warning = self.sim.last.as_ref().and_then(|o| self.warning(o));
         Ok(())
     }
@@ -520,13 +532,21 @@ impl Viewer {
             0
         } else if self.fast {
             self.clock.reset();
+            self.speed.clear();
             200
         } else {
-            self.clock.advance(wall_dt, self.time_scale)
+            let due = self.clock.advance(wall_dt, self.time_scale);
+            self.clock
+                .within_budget(due, self.step_cost_us * 1e-6, FRAME_STEP_BUDGET_S)
+                .0
         };
+        if self.paused || self.fast {
+            self.speed.clear();
+        }
         if let Err(e) = self.take_steps(steps) {
             self.paused = true;
             self.clock.reset();
+            self.speed.clear();
             self.sim.warning = Some(format!("{e:#}; the simulation is paused"));
         }
     }
@@ -661,6 +681,7 @@ impl Viewer {
         self.sim.history.clear();
         self.sim.warning = None;
         self.clock.reset();
+        self.speed.clear();
         Ok(())
     }
 }
