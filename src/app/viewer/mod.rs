@@ -2,8 +2,9 @@
 //! and the clip renderer, an egui HMI (valve sliders, enable and program
 //! toggles, readouts, live plots, status), keyboard and gamepad (gilrs) input.
 //! The physics runs at its fixed step paced to the wall clock by an accumulator
-//! with a clamped frame delta; the picture interpolates between the last two
-//! physics states. Steps go through the same [`Stepper`] as headless runs (with
+//! (a frame is owed its whole wall time up to a 1 s stall, within a 50 ms
+//! compute budget; the status line shows the speed achieved); the picture
+//! interpolates between the last two physics states. Steps go through the same [`Stepper`] as headless runs (with
 //! its divergence checks); the operator's valves are the last command source.
 //! Reset and bookmarks restore a [`Snapshot`] of the state: no thread restarts.
 //! (Over 800 lines: the session — its state, stepping and window events — is
