@@ -572,9 +572,10 @@ fn sigterm_ends_a_read_blocked_on_a_fifo() {
     }
 }
 
-/// Row 6: 100 000 invalid table points are located in linear time (104 s of
-/// CPU before: the line/column lookup was quadratic), the first hundred
-/// printed with file:line:col and the rest counted.
+/// Row 6: 100 000 invalid table points are located in linear time (the
+/// line/column lookup was quadratic: 104 s of CPU in the probe, 14.7 s for
+/// this file), the first hundred printed with file:line:col and the rest
+/// counted.
 #[test]
 fn a_hundred_thousand_errors_are_located_fast_and_summarised() {
     let dir = tempfile::tempdir().expect("tmp");
@@ -592,7 +593,8 @@ fn a_hundred_thousand_errors_are_located_fast_and_summarised() {
         Duration::from_secs(60),
     );
     assert_eq!(code, Some(1), "{}", &out[..out.len().min(2000)]);
-    assert!(took < Duration::from_secs(20), "took {took:?}");
+    // a hang guard, not a benchmark: 0.5 s here, 14.7 s before the fix
+    assert!(took < Duration::from_secs(5), "took {took:?}");
     let lines: Vec<&str> = out.lines().collect();
     assert!(lines.len() <= 105, "{} lines printed", lines.len());
     // the first point is on line 7, at its column
