@@ -42,11 +42,16 @@ fn library() -> PathBuf {
 
 /// `cranetwin fmu scenes/default.toml` into a temporary folder.
 fn default_fmu() -> (tempfile::TempDir, PathBuf) {
+    scene_fmu("scenes/default.toml", "crane.fmu")
+}
+
+/// `cranetwin fmu SCENE -o FILE` into a temporary folder.
+fn scene_fmu(scene: &str, file: &str) -> (tempfile::TempDir, PathBuf) {
     let lib = library();
     let dir = tempfile::tempdir().expect("tmp");
-    let fmu = dir.path().join("crane.fmu");
+    let fmu = dir.path().join(file);
     let out = Command::new(BIN)
-        .args(["fmu", "scenes/default.toml", "-o"])
+        .args(["fmu", scene, "-o"])
         .arg(&fmu)
         .env("CRANETWIN_FMU_LIB", &lib)
         .current_dir(repo())
@@ -338,21 +343,7 @@ fn every_crane_scene_s_variables_have_unique_names_and_fmpy_reads_a_hanging_rope
     }
     assert!(checked >= 12, "{checked} crane scenes");
 
-    let lib = library();
-    let dir = tempfile::tempdir().expect("tmp");
-    let fmu = dir.path().join("compensation.fmu");
-    let out = Command::new(BIN)
-        .args(["fmu", "scenes/compensation.toml", "-o"])
-        .arg(&fmu)
-        .env("CRANETWIN_FMU_LIB", &lib)
-        .current_dir(repo())
-        .output()
-        .expect("cranetwin fmu");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let (_dir, fmu) = scene_fmu("scenes/compensation.toml", "compensation.fmu");
     let py = Command::new("python3")
         .args([
             "-c",

@@ -20,33 +20,49 @@ fn scene(name: &str) -> PathBuf {
 /// stdout + stderr, wall time).
 fn run_bin(args: &[&str], limit: Duration) -> (Option<i32>, String, Duration) {
     let started = Instant::now();
-    let mut child = Command::new(BIN)
-        .args(args)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("starts");
+    let args: Vec<&std::ffi::OsStr> = args.iter().map(std::ffi::OsStr::new).collect();
+    let what = format!(
+        "`cranetwin {}`",
+        args.join(std::ffi::OsStr::new(" ")).display()
+    );
+    let (code, out) = ends_within(spawn(&args), limit, &what);
+    (code, out, started.elapsed())
+}
+
+/// Waits at most `limit` for `child` and returns its exit code and output.
+fn ends_within(
+    mut child: std::process::Child,
+    limit: Duration,
+    what: &str,
+) -> (Option<i32>, String) {
+    let started = Instant::now();
     loop {
-        if let Some(status) = child.try_wait().expect("status") {
+        if let Some(s) = child.try_wait().expect("status") {
             let mut out = String::new();
             if let Some(mut o) = child.stdout.take() {
-                o.read_to_string(&mut out).expect("stdout");
+                let _ = o.read_to_string(&mut out);
             }
             if let Some(mut e) = child.stderr.take() {
-                e.read_to_string(&mut out).expect("stderr");
+                let _ = e.read_to_string(&mut out);
             }
-            return (status.code(), out, started.elapsed());
+            return (s.code(), out);
         }
         if started.elapsed() > limit {
             let _ = child.kill();
             let _ = child.wait();
-            panic!(
-                "`cranetwin {}` still running after {limit:?}",
-                args.join(" ")
-            );
+            panic!("{what}: still running after {limit:?}");
         }
-        std::thread::sleep(Duration::from_millis(20));
+        std::thread::sleep(Duration::from_millis(10));
     }
+}
+
+fn spawn(args: &[&std::ffi::OsStr]) -> std::process::Child {
+    Command::new(BIN)
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("starts")
 }
 
 /// Writes a scene and checks that `check` and `run` both refuse it within a
@@ -453,42 +469,6 @@ fn kill(signal: &str, pid: u32) {
     let _ = Command::new("kill")
         .args([signal, &pid.to_string()])
         .status();
-}
-
-/// Waits at most `limit` for `child` and returns its exit code and output.
-fn ends_within(
-    mut child: std::process::Child,
-    limit: Duration,
-    what: &str,
-) -> (Option<i32>, String) {
-    let started = Instant::now();
-    loop {
-        if let Some(s) = child.try_wait().expect("status") {
-            let mut out = String::new();
-            if let Some(mut o) = child.stdout.take() {
-                let _ = o.read_to_string(&mut out);
-            }
-            if let Some(mut e) = child.stderr.take() {
-                let _ = e.read_to_string(&mut out);
-            }
-            return (s.code(), out);
-        }
-        if started.elapsed() > limit {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("{what}: still running {limit:?} after the signal");
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
-}
-
-fn spawn(args: &[&std::ffi::OsStr]) -> std::process::Child {
-    Command::new(BIN)
-        .args(args)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("starts")
 }
 
 /// Row 3: SIGINT on a compensating scene also stops the uncompensated

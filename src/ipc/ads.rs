@@ -715,14 +715,6 @@ impl super::Link for AdsLink {
         self.config.pacing == Pacing::Realtime
     }
 
-    fn rejected(&self) -> u64 {
-        0
-    }
-
-    fn report_error(&self, _step: u64, _t: f64) {}
-
-    fn report_landing(&self, _step: u64, _t: f64, _normal_speed_m_s: f64) {}
-
     fn pacer(&self) -> &Pacer {
         &self.pacer
     }

@@ -366,10 +366,58 @@ impl ExternalControl {
         Ok(fresh)
     }
 
+    /// Takes the waiting tool-point messages (after the step's valve command,
+    /// so in lockstep the messages sent before that command are in) and runs
+    /// their watchdog.
+    fn drain_tool_points(&mut self, step: u64, t: f64) -> Result<()> {
+        let mut fresh = false;
+        while let Some(sample) = self
+            .tool_points
+            .receive()
+            .map_err(|e| anyhow!("tool-point receive failed: {e:?}"))?
+        {
+            let m = *sample;
+            match validate_tool_point(&m, self.config.tool_point) {
+                Ok(()) => {
+                    fresh = true;
+                    self.tool_point_new = Some(m);
+                }
+                Err(why) => {
+                    self.rejected += 1;
+                    tracing::warn!("rejected tool-point message {}: {why}", m.sequence);
+                    self.event(event::COMMAND_REJECTED, step, t, why.code());
+                }
+            }
+        }
+        if fresh {
+            self.tool_point_active = true;
+            self.tool_point_last_sim_s = t;
+            self.tool_point_last_wall = Instant::now();
+        } else if self.tool_point_active {
+            let silent_s = match self.config.pacing {
+                Pacing::Batch => t - self.tool_point_last_sim_s,
+                Pacing::Realtime | Pacing::Lockstep => {
+                    self.tool_point_last_wall.elapsed().as_secs_f64()
+                }
+            };
+            if silent_s >= self.config.watchdog_s {
+                self.tool_point_active = false;
+                self.tool_point_freeze = true;
+                tracing::warn!(
+                    "tool-point watchdog: no target for {silent_s:.3} s at t = {t} s; the target stops"
+                );
+                self.event(event::TOOL_POINT_WATCHDOG_TRIPPED, step, t, silent_s);
+            }
+        }
+        Ok(())
+    }
+}
+
+impl super::Link for ExternalControl {
     /// The valve commands for the step starting at `t` (main, knuckle, slew),
     /// neutral while the watchdog is tripped. In lockstep mode it waits for the
     /// controller's next message (at most the watchdog time).
-    pub fn commands(&mut self, step: u64, t: f64) -> Result<[f64; VALVES]> {
+    fn commands(&mut self, step: u64, t: f64) -> Result<[f64; VALVES]> {
         let mut fresh = self.drain(step, t)?;
         if self.config.pacing == Pacing::Lockstep && self.current.is_none() {
             // nothing advances before the controller's first valid command, so
@@ -455,54 +503,8 @@ impl ExternalControl {
         }
     }
 
-    /// Takes the waiting tool-point messages (after the step's valve command,
-    /// so in lockstep the messages sent before that command are in) and runs
-    /// their watchdog.
-    fn drain_tool_points(&mut self, step: u64, t: f64) -> Result<()> {
-        let mut fresh = false;
-        while let Some(sample) = self
-            .tool_points
-            .receive()
-            .map_err(|e| anyhow!("tool-point receive failed: {e:?}"))?
-        {
-            let m = *sample;
-            match validate_tool_point(&m, self.config.tool_point) {
-                Ok(()) => {
-                    fresh = true;
-                    self.tool_point_new = Some(m);
-                }
-                Err(why) => {
-                    self.rejected += 1;
-                    tracing::warn!("rejected tool-point message {}: {why}", m.sequence);
-                    self.event(event::COMMAND_REJECTED, step, t, why.code());
-                }
-            }
-        }
-        if fresh {
-            self.tool_point_active = true;
-            self.tool_point_last_sim_s = t;
-            self.tool_point_last_wall = Instant::now();
-        } else if self.tool_point_active {
-            let silent_s = match self.config.pacing {
-                Pacing::Batch => t - self.tool_point_last_sim_s,
-                Pacing::Realtime | Pacing::Lockstep => {
-                    self.tool_point_last_wall.elapsed().as_secs_f64()
-                }
-            };
-            if silent_s >= self.config.watchdog_s {
-                self.tool_point_active = false;
-                self.tool_point_freeze = true;
-                tracing::warn!(
-                    "tool-point watchdog: no target for {silent_s:.3} s at t = {t} s; the target stops"
-                );
-                self.event(event::TOOL_POINT_WATCHDOG_TRIPPED, step, t, silent_s);
-            }
-        }
-        Ok(())
-    }
-
     /// What the tool-point controller is to do this step, if anything new.
-    pub fn take_tool_point(&mut self) -> Option<crate::control::Remote> {
+    fn take_tool_point(&mut self) -> Option<crate::control::Remote> {
         use crate::control::{Frame, Mode, Remote};
         if std::mem::take(&mut self.tool_point_freeze) {
             return Some(Remote::Freeze);
@@ -527,7 +529,7 @@ impl ExternalControl {
 
     /// The commands in force, without taking or waiting for new ones (the last
     /// row of a run, which starts no step).
-    pub fn in_force(&self) -> [f64; VALVES] {
+    fn in_force(&self) -> [f64; VALVES] {
         match (&self.current, self.tripped) {
             (Some(c), false) => c
                 .valves
@@ -537,7 +539,7 @@ impl ExternalControl {
     }
 
     /// Publishes the state of step `step` when it is due.
-    pub fn publish_state(&mut self, mut msg: StateMsg) -> Result<()> {
+    fn publish_state(&mut self, mut msg: StateMsg) -> Result<()> {
         if !msg.step.is_multiple_of(self.config.state_every.max(1)) {
             return Ok(());
         }
@@ -562,61 +564,32 @@ impl ExternalControl {
 
     /// Real-time pacing after step `step` has been computed: waits for its end
     /// time and records how late the step finished.
-    pub fn pace(&mut self, step: u64) {
+    fn pace(&mut self, step: u64) {
         if self.config.pacing == Pacing::Realtime {
             self.pacer.pace(step);
         }
     }
 
     /// True when the run is paced to the wall clock.
-    pub fn is_realtime(&self) -> bool {
+    fn is_realtime(&self) -> bool {
         self.config.pacing == Pacing::Realtime
     }
 
     /// Commands rejected so far.
-    pub fn rejected(&self) -> u64 {
+    fn rejected(&self) -> u64 {
         self.rejected
     }
 
     /// Reports a stop on error to the controller.
-    pub fn report_error(&self, step: u64, t: f64) {
+    fn report_error(&self, step: u64, t: f64) {
         self.event(event::ERROR, step, t, 0.0);
     }
 
     /// Reports a landing with its approach speed normal to the deck [m/s].
-    pub fn report_landing(&self, step: u64, t: f64, normal_speed_m_s: f64) {
+    fn report_landing(&self, step: u64, t: f64, normal_speed_m_s: f64) {
         self.event(event::LANDING, step, t, normal_speed_m_s);
     }
-}
 
-impl super::Link for ExternalControl {
-    fn commands(&mut self, step: u64, t: f64) -> Result<[f64; VALVES]> {
-        ExternalControl::commands(self, step, t)
-    }
-    fn in_force(&self) -> [f64; VALVES] {
-        ExternalControl::in_force(self)
-    }
-    fn take_tool_point(&mut self) -> Option<crate::control::Remote> {
-        ExternalControl::take_tool_point(self)
-    }
-    fn publish_state(&mut self, msg: StateMsg) -> Result<()> {
-        ExternalControl::publish_state(self, msg)
-    }
-    fn pace(&mut self, step: u64) {
-        ExternalControl::pace(self, step);
-    }
-    fn is_realtime(&self) -> bool {
-        ExternalControl::is_realtime(self)
-    }
-    fn rejected(&self) -> u64 {
-        ExternalControl::rejected(self)
-    }
-    fn report_error(&self, step: u64, t: f64) {
-        ExternalControl::report_error(self, step, t);
-    }
-    fn report_landing(&self, step: u64, t: f64, normal_speed_m_s: f64) {
-        ExternalControl::report_landing(self, step, t, normal_speed_m_s);
-    }
     fn pacer(&self) -> &Pacer {
         &self.pacer
     }

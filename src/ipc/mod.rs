@@ -42,11 +42,13 @@ pub trait Link {
     /// True when the run is paced to the wall clock.
     fn is_realtime(&self) -> bool;
     /// Commands refused so far.
-    fn rejected(&self) -> u64;
-    /// The run stopped on an error at `step`.
-    fn report_error(&self, step: u64, t: f64);
+    fn rejected(&self) -> u64 {
+        0
+    }
+    /// The run stopped on an error at `step` (a link with an event channel says so).
+    fn report_error(&self, _step: u64, _t: f64) {}
     /// A landing at `t` with its approach speed normal to the deck [m/s].
-    fn report_landing(&self, step: u64, t: f64, normal_speed_m_s: f64);
+    fn report_landing(&self, _step: u64, _t: f64, _normal_speed_m_s: f64) {}
     /// The pacing's statistics, for the report.
     fn pacer(&self) -> &control::Pacer;
     /// Lines the report adds (the link's own statistics), if any.

@@ -431,15 +431,13 @@ pub fn escape(s: &str) -> String {
     out
 }
 
-/// A number for a message: as Rust writes it within 1e-4..1e15, in
-/// scientific notation beyond (`1e300`, not 301 digits).
+/// A number for a message, as the signals CSV writes it ([`csv::write_number`]:
+/// plain decimals, exponent form for huge or tiny ones — `1e300`, not 301
+/// digits).
 pub fn number(v: f64) -> String {
-    let a = v.abs();
-    if v != 0.0 && a.is_finite() && !(1e-4..1e15).contains(&a) {
-        format!("{v:e}")
-    } else {
-        format!("{v}")
-    }
+    let mut s = String::new();
+    csv::write_number(&mut s, v);
+    s
 }
 
 /// A simulated time for a message, to the step's resolution (`23.4`, not

@@ -60,12 +60,7 @@ pub fn read_results(dir: &Path, m: &SweepManifest) -> Result<Vec<CaseResult>> {
             refused.len(),
             m.cases.len(),
             dir.join("cases").display(),
-            refused
-                .iter()
-                .take(10)
-                .cloned()
-                .collect::<Vec<_>>()
-                .join("\n  ")
+            first(&refused, 10, "\n  ")
         );
     }
     if !missing.is_empty() {
@@ -74,15 +69,20 @@ pub fn read_results(dir: &Path, m: &SweepManifest) -> Result<Vec<CaseResult>> {
             missing.len(),
             m.cases.len(),
             dir.join("cases").display(),
-            missing
-                .iter()
-                .take(5)
-                .copied()
-                .collect::<Vec<_>>()
-                .join(", ")
+            first(&missing, 5, ", ")
         );
     }
     Ok(results)
+}
+
+/// The first `n` of `items`, joined by `sep` (for a message).
+fn first(items: &[impl AsRef<str>], n: usize, sep: &str) -> String {
+    items
+        .iter()
+        .take(n)
+        .map(AsRef::as_ref)
+        .collect::<Vec<&str>>()
+        .join(sep)
 }
 
 /// Quotes a CSV field when it needs it.
