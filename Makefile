@@ -16,8 +16,8 @@ demo: deps
 	$(CARGO) build --release --locked
 	mkdir -p $(OUT)
 	./target/release/cranetwin run scenes/default.toml --signals $(OUT)/default.csv --plots $(OUT)/plots \
-	  --frames $(OUT)/frames --video $(OUT)/default.mp4
-	@echo "demo outputs are in $(OUT)/: video $(OUT)/default.mp4, frames $(OUT)/frames/, signals $(OUT)/default.csv, plots $(OUT)/plots/"
+	  --frames $(OUT)/frames --video $(OUT)/default.mp4 --mcap $(OUT)/default.mcap
+	@echo "demo outputs are in $(OUT)/: video $(OUT)/default.mp4, frames $(OUT)/frames/, signals $(OUT)/default.csv, plots $(OUT)/plots/, recording $(OUT)/default.mcap (Foxglove)"
 
 # The whole test suite, lints included.
 # Clippy runs as the compiler of the workspace's own crates while the test targets build
@@ -41,11 +41,12 @@ bench: deps
 
 # The Python packages of the tests: the client example's iceoryx2 (same version as the
 # crate), fmpy and OSP's libcosimpy, the independent FMI importers the FMU is validated with,
-# pyads, whose ADS test server is the PLC the ADS link is tested against, and pythonfmu,
-# which builds the controller FMU the OSP group connection is tested with.
-PYTHON_PACKAGES ?= iceoryx2==0.10.0 fmpy==0.3.32 libcosimpy==0.0.6 pyads==3.6.0 pythonfmu==0.7.0
+# pyads, whose ADS test server is the PLC the ADS link is tested against, pythonfmu,
+# which builds the controller FMU the OSP group connection is tested with, and mcap with
+# jsonschema, the reference reader and the schema validator the recordings are checked with.
+PYTHON_PACKAGES ?= iceoryx2==0.10.0 fmpy==0.3.32 libcosimpy==0.0.6 pyads==3.6.0 pythonfmu==0.7.0 mcap==1.6.0 jsonschema==4.26.0
 python-deps:
-	@python3 -c "import iceoryx2, fmpy, libcosimpy, pyads, pythonfmu" 2>/dev/null || python3 -m pip install --quiet $(PYTHON_PACKAGES) \
+	@python3 -c "import iceoryx2, fmpy, libcosimpy, pyads, pythonfmu, mcap, jsonschema" 2>/dev/null || python3 -m pip install --quiet $(PYTHON_PACKAGES) \
 	  || python3 -m pip install --quiet --break-system-packages $(PYTHON_PACKAGES) \
 	  || { echo "cannot install the Python packages (python3 -m pip install $(PYTHON_PACKAGES))"; exit 1; }
 

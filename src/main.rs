@@ -158,6 +158,10 @@ enum Command {
         /// Write PNG plots of pressures, flows, stroke, velocity and force.
         #[arg(long, value_name = "DIR")]
         plots: Option<PathBuf>,
+        /// Record the run as MCAP (Foxglove): the signals, one message per CSV row, and the
+        /// scene in 3D (every part's pose at the clip's frame rate, its geometry) (docs/recordings.md).
+        #[arg(long, value_name = "FILE.mcap")]
+        mcap: Option<PathBuf>,
         /// Render the clip's frames as PNG files into DIR (crane scenes).
         #[arg(long, value_name = "DIR")]
         frames: Option<PathBuf>,
@@ -470,6 +474,7 @@ fn main() -> ExitCode {
             duration,
             signals,
             plots,
+            mcap,
             frames,
             video,
             fps,
@@ -525,6 +530,7 @@ fn main() -> ExitCode {
                     scene,
                     duration_s: duration,
                     signals,
+                    mcap,
                     plots,
                     progress: true,
                     frames,

@@ -86,6 +86,22 @@ pub fn camera_at(cam: &CameraModel, t_s: f64, poses: &CranePoses) -> CameraDesc 
 
 /// The frame description of the crane on its vessel at `t_s`.
 pub fn frame_desc(model: &Model, poses: &CranePoses, t_s: f64, cam: &CameraModel) -> FrameDesc {
+    let base = poses.king.translation;
+    FrameDesc {
+        time_s: t_s,
+        camera: camera_at(cam, t_s, poses),
+        sun_direction: v3(model.render.sun_direction),
+        shadow_focus_m: Vec3::new(base.x as f32 + 12.0, base.y as f32, 6.0),
+        shadow_radius_m: 62.0,
+        instances: scene_instances(model, poses),
+        waves: sea_waves(model, t_s),
+        waterlines: waterlines(model, poses),
+    }
+}
+
+/// Every solid part and line of the scene at `poses`: the one description
+/// of its geometry that clips, the viewer and recordings draw.
+pub fn scene_instances(model: &Model, poses: &CranePoses) -> Vec<Instance> {
     // mesh ids resolved at compile time: a name that is no asset fails the build
     const VESSEL: usize = mesh_id("vessel");
     const KING: usize = mesh_id("king");
@@ -128,17 +144,7 @@ pub fn frame_desc(model: &Model, poses: &CranePoses, t_s: f64, cam: &CameraModel
             line: false,
         });
     }
-    let base = poses.king.translation;
-    FrameDesc {
-        time_s: t_s,
-        camera: camera_at(cam, t_s, poses),
-        sun_direction: v3(model.render.sun_direction),
-        shadow_focus_m: Vec3::new(base.x as f32 + 12.0, base.y as f32, 6.0),
-        shadow_radius_m: 62.0,
-        instances,
-        waves: sea_waves(model, t_s),
-        waterlines: waterlines(model, poses),
-    }
+    instances
 }
 
 /// The hulls' waterlines (the crane vessel's, the supply vessel's) for the

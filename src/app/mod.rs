@@ -3,6 +3,7 @@
 
 pub mod clip;
 pub mod interrupt;
+pub mod recording;
 pub mod summary;
 pub mod viewer;
 
@@ -27,6 +28,8 @@ pub struct RunRequest {
     pub duration_s: Option<f64>,
     /// Where to write the signals CSV.
     pub signals: Option<PathBuf>,
+    /// Where to write the MCAP recording (signals and the scene in 3D).
+    pub mcap: Option<PathBuf>,
     /// Folder for the plots.
     pub plots: Option<PathBuf>,
     /// Show a progress bar (when on a terminal).
@@ -258,6 +261,7 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
     .collect();
     let outputs: Vec<(&str, &Path)> = [
         ("--signals", req.signals.as_ref()),
+        ("--mcap", req.mcap.as_ref()),
         ("--latency", req.latency_csv.as_ref()),
         ("--video", req.video.as_ref()),
         ("--save-state", req.save_state.as_ref()),
@@ -267,7 +271,7 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
     .collect();
     output::refuse_aliases(&inputs, &outputs)?;
     // every output is checked before the run spends its time
-    for path in [&req.signals, &req.latency_csv, &req.video]
+    for path in [&req.signals, &req.mcap, &req.latency_csv, &req.video]
         .into_iter()
         .flatten()
     {
@@ -282,6 +286,7 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
         bail!("--fps {fps} must be within 1..=240");
     }
     let clipping = req.frames.is_some() || req.video.is_some();
+    let assets = req.assets.clone().unwrap_or_else(default_assets_dir);
     let mut sink = None;
     if clipping {
         if !matches!(model.plant, Plant::Crane(_)) {
@@ -319,21 +324,26 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
             height,
             quality: model.render.quality,
         };
-        let assets = req.assets.clone().unwrap_or_else(default_assets_dir);
         sink = Some(clip::ClipSink::start(&camera, &clip_req, &assets)?);
     }
+    // the recording: its rows beside the CSV's, its scene at the frame times
+    let recording = match &req.mcap {
+        Some(path) => Some(recording::Recording::create(path, &model, &assets)?),
+        None => None,
+    };
+    let recorded_scene = recording.is_some() && matches!(model.plant, Plant::Crane(_));
 
     let bar = progress_bar(req.progress, rows);
     let mut on_progress = |f: f64| bar.set_position((f * rows as f64) as u64);
     let mut on_frame = |k: u64, t: f64, poses: &crate::mechanics::CranePoses| -> Result<()> {
-        match sink.as_mut() {
-            Some(s) => {
-                s.frame(&model, k, t, poses)?;
-                bar.set_message(format!("{} frames", s.frames));
-                Ok(())
-            }
-            None => Ok(()),
+        if let Some(r) = &recording {
+            recording::lock(r).frame(&model, t, poses)?;
         }
+        if let Some(s) = sink.as_mut() {
+            s.frame(&model, k, t, poses)?;
+            bar.set_message(format!("{} frames", s.frames));
+        }
+        Ok(())
     };
     let crane = match &model.plant {
         Plant::Crane(c) => Some(&**c),
@@ -441,7 +451,7 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
     let mut options = RunOptions {
         duration_s,
         progress: &mut on_progress,
-        frames: clipping.then_some(sim::FrameHook {
+        frames: (clipping || recorded_scene).then_some(sim::FrameHook {
             fps,
             on_frame: &mut on_frame,
         }),
@@ -453,11 +463,21 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
             from: from_state.as_ref(),
         },
         interrupt: req.interrupt.as_deref(),
-        sink: match &req.signals {
-            Some(path) => Some(Box::new(
-                output::StreamFile::create(path)?.with_precision(req.csv_precision),
-            )),
-            None => None,
+        sink: {
+            let mut sinks: Vec<Box<dyn sim::signals::RowSink + Send>> = Vec::new();
+            if let Some(path) = &req.signals {
+                sinks.push(Box::new(
+                    output::StreamFile::create(path)?.with_precision(req.csv_precision),
+                ));
+            }
+            if let Some(r) = &recording {
+                sinks.push(recording::Recording::rows(r));
+            }
+            match sinks.len() {
+                0 => None,
+                1 => sinks.pop(),
+                _ => Some(Box::new(output::csv::Tee(sinks))),
+            }
         },
         stream_only: req.stream_only && req.plots.is_none(),
         placement: req.placement,
@@ -570,7 +590,13 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
     if let Some(e) = stream_error {
         bail!("{e}");
     }
-    if streamed? && let Some(path) = &req.signals {
+    let streamed = streamed?;
+    if streamed && let Some(path) = &req.signals {
+        files.push(path.clone());
+    }
+    // the recording up to the stop, whatever stopped the run (as the signals)
+    if let (Some(r), Some(path)) = (&recording, &req.mcap) {
+        recording::lock(r).finish()?;
         files.push(path.clone());
     }
     if let Some(failure) = failure {

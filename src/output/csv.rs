@@ -183,8 +183,14 @@ fn write_decimal(out: &mut String, negative: bool, d: &[u8], exponent: i32) {
 
 /// Where rows go as they are recorded: a CSV file written as the run goes.
 pub trait RowSink: std::fmt::Debug {
-    /// Takes one CSV line (with its newline).
+    /// Takes one CSV line (with its newline): the header.
     fn write_line(&mut self, line: &str) -> anyhow::Result<()>;
+    /// Takes one signal row: its CSV line (with its newline) and its values
+    /// (a sink of values, such as a recording, reads `row`).
+    fn write_row(&mut self, line: &str, row: &[f64]) -> anyhow::Result<()> {
+        let _ = row;
+        self.write_line(line)
+    }
     /// Completes the output (flushed and in place under its final name).
     fn finish(self: Box<Self>) -> anyhow::Result<()>;
     /// Pushes what is buffered to the file (after the header: a target that
@@ -195,6 +201,40 @@ pub trait RowSink: std::fmt::Debug {
     /// How the lines' numbers are to be written.
     fn precision(&self) -> CsvPrecision {
         CsvPrecision::default()
+    }
+}
+
+/// Several sinks fed the same rows (the CSV file and a recording): the
+/// first error stops all; each is finished, the first error reported.
+#[derive(Debug)]
+pub struct Tee(pub Vec<Box<dyn RowSink + Send>>);
+
+impl RowSink for Tee {
+    fn write_line(&mut self, line: &str) -> anyhow::Result<()> {
+        self.0.iter_mut().try_for_each(|s| s.write_line(line))
+    }
+
+    fn write_row(&mut self, line: &str, row: &[f64]) -> anyhow::Result<()> {
+        self.0.iter_mut().try_for_each(|s| s.write_row(line, row))
+    }
+
+    fn finish(self: Box<Self>) -> anyhow::Result<()> {
+        let mut first = Ok(());
+        for s in self.0 {
+            let r = s.finish();
+            if first.is_ok() {
+                first = r;
+            }
+        }
+        first
+    }
+
+    fn flush(&mut self) -> anyhow::Result<()> {
+        self.0.iter_mut().try_for_each(|s| s.flush())
+    }
+
+    fn precision(&self) -> CsvPrecision {
+        self.0.first().map(|s| s.precision()).unwrap_or_default()
     }
 }
 

@@ -305,13 +305,40 @@ impl csv::RowSink for StreamFile {
     }
 
     fn finish(self: Box<Self>) -> Result<()> {
+        (*self).finish_file()
+    }
+}
+
+/// A recording's writer (the MCAP crate's) writes through it like any file.
+impl std::io::Write for StreamFile {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.writer.write(buf)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.writer.flush()
+    }
+}
+
+/// For writers that ask for `Seek` (the MCAP crate's); seeking a device or
+/// FIFO fails as it would on the file itself.
+impl std::io::Seek for StreamFile {
+    fn seek(&mut self, pos: std::io::SeekFrom) -> std::io::Result<u64> {
+        self.writer.seek(pos)
+    }
+}
+
+impl StreamFile {
+    /// Completes the file: flushed, synced and renamed into place (a device
+    /// or FIFO: flushed). On failure the temporary file goes.
+    pub fn finish_file(self) -> Result<()> {
         let Self {
             path,
             writer,
             temp,
             sync,
             precision: _,
-        } = *self;
+        } = self;
         let temp_path = temp.as_ref().map(|t| t.to_path_buf());
         let done = (|| {
             let file = writer

@@ -304,7 +304,7 @@ impl Signals {
         {
             s.line.clear();
             push_row_csv_at(&mut s.line, row, s.precision, &mut s.scratch);
-            if let Err(e) = s.sink.write_line(&s.line) {
+            if let Err(e) = s.sink.write_row(&s.line, row) {
                 s.error = Some(format!("{e:#}"));
             }
         }
