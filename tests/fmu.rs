@@ -419,7 +419,7 @@ fn an_instance_refuses_bad_calls_with_messages() {
 #[test]
 fn osp_libcosim_runs_it_from_a_system_structure_and_matches_a_run() {
     let (dir, fmu) = default_fmu();
-    importer("check_osp.py", &fmu, dir.path(), "after 300 steps");
+    importer("check_osp.py", &fmu, dir.path(), "Boolean outputs after 300 steps");
     // the same: payload 6000 kg (the structure's initial value), main 0.6 from t = 0
     let scene_text = std::fs::read_to_string(repo().join("scenes/default.toml")).expect("scene");
     let mut doc: toml_edit::DocumentMut = scene_text.parse().expect("toml");
@@ -527,5 +527,65 @@ fn the_controller_follows_its_fmu_target_and_mode() {
         off[2] - start[2] < 0.5,
         "the controller off still rose {} m",
         off[2] - start[2]
+    );
+}
+
+/// The names of an ELF64 little-endian file's sections (its section header
+/// table and section-name string table), for the checks of what a shipped
+/// library carries.
+fn elf_section_names(elf: &[u8]) -> Vec<String> {
+    let u16_at = |o: usize| u16::from_le_bytes([elf[o], elf[o + 1]]) as usize;
+    let u64_at = |o: usize| {
+        let mut b = [0u8; 8];
+        b.copy_from_slice(&elf[o..o + 8]);
+        u64::from_le_bytes(b) as usize
+    };
+    assert!(
+        elf.len() > 64 && elf[..4] == *b"\x7fELF" && elf[4] == 2 && elf[5] == 1,
+        "not an ELF64 little-endian file"
+    );
+    let (shoff, shentsize, shnum, shstrndx) =
+        (u64_at(0x28), u16_at(0x3a), u16_at(0x3c), u16_at(0x3e));
+    let header = |i: usize| shoff + i * shentsize;
+    let strtab = u64_at(header(shstrndx) + 0x18);
+    (0..shnum)
+        .map(|i| {
+            let name = strtab
+                + u32::from_le_bytes(elf[header(i)..header(i) + 4].try_into().expect("4 bytes"))
+                    as usize;
+            let end = elf[name..]
+                .iter()
+                .position(|&b| b == 0)
+                .map_or(elf.len(), |n| name + n);
+            String::from_utf8_lossy(&elf[name..end]).into_owned()
+        })
+        .collect()
+}
+
+#[test]
+fn the_packaged_library_carries_no_debug_sections() {
+    let (_dir, fmu) = default_fmu();
+    let file = std::fs::File::open(&fmu).expect("the FMU");
+    let mut zip = zip::ZipArchive::new(file).expect("a zip");
+    let mut entry = zip
+        .by_name("binaries/linux64/cranetwin_fmu.so")
+        .expect("the library in the FMU");
+    let mut so = Vec::new();
+    std::io::Read::read_to_end(&mut entry, &mut so).expect("read the library");
+    let names = elf_section_names(&so);
+    // the exported functions and the symbol table stay; the debug sections go
+    for kept in [".dynsym", ".text", ".symtab"] {
+        assert!(names.iter().any(|n| n == kept), "no {kept} in {names:?}");
+    }
+    let debug: Vec<&String> = names.iter().filter(|n| n.starts_with(".debug")).collect();
+    assert!(
+        debug.is_empty(),
+        "debug sections in the FMU's library: {debug:?}"
+    );
+    // with them, this build's library was 26 MB (the release one 123 MB)
+    assert!(
+        so.len() < 16 << 20,
+        "the library is {:.1} MB",
+        so.len() as f64 / 1048576.0
     );
 }

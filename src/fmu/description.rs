@@ -164,7 +164,7 @@ pub fn variables(model: &Model) -> Result<Vec<Variable>> {
                 name: s.name.clone(),
                 vr: 0,
                 causality: Causality::Output,
-                kind: Kind::Real,
+                kind: if s.flag { Kind::Boolean } else { Kind::Real },
                 unit: s.unit,
                 description: s.description.clone(),
                 source: Source::Signal(i),
@@ -354,7 +354,8 @@ pub fn model_description(model: &Model, scene_text: &str) -> Result<String> {
             Causality::Output => ("output", "continuous", r#" initial="calculated""#),
             Causality::Parameter => ("parameter", "fixed", r#" initial="exact""#),
         };
-        let (variability, extra) = if v.kind != Kind::Real && v.causality == Causality::Input {
+        // FMI 2.0 §2.2.7: a Boolean or Integer is never continuous
+        let (variability, extra) = if v.kind != Kind::Real && v.causality != Causality::Parameter {
             ("discrete", extra)
         } else {
             (variability, extra)
@@ -389,6 +390,9 @@ pub fn model_description(model: &Model, scene_text: &str) -> Result<String> {
             }
             Source::Parameter(i) => {
                 let _ = write!(x, r#"<Real start="{}"{unit}/>"#, real_text(tun[i].start));
+            }
+            Source::Signal(_) if v.kind == Kind::Boolean => {
+                let _ = write!(x, r#"<Boolean/>"#);
             }
             Source::Signal(_) => {
                 let _ = write!(x, r#"<Real{unit}/>"#);

@@ -245,11 +245,12 @@ impl Instance {
     }
 
     /// Reads a Boolean.
-    pub fn get_boolean(&self, vr: u32) -> Result<bool> {
-        let v = self.var(vr)?;
+    pub fn get_boolean(&mut self, vr: u32) -> Result<bool> {
+        let v = self.var(vr)?.clone();
         match v.source {
             Source::Enable(i) => Ok(self.enables[i]),
             Source::ControlUseTarget => Ok(self.control.is_some_and(|c| c.use_target)),
+            Source::Signal(i) if v.kind == Kind::Boolean => Ok(self.output(i)? != 0.0),
             _ => bail!("`{}` is not a Boolean", v.name),
         }
     }
@@ -342,27 +343,34 @@ impl Instance {
                 bail!("`{}` is {:?}, not Real", v.name, v.kind)
             }
             Source::ControlTarget(k) => Ok(self.control.map_or(0.0, |c| c.target_m[k])),
-            Source::Signal(i) => {
-                let fresh = self.running.as_ref().is_some_and(|r| r.outputs.is_some());
-                // the command log the preview needs is built once per change,
-                // not for every output read
-                let held = (!fresh).then(|| self.held());
-                let r = self.running.as_mut().ok_or_else(|| {
-                    anyhow!("outputs exist after initialisation (fmi2ExitInitializationMode)")
-                })?;
-                if let Some(held) = held {
-                    let obs = r
-                        .stepper
-                        .preview(CommandSources {
-                            replay: Some(&held),
-                            ..CommandSources::default()
-                        })
-                        .map_err(|e| anyhow!("{e}"))?;
-                    r.outputs = Some(r.model.signals.iter().map(|s| obs.read(s.source)).collect());
-                }
-                Ok(r.outputs.as_ref().map_or(f64::NAN, |o| o[i]))
+            Source::Signal(_) if v.kind != Kind::Real => {
+                bail!("`{}` is {:?}, not Real", v.name, v.kind)
             }
+            Source::Signal(i) => self.output(i),
         }
+    }
+
+    /// Output `i` of the signal table at the current state with the current
+    /// inputs (computed once per change).
+    fn output(&mut self, i: usize) -> Result<f64> {
+        let fresh = self.running.as_ref().is_some_and(|r| r.outputs.is_some());
+        // the command log the preview needs is built once per change,
+        // not for every output read
+        let held = (!fresh).then(|| self.held());
+        let r = self.running.as_mut().ok_or_else(|| {
+            anyhow!("outputs exist after initialisation (fmi2ExitInitializationMode)")
+        })?;
+        if let Some(held) = held {
+            let obs = r
+                .stepper
+                .preview(CommandSources {
+                    replay: Some(&held),
+                    ..CommandSources::default()
+                })
+                .map_err(|e| anyhow!("{e}"))?;
+            r.outputs = Some(r.model.signals.iter().map(|s| obs.read(s.source)).collect());
+        }
+        Ok(r.outputs.as_ref().map_or(f64::NAN, |o| o[i]))
     }
 
     /// Advances from `t_s` by `h_s`, a whole number of mechanics steps, the

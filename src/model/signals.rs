@@ -154,6 +154,8 @@ pub struct SignalModel {
     /// The run summary reports when this column first reaches this value
     /// (cylinder strokes: 5 mm short of full stroke).
     pub watch_at_least: Option<f64>,
+    /// A 0/1 flag, not a measure (an FMU's Boolean output; 1 in the CSV is true).
+    pub flag: bool,
 }
 
 fn signal(
@@ -168,6 +170,7 @@ fn signal(
         description: description.into(),
         source,
         watch_at_least: None,
+        flag: false,
     }
 }
 
@@ -464,12 +467,15 @@ pub fn crane_table(drives: &[DriveColumns], extras: TableExtras) -> Vec<SignalMo
             "hook in the crane vessel's frame:",
             |k| SignalSource::Load(L::HookVessel(k)),
         ));
-        t.push(signal(
-            "payload_contact",
-            "-",
-            "1 while the payload (or hook) touches a deck",
-            SignalSource::Load(L::Contact),
-        ));
+        t.push(SignalModel {
+            flag: true,
+            ..signal(
+                "payload_contact",
+                "-",
+                "1 while the payload (or hook) touches a deck",
+                SignalSource::Load(L::Contact),
+            )
+        });
     }
     if extras.control {
         t.extend(xyz(

@@ -40,6 +40,14 @@ print("validate_fmu: no problems")
 md = read_model_description(fmu)
 outputs = [v.name for v in md.modelVariables if v.causality == "output"]
 vr = {v.name: v.valueReference for v in md.modelVariables}
+kinds = {v.name: v.type for v in md.modelVariables}
+# flags are Boolean outputs (payload_contact), measures Real
+flags = [n for n in outputs if kinds[n] == "Boolean"]
+if "payload_contact" in outputs and flags != ["payload_contact"]:
+    fail(f"payload_contact is {kinds['payload_contact']}; Boolean outputs: {flags}")
+reals = [n for n in outputs if kinds[n] == "Real"]
+if len(reals) + len(flags) != len(outputs):
+    fail("an output is neither Real nor Boolean")
 
 # the thesis' ramp (listing B.15): 0 until 5 s, 0.6 from 15 s, -0.5 from 65 s
 ramp = np.array(
@@ -79,7 +87,8 @@ def instance(name):
 
 
 H = 0.01
-out_vrs = [vr[n] for n in outputs]
+out_vrs = [vr[n] for n in reals]
+flag_vrs = [vr[n] for n in flags]
 
 
 def u(t):
@@ -89,7 +98,7 @@ def u(t):
 def step(s, k, record):
     t = k * H
     s.setReal([vr["main_command"]], [u(t)])
-    record.append(s.getReal(out_vrs))
+    record.append(s.getReal(out_vrs) + [float(b) for b in s.getBoolean(flag_vrs)])
     s.doStep(currentCommunicationPoint=t, communicationStepSize=H)
 
 
@@ -108,7 +117,7 @@ for k in range(T0 + N):
     step(c, k, yc)
 if not (ya == yc and yb == yc):
     fail("two interleaved instances differ from one alone")
-moved = max(abs(r[outputs.index("main_x")] - yc[0][outputs.index("main_x")]) for r in yc)
+moved = max(abs(r[reals.index("main_x")] - yc[0][reals.index("main_x")]) for r in yc)
 if moved < 1e-3:
     fail(f"the main cylinder did not move ({moved} m): the comparison tests nothing")
 print(f"two instances: equal to one alone over {T0 + N} steps (main moved {moved * 1000:.1f} mm)")

@@ -43,7 +43,12 @@ manipulator.slave_real_values(index, [variables["main_command"].reference], [0.6
 execution.step(300)
 outputs = [n for n, v in variables.items() if v.causality == 2 and v.type == CosimVariableType.REAL.value]
 values = observer.last_real_values(index, [variables[n].reference for n in outputs])
+# flags (payload_contact) are Boolean outputs: read as such, written 1.0 / 0.0 as in the CSV
+flags = [n for n, v in variables.items() if v.causality == 2 and v.type == CosimVariableType.BOOLEAN.value]
+flag_values = observer.last_boolean_values(index, [variables[n].reference for n in flags])
 with open(os.path.join(outdir, "osp.csv"), "w") as f:
     for n, v in zip(outputs, values):
         f.write(f"{n},{float(v)!r}\n")
-print(f"libcosim: {len(outputs)} outputs after 300 steps")
+    for n, v in zip(flags, flag_values):
+        f.write(f"{n},{float(bool(v))!r}\n")
+print(f"libcosim: {len(outputs)} Real and {len(flags)} Boolean outputs after 300 steps")
