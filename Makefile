@@ -9,7 +9,7 @@ CARGO ?= cargo
 APT_PACKAGES ?= pkg-config libudev-dev mesa-vulkan-drivers libvulkan1 ffmpeg python3 python3-pip xvfb xauth
 OUT ?= out
 
-.PHONY: demo test lint bench deps python-deps
+.PHONY: demo test lint bench deps python-deps fmu-win64
 
 # The main job: run the default scene and write its outputs to $(OUT)/.
 demo: deps
@@ -38,6 +38,20 @@ lint: deps
 
 bench: deps
 	$(CARGO) bench --locked
+
+# The FMU with its Windows binary beside the Linux one (TwinCAT, Simulink and Dymola users
+# are on Windows): binaries/win64/cranetwin_fmu.dll cross-built with mingw-w64, then the
+# FMU smoke-tested: a minimal C importer under wine against fmpy on the Linux binary
+# (tests/fmu/win64_smoke.py). Not part of `make test`: a second release build of the twin.
+WIN64_TARGET := x86_64-pc-windows-gnu
+fmu-win64: deps python-deps
+	@$(MAKE) --no-print-directory deps APT_PACKAGES="gcc-mingw-w64-x86-64 wine64"
+	@rustup target list --installed 2>/dev/null | grep -qx $(WIN64_TARGET) || rustup target add $(WIN64_TARGET)
+	$(CARGO) build --release --locked -p cranetwin-fmu --target $(WIN64_TARGET)
+	$(CARGO) build --release --locked -p cranetwin-fmu -p cranetwin
+	mkdir -p $(OUT)
+	./target/release/cranetwin fmu scenes/default.toml -o $(OUT)/crane.fmu
+	python3 tests/fmu/win64_smoke.py $(OUT)/crane.fmu
 
 # The Python packages of the tests: the client example's iceoryx2 (same version as the
 # crate), fmpy and OSP's libcosimpy, the independent FMI importers the FMU is validated with,

@@ -525,6 +525,7 @@ fn main() -> ExitCode {
                     pin_cpu,
                     dt_s: 1e-3,
                     interrupt: Some(Arc::clone(&interrupt)),
+                    tool_point: Default::default(),
                 });
                 app::run(&app::RunRequest {
                     scene,

@@ -419,7 +419,12 @@ fn an_instance_refuses_bad_calls_with_messages() {
 #[test]
 fn osp_libcosim_runs_it_from_a_system_structure_and_matches_a_run() {
     let (dir, fmu) = default_fmu();
-    importer("check_osp.py", &fmu, dir.path(), "Boolean outputs after 300 steps");
+    importer(
+        "check_osp.py",
+        &fmu,
+        dir.path(),
+        "Boolean outputs after 300 steps",
+    );
     // the same: payload 6000 kg (the structure's initial value), main 0.6 from t = 0
     let scene_text = std::fs::read_to_string(repo().join("scenes/default.toml")).expect("scene");
     let mut doc: toml_edit::DocumentMut = scene_text.parse().expect("toml");

@@ -535,6 +535,7 @@ fn a_plc_over_ads_drives_the_twin() {
         .arg(env!("CARGO_BIN_EXE_cranetwin"))
         .arg(repo.join("scenes/default.toml"))
         .arg(dir.path())
+        .arg(repo.join("scenes/tool_point_square.toml"))
         .output()
         .expect("python3 (make python-deps installs pyads)");
     let text = format!(

@@ -17,4 +17,10 @@ VAR_GLOBAL
     fRopeTension  : LREAL;                   (* [N] *)
     aHookPos      : ARRAY [0..2] OF LREAL;   (* hook in the crane vessel's frame [m] *)
     aMru          : ARRAY [0..5] OF LREAL;   (* surge, sway, heave [m]; roll, pitch, yaw [deg] *)
+    (* tool point, for a scene with [control]: all five or none *)
+    nToolMode      : UDINT;                  (* PLC -> twin: 0 off, 1 hold, 2 compensate *)
+    nToolFrame     : UDINT;                  (* PLC -> twin: 0 vessel, 1 world, 2 supply deck, 3 supply heave *)
+    aToolTarget    : ARRAY [0..2] OF LREAL;  (* PLC -> twin: target in the frame [m] *)
+    aToolTargetVel : ARRAY [0..2] OF LREAL;  (* PLC -> twin: target velocity [m/s] *)
+    aToolPoint     : ARRAY [0..2] OF LREAL;  (* twin -> PLC: tool point in the world [m] *)
 END_VAR

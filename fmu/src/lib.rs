@@ -169,8 +169,21 @@ fn uri_path(uri: &str) -> Option<PathBuf> {
             i += 1;
         }
     }
-    use std::os::unix::ffi::OsStringExt;
-    Some(PathBuf::from(std::ffi::OsString::from_vec(out)))
+    #[cfg(unix)]
+    {
+        use std::os::unix::ffi::OsStringExt;
+        Some(PathBuf::from(std::ffi::OsString::from_vec(out)))
+    }
+    // Windows: a URI's path is UTF-8, and `file:///C:/dir` names `C:/dir`
+    #[cfg(not(unix))]
+    {
+        let path = String::from_utf8(out).ok()?;
+        let path = match path.as_bytes() {
+            [b'/', drive, b':', ..] if drive.is_ascii_alphabetic() => path[1..].to_string(),
+            _ => path,
+        };
+        Some(PathBuf::from(path))
+    }
 }
 
 static TYPES_PLATFORM: &CStr = c"default";

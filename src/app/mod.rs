@@ -445,6 +445,10 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
             need_crane("--control ads")?;
             let mut a = a.clone();
             a.dt_s = model.solver.mechanics_step_s;
+            a.tool_point = crate::ipc::ToolPointSupport {
+                controller: model.control.is_some(),
+                supply_vessel: model.sea.supply().is_some(),
+            };
             Some(Box::new(crate::ipc::ads::AdsLink::open(a)?))
         }
     };

@@ -163,6 +163,33 @@ pub fn library_path() -> Result<PathBuf> {
     )
 }
 
+/// The FMU library's Windows build, when there is one: `CRANETWIN_FMU_WIN64_LIB`,
+/// else the cross build beside the running executable's target folder
+/// (`target/x86_64-pc-windows-gnu/release/cranetwin_fmu.dll` for
+/// `target/release/cranetwin`; `make fmu-win64` builds it). `None`: a
+/// Linux-only FMU.
+pub fn win64_library_path() -> Result<Option<PathBuf>> {
+    if let Some(p) = std::env::var_os("CRANETWIN_FMU_WIN64_LIB") {
+        let p = PathBuf::from(p);
+        if !p.is_file() {
+            bail!("CRANETWIN_FMU_WIN64_LIB: no file {}", p.display());
+        }
+        return Ok(Some(p));
+    }
+    let exe = std::env::current_exe().context("cannot find the running executable")?;
+    let Some(profile_dir) = exe.parent() else {
+        return Ok(None);
+    };
+    let (Some(profile), Some(target)) = (profile_dir.file_name(), profile_dir.parent()) else {
+        return Ok(None);
+    };
+    let p = target
+        .join("x86_64-pc-windows-gnu")
+        .join(profile)
+        .join(format!("{MODEL_IDENTIFIER}.dll"));
+    Ok(p.is_file().then_some(p))
+}
+
 /// `cranetwin fmu SCENE -o FILE.fmu`: packages the scene with the library;
 /// writes `MODELNAME_OspModelDescription.xml` (the scene's name, as libcosim
 /// looks for it) beside it. Returns the files written.
@@ -178,6 +205,10 @@ pub fn package(scene: &Path, out: &Path) -> Result<Vec<PathBuf>> {
     let lib = library_path()?;
     let lib_bytes =
         std::fs::read(&lib).with_context(|| format!("cannot read {}", lib.display()))?;
+    let win64 = match win64_library_path()? {
+        Some(p) => Some(std::fs::read(&p).with_context(|| format!("cannot read {}", p.display()))?),
+        None => None,
+    };
     let description = model_description(&model, &text)?;
     let mut zip = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
     // fixed times and permissions: the same scene and library give the same bytes
@@ -199,6 +230,13 @@ pub fn package(scene: &Path, out: &Path) -> Result<Vec<PathBuf>> {
         &lib_bytes,
         0o755,
     )?;
+    if let Some(dll) = &win64 {
+        add(
+            &format!("binaries/win64/{MODEL_IDENTIFIER}.dll"),
+            dll,
+            0o755,
+        )?;
+    }
     add(
         &format!("resources/{SCENE_RESOURCE}"),
         text.as_bytes(),

@@ -200,7 +200,16 @@ const SIM_SPIN: Duration = Duration::from_micros(30);
 /// and recording of a step take a few µs.
 const TASK_SPIN: Duration = Duration::from_micros(40);
 
+/// Lets the calling thread run on `cpus`; false when not possible (on
+/// Linux; elsewhere, as in a Windows FMU, threads are not pinned).
+#[cfg(not(target_os = "linux"))]
+fn set_cpus(cpus: impl IntoIterator<Item = usize>) -> bool {
+    let _ = cpus.into_iter();
+    false
+}
+
 /// Lets the calling thread run on `cpus`; false when not possible.
+#[cfg(target_os = "linux")]
 fn set_cpus(cpus: impl IntoIterator<Item = usize>) -> bool {
     let mut set = nix::sched::CpuSet::new();
     for cpu in cpus {

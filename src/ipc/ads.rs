@@ -24,7 +24,7 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, Result, anyhow, bail};
 
 use super::control::{Pacer, Pacing};
-use super::{StateMsg, VALVES};
+use super::{StateMsg, ToolPointMsg, VALVES};
 
 /// The ADS index group of a symbol's information by name (its location,
 /// size, type name): `ADSIGRP_SYM_INFOBYNAMEEX`.
@@ -72,8 +72,18 @@ const fn sym(
     }
 }
 
+/// The tool-point symbols (the scene's `[control]` controller driven from
+/// the PLC): used when the scene has a controller and the PLC declares them.
+const TOOL_POINT_KEYS: [&str; 5] = [
+    "tool_mode",
+    "tool_frame",
+    "tool_target",
+    "tool_target_vel",
+    "tool_point",
+];
+
 /// The default symbols; their order is the sum-up requests' order.
-const SYMBOLS: [SymbolSpec; 12] = [
+const SYMBOLS: [SymbolSpec; 17] = [
     sym(
         "valve_cmd",
         "GVL_Twin.aValveCmd",
@@ -146,6 +156,35 @@ const SYMBOLS: [SymbolSpec; 12] = [
         48,
         Dir::ToPlc,
     ),
+    sym("tool_mode", "GVL_Twin.nToolMode", "UDINT", 4, Dir::FromPlc),
+    sym(
+        "tool_frame",
+        "GVL_Twin.nToolFrame",
+        "UDINT",
+        4,
+        Dir::FromPlc,
+    ),
+    sym(
+        "tool_target",
+        "GVL_Twin.aToolTarget",
+        "ARRAY [0..2] OF LREAL",
+        24,
+        Dir::FromPlc,
+    ),
+    sym(
+        "tool_target_vel",
+        "GVL_Twin.aToolTargetVel",
+        "ARRAY [0..2] OF LREAL",
+        24,
+        Dir::FromPlc,
+    ),
+    sym(
+        "tool_point",
+        "GVL_Twin.aToolPoint",
+        "ARRAY [0..2] OF LREAL",
+        24,
+        Dir::ToPlc,
+    ),
 ];
 
 /// `--control ads` settings.
@@ -174,6 +213,8 @@ pub struct AdsConfig {
     pub dt_s: f64,
     /// The run's interrupt flag: the lockstep wait ends when it is set.
     pub interrupt: Option<Arc<AtomicBool>>,
+    /// What the scene offers the tool-point symbols (set from the model).
+    pub tool_point: super::ToolPointSupport,
 }
 
 /// A symbol found in the PLC's symbol table.
@@ -209,6 +250,16 @@ pub struct AdsLink {
     /// The write of the exchange under way [µs].
     write_us: u32,
     pacer: Pacer,
+    /// The tool-point symbols as read last (mode, frame, target, velocity),
+    /// to hand the controller only what changed.
+    tool_point_read: Option<ToolPointMsg>,
+    /// The tool-point symbols of the latest read.
+    tool_point_latest: Option<ToolPointMsg>,
+    /// A new valid tool-point request not yet given to the controller.
+    tool_point_new: Option<ToolPointMsg>,
+    /// The watchdog tripped with a tool-point target in force: it stops.
+    tool_point_freeze: bool,
+    rejected: u64,
 }
 
 /// `HOST[:TCPPORT]/NETID:AMSPORT` → the socket address and the target.
@@ -383,6 +434,11 @@ impl AdsLink {
             } else {
                 Pacer::new(config.dt_s, None, None)
             },
+            tool_point_read: None,
+            tool_point_latest: None,
+            tool_point_new: None,
+            tool_point_freeze: false,
+            rejected: 0,
             config,
         };
         let (state, _) = link.device().get_state().map_err(|e| {
@@ -397,8 +453,41 @@ impl AdsLink {
                 crate::output::escape(&route)
             );
         }
+        // the tool-point symbols: with a controller in the scene, all or none
+        // (a PLC project without them drives the valves only)
+        let tool = |i: usize| TOOL_POINT_KEYS.contains(&SYMBOLS[i].key);
+        let tool_points = link.config.tool_point.controller
+            && {
+                let declared: Vec<(&str, bool)> = names
+                    .iter()
+                    .enumerate()
+                    .filter(|(i, n)| tool(*i) && n.is_some())
+                    .map(|(_, n)| {
+                        let name = n.as_deref().unwrap_or_default();
+                        (name, link.declared(name))
+                    })
+                    .collect();
+                match declared.iter().filter(|(_, d)| *d).count() {
+                    0 => false,
+                    k if k == declared.len() => true,
+                    _ => {
+                        let missing: Vec<&str> = declared
+                            .iter()
+                            .filter(|(_, d)| !d)
+                            .map(|(n, _)| *n)
+                            .collect();
+                        bail!(
+                            "ADS: the PLC declares some of the tool-point symbols but not {}: declare them all (docs/plc.md) or leave them out with --ads-map",
+                            missing.join(", ")
+                        );
+                    }
+                }
+            };
         for (i, name) in names.iter().enumerate() {
             let Some(name) = name else { continue };
+            if tool(i) && !tool_points {
+                continue;
+            }
             let located = link
                 .locate(i, name)
                 .with_context(|| format!("ADS symbol `{}`", crate::output::escape(name)))?;
@@ -415,6 +504,14 @@ impl AdsLink {
         link.heartbeat = hb;
         link.heartbeat_wall = Instant::now();
         Ok(link)
+    }
+
+    /// Whether the PLC's symbol table has `name`.
+    fn declared(&self, name: &str) -> bool {
+        let mut info = vec![0u8; 1024];
+        self.device()
+            .write_read(SYM_INFO_BY_NAME_EX, 0, name.as_bytes(), &mut info)
+            .is_ok()
     }
 
     /// Looks `name` up in the PLC's symbol table and checks its type and size.
@@ -512,6 +609,18 @@ impl AdsLink {
         let mut values = [0.0; VALVES];
         let mut enables = [true; VALVES];
         let mut heartbeat = None;
+        let mut tool = ToolPointMsg {
+            layout_version: super::LAYOUT_VERSION,
+            ..ToolPointMsg::default()
+        };
+        let mut any_tool = false;
+        let lreals = |data: &[u8]| -> [f64; 3] {
+            std::array::from_fn(|k| {
+                let mut b = [0u8; 8];
+                b.copy_from_slice(&data[8 * k..8 * k + 8]);
+                f64::from_le_bytes(b)
+            })
+        };
         for (l, data) in self.from_plc.iter().zip(&self.read_bufs) {
             match SYMBOLS[l.spec].key {
                 "valve_cmd" => {
@@ -529,8 +638,20 @@ impl AdsLink {
                 "heartbeat" => {
                     heartbeat = Some(u32::from_le_bytes([data[0], data[1], data[2], data[3]]));
                 }
+                "tool_mode" => {
+                    tool.mode = u32::from_le_bytes([data[0], data[1], data[2], data[3]]);
+                    any_tool = true;
+                }
+                "tool_frame" => {
+                    tool.frame = u32::from_le_bytes([data[0], data[1], data[2], data[3]]);
+                }
+                "tool_target" => tool.position_m = lreals(data),
+                "tool_target_vel" => tool.velocity_m_s = lreals(data),
                 _ => {}
             }
+        }
+        if any_tool {
+            self.tool_point_latest = Some(tool);
         }
         // a command the valves cannot take is refused whole, as iceoryx2's are
         let valid = values
@@ -563,6 +684,12 @@ impl AdsLink {
         if !self.tripped {
             self.tripped = true;
             self.trips += 1;
+            // a moving target stops where it is; when the heartbeat returns,
+            // the PLC's request is taken again
+            if self.tool_point_read.take().is_some() {
+                self.tool_point_freeze = true;
+                self.tool_point_new = None;
+            }
             tracing::warn!(
                 "ADS watchdog: the heartbeat has not moved for {:.0} ms at t = {t} s; valves neutral until it moves",
                 self.config.watchdog_s * 1e3
@@ -636,11 +763,39 @@ impl super::Link for AdsLink {
             self.current = u;
         }
         self.cycles += 1;
+        // a changed tool-point request goes to the controller, checked as the
+        // iceoryx2 service's messages are
+        if let Some(m) = self.tool_point_latest.take()
+            && !self.tripped
+            && self.tool_point_read != Some(m)
+        {
+            self.tool_point_read = Some(m);
+            match super::validate_tool_point(&m, self.config.tool_point) {
+                Ok(()) => self.tool_point_new = Some(m),
+                Err(e) => {
+                    self.rejected += 1;
+                    tracing::warn!(
+                        "ADS: the tool-point symbols at t = {t} s: {e}; the controller keeps what it had"
+                    );
+                }
+            }
+        }
         // the exchange's cost: the state's write and the read that took the
         // commands (not the wait for the PLC's cycle before it)
         self.exchange_us
             .push(std::mem::take(&mut self.write_us).saturating_add(read_us));
         Ok(self.in_force())
+    }
+
+    fn take_tool_point(&mut self) -> Option<crate::control::Remote> {
+        if std::mem::take(&mut self.tool_point_freeze) {
+            return Some(crate::control::Remote::Freeze);
+        }
+        self.tool_point_new.take().map(|m| super::remote(&m))
+    }
+
+    fn rejected(&self) -> u64 {
+        self.rejected
     }
 
     fn in_force(&self) -> [f64; VALVES] {
@@ -673,6 +828,7 @@ impl super::Link for AdsLink {
                 "pressure_b" => a.iter().map(|x| x.pressure_b_pa).collect(),
                 "rope_tension" => vec![msg.rope_tension_n],
                 "hook_pos" => msg.hook_vessel_m.to_vec(),
+                "tool_point" => msg.tool_point_m.to_vec(),
                 "mru" => vec![
                     msg.vessel_surge_m,
                     msg.vessel_sway_m,
@@ -727,8 +883,23 @@ impl super::Link for AdsLink {
                 .copied()
                 .unwrap_or(0)
         };
+        let tool_points = if !self.config.tool_point.controller {
+            String::new()
+        } else if self
+            .to_plc
+            .iter()
+            .any(|l| SYMBOLS[l.spec].key == "tool_point")
+        {
+            format!(
+                "; tool-point symbols in use, {} request(s) refused",
+                self.rejected
+            )
+        } else {
+            "; the PLC declares no tool-point symbols: the scene's controller runs its own program"
+                .to_string()
+        };
         vec![format!(
-            "ADS {}: {} cycles of {} step(s); exchange (sum-up write + read) p50 {} µs, p99 {} µs, max {} µs; watchdog tripped {} time(s)",
+            "ADS {}: {} cycles of {} step(s); exchange (sum-up write + read) p50 {} µs, p99 {} µs, max {} µs; watchdog tripped {} time(s){tool_points}",
             crate::output::escape(&self.route),
             self.cycles,
             self.cycle_steps,

@@ -158,7 +158,15 @@ impl Pacer {
 /// enough that a slow controller does not cost a core.
 const LOCKSTEP_SPIN: Duration = Duration::from_micros(300);
 
+/// Real-time scheduling is Linux's SCHED_FIFO; elsewhere (a Windows FMU's
+/// library) the twin runs with normal scheduling.
+#[cfg(not(target_os = "linux"))]
+fn set_fifo(priority: u8) -> String {
+    format!("normal scheduling (priority {priority}: SCHED_FIFO is Linux's)")
+}
+
 /// Puts the calling thread under SCHED_FIFO at `priority`; says what it got.
+#[cfg(target_os = "linux")]
 fn set_fifo(priority: u8) -> String {
     use thread_priority::{
         RealtimeThreadSchedulePolicy, ThreadPriority, ThreadPriorityValue, ThreadSchedulePolicy,
@@ -505,26 +513,11 @@ impl super::Link for ExternalControl {
 
     /// What the tool-point controller is to do this step, if anything new.
     fn take_tool_point(&mut self) -> Option<crate::control::Remote> {
-        use crate::control::{Frame, Mode, Remote};
+        use crate::control::Remote;
         if std::mem::take(&mut self.tool_point_freeze) {
             return Some(Remote::Freeze);
         }
-        let m = self.tool_point_new.take()?;
-        Some(Remote::Set {
-            mode: match m.mode {
-                0 => Mode::Off,
-                1 => Mode::Hold,
-                _ => Mode::Compensate,
-            },
-            frame: match m.frame {
-                0 => Frame::Vessel,
-                1 => Frame::World,
-                2 => Frame::SupplyDeck,
-                _ => Frame::SupplyHeave,
-            },
-            position_m: m.position_m,
-            velocity_m_s: m.velocity_m_s,
-        })
+        self.tool_point_new.take().map(|m| super::remote(&m))
     }
 
     /// The commands in force, without taking or waiting for new ones (the last

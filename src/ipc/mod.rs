@@ -221,6 +221,27 @@ pub struct ToolPointSupport {
     pub supply_vessel: bool,
 }
 
+/// What a valid tool-point request asks of the controller (the iceoryx2
+/// service's message, or the ADS link's tool-point symbols).
+pub fn remote(m: &ToolPointMsg) -> crate::control::Remote {
+    use crate::control::{Frame, Mode, Remote};
+    Remote::Set {
+        mode: match m.mode {
+            0 => Mode::Off,
+            1 => Mode::Hold,
+            _ => Mode::Compensate,
+        },
+        frame: match m.frame {
+            0 => Frame::Vessel,
+            1 => Frame::World,
+            2 => Frame::SupplyDeck,
+            _ => Frame::SupplyHeave,
+        },
+        position_m: m.position_m,
+        velocity_m_s: m.velocity_m_s,
+    }
+}
+
 /// Checks a tool-point message before it may move anything.
 pub fn validate_tool_point(m: &ToolPointMsg, support: ToolPointSupport) -> Result<(), Rejection> {
     if m.layout_version != LAYOUT_VERSION {

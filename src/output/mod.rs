@@ -169,6 +169,7 @@ pub fn refuse_aliases(inputs: &[(&str, &Path)], outputs: &[(&str, &Path)]) -> Re
 /// A file's identity for [`refuse_aliases`].
 #[derive(Debug, PartialEq, Eq)]
 enum FileId {
+    #[cfg_attr(not(unix), allow(dead_code))]
     Inode(u64, u64),
     Path(std::path::PathBuf),
 }

@@ -20,6 +20,35 @@ pub const TP_KEY: &str = "sea.tp_s";
 /// Cases that differ only in this key share a cell (worst case shown).
 pub const SEED_KEY: &str = "sea.seed";
 
+/// A passing cell's fill by its utilisation (the limiting metric's share of
+/// its limit): bands that part the cells near their limits, where operability
+/// is decided (0.92 and 0.97 were two shades of one green), each named in the
+/// plot's legend. The upper bound, the fill, the legend's label.
+const BANDS: [(f64, RGBColor, &str); 5] = [
+    (0.5, RGBColor(27, 120, 55), "under 0.5"),
+    (0.8, RGBColor(70, 165, 80), "0.5–0.8"),
+    (0.9, RGBColor(150, 205, 110), "0.8–0.9"),
+    (0.95, RGBColor(215, 225, 120), "0.9–0.95"),
+    (f64::INFINITY, RGBColor(245, 195, 85), "0.95–1"),
+];
+/// A failing cell's fill.
+const FAIL_FILL: RGBColor = RGBColor(222, 84, 72);
+
+/// The fill of a passing cell of utilisation `u`.
+fn band_fill(u: f64) -> RGBColor {
+    BANDS
+        .iter()
+        .find(|(upper, _, _)| u < *upper)
+        .map_or(BANDS[BANDS.len() - 1].1, |b| b.1)
+}
+
+/// Text that reads on `fill`: white on the dark band, black elsewhere.
+fn text_on(fill: RGBColor) -> RGBColor {
+    let RGBColor(r, g, b) = fill;
+    let luma = 0.2126 * f64::from(r) + 0.7152 * f64::from(g) + 0.0722 * f64::from(b);
+    if luma < 110.0 { WHITE } else { BLACK }
+}
+
 const WIDTH: u32 = 1200;
 const HEIGHT: u32 = 800;
 
@@ -179,7 +208,7 @@ fn draw(
     let e = |e: DrawingAreaErrorKind<_>| anyhow!("cannot draw {}: {e}", path.display());
     let mut rgb = vec![255u8; (WIDTH * HEIGHT * 3) as usize];
     {
-        let root = BitMapBackend::with_buffer(&mut rgb, (WIDTH, HEIGHT)).into_drawing_area();
+        let root = crate::plots::Canvas::with_buffer(&mut rgb, (WIDTH, HEIGHT)).into_drawing_area();
         root.fill(&WHITE).map_err(e)?;
         let title = format!("operability — sweep {}", m.name);
         root.draw(&Text::new(title, (40, 20), (FONT, 30).into_font()))
@@ -192,7 +221,7 @@ fn draw(
         };
         root.draw(&Text::new(sub, (40, 60), (FONT, 17).into_font()))
             .map_err(e)?;
-        let (x0, y0, x1, y1) = (130i32, 100i32, WIDTH as i32 - 40, HEIGHT as i32 - 110);
+        let (x0, y0, x1, y1) = (130i32, 100i32, WIDTH as i32 - 40, HEIGHT as i32 - 130);
         let nx = tp.len().max(1) as i32;
         let ny = hs.len().max(1) as i32;
         let cw = (x1 - x0) / nx;
@@ -244,12 +273,9 @@ fn draw(
                             None => value,
                         };
                         let fill = if c.fail {
-                            RGBColor(222, 84, 72)
+                            FAIL_FILL
                         } else {
-                            // greener the further from the limit
-                            let u = c.utilisation.unwrap_or(0.0).clamp(0.0, 1.0);
-                            let k = (u * 120.0) as u8;
-                            RGBColor(70 + k, 170 + k / 3, 90)
+                            band_fill(c.utilisation.unwrap_or(0.0))
                         };
                         let mut t = vec![short(&c.limiting).to_string(), u];
                         if c.cases > 1 {
@@ -269,19 +295,86 @@ fn draw(
                     root.draw(&Text::new(
                         line.clone(),
                         (cx + cw / 2, y),
-                        (FONT, 16).into_font().color(&BLACK).pos(centre),
+                        (FONT, 16).into_font().color(&text_on(fill)).pos(centre),
                     ))
                     .map_err(e)?;
                 }
             }
         }
+        // the legend: the bands of utilisation (value / limit of the limiting metric)
+        let legend_y = HEIGHT as i32 - 44;
         root.draw(&Text::new(
-            "green: every case in the cell within its limits (darker: further from them); red: a limit broken. Cell: the limiting metric, its value (its limit).",
-            (40, HEIGHT as i32 - 30),
+            "within limits, utilisation:",
+            (40, legend_y),
+            TextStyle::from((FONT, 15).into_font()).pos(Pos::new(HPos::Left, VPos::Center)),
+        ))
+        .map_err(e)?;
+        let mut x = 225;
+        for (fill, label) in BANDS
+            .iter()
+            .map(|(_, f, l)| (*f, *l))
+            .chain([(FAIL_FILL, "a limit broken")])
+        {
+            root.draw(&Rectangle::new(
+                [(x, legend_y - 9), (x + 26, legend_y + 9)],
+                fill.filled(),
+            ))
+            .map_err(e)?;
+            root.draw(&Text::new(
+                label,
+                (x + 32, legend_y),
+                TextStyle::from((FONT, 15).into_font()).pos(Pos::new(HPos::Left, VPos::Center)),
+            ))
+            .map_err(e)?;
+            x += 150;
+        }
+        root.draw(&Text::new(
+            "Cell: the limiting metric (the nearest to its limit, or the one broken), its value (its limit); with seeds, the worst case of the cell.",
+            (40, HEIGHT as i32 - 16),
             (FONT, 15).into_font(),
         ))
         .map_err(e)?;
         root.present().map_err(e)?;
     }
     crate::output::write_png_rgb(path, WIDTH, HEIGHT, &rgb)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn distance(a: RGBColor, b: RGBColor) -> f64 {
+        let d = |x: u8, y: u8| f64::from(x) - f64::from(y);
+        (d(a.0, b.0).powi(2) + d(a.1, b.1).powi(2) + d(a.2, b.2).powi(2)).sqrt()
+    }
+
+    /// Cells near their limits are told apart: 0.92 and 0.97 (one green
+    /// before) fall in different bands, every band differs from its
+    /// neighbours and from the failing red by a visible step, and each
+    /// cell's text reads on its fill.
+    #[test]
+    fn utilisations_near_the_limit_have_distinct_fills() {
+        assert!(distance(band_fill(0.92), band_fill(0.97)) > 40.0);
+        for pair in BANDS.windows(2) {
+            assert!(
+                distance(pair[0].1, pair[1].1) > 40.0,
+                "{} and {}",
+                pair[0].2,
+                pair[1].2
+            );
+        }
+        for (_, fill, label) in BANDS {
+            assert!(
+                distance(fill, FAIL_FILL) > 80.0,
+                "{label} vs the failing red"
+            );
+            let text = text_on(fill);
+            assert!(distance(fill, text) > 180.0, "{label}: text on its fill");
+        }
+        // the bands cover [0, 1] in order; a utilisation at or over 1 (a pass at
+        // the limit) takes the last
+        assert!(BANDS.windows(2).all(|p| p[0].0 < p[1].0));
+        assert_eq!(band_fill(1.0), BANDS[4].1);
+        assert_eq!(band_fill(0.0), BANDS[0].1);
+    }
 }

@@ -3,7 +3,7 @@
 GVL_Twin symbols as PLCVariables): an ADS implementation nobody here wrote
 answers the twin's symbol lookups, sum-up reads and sum-up writes.
 
-usage: ads_plc.py TWIN SCENE OUTDIR
+usage: ads_plc.py TWIN SCENE OUTDIR TOOL_SCENE
 
 1. Lockstep: the PLC program holds the boom at 2 degrees above where it starts
    (a P loop on aJointDeg[0] writing aValveCmd[0]), one PLC cycle per 10 ms;
@@ -13,6 +13,11 @@ usage: ads_plc.py TWIN SCENE OUTDIR
 3. Watchdog: the heartbeat stops after 100 cycles; the twin trips after
    --watchdog-ms, says so, and the valves are neutral from then on.
 4. A missing symbol, and one of another type: refused before the run, named.
+5. Tool point (TOOL_SCENE, a scene with [control]): the PLC declares the tool-point
+   symbols too and asks the twin's controller to hold the tool point 1.5 m out and
+   1 m up from where it starts (nToolMode 1, vessel frame); the tool point gets there,
+   the aToolPoint it reads is the CSV's, and a request that does not fit the scene
+   (compensate in the vessel frame) is refused and counted while the valid one holds.
 Prints one line per check and "all ADS checks passed"; exits 1 on a failure.
 """
 import csv
@@ -25,7 +30,7 @@ import time
 from pyads import constants
 from pyads.testserver import AdsTestServer, AdvancedHandler, PLCVariable
 
-TWIN, SCENE, OUT = sys.argv[1], sys.argv[2], sys.argv[3]
+TWIN, SCENE, OUT, TOOL_SCENE = sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4]
 LREAL, BOOL, UDINT = constants.ADST_REAL64, constants.ADST_BIT, constants.ADST_UINT32
 CYCLE_S = 0.01
 CYCLES = 300
@@ -45,6 +50,14 @@ SYMBOLS = [
     ("GVL_Twin.aHookPos", LREAL, "ARRAY [0..2] OF LREAL", 24),
     ("GVL_Twin.aMru", LREAL, "ARRAY [0..5] OF LREAL", 48),
 ]
+# the tool-point symbols (a scene with [control])
+TOOL_SYMBOLS = [
+    ("GVL_Twin.nToolMode", UDINT, "UDINT", 4),
+    ("GVL_Twin.nToolFrame", UDINT, "UDINT", 4),
+    ("GVL_Twin.aToolTarget", LREAL, "ARRAY [0..2] OF LREAL", 24),
+    ("GVL_Twin.aToolTargetVel", LREAL, "ARRAY [0..2] OF LREAL", 24),
+    ("GVL_Twin.aToolPoint", LREAL, "ARRAY [0..2] OF LREAL", 24),
+]
 
 
 def fail(msg):
@@ -52,12 +65,12 @@ def fail(msg):
     sys.exit(1)
 
 
-def plc(leave_out=(), retype=None):
+def plc(leave_out=(), retype=None, tool_points=False):
     """The test server on a free port with the symbols; returns it, its port
     and the variables by name."""
     handler = AdvancedHandler()
     variables = {}
-    for name, ads_type, plc_type, size in SYMBOLS:
+    for name, ads_type, plc_type, size in SYMBOLS + (TOOL_SYMBOLS if tool_points else []):
         if name in leave_out:
             continue
         if retype and name == retype[0]:
@@ -73,11 +86,11 @@ def plc(leave_out=(), retype=None):
     return server, port, variables
 
 
-def twin(port, csv_path, *extra):
+def twin(port, csv_path, *extra, scene=None, cycles=CYCLES):
     return subprocess.Popen(
-        [TWIN, "run", SCENE, "--control", "ads",
+        [TWIN, "run", scene or SCENE, "--control", "ads",
          "--ads-route", f"127.0.0.1:{port}/127.0.0.1.1.1:851",
-         "--ads-cycle-ms", str(CYCLE_S * 1000), "--duration", str(CYCLES * CYCLE_S),
+         "--ads-cycle-ms", str(CYCLE_S * 1000), "--duration", str(cycles * CYCLE_S),
          "--signals", csv_path, "--csv-digits", "exact", *extra],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
@@ -218,5 +231,60 @@ for leave_out, retype, want in [
     if retype and "ARRAY [0..2] OF LREAL" not in err:
         fail(f"the type mismatch does not say what the twin needs: {err}")
     print(f"refused before the run in {time.monotonic() - started:.1f} s: {err.strip().splitlines()[-1]}")
+
+# 5. tool point: the PLC drives the scene's controller through the tool-point symbols
+TOOL_CYCLES = 1500
+server, port, variables = plc(tool_points=True)
+path = f"{OUT}/ads_tool.csv"
+proc = twin(port, path, "--lockstep", scene=TOOL_SCENE, cycles=TOOL_CYCLES)
+last_t, heartbeat, target, seen = -1.0, 0, None, []
+for n in range(TOOL_CYCLES):
+    deadline = time.monotonic() + 20.0
+    while True:
+        t = doubles(variables["GVL_Twin.fSimTime"], 1)[0]
+        if t != last_t:
+            break
+        if proc.poll() is not None:
+            fail(f"the tool-point twin ended at cycle {n}: {proc.stderr.read()}")
+        if time.monotonic() > deadline:
+            fail(f"no new state from the tool-point twin at cycle {n}")
+        time.sleep(0.0002)
+    last_t = t
+    tool = doubles(variables["GVL_Twin.aToolPoint"], 3)
+    seen.append((t, tool))
+    if target is None:
+        target = [tool[0] + 1.5, tool[1], tool[2] + 1.0]
+    # one cycle asks what the scene cannot do: compensate in the vessel frame
+    mode = 2 if n == 50 else 1
+    variables["GVL_Twin.nToolMode"].write(struct.pack("<I", mode))
+    variables["GVL_Twin.nToolFrame"].write(struct.pack("<I", 0))
+    variables["GVL_Twin.aToolTarget"].write(struct.pack("<3d", *target))
+    variables["GVL_Twin.aToolTargetVel"].write(struct.pack("<3d", 0.0, 0.0, 0.0))
+    variables["GVL_Twin.aValveCmd"].write(struct.pack("<4d", 0.0, 0.0, 0.0, 0.0))
+    variables["GVL_Twin.aValveEnable"].write(bytes([1, 1, 1, 1]))
+    heartbeat += 1
+    variables["GVL_Twin.nHeartbeat"].write(struct.pack("<I", heartbeat))
+out, err = proc.communicate(timeout=60)
+server.close()
+if proc.returncode != 0:
+    fail(f"tool-point twin: {err}")
+if "tool-point symbols in use, 1 request(s) refused" not in err:
+    fail(f"the refused tool-point request is not reported: {err}")
+header, data = rows(path)
+col = {h: i for i, h in enumerate(header)}
+by_t = {round(r[0] / CYCLE_S): r for r in data}
+for t, tool in seen:
+    r = by_t[round(t / CYCLE_S)]
+    want = [r[col[f"tool_{a}_m"]] for a in "xyz"]
+    if tool != want:
+        fail(f"t = {t} s: the PLC read the tool point {tool}, the CSV says {want}")
+end = [data[-1][col[f"tool_{a}_m"]] for a in "xyz"]
+miss = max(abs(a - b) for a, b in zip(end, target))
+start = seen[0][1]
+if miss > 0.1:
+    fail(f"the tool point ended {miss:.3f} m from the PLC's target {target} (at {end}, from {start})")
+print(f"tool point: the PLC's target 1.5 m out and 1 m up reached within {miss * 100:.1f} cm in "
+      f"{TOOL_CYCLES * CYCLE_S:.0f} s; {len(seen)} aToolPoint readings equal to the CSV; "
+      "the request that did not fit the scene refused")
 
 print("all ADS checks passed")
