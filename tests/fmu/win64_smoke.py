@@ -51,6 +51,13 @@ def main():
         ["x86_64-w64-mingw32-gcc", "-O1", "-o", str(loader), str(HERE / "win64_loader.c")],
         check=True,
     )
+    # wine 8 has no bcryptprimitives.dll (Windows 10's, where Rust's std takes its
+    # random seeds): a stand-in beside the loader, found before the system's
+    subprocess.run(
+        ["x86_64-w64-mingw32-gcc", "-O1", "-shared", "-o", str(work / "bcryptprimitives.dll"),
+         str(HERE / "wine_bcryptprimitives.c"), "-ladvapi32"],
+        check=True,
+    )
     # wine sees the Linux root as drive Z:
     resources = "file:///Z:" + str(work / "fmu" / "resources").replace(os.sep, "/")
     env = dict(os.environ, WINEDEBUG="-all", WINEPREFIX=str(work / "wineprefix"), WINEDLLOVERRIDES="mscoree,mshtml=")
