@@ -59,6 +59,15 @@ enum ControlArg {
     Ads,
 }
 
+/// `--ads-plant`: who computes the hydraulics.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum AdsPlantArg {
+    /// The twin's own hydraulics.
+    Hydraulics,
+    /// The PLC's: forces mode.
+    Mechanics,
+}
+
 /// `--csv-digits`: `exact` or a number of significant digits in range.
 fn parse_csv_digits(s: &str) -> Result<cranetwin::sim::signals::CsvPrecision, String> {
     use cranetwin::sim::signals::CsvPrecision;
@@ -203,6 +212,11 @@ enum Command {
             allow_negative_numbers = true
         )]
         ads_cycle_ms: f64,
+        /// --control ads: what computes the hydraulics: the twin (`hydraulics`, the PLC
+        /// commands the valves) or the PLC (`mechanics`, forces mode: the PLC writes
+        /// GVL_Twin.aForce, the twin is the crane's mechanics; docs/plc.md).
+        #[arg(long, value_enum, default_value_t = AdsPlantArg::Hydraulics, requires = "ads_route")]
+        ads_plant: AdsPlantArg,
         /// Pace the physics step to the wall clock (watchdog in wall time).
         #[arg(long, conflicts_with = "lockstep")]
         realtime: bool,
@@ -487,6 +501,7 @@ fn main() -> ExitCode {
             ads_map,
             ads_local_netid,
             ads_cycle_ms,
+            ads_plant,
             realtime,
             lockstep,
             watchdog_ms,
@@ -526,6 +541,10 @@ fn main() -> ExitCode {
                     dt_s: 1e-3,
                     interrupt: Some(Arc::clone(&interrupt)),
                     tool_point: Default::default(),
+                    plant: match ads_plant {
+                        AdsPlantArg::Hydraulics => cranetwin::ipc::ads::AdsPlant::Hydraulics,
+                        AdsPlantArg::Mechanics => cranetwin::ipc::ads::AdsPlant::Mechanics,
+                    },
                 });
                 app::run(&app::RunRequest {
                     scene,

@@ -550,6 +550,44 @@ fn a_plc_over_ads_drives_the_twin() {
     println!("{text}");
 }
 
+/// Forces mode (`--ads-plant mechanics`, the thesis' split): a Python PLC
+/// computes the hydraulics from docs/hydraulics.md and writes the forces over
+/// ADS (pyads' test server); at a 1 ms PLC cycle the crane moves as with the
+/// twin's embedded hydraulics (within 1e-6; measured 1e-14), at a 50 ms cycle
+/// the held forces drive the stiff oil columns unstable and the run stops,
+/// diverged, as the thesis' frame-rate-bound co-simulation did.
+#[test]
+fn forces_mode_at_a_1_ms_cycle_moves_the_crane_as_the_embedded_hydraulics_do() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let out = Command::new("python3")
+        .arg(repo.join("tests/plc/forces_plc.py"))
+        .arg(env!("CARGO_BIN_EXE_cranetwin"))
+        .arg(repo.join("scenes/thesis_test2_main.toml"))
+        .arg(dir.path())
+        .args(["3", "1", "50"])
+        .output()
+        .expect("python3 (make python-deps installs pyads)");
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        out.status.success() && text.contains("forces mode: done"),
+        "{text}"
+    );
+    let line = |cycle: &str| {
+        text.lines()
+            .find(|l| l.starts_with(cycle))
+            .unwrap_or_else(|| panic!("no {cycle} line: {text}"))
+            .to_string()
+    };
+    assert!(line("1 ms cycle").contains("ran to the end"), "{text}");
+    assert!(line("50 ms cycle").contains("diverged"), "{text}");
+    println!("{text}");
+}
+
 /// docs/ipc.md's iceoryx2 type names are the Rust definitions' and the Python
 /// client's (a client written from the doc alone failed with
 /// `IncompatibleTypes`: the names were not written down).

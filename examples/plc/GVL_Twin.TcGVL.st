@@ -7,6 +7,7 @@ VAR_GLOBAL
     aValveCmd     : ARRAY [0..3] OF LREAL;   (* spool commands, -1..1 *)
     aValveEnable  : ARRAY [0..3] OF BOOL;    (* FALSE = neutral *)
     nHeartbeat    : UDINT;                   (* +1 every PLC cycle: watchdog and lockstep clock *)
+    aForce        : ARRAY [0..3] OF LREAL;   (* forces mode only (--ads-plant mechanics): piston force [N]; slew, winch torque [N.m] *)
     (* twin -> PLC: the state at the start of the cycle the commands are for *)
     fSimTime      : LREAL;                   (* [s] *)
     aJointDeg     : ARRAY [0..2] OF LREAL;   (* boom, jib, slew [deg] *)

@@ -82,8 +82,19 @@ const TOOL_POINT_KEYS: [&str; 5] = [
     "tool_point",
 ];
 
+/// What computes the hydraulics (`--ads-plant`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum AdsPlant {
+    /// The twin's own hydraulics; the PLC commands the valves.
+    #[default]
+    Hydraulics,
+    /// Forces mode (the thesis' split): the PLC computes the hydraulics and
+    /// writes the drives' forces (`aForce`); the twin is the mechanics.
+    Mechanics,
+}
+
 /// The default symbols; their order is the sum-up requests' order.
-const SYMBOLS: [SymbolSpec; 17] = [
+const SYMBOLS: [SymbolSpec; 18] = [
     sym(
         "valve_cmd",
         "GVL_Twin.aValveCmd",
@@ -99,6 +110,13 @@ const SYMBOLS: [SymbolSpec; 17] = [
         Dir::FromPlc,
     ),
     sym("heartbeat", "GVL_Twin.nHeartbeat", "UDINT", 4, Dir::FromPlc),
+    sym(
+        "force",
+        "GVL_Twin.aForce",
+        "ARRAY [0..3] OF LREAL",
+        32,
+        Dir::FromPlc,
+    ),
     sym("sim_time", "GVL_Twin.fSimTime", "LREAL", 8, Dir::ToPlc),
     sym(
         "joint_deg",
@@ -215,6 +233,8 @@ pub struct AdsConfig {
     pub interrupt: Option<Arc<AtomicBool>>,
     /// What the scene offers the tool-point symbols (set from the model).
     pub tool_point: super::ToolPointSupport,
+    /// The twin's hydraulics, or the PLC's forces (`--ads-plant`).
+    pub plant: AdsPlant,
 }
 
 /// A symbol found in the PLC's symbol table.
@@ -260,7 +280,12 @@ pub struct AdsLink {
     /// The watchdog tripped with a tool-point target in force: it stops.
     tool_point_freeze: bool,
     rejected: u64,
+    /// Forces mode: the drives' forces read last (valid ones only).
+    forces: [f64; VALVES],
 }
+
+/// The largest force or torque the PLC may write [N, N·m]: beyond any crane's.
+const MAX_PLANT_FORCE: f64 = 1.0e9;
 
 /// `HOST[:TCPPORT]/NETID:AMSPORT` → the socket address and the target.
 fn parse_route(route: &str) -> Result<(String, ads::AmsAddr)> {
@@ -439,6 +464,7 @@ impl AdsLink {
             tool_point_new: None,
             tool_point_freeze: false,
             rejected: 0,
+            forces: [0.0; VALVES],
             config,
         };
         let (state, _) = link.device().get_state().map_err(|e| {
@@ -483,9 +509,14 @@ impl AdsLink {
                     }
                 }
             };
+        let forces_mode = link.config.plant == AdsPlant::Mechanics;
+        let force = SYMBOLS.iter().position(|s| s.key == "force").unwrap_or(0);
+        if forces_mode && names[force].is_none() {
+            bail!("--ads-plant mechanics needs `force` (GVL_Twin.aForce); --ads-map leaves it out");
+        }
         for (i, name) in names.iter().enumerate() {
             let Some(name) = name else { continue };
-            if tool(i) && !tool_points {
+            if (tool(i) && !tool_points) || (i == force && !forces_mode) {
                 continue;
             }
             let located = link
@@ -645,6 +676,23 @@ impl AdsLink {
                 "tool_frame" => {
                     tool.frame = u32::from_le_bytes([data[0], data[1], data[2], data[3]]);
                 }
+                "force" => {
+                    let f: [f64; VALVES] = std::array::from_fn(|k| {
+                        let mut b = [0u8; 8];
+                        b.copy_from_slice(&data[8 * k..8 * k + 8]);
+                        f64::from_le_bytes(b)
+                    });
+                    if f.iter()
+                        .all(|v| v.is_finite() && v.abs() <= MAX_PLANT_FORCE)
+                    {
+                        self.forces = f;
+                    } else {
+                        self.rejected += 1;
+                        tracing::warn!(
+                            "ADS: aForce {f:?} is not finite or beyond {MAX_PLANT_FORCE:e}; the last valid forces stay"
+                        );
+                    }
+                }
                 "tool_target" => tool.position_m = lreals(data),
                 "tool_target_vel" => tool.velocity_m_s = lreals(data),
                 _ => {}
@@ -787,6 +835,12 @@ impl super::Link for AdsLink {
         Ok(self.in_force())
     }
 
+    fn plant_forces(&self) -> Option<[f64; VALVES]> {
+        // a silent PLC's forces stay as they were: without its hydraulics
+        // there is nothing else to hold the crane (the watchdog says so)
+        (self.config.plant == AdsPlant::Mechanics).then_some(self.forces)
+    }
+
     fn take_tool_point(&mut self) -> Option<crate::control::Remote> {
         if std::mem::take(&mut self.tool_point_freeze) {
             return Some(crate::control::Remote::Freeze);
@@ -898,8 +952,14 @@ impl super::Link for AdsLink {
             "; the PLC declares no tool-point symbols: the scene's controller runs its own program"
                 .to_string()
         };
+        let plant = match self.config.plant {
+            AdsPlant::Hydraulics => "",
+            AdsPlant::Mechanics => {
+                "; forces mode: the PLC's aForce drove the drives (the twin's hydraulics not computed)"
+            }
+        };
         vec![format!(
-            "ADS {}: {} cycles of {} step(s); exchange (sum-up write + read) p50 {} µs, p99 {} µs, max {} µs; watchdog tripped {} time(s){tool_points}",
+            "ADS {}: {} cycles of {} step(s); exchange (sum-up write + read) p50 {} µs, p99 {} µs, max {} µs; watchdog tripped {} time(s){tool_points}{plant}",
             crate::output::escape(&self.route),
             self.cycles,
             self.cycle_steps,

@@ -55,6 +55,14 @@ pub trait Link {
     fn report(&self) -> Vec<String> {
         Vec::new()
     }
+    /// Forces mode: the actuator forces the link's controller computed (per
+    /// drive, what the signal `NAME_f` reports: each cylinder's piston force
+    /// [N], the slew's net torque at the king, the winch's at the drum [N·m])
+    /// in place of the twin's hydraulics; `None` (the default): the twin's
+    /// own hydraulics drive.
+    fn plant_forces(&self) -> Option<[f64; VALVES]> {
+        None
+    }
 }
 
 use iceoryx2::prelude::*;

@@ -554,7 +554,12 @@ impl Stepper {
             return Ok(());
         }
         let landed = self.landings().len();
-        self.advance(t, &commands)?;
+        let plant_forces = io
+            .sources
+            .external
+            .as_deref()
+            .and_then(|x| x.plant_forces());
+        self.advance(t, &commands, plant_forces)?;
         if let (Some(x), Some(l)) = (io.sources.external.as_mut(), self.landings().get(landed)) {
             x.report_landing(step, l.t_s, l.normal_speed_m_s);
         }
@@ -614,7 +619,17 @@ impl Stepper {
     /// brakes, then the hydraulics along the motion the mechanics made (the
     /// exchange with the task), and keeps the task's answer: the hydraulic
     /// state at the end and the forces of the next step.
-    fn advance(&mut self, t_s: f64, commands: &Commands) -> Result<(), SimError> {
+    ///
+    /// With `plant_forces` (forces mode: a PLC computes the hydraulics) the
+    /// drives' forces are those, each drive's to each of its units, and the
+    /// twin's hydraulics are not advanced: their state stays as it was, and
+    /// the samples' forces report the forces applied.
+    fn advance(
+        &mut self,
+        t_s: f64,
+        commands: &Commands,
+        plant_forces: Option<[f64; crate::ipc::VALVES]>,
+    ) -> Result<(), SimError> {
         let n = self.units.len();
         let start: [(f64, f64); MAX_UNITS] = std::array::from_fn(|i| match self.units.get(i) {
             Some(u) => self.state.mechanics.unit_kinematics(u),
@@ -625,7 +640,11 @@ impl Stepper {
         self.state
             .brake_neutral_steps
             .copy_from_slice(&neutral[..drives]);
-        let f: [f64; MAX_UNITS] = std::array::from_fn(|i| self.now.units[i].force);
+        let f: [f64; MAX_UNITS] =
+            std::array::from_fn(|i| match (plant_forces, self.units.get(i)) {
+                (Some(p), Some(u)) => p.get(u.drive).copied().unwrap_or(0.0),
+                _ => self.now.units[i].force,
+            });
         let m = &mut self.state.mechanics;
         m.hold(brakes);
         m.apply(self.units.iter().copied(), &f[..n]);
@@ -638,6 +657,14 @@ impl Stepper {
             }
         }
         m.step(t_s);
+        if plant_forces.is_some() {
+            for (sample, force) in self.now.units.iter_mut().zip(&f[..n]) {
+                sample.force = *force;
+            }
+            self.state.step += 1;
+            self.now.step = self.state.step;
+            return Ok(());
+        }
         let h = self.model.solver.mechanics_step_s;
         let mut inputs = [UnitInput::default(); MAX_UNITS];
         for (((i, unit), state), (position, _)) in inputs
