@@ -18,12 +18,13 @@
 
 use std::path::Path;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, anyhow, bail};
 
 use super::control::{Pacer, Pacing};
+use super::plc::{Inputs, PlcCycle, Timing};
 use super::{StateMsg, ToolPointMsg, VALVES};
 
 /// The ADS index group of a symbol's information by name (its location,
@@ -256,36 +257,10 @@ pub struct AdsLink {
     to_plc: Vec<Located>,
     /// Read buffers, one per symbol read from the PLC (reused).
     read_bufs: Vec<Vec<u8>>,
-    /// The commands read last, with their enables applied.
-    current: [f64; VALVES],
-    heartbeat: Option<u32>,
-    /// When the heartbeat last moved.
-    heartbeat_wall: Instant,
-    started: bool,
-    tripped: bool,
-    trips: u64,
-    cycles: u64,
-    /// Wall time of each exchange (one sum-up write + one sum-up read) [µs].
-    exchange_us: Vec<u32>,
-    /// The write of the exchange under way [µs].
-    write_us: u32,
     pacer: Pacer,
-    /// The tool-point symbols as read last (mode, frame, target, velocity),
-    /// to hand the controller only what changed.
-    tool_point_read: Option<ToolPointMsg>,
-    /// The tool-point symbols of the latest read.
-    tool_point_latest: Option<ToolPointMsg>,
-    /// A new valid tool-point request not yet given to the controller.
-    tool_point_new: Option<ToolPointMsg>,
-    /// The watchdog tripped with a tool-point target in force: it stops.
-    tool_point_freeze: bool,
-    rejected: u64,
-    /// Forces mode: the drives' forces read last (valid ones only).
-    forces: [f64; VALVES],
+    /// The cycle's exchange (heartbeat, watchdog, checks, statistics).
+    cycle: PlcCycle,
 }
-
-/// The largest force or torque the PLC may write [N, N·m]: beyond any crane's.
-const MAX_PLANT_FORCE: f64 = 1.0e9;
 
 /// `HOST[:TCPPORT]/NETID:AMSPORT` → the socket address and the target.
 fn parse_route(route: &str) -> Result<(String, ads::AmsAddr)> {
@@ -437,6 +412,15 @@ impl AdsLink {
                 ads::PORT
             )
         })?;
+        let timing = Timing {
+            protocol: "ADS",
+            peer: route.clone(),
+            pacing: config.pacing,
+            watchdog_s: config.watchdog_s,
+            startup_timeout_s: config.startup_timeout_s,
+            interrupt: config.interrupt.clone(),
+            tool_point: config.tool_point,
+        };
         let mut link = Self {
             client,
             target,
@@ -445,26 +429,12 @@ impl AdsLink {
             from_plc: Vec::new(),
             to_plc: Vec::new(),
             read_bufs: Vec::new(),
-            current: [0.0; VALVES],
-            heartbeat: None,
-            heartbeat_wall: Instant::now(),
-            started: false,
-            tripped: false,
-            trips: 0,
-            cycles: 0,
-            exchange_us: Vec::new(),
-            write_us: 0,
             pacer: if config.pacing == Pacing::Realtime {
                 Pacer::new(config.dt_s, config.rt_priority, config.pin_cpu)
             } else {
                 Pacer::new(config.dt_s, None, None)
             },
-            tool_point_read: None,
-            tool_point_latest: None,
-            tool_point_new: None,
-            tool_point_freeze: false,
-            rejected: 0,
-            forces: [0.0; VALVES],
+            cycle: PlcCycle::new(timing.clone(), None),
             config,
         };
         let (state, _) = link.device().get_state().map_err(|e| {
@@ -531,9 +501,14 @@ impl AdsLink {
             }
         }
         // the heartbeat's value now: the first change after it starts the run
-        let (_, _, hb) = link.read_commands()?;
-        link.heartbeat = hb;
-        link.heartbeat_wall = Instant::now();
+        let now = read_inputs(
+            &link.client,
+            link.target,
+            &link.route,
+            &link.from_plc,
+            &mut link.read_bufs,
+        )?;
+        link.cycle = PlcCycle::new(timing, now.heartbeat);
         Ok(link)
     }
 
@@ -587,163 +562,99 @@ impl AdsLink {
             index_offset: offset,
         })
     }
+}
 
-    /// One sum-up read of the PLC's symbols (`ADSIGRP_SUMUP_READ`: the
-    /// requests' group, offset and length, answered by one result code per
-    /// request and the data in their order): commands (enables applied),
-    /// whether they are valid, and the heartbeat.
-    fn read_commands(&mut self) -> Result<([f64; VALVES], bool, Option<u32>)> {
-        let n = self.from_plc.len();
-        let mut request = Vec::with_capacity(12 * n);
-        for (l, b) in self.from_plc.iter().zip(&self.read_bufs) {
-            for w in [l.index_group, l.index_offset, b.len() as u32] {
-                request.extend_from_slice(&w.to_le_bytes());
-            }
+/// One sum-up read of the PLC's symbols (`ADSIGRP_SUMUP_READ`: the
+/// requests' group, offset and length, answered by one result code per
+/// request and the data in their order) into `read_bufs`, as the cycle's inputs.
+fn read_inputs(
+    client: &ads::Client,
+    target: ads::AmsAddr,
+    route: &str,
+    from_plc: &[Located],
+    read_bufs: &mut [Vec<u8>],
+) -> Result<Inputs> {
+    let n = from_plc.len();
+    let mut request = Vec::with_capacity(12 * n);
+    for (l, b) in from_plc.iter().zip(read_bufs.iter()) {
+        for w in [l.index_group, l.index_offset, b.len() as u32] {
+            request.extend_from_slice(&w.to_le_bytes());
         }
-        let total: usize = self.read_bufs.iter().map(Vec::len).sum();
-        let mut reply = vec![0u8; 4 * n + total];
-        let got = self
-            .client
-            .device(self.target)
-            .write_read(SUMUP_READ, n as u32, &request, &mut reply)
-            .map_err(|e| lost(&self.route, &e))?;
-        if got != reply.len() {
+    }
+    let total: usize = read_bufs.iter().map(Vec::len).sum();
+    let mut reply = vec![0u8; 4 * n + total];
+    let got = client
+        .device(target)
+        .write_read(SUMUP_READ, n as u32, &request, &mut reply)
+        .map_err(|e| lost(route, &e))?;
+    if got != reply.len() {
+        bail!(
+            "ADS: the PLC {} answered the sum-up read with {got} bytes, not {}",
+            crate::output::escape(route),
+            reply.len()
+        );
+    }
+    let mut at = 4 * n;
+    for (k, (l, b)) in from_plc.iter().zip(read_bufs.iter_mut()).enumerate() {
+        let code = u32::from_le_bytes([
+            reply[4 * k],
+            reply[4 * k + 1],
+            reply[4 * k + 2],
+            reply[4 * k + 3],
+        ]);
+        if code != 0 {
             bail!(
-                "ADS: the PLC {} answered the sum-up read with {got} bytes, not {}",
-                crate::output::escape(&self.route),
-                reply.len()
+                "ADS: reading `{}` failed with ADS error {code:#x}",
+                SYMBOLS[l.spec].name
             );
         }
-        let mut at = 4 * n;
-        for (k, (l, b)) in self
-            .from_plc
-            .iter()
-            .zip(self.read_bufs.iter_mut())
-            .enumerate()
-        {
-            let code = u32::from_le_bytes([
-                reply[4 * k],
-                reply[4 * k + 1],
-                reply[4 * k + 2],
-                reply[4 * k + 3],
-            ]);
-            if code != 0 {
-                bail!(
-                    "ADS: reading `{}` failed with ADS error {code:#x}",
-                    SYMBOLS[l.spec].name
-                );
+        let len = b.len();
+        b.copy_from_slice(&reply[at..at + len]);
+        at += len;
+    }
+    let mut inputs = Inputs {
+        enables: [true; VALVES],
+        ..Inputs::default()
+    };
+    let mut tool = ToolPointMsg {
+        layout_version: super::LAYOUT_VERSION,
+        ..ToolPointMsg::default()
+    };
+    let mut any_tool = false;
+    let lreals = |data: &[u8], out: &mut [f64]| {
+        for (k, v) in out.iter_mut().enumerate() {
+            let mut b = [0u8; 8];
+            b.copy_from_slice(&data[8 * k..8 * k + 8]);
+            *v = f64::from_le_bytes(b);
+        }
+    };
+    let udint = |data: &[u8]| u32::from_le_bytes([data[0], data[1], data[2], data[3]]);
+    for (l, data) in from_plc.iter().zip(read_bufs.iter()) {
+        match SYMBOLS[l.spec].key {
+            "valve_cmd" => lreals(data, &mut inputs.valves),
+            "valve_enable" => {
+                for (k, e) in inputs.enables.iter_mut().enumerate() {
+                    *e = data[k] != 0;
+                }
             }
-            let len = b.len();
-            b.copy_from_slice(&reply[at..at + len]);
-            at += len;
-        }
-        let mut values = [0.0; VALVES];
-        let mut enables = [true; VALVES];
-        let mut heartbeat = None;
-        let mut tool = ToolPointMsg {
-            layout_version: super::LAYOUT_VERSION,
-            ..ToolPointMsg::default()
-        };
-        let mut any_tool = false;
-        let lreals = |data: &[u8]| -> [f64; 3] {
-            std::array::from_fn(|k| {
-                let mut b = [0u8; 8];
-                b.copy_from_slice(&data[8 * k..8 * k + 8]);
-                f64::from_le_bytes(b)
-            })
-        };
-        for (l, data) in self.from_plc.iter().zip(&self.read_bufs) {
-            match SYMBOLS[l.spec].key {
-                "valve_cmd" => {
-                    for (k, v) in values.iter_mut().enumerate() {
-                        let mut b = [0u8; 8];
-                        b.copy_from_slice(&data[8 * k..8 * k + 8]);
-                        *v = f64::from_le_bytes(b);
-                    }
-                }
-                "valve_enable" => {
-                    for (k, e) in enables.iter_mut().enumerate() {
-                        *e = data[k] != 0;
-                    }
-                }
-                "heartbeat" => {
-                    heartbeat = Some(u32::from_le_bytes([data[0], data[1], data[2], data[3]]));
-                }
-                "tool_mode" => {
-                    tool.mode = u32::from_le_bytes([data[0], data[1], data[2], data[3]]);
-                    any_tool = true;
-                }
-                "tool_frame" => {
-                    tool.frame = u32::from_le_bytes([data[0], data[1], data[2], data[3]]);
-                }
-                "force" => {
-                    let f: [f64; VALVES] = std::array::from_fn(|k| {
-                        let mut b = [0u8; 8];
-                        b.copy_from_slice(&data[8 * k..8 * k + 8]);
-                        f64::from_le_bytes(b)
-                    });
-                    if f.iter()
-                        .all(|v| v.is_finite() && v.abs() <= MAX_PLANT_FORCE)
-                    {
-                        self.forces = f;
-                    } else {
-                        self.rejected += 1;
-                        tracing::warn!(
-                            "ADS: aForce {f:?} is not finite or beyond {MAX_PLANT_FORCE:e}; the last valid forces stay"
-                        );
-                    }
-                }
-                "tool_target" => tool.position_m = lreals(data),
-                "tool_target_vel" => tool.velocity_m_s = lreals(data),
-                _ => {}
+            "heartbeat" => inputs.heartbeat = Some(udint(data)),
+            "force" => {
+                let mut f = [0.0; VALVES];
+                lreals(data, &mut f);
+                inputs.forces = Some(f);
             }
-        }
-        if any_tool {
-            self.tool_point_latest = Some(tool);
-        }
-        // a command the valves cannot take is refused whole, as iceoryx2's are
-        let valid = values
-            .iter()
-            .all(|v| v.is_finite() && (-1.0..=1.0).contains(v));
-        let mut u = [0.0; VALVES];
-        for k in 0..VALVES {
-            u[k] = if enables[k] { values[k] } else { 0.0 };
-        }
-        Ok((u, valid, heartbeat))
-    }
-
-    fn interrupted(&self) -> bool {
-        self.config
-            .interrupt
-            .as_ref()
-            .is_some_and(|f| f.load(Ordering::Relaxed))
-    }
-
-    /// The heartbeat moved: the watchdog resets (and a tripped one recovers).
-    fn heartbeat_moved(&mut self, t: f64) {
-        self.heartbeat_wall = Instant::now();
-        if self.tripped {
-            self.tripped = false;
-            tracing::warn!("ADS watchdog: the heartbeat moves again at t = {t} s; commands resume");
-        }
-    }
-
-    fn trip(&mut self, t: f64) {
-        if !self.tripped {
-            self.tripped = true;
-            self.trips += 1;
-            // a moving target stops where it is; when the heartbeat returns,
-            // the PLC's request is taken again
-            if self.tool_point_read.take().is_some() {
-                self.tool_point_freeze = true;
-                self.tool_point_new = None;
+            "tool_mode" => {
+                tool.mode = udint(data);
+                any_tool = true;
             }
-            tracing::warn!(
-                "ADS watchdog: the heartbeat has not moved for {:.0} ms at t = {t} s; valves neutral until it moves",
-                self.config.watchdog_s * 1e3
-            );
+            "tool_frame" => tool.frame = udint(data),
+            "tool_target" => lreals(data, &mut tool.position_m),
+            "tool_target_vel" => lreals(data, &mut tool.velocity_m_s),
+            _ => {}
         }
     }
+    inputs.tool = any_tool.then_some(tool);
+    Ok(inputs)
 }
 
 impl super::Link for AdsLink {
@@ -756,108 +667,32 @@ impl super::Link for AdsLink {
     }
 
     fn commands(&mut self, step: u64, t: f64) -> Result<[f64; VALVES]> {
-        if !step.is_multiple_of(self.cycle_steps) {
-            return Ok(self.in_force());
+        if step.is_multiple_of(self.cycle_steps) {
+            let (client, target, route) = (&self.client, self.target, &self.route);
+            let (from_plc, read_bufs) = (&self.from_plc, &mut self.read_bufs);
+            self.cycle.take(t, || {
+                read_inputs(client, target, route, from_plc, read_bufs)
+            })?;
         }
-        let lockstep = self.config.pacing == Pacing::Lockstep;
-        let wait_from = Instant::now();
-        let mut polls = 0u32;
-        let mut read_us;
-        let (u, valid) = loop {
-            let read_began = Instant::now();
-            let (u, valid, hb) = self.read_commands()?;
-            read_us = read_began.elapsed().as_micros().min(u128::from(u32::MAX)) as u32;
-            let moved = hb != self.heartbeat;
-            if moved {
-                self.heartbeat = hb;
-                self.started = true;
-                self.heartbeat_moved(t);
-                break (u, valid);
-            }
-            let silent_s = self.heartbeat_wall.elapsed().as_secs_f64();
-            if !lockstep {
-                if self.started && silent_s >= self.config.watchdog_s {
-                    self.trip(t);
-                }
-                break (u, valid);
-            }
-            // lockstep: the PLC's next cycle is the clock
-            if self.interrupted() {
-                bail!("interrupted while waiting for the PLC's heartbeat");
-            }
-            if !self.started {
-                if wait_from.elapsed().as_secs_f64() > self.config.startup_timeout_s {
-                    bail!(
-                        "ADS lockstep: the heartbeat of {} did not move within {} s of the start (--startup-timeout-s): is the PLC program incrementing it?",
-                        crate::output::escape(&self.route),
-                        self.config.startup_timeout_s
-                    );
-                }
-            } else if silent_s >= self.config.watchdog_s {
-                // the twin runs on with neutral valves until the heartbeat returns
-                self.trip(t);
-                break (u, valid);
-            }
-            polls += 1;
-            if polls > 20 {
-                std::thread::sleep(Duration::from_micros(200));
-            }
-        };
-        if !valid {
-            tracing::warn!(
-                "ADS: a valve command outside [-1, 1] or not finite at t = {t} s; the last valid commands stay"
-            );
-        } else {
-            self.current = u;
-        }
-        self.cycles += 1;
-        // a changed tool-point request goes to the controller, checked as the
-        // iceoryx2 service's messages are
-        if let Some(m) = self.tool_point_latest.take()
-            && !self.tripped
-            && self.tool_point_read != Some(m)
-        {
-            self.tool_point_read = Some(m);
-            match super::validate_tool_point(&m, self.config.tool_point) {
-                Ok(()) => self.tool_point_new = Some(m),
-                Err(e) => {
-                    self.rejected += 1;
-                    tracing::warn!(
-                        "ADS: the tool-point symbols at t = {t} s: {e}; the controller keeps what it had"
-                    );
-                }
-            }
-        }
-        // the exchange's cost: the state's write and the read that took the
-        // commands (not the wait for the PLC's cycle before it)
-        self.exchange_us
-            .push(std::mem::take(&mut self.write_us).saturating_add(read_us));
-        Ok(self.in_force())
+        Ok(self.cycle.in_force())
     }
 
     fn plant_forces(&self) -> Option<[f64; VALVES]> {
         // a silent PLC's forces stay as they were: without its hydraulics
         // there is nothing else to hold the crane (the watchdog says so)
-        (self.config.plant == AdsPlant::Mechanics).then_some(self.forces)
+        (self.config.plant == AdsPlant::Mechanics).then(|| self.cycle.forces())
     }
 
     fn take_tool_point(&mut self) -> Option<crate::control::Remote> {
-        if std::mem::take(&mut self.tool_point_freeze) {
-            return Some(crate::control::Remote::Freeze);
-        }
-        self.tool_point_new.take().map(|m| super::remote(&m))
+        self.cycle.take_tool_point()
     }
 
     fn rejected(&self) -> u64 {
-        self.rejected
+        self.cycle.rejected()
     }
 
     fn in_force(&self) -> [f64; VALVES] {
-        if self.tripped {
-            [0.0; VALVES]
-        } else {
-            self.current
-        }
+        self.cycle.in_force()
     }
 
     fn publish_state(&mut self, msg: StateMsg) -> Result<()> {
@@ -911,7 +746,8 @@ impl super::Link for AdsLink {
                     .map_err(|e| anyhow!("ADS: writing `{}` failed: {e}", SYMBOLS[l.spec].name))?;
             }
         }
-        self.write_us = began.elapsed().as_micros().min(u128::from(u32::MAX)) as u32;
+        self.cycle
+            .wrote(began.elapsed().as_micros().min(u128::from(u32::MAX)) as u32);
         Ok(())
     }
 
@@ -930,13 +766,6 @@ impl super::Link for AdsLink {
     }
 
     fn report(&self) -> Vec<String> {
-        let mut v = self.exchange_us.clone();
-        v.sort_unstable();
-        let at = |q: f64| {
-            v.get(((v.len().max(1) - 1) as f64 * q).round() as usize)
-                .copied()
-                .unwrap_or(0)
-        };
         let tool_points = if !self.config.tool_point.controller {
             String::new()
         } else if self
@@ -946,7 +775,7 @@ impl super::Link for AdsLink {
         {
             format!(
                 "; tool-point symbols in use, {} request(s) refused",
-                self.rejected
+                self.cycle.rejected()
             )
         } else {
             "; the PLC declares no tool-point symbols: the scene's controller runs its own program"
@@ -959,14 +788,8 @@ impl super::Link for AdsLink {
             }
         };
         vec![format!(
-            "ADS {}: {} cycles of {} step(s); exchange (sum-up write + read) p50 {} µs, p99 {} µs, max {} µs; watchdog tripped {} time(s){tool_points}{plant}",
-            crate::output::escape(&self.route),
-            self.cycles,
-            self.cycle_steps,
-            at(0.5),
-            at(0.99),
-            v.last().copied().unwrap_or(0),
-            self.trips
+            "{}{tool_points}{plant}",
+            self.cycle.report(self.cycle_steps, "sum-up write + read")
         )]
     }
 }

@@ -82,15 +82,20 @@ pub struct LatencyStats {
 impl LatencyStats {
     /// p50, p99, p99.9 and max [µs].
     pub fn percentiles_us(&self) -> [u32; 4] {
-        let mut v = self.step_latency_us.clone();
-        v.sort_unstable();
-        let at = |q: f64| {
-            v.get(((v.len().max(1) - 1) as f64 * q).round() as usize)
-                .copied()
-                .unwrap_or(0)
-        };
-        [at(0.5), at(0.99), at(0.999), v.last().copied().unwrap_or(0)]
+        percentiles_us(&self.step_latency_us)
     }
+}
+
+/// p50, p99, p99.9 and max of wall times [µs] (0 for none).
+pub fn percentiles_us(times_us: &[u32]) -> [u32; 4] {
+    let mut v = times_us.to_vec();
+    v.sort_unstable();
+    let at = |q: f64| {
+        v.get(((v.len().max(1) - 1) as f64 * q).round() as usize)
+            .copied()
+            .unwrap_or(0)
+    };
+    [at(0.5), at(0.99), at(0.999), v.last().copied().unwrap_or(0)]
 }
 
 /// Real-time pacing of a twin driven from outside (the iceoryx2 services, a

@@ -4,6 +4,7 @@
 
 pub mod ads;
 pub mod control;
+pub mod plc;
 pub mod ports;
 
 /// A control system outside the twin that drives it, step by step: the

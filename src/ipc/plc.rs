@@ -1,0 +1,292 @@
+//! What the PLC links share (ADS, OPC UA; docs/plc.md): a PLC cycle's
+//! exchange as a PLC's I/O image works — the heartbeat as the lockstep clock
+//! and the watchdog, the valve commands and their check, the tool-point
+//! requests, forces mode's forces, the exchange's cost. Each link reads its
+//! protocol's inputs into [`Inputs`]; [`PlcCycle::take`] does the rest.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use anyhow::{Result, bail};
+
+use super::control::Pacing;
+use super::{ToolPointMsg, ToolPointSupport, VALVES};
+
+/// The largest force or torque a PLC may write [N, N·m]: beyond any crane's.
+pub const MAX_PLANT_FORCE: f64 = 1.0e9;
+
+/// What a PLC wrote, as one read of its inputs gives it.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Inputs {
+    /// Valve commands (main, knuckle, slew, winch).
+    pub valves: [f64; VALVES],
+    /// Valve enables (false: neutral).
+    pub enables: [bool; VALVES],
+    /// The heartbeat, where the PLC has one.
+    pub heartbeat: Option<u32>,
+    /// The tool-point request, where the link carries one.
+    pub tool: Option<ToolPointMsg>,
+    /// Forces mode: the drives' forces.
+    pub forces: Option<[f64; VALVES]>,
+}
+
+/// How a PLC link is paced and watched.
+#[derive(Debug, Clone)]
+pub struct Timing {
+    /// `ADS`, `OPC UA`: how the messages name the link.
+    pub protocol: &'static str,
+    /// The PLC's address, for the messages.
+    pub peer: String,
+    /// Real time (at the wall clock) or lockstep on the heartbeat.
+    pub pacing: Pacing,
+    /// Heartbeat silence that sets the valves neutral [s].
+    pub watchdog_s: f64,
+    /// Lockstep: how long the twin waits for the first heartbeat [s].
+    pub startup_timeout_s: f64,
+    /// The run's interrupt flag: the lockstep wait ends when it is set.
+    pub interrupt: Option<Arc<AtomicBool>>,
+    /// What the scene offers a tool-point request.
+    pub tool_point: ToolPointSupport,
+}
+
+/// The state of a PLC link's exchange, cycle by cycle.
+#[derive(Debug)]
+pub struct PlcCycle {
+    timing: Timing,
+    /// The commands read last, with their enables applied.
+    current: [f64; VALVES],
+    heartbeat: Option<u32>,
+    /// When the heartbeat last moved.
+    heartbeat_wall: Instant,
+    started: bool,
+    tripped: bool,
+    trips: u64,
+    cycles: u64,
+    /// Wall time of each exchange (the state's write + the read that took the
+    /// commands) [µs].
+    exchange_us: Vec<u32>,
+    /// The write of the exchange under way [µs].
+    write_us: u32,
+    /// The tool-point request as read last, to hand the controller only what changed.
+    tool_point_read: Option<ToolPointMsg>,
+    /// A new valid tool-point request not yet given to the controller.
+    tool_point_new: Option<ToolPointMsg>,
+    /// The watchdog tripped with a tool-point target in force: it stops.
+    tool_point_freeze: bool,
+    rejected: u64,
+    /// Forces mode: the drives' forces read last (valid ones only).
+    forces: [f64; VALVES],
+}
+
+impl PlcCycle {
+    /// A link's exchange before its first cycle, the PLC's heartbeat now
+    /// `heartbeat` (the first change after it starts the run).
+    pub fn new(timing: Timing, heartbeat: Option<u32>) -> Self {
+        Self {
+            timing,
+            current: [0.0; VALVES],
+            heartbeat,
+            heartbeat_wall: Instant::now(),
+            started: false,
+            tripped: false,
+            trips: 0,
+            cycles: 0,
+            exchange_us: Vec::new(),
+            write_us: 0,
+            tool_point_read: None,
+            tool_point_new: None,
+            tool_point_freeze: false,
+            rejected: 0,
+            forces: [0.0; VALVES],
+        }
+    }
+
+    fn interrupted(&self) -> bool {
+        self.timing
+            .interrupt
+            .as_ref()
+            .is_some_and(|f| f.load(Ordering::Relaxed))
+    }
+
+    /// The heartbeat moved: the watchdog resets (and a tripped one recovers).
+    fn heartbeat_moved(&mut self, t: f64) {
+        self.heartbeat_wall = Instant::now();
+        if self.tripped {
+            self.tripped = false;
+            tracing::warn!(
+                "{} watchdog: the heartbeat moves again at t = {t} s; commands resume",
+                self.timing.protocol
+            );
+        }
+    }
+
+    fn trip(&mut self, t: f64) {
+        if !self.tripped {
+            self.tripped = true;
+            self.trips += 1;
+            // a moving target stops where it is; when the heartbeat returns,
+            // the PLC's request is taken again
+            if self.tool_point_read.take().is_some() {
+                self.tool_point_freeze = true;
+                self.tool_point_new = None;
+            }
+            tracing::warn!(
+                "{} watchdog: the heartbeat has not moved for {:.0} ms at t = {t} s; valves neutral until it moves",
+                self.timing.protocol,
+                self.timing.watchdog_s * 1e3
+            );
+        }
+    }
+
+    /// The state's write of this cycle took `us` µs (counted in the exchange).
+    pub fn wrote(&mut self, us: u32) {
+        self.write_us = us;
+    }
+
+    /// One cycle's commands at `t`: `read` until the heartbeat moves
+    /// (lockstep: the PLC's cycle is the clock) or once (real time, the
+    /// watchdog on the wall clock); the commands, the tool-point request and
+    /// the forces checked, the last valid ones kept.
+    pub fn take(&mut self, t: f64, mut read: impl FnMut() -> Result<Inputs>) -> Result<()> {
+        let lockstep = self.timing.pacing == Pacing::Lockstep;
+        let wait_from = Instant::now();
+        let mut polls = 0u32;
+        let mut read_us;
+        let inputs = loop {
+            let read_began = Instant::now();
+            let inputs = read()?;
+            read_us = read_began.elapsed().as_micros().min(u128::from(u32::MAX)) as u32;
+            if inputs.heartbeat != self.heartbeat {
+                self.heartbeat = inputs.heartbeat;
+                self.started = true;
+                self.heartbeat_moved(t);
+                break inputs;
+            }
+            let silent_s = self.heartbeat_wall.elapsed().as_secs_f64();
+            if !lockstep {
+                if self.started && silent_s >= self.timing.watchdog_s {
+                    self.trip(t);
+                }
+                break inputs;
+            }
+            if self.interrupted() {
+                bail!("interrupted while waiting for the PLC's heartbeat");
+            }
+            if !self.started {
+                if wait_from.elapsed().as_secs_f64() > self.timing.startup_timeout_s {
+                    bail!(
+                        "{} lockstep: the heartbeat of {} did not move within {} s of the start (--startup-timeout-s): is the PLC program incrementing it?",
+                        self.timing.protocol,
+                        crate::output::escape(&self.timing.peer),
+                        self.timing.startup_timeout_s
+                    );
+                }
+            } else if silent_s >= self.timing.watchdog_s {
+                // the twin runs on with neutral valves until the heartbeat returns
+                self.trip(t);
+                break inputs;
+            }
+            polls += 1;
+            if polls > 20 {
+                std::thread::sleep(Duration::from_micros(200));
+            }
+        };
+        // a command the valves cannot take is refused whole, as iceoryx2's are
+        if inputs
+            .valves
+            .iter()
+            .all(|v| v.is_finite() && (-1.0..=1.0).contains(v))
+        {
+            self.current = std::array::from_fn(|k| {
+                if inputs.enables[k] {
+                    inputs.valves[k]
+                } else {
+                    0.0
+                }
+            });
+        } else {
+            tracing::warn!(
+                "{}: a valve command outside [-1, 1] or not finite at t = {t} s; the last valid commands stay",
+                self.timing.protocol
+            );
+        }
+        if let Some(f) = inputs.forces {
+            if f.iter()
+                .all(|v| v.is_finite() && v.abs() <= MAX_PLANT_FORCE)
+            {
+                self.forces = f;
+            } else {
+                self.rejected += 1;
+                tracing::warn!(
+                    "{}: forces {f:?} at t = {t} s are not finite or beyond {MAX_PLANT_FORCE:e}; the last valid forces stay",
+                    self.timing.protocol
+                );
+            }
+        }
+        self.cycles += 1;
+        // a changed tool-point request goes to the controller, checked as the
+        // iceoryx2 service's messages are
+        if let Some(m) = inputs.tool
+            && !self.tripped
+            && self.tool_point_read != Some(m)
+        {
+            self.tool_point_read = Some(m);
+            match super::validate_tool_point(&m, self.timing.tool_point) {
+                Ok(()) => self.tool_point_new = Some(m),
+                Err(e) => {
+                    self.rejected += 1;
+                    tracing::warn!(
+                        "{}: the tool-point request at t = {t} s: {e}; the controller keeps what it had",
+                        self.timing.protocol
+                    );
+                }
+            }
+        }
+        // the exchange's cost: the state's write and the read that took the
+        // commands (not the wait for the PLC's cycle before it)
+        self.exchange_us
+            .push(std::mem::take(&mut self.write_us).saturating_add(read_us));
+        Ok(())
+    }
+
+    /// The commands in force (neutral while the watchdog is tripped).
+    pub fn in_force(&self) -> [f64; VALVES] {
+        if self.tripped {
+            [0.0; VALVES]
+        } else {
+            self.current
+        }
+    }
+
+    /// The drives' forces read last (forces mode).
+    pub fn forces(&self) -> [f64; VALVES] {
+        self.forces
+    }
+
+    /// What the tool-point controller is to do, if anything new.
+    pub fn take_tool_point(&mut self) -> Option<crate::control::Remote> {
+        if std::mem::take(&mut self.tool_point_freeze) {
+            return Some(crate::control::Remote::Freeze);
+        }
+        self.tool_point_new.take().map(|m| super::remote(&m))
+    }
+
+    /// Requests refused so far (tool points, forces).
+    pub fn rejected(&self) -> u64 {
+        self.rejected
+    }
+
+    /// `PROTOCOL PEER: N cycles of K step(s); exchange (WHAT) p50 …, p99 …, max … µs; watchdog tripped …`.
+    pub fn report(&self, cycle_steps: u64, exchange: &str) -> String {
+        let [p50, p99, _, max] = super::control::percentiles_us(&self.exchange_us);
+        format!(
+            "{} {}: {} cycles of {} step(s); exchange ({exchange}) p50 {p50} µs, p99 {p99} µs, max {max} µs; watchdog tripped {} time(s)",
+            self.timing.protocol,
+            crate::output::escape(&self.timing.peer),
+            self.cycles,
+            cycle_steps,
+            self.trips
+        )
+    }
+}
