@@ -58,9 +58,9 @@ fmu-win64: deps python-deps
 # pyads, whose ADS test server is the PLC the ADS link is tested against, pythonfmu,
 # which builds the controller FMU the OSP group connection is tested with, and mcap with
 # jsonschema, the reference reader and the schema validator the recordings are checked with.
-PYTHON_PACKAGES ?= iceoryx2==0.10.0 fmpy==0.3.32 libcosimpy==0.0.6 pyads==3.6.0 pythonfmu==0.7.0 mcap==1.6.0 jsonschema==4.26.0
+PYTHON_PACKAGES ?= iceoryx2==0.10.0 fmpy==0.3.32 libcosimpy==0.0.6 pyads==3.6.0 pythonfmu==0.7.0 mcap==1.6.0 jsonschema==4.26.0 asyncua==2.1.0
 python-deps:
-	@python3 -c "import iceoryx2, fmpy, libcosimpy, pyads, pythonfmu, mcap, jsonschema" 2>/dev/null || python3 -m pip install --quiet $(PYTHON_PACKAGES) \
+	@python3 -c "import iceoryx2, fmpy, libcosimpy, pyads, pythonfmu, mcap, jsonschema, asyncua" 2>/dev/null || python3 -m pip install --quiet $(PYTHON_PACKAGES) \
 	  || python3 -m pip install --quiet --break-system-packages $(PYTHON_PACKAGES) \
 	  || { echo "cannot install the Python packages (python3 -m pip install $(PYTHON_PACKAGES))"; exit 1; }
 

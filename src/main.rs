@@ -57,6 +57,8 @@ enum ControlArg {
     External,
     /// A Beckhoff TwinCAT PLC over ADS (--ads-route; docs/plc.md).
     Ads,
+    /// OPC UA clients: the twin serves the object `Crane` (--opcua-endpoint; docs/plc.md).
+    Opcua,
 }
 
 /// `--ads-plant`: who computes the hydraulics.
@@ -217,6 +219,28 @@ enum Command {
         /// GVL_Twin.aForce, the twin is the crane's mechanics; docs/plc.md).
         #[arg(long, value_enum, default_value_t = AdsPlantArg::Hydraulics, requires = "ads_route")]
         ads_plant: AdsPlantArg,
+        /// --control opcua: where the twin's OPC UA server listens.
+        #[arg(long, value_name = "URL", default_value = "opc.tcp://0.0.0.0:4840")]
+        opcua_endpoint: String,
+        /// --control opcua: the exchange cycle [ms], a whole number of mechanics steps.
+        #[arg(
+            long,
+            value_name = "MS",
+            default_value_t = 10.0,
+            allow_negative_numbers = true
+        )]
+        opcua_cycle_ms: f64,
+        /// --control opcua: anonymous clients may write the inputs (else they only read).
+        #[arg(long)]
+        opcua_allow_anonymous_write: bool,
+        /// --control opcua: a user that may write; the password is read from the
+        /// environment variable CRANETWIN_OPCUA_PASSWORD.
+        #[arg(long, value_name = "NAME")]
+        opcua_user: Option<String>,
+        /// --control opcua: the server's PKI folder (its certificate, made on the first
+        /// run, and the clients' it trusts).
+        #[arg(long, value_name = "DIR", default_value = "opcua-pki")]
+        opcua_pki: PathBuf,
         /// Pace the physics step to the wall clock (watchdog in wall time).
         #[arg(long, conflicts_with = "lockstep")]
         realtime: bool,
@@ -502,6 +526,11 @@ fn main() -> ExitCode {
             ads_local_netid,
             ads_cycle_ms,
             ads_plant,
+            opcua_endpoint,
+            opcua_cycle_ms,
+            opcua_allow_anonymous_write,
+            opcua_user,
+            opcua_pki,
             realtime,
             lockstep,
             watchdog_ms,
@@ -524,16 +553,13 @@ fn main() -> ExitCode {
                 if (control == ControlArg::Ads) != ads_route.is_some() {
                     anyhow::bail!("--control ads and --ads-route ROUTE go together");
                 }
-                let ads = ads_route.map(|route| cranetwin::ipc::ads::AdsConfig {
-                    route,
-                    map: ads_map,
-                    local_netid: ads_local_netid,
+                let plc = |cycle_ms: f64| cranetwin::ipc::plc::PlcSettings {
                     pacing: if lockstep {
                         cranetwin::ipc::control::Pacing::Lockstep
                     } else {
                         cranetwin::ipc::control::Pacing::Realtime
                     },
-                    cycle_s: ads_cycle_ms / 1000.0,
+                    cycle_s: cycle_ms / 1000.0,
                     watchdog_s: watchdog_ms / 1000.0,
                     startup_timeout_s,
                     rt_priority,
@@ -541,11 +567,44 @@ fn main() -> ExitCode {
                     dt_s: 1e-3,
                     interrupt: Some(Arc::clone(&interrupt)),
                     tool_point: Default::default(),
+                };
+                let ads = ads_route.map(|route| cranetwin::ipc::ads::AdsConfig {
+                    route,
+                    map: ads_map,
+                    local_netid: ads_local_netid,
+                    plc: plc(ads_cycle_ms),
                     plant: match ads_plant {
                         AdsPlantArg::Hydraulics => cranetwin::ipc::ads::AdsPlant::Hydraulics,
                         AdsPlantArg::Mechanics => cranetwin::ipc::ads::AdsPlant::Mechanics,
                     },
                 });
+                if control != ControlArg::Opcua
+                    && (opcua_user.is_some() || opcua_allow_anonymous_write)
+                {
+                    anyhow::bail!(
+                        "--opcua-user and --opcua-allow-anonymous-write are for --control opcua"
+                    );
+                }
+                let user = opcua_user
+                    .map(|name| {
+                        std::env::var("CRANETWIN_OPCUA_PASSWORD")
+                            .map(|password| (name, password))
+                            .map_err(|_| {
+                                anyhow::anyhow!(
+                                    "--opcua-user: set its password in the environment \
+                                     variable CRANETWIN_OPCUA_PASSWORD"
+                                )
+                            })
+                    })
+                    .transpose()?;
+                let opcua =
+                    (control == ControlArg::Opcua).then(|| cranetwin::ipc::opcua::OpcUaConfig {
+                        endpoint: opcua_endpoint,
+                        allow_anonymous_write: opcua_allow_anonymous_write,
+                        user,
+                        pki_dir: opcua_pki,
+                        plc: plc(opcua_cycle_ms),
+                    });
                 app::run(&app::RunRequest {
                     scene,
                     duration_s: duration,
@@ -580,6 +639,7 @@ fn main() -> ExitCode {
                         }
                     }),
                     ads,
+                    opcua,
                     latency_csv: latency,
                     replay,
                     save_state,

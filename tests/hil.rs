@@ -588,6 +588,35 @@ fn forces_mode_at_a_1_ms_cycle_moves_the_crane_as_the_embedded_hydraulics_do() {
     println!("{text}");
 }
 
+/// The OPC UA server (`--control opcua`, docs/plc.md) against asyncua 2.1.0
+/// as the client: a P loop written as Write requests raises the boom, the
+/// joint angles read equal the CSV bit for bit, a subscription to the rope
+/// tension is told the CSV's values, lockstep twice gives identical signals,
+/// an anonymous client's write is refused unless allowed, a user writes over
+/// Basic256Sha256, a value of the wrong type is refused.
+#[test]
+fn an_opcua_client_drives_the_twin() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let out = Command::new("python3")
+        .arg(repo.join("tests/plc/opcua_client.py"))
+        .arg(env!("CARGO_BIN_EXE_cranetwin"))
+        .arg(repo.join("scenes/default.toml"))
+        .arg(dir.path())
+        .output()
+        .expect("python3 (make python-deps installs asyncua)");
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        out.status.success() && text.contains("all OPC UA checks passed"),
+        "{text}"
+    );
+    println!("{text}");
+}
+
 /// docs/ipc.md's iceoryx2 type names are the Rust definitions' and the Python
 /// client's (a client written from the doc alone failed with
 /// `IncompatibleTypes`: the names were not written down).

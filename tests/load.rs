@@ -154,6 +154,12 @@ fn a_dropped_payload_lands_at_the_free_fall_speed() {
         l.normal_speed_m_s,
         rel * 100.0
     );
+    // falling level, not turning: its lowest corner closes as fast as its centre
+    assert!(
+        ((l.corner_speed_m_s - expected) / expected).abs() < 0.02,
+        "lowest corner {} m/s vs √(2gh) = {expected} m/s",
+        l.corner_speed_m_s
+    );
     assert_eq!(
         l.deck,
         cranetwin::mechanics::load::Deck::Own,

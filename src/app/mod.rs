@@ -50,6 +50,8 @@ pub struct RunRequest {
     pub control: Option<crate::ipc::control::ControlConfig>,
     /// A PLC over ADS as the controller (`--control ads`).
     pub ads: Option<crate::ipc::ads::AdsConfig>,
+    /// An OPC UA server for the controller (`--control opcua`).
+    pub opcua: Option<crate::ipc::opcua::OpcUaConfig>,
     /// Real-time runs: where to write the per-step latency CSV.
     pub latency_csv: Option<PathBuf>,
     /// Replay a viewer's command log (`step,main,knuckle,slew`) instead of the programs.
@@ -428,29 +430,38 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome> {
         }
         Ok(())
     };
-    let mut external: Option<Box<dyn crate::ipc::Link>> = match (&req.control, &req.ads) {
-        (None, None) => None,
-        (Some(_), Some(_)) => bail!("one controller at a time: iceoryx2 or ADS"),
-        (Some(c), None) => {
-            need_crane("--control external")?;
-            let mut c = c.clone();
-            c.dt_s = model.solver.mechanics_step_s;
-            c.tool_point = crate::ipc::ToolPointSupport {
-                controller: model.control.is_some(),
-                supply_vessel: model.sea.supply().is_some(),
-            };
-            Some(Box::new(crate::ipc::control::ExternalControl::open(c)?))
-        }
-        (None, Some(a)) => {
-            need_crane("--control ads")?;
-            let mut a = a.clone();
-            a.dt_s = model.solver.mechanics_step_s;
-            a.tool_point = crate::ipc::ToolPointSupport {
-                controller: model.control.is_some(),
-                supply_vessel: model.sea.supply().is_some(),
-            };
-            Some(Box::new(crate::ipc::ads::AdsLink::open(a)?))
-        }
+    let tool_point = crate::ipc::ToolPointSupport {
+        controller: model.control.is_some(),
+        supply_vessel: model.sea.supply().is_some(),
+    };
+    let links = [
+        req.control.is_some(),
+        req.ads.is_some(),
+        req.opcua.is_some(),
+    ];
+    if links.iter().filter(|&&l| l).count() > 1 {
+        bail!("one controller at a time: iceoryx2, ADS or OPC UA");
+    }
+    let mut external: Option<Box<dyn crate::ipc::Link>> = if let Some(c) = &req.control {
+        need_crane("--control external")?;
+        let mut c = c.clone();
+        c.dt_s = model.solver.mechanics_step_s;
+        c.tool_point = tool_point;
+        Some(Box::new(crate::ipc::control::ExternalControl::open(c)?))
+    } else if let Some(a) = &req.ads {
+        need_crane("--control ads")?;
+        let mut a = a.clone();
+        a.plc.dt_s = model.solver.mechanics_step_s;
+        a.plc.tool_point = tool_point;
+        Some(Box::new(crate::ipc::ads::AdsLink::open(a)?))
+    } else if let Some(o) = &req.opcua {
+        need_crane("--control opcua")?;
+        let mut o = o.clone();
+        o.plc.dt_s = model.solver.mechanics_step_s;
+        o.plc.tool_point = tool_point;
+        Some(Box::new(crate::ipc::opcua::OpcUaLink::open(o)?))
+    } else {
+        None
     };
     let mut options = RunOptions {
         duration_s,

@@ -336,10 +336,11 @@ fn hoist_summary(s: &mut String, model: &Model, signals: &Signals) {
     for l in &signals.landings {
         let _ = writeln!(
             s,
-            "  landing: {:.3} m/s relative to the {} at t = {:.2} s; peak rope tension {:.1} kN (±{} s)",
+            "  landing: {:.3} m/s relative to the {} at t = {:.2} s (lowest corner {:.3} m/s); peak rope tension {:.1} kN (±{} s)",
             l.normal_speed_m_s,
             l.deck.name(),
             l.t_s,
+            l.corner_speed_m_s,
             l.peak_tension_n / 1e3,
             crate::mechanics::load::SNATCH_WINDOW_S
         );

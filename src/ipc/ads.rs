@@ -17,14 +17,14 @@
 //! what is ours is the symbol table, its type check and the pacing.
 
 use std::path::Path;
-use std::sync::Arc;
-use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, anyhow, bail};
 
-use super::control::{Pacer, Pacing};
-use super::plc::{Inputs, PlcCycle, Timing};
+use super::control::Pacer;
+use super::plc::{
+    Dir, Inputs, PlcCycle, PlcSettings, SYMBOLS, TOOL_POINT_KEYS, Timing, output_values,
+};
 use super::{StateMsg, ToolPointMsg, VALVES};
 
 /// The ADS index group of a symbol's information by name (its location,
@@ -34,54 +34,6 @@ const SYM_INFO_BY_NAME_EX: u32 = 0xF009;
 /// `ads` crate's `read_multi` uses the extended 0xF083, which TwinCAT
 /// serves but not every ADS server does).
 const SUMUP_READ: u32 = 0xF080;
-
-/// Which way a symbol goes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Dir {
-    /// The PLC writes it, the twin reads it.
-    FromPlc,
-    /// The twin writes it, the PLC reads it.
-    ToPlc,
-}
-
-/// One symbol of the default `GVL_Twin` (docs/plc.md).
-struct SymbolSpec {
-    /// Its key in `--ads-map`.
-    key: &'static str,
-    /// The default symbol name.
-    name: &'static str,
-    /// The PLC type, as TwinCAT's symbol table names it.
-    plc_type: &'static str,
-    /// Bytes.
-    size: usize,
-    dir: Dir,
-}
-
-const fn sym(
-    key: &'static str,
-    name: &'static str,
-    plc_type: &'static str,
-    size: usize,
-    dir: Dir,
-) -> SymbolSpec {
-    SymbolSpec {
-        key,
-        name,
-        plc_type,
-        size,
-        dir,
-    }
-}
-
-/// The tool-point symbols (the scene's `[control]` controller driven from
-/// the PLC): used when the scene has a controller and the PLC declares them.
-const TOOL_POINT_KEYS: [&str; 5] = [
-    "tool_mode",
-    "tool_frame",
-    "tool_target",
-    "tool_target_vel",
-    "tool_point",
-];
 
 /// What computes the hydraulics (`--ads-plant`).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -94,118 +46,6 @@ pub enum AdsPlant {
     Mechanics,
 }
 
-/// The default symbols; their order is the sum-up requests' order.
-const SYMBOLS: [SymbolSpec; 18] = [
-    sym(
-        "valve_cmd",
-        "GVL_Twin.aValveCmd",
-        "ARRAY [0..3] OF LREAL",
-        32,
-        Dir::FromPlc,
-    ),
-    sym(
-        "valve_enable",
-        "GVL_Twin.aValveEnable",
-        "ARRAY [0..3] OF BOOL",
-        4,
-        Dir::FromPlc,
-    ),
-    sym("heartbeat", "GVL_Twin.nHeartbeat", "UDINT", 4, Dir::FromPlc),
-    sym(
-        "force",
-        "GVL_Twin.aForce",
-        "ARRAY [0..3] OF LREAL",
-        32,
-        Dir::FromPlc,
-    ),
-    sym("sim_time", "GVL_Twin.fSimTime", "LREAL", 8, Dir::ToPlc),
-    sym(
-        "joint_deg",
-        "GVL_Twin.aJointDeg",
-        "ARRAY [0..2] OF LREAL",
-        24,
-        Dir::ToPlc,
-    ),
-    sym(
-        "stroke",
-        "GVL_Twin.aStroke",
-        "ARRAY [0..3] OF LREAL",
-        32,
-        Dir::ToPlc,
-    ),
-    sym(
-        "stroke_rate",
-        "GVL_Twin.aStrokeRate",
-        "ARRAY [0..3] OF LREAL",
-        32,
-        Dir::ToPlc,
-    ),
-    sym(
-        "pressure_a",
-        "GVL_Twin.aPressureA",
-        "ARRAY [0..3] OF LREAL",
-        32,
-        Dir::ToPlc,
-    ),
-    sym(
-        "pressure_b",
-        "GVL_Twin.aPressureB",
-        "ARRAY [0..3] OF LREAL",
-        32,
-        Dir::ToPlc,
-    ),
-    sym(
-        "rope_tension",
-        "GVL_Twin.fRopeTension",
-        "LREAL",
-        8,
-        Dir::ToPlc,
-    ),
-    sym(
-        "hook_pos",
-        "GVL_Twin.aHookPos",
-        "ARRAY [0..2] OF LREAL",
-        24,
-        Dir::ToPlc,
-    ),
-    sym(
-        "mru",
-        "GVL_Twin.aMru",
-        "ARRAY [0..5] OF LREAL",
-        48,
-        Dir::ToPlc,
-    ),
-    sym("tool_mode", "GVL_Twin.nToolMode", "UDINT", 4, Dir::FromPlc),
-    sym(
-        "tool_frame",
-        "GVL_Twin.nToolFrame",
-        "UDINT",
-        4,
-        Dir::FromPlc,
-    ),
-    sym(
-        "tool_target",
-        "GVL_Twin.aToolTarget",
-        "ARRAY [0..2] OF LREAL",
-        24,
-        Dir::FromPlc,
-    ),
-    sym(
-        "tool_target_vel",
-        "GVL_Twin.aToolTargetVel",
-        "ARRAY [0..2] OF LREAL",
-        24,
-        Dir::FromPlc,
-    ),
-    sym(
-        "tool_point",
-        "GVL_Twin.aToolPoint",
-        "ARRAY [0..2] OF LREAL",
-        24,
-        Dir::ToPlc,
-    ),
-];
-
 /// `--control ads` settings.
 #[derive(Debug, Clone)]
 pub struct AdsConfig {
@@ -216,24 +56,8 @@ pub struct AdsConfig {
     /// The twin's own AMS NetID (the route's entry on the PLC); default from
     /// the local IP address with `.1.1`.
     pub local_netid: Option<String>,
-    /// Real time (the default) or lockstep on the heartbeat.
-    pub pacing: Pacing,
-    /// The PLC cycle [s] (a whole number of mechanics steps).
-    pub cycle_s: f64,
-    /// Heartbeat silence that sets the valves neutral [s].
-    pub watchdog_s: f64,
-    /// Lockstep: how long the twin waits for the first heartbeat [s].
-    pub startup_timeout_s: f64,
-    /// Real time: SCHED_FIFO priority of the sim thread.
-    pub rt_priority: Option<u8>,
-    /// Real time: pin the sim thread to this CPU.
-    pub pin_cpu: Option<usize>,
-    /// The mechanics step [s] (set from the model).
-    pub dt_s: f64,
-    /// The run's interrupt flag: the lockstep wait ends when it is set.
-    pub interrupt: Option<Arc<AtomicBool>>,
-    /// What the scene offers the tool-point symbols (set from the model).
-    pub tool_point: super::ToolPointSupport,
+    /// Pacing, cycle, watchdog.
+    pub plc: PlcSettings,
     /// The twin's hydraulics, or the PLC's forces (`--ads-plant`).
     pub plant: AdsPlant,
 }
@@ -358,33 +182,8 @@ impl AdsLink {
     /// another type is refused by name before the run.
     pub fn open(config: AdsConfig) -> Result<Self> {
         let (host, target) = parse_route(&config.route)?;
-        let ms = config.watchdog_s * 1e3;
-        if !(ms.is_finite() && (1.0..=60_000.0).contains(&ms)) {
-            bail!(
-                "--watchdog-ms {ms}: the watchdog must trip after 1 to 60000 ms of a still heartbeat"
-            );
-        }
-        if !(config.startup_timeout_s.is_finite()
-            && (0.001..=3600.0).contains(&config.startup_timeout_s))
-        {
-            bail!(
-                "--startup-timeout-s {}: must be 0.001 to 3600 s",
-                config.startup_timeout_s
-            );
-        }
         let route = config.route.clone();
-        let steps = config.cycle_s / config.dt_s;
-        if !(config.cycle_s.is_finite()
-            && steps >= 1.0 - 1e-9
-            && (steps - steps.round()).abs() < 1e-6)
-        {
-            bail!(
-                "--ads-cycle-ms {}: the PLC cycle must be a whole number of mechanics steps ({} ms)",
-                config.cycle_s * 1e3,
-                config.dt_s * 1e3
-            );
-        }
-        let cycle_steps = steps.round() as u64;
+        let cycle_steps = config.plc.cycle_steps("--ads-cycle-ms")?;
         let names = symbol_names(config.map.as_deref())?;
         for key in ["valve_cmd", "heartbeat"] {
             let i = SYMBOLS.iter().position(|s| s.key == key).unwrap_or(0);
@@ -415,11 +214,7 @@ impl AdsLink {
         let timing = Timing {
             protocol: "ADS",
             peer: route.clone(),
-            pacing: config.pacing,
-            watchdog_s: config.watchdog_s,
-            startup_timeout_s: config.startup_timeout_s,
-            interrupt: config.interrupt.clone(),
-            tool_point: config.tool_point,
+            settings: config.plc.clone(),
         };
         let mut link = Self {
             client,
@@ -429,11 +224,7 @@ impl AdsLink {
             from_plc: Vec::new(),
             to_plc: Vec::new(),
             read_bufs: Vec::new(),
-            pacer: if config.pacing == Pacing::Realtime {
-                Pacer::new(config.dt_s, config.rt_priority, config.pin_cpu)
-            } else {
-                Pacer::new(config.dt_s, None, None)
-            },
+            pacer: config.plc.pacer(),
             cycle: PlcCycle::new(timing.clone(), None),
             config,
         };
@@ -452,7 +243,7 @@ impl AdsLink {
         // the tool-point symbols: with a controller in the scene, all or none
         // (a PLC project without them drives the valves only)
         let tool = |i: usize| TOOL_POINT_KEYS.contains(&SYMBOLS[i].key);
-        let tool_points = link.config.tool_point.controller
+        let tool_points = link.config.plc.tool_point.controller
             && {
                 let declared: Vec<(&str, bool)> = names
                     .iter()
@@ -700,34 +491,9 @@ impl super::Link for AdsLink {
             return Ok(());
         }
         let began = Instant::now();
-        let deg = f64::to_degrees;
-        let a = &msg.actuators;
         let mut blocks: Vec<Vec<u8>> = Vec::with_capacity(self.to_plc.len());
         for l in &self.to_plc {
-            let values: Vec<f64> = match SYMBOLS[l.spec].key {
-                "sim_time" => vec![msg.sim_time_s],
-                "joint_deg" => vec![
-                    deg(msg.boom_angle_rad),
-                    deg(msg.jib_angle_rad),
-                    deg(msg.slew_angle_rad),
-                ],
-                "stroke" => a.iter().map(|x| x.position).collect(),
-                "stroke_rate" => a.iter().map(|x| x.velocity).collect(),
-                "pressure_a" => a.iter().map(|x| x.pressure_a_pa).collect(),
-                "pressure_b" => a.iter().map(|x| x.pressure_b_pa).collect(),
-                "rope_tension" => vec![msg.rope_tension_n],
-                "hook_pos" => msg.hook_vessel_m.to_vec(),
-                "tool_point" => msg.tool_point_m.to_vec(),
-                "mru" => vec![
-                    msg.vessel_surge_m,
-                    msg.vessel_sway_m,
-                    msg.vessel_heave_m,
-                    deg(msg.vessel_roll_rad),
-                    deg(msg.vessel_pitch_rad),
-                    deg(msg.vessel_yaw_rad),
-                ],
-                _ => Vec::new(),
-            };
+            let values = output_values(SYMBOLS[l.spec].key, &msg);
             blocks.push(values.iter().flat_map(|v| v.to_le_bytes()).collect());
         }
         let device = self.client.device(self.target);
@@ -752,13 +518,13 @@ impl super::Link for AdsLink {
     }
 
     fn pace(&mut self, step: u64) {
-        if self.config.pacing == Pacing::Realtime {
+        if self.config.plc.is_realtime() {
             self.pacer.pace(step);
         }
     }
 
     fn is_realtime(&self) -> bool {
-        self.config.pacing == Pacing::Realtime
+        self.config.plc.is_realtime()
     }
 
     fn pacer(&self) -> &Pacer {
@@ -766,7 +532,7 @@ impl super::Link for AdsLink {
     }
 
     fn report(&self) -> Vec<String> {
-        let tool_points = if !self.config.tool_point.controller {
+        let tool_points = if !self.config.plc.tool_point.controller {
             String::new()
         } else if self
             .to_plc

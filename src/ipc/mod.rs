@@ -4,6 +4,7 @@
 
 pub mod ads;
 pub mod control;
+pub mod opcua;
 pub mod plc;
 pub mod ports;
 

@@ -10,11 +10,203 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Result, bail};
 
-use super::control::Pacing;
-use super::{ToolPointMsg, ToolPointSupport, VALVES};
+use super::control::{Pacer, Pacing};
+use super::{StateMsg, ToolPointMsg, ToolPointSupport, VALVES};
 
 /// The largest force or torque a PLC may write [N, N·m]: beyond any crane's.
 pub const MAX_PLANT_FORCE: f64 = 1.0e9;
+
+/// Which way a symbol goes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Dir {
+    /// The PLC writes it, the twin reads it.
+    FromPlc,
+    /// The twin writes it, the PLC reads it.
+    ToPlc,
+}
+
+/// One symbol of the default `GVL_Twin` (docs/plc.md): the ADS symbol, and
+/// the OPC UA variable of the same name without the `GVL_Twin.` prefix.
+pub struct SymbolSpec {
+    /// Its key in `--ads-map`.
+    pub key: &'static str,
+    /// The default symbol name.
+    pub name: &'static str,
+    /// The PLC type, as TwinCAT's symbol table names it.
+    pub plc_type: &'static str,
+    /// Bytes.
+    pub size: usize,
+    /// Which way it goes.
+    pub dir: Dir,
+}
+
+const fn sym(
+    key: &'static str,
+    name: &'static str,
+    plc_type: &'static str,
+    size: usize,
+    dir: Dir,
+) -> SymbolSpec {
+    SymbolSpec {
+        key,
+        name,
+        plc_type,
+        size,
+        dir,
+    }
+}
+
+/// The tool-point symbols (the scene's `[control]` controller driven from
+/// the PLC): used when the scene has a controller and the PLC declares them.
+pub const TOOL_POINT_KEYS: [&str; 5] = [
+    "tool_mode",
+    "tool_frame",
+    "tool_target",
+    "tool_target_vel",
+    "tool_point",
+];
+
+/// The default symbols; their order is the sum-up requests' order.
+pub const SYMBOLS: [SymbolSpec; 18] = [
+    sym(
+        "valve_cmd",
+        "GVL_Twin.aValveCmd",
+        "ARRAY [0..3] OF LREAL",
+        32,
+        Dir::FromPlc,
+    ),
+    sym(
+        "valve_enable",
+        "GVL_Twin.aValveEnable",
+        "ARRAY [0..3] OF BOOL",
+        4,
+        Dir::FromPlc,
+    ),
+    sym("heartbeat", "GVL_Twin.nHeartbeat", "UDINT", 4, Dir::FromPlc),
+    sym(
+        "force",
+        "GVL_Twin.aForce",
+        "ARRAY [0..3] OF LREAL",
+        32,
+        Dir::FromPlc,
+    ),
+    sym("sim_time", "GVL_Twin.fSimTime", "LREAL", 8, Dir::ToPlc),
+    sym(
+        "joint_deg",
+        "GVL_Twin.aJointDeg",
+        "ARRAY [0..2] OF LREAL",
+        24,
+        Dir::ToPlc,
+    ),
+    sym(
+        "stroke",
+        "GVL_Twin.aStroke",
+        "ARRAY [0..3] OF LREAL",
+        32,
+        Dir::ToPlc,
+    ),
+    sym(
+        "stroke_rate",
+        "GVL_Twin.aStrokeRate",
+        "ARRAY [0..3] OF LREAL",
+        32,
+        Dir::ToPlc,
+    ),
+    sym(
+        "pressure_a",
+        "GVL_Twin.aPressureA",
+        "ARRAY [0..3] OF LREAL",
+        32,
+        Dir::ToPlc,
+    ),
+    sym(
+        "pressure_b",
+        "GVL_Twin.aPressureB",
+        "ARRAY [0..3] OF LREAL",
+        32,
+        Dir::ToPlc,
+    ),
+    sym(
+        "rope_tension",
+        "GVL_Twin.fRopeTension",
+        "LREAL",
+        8,
+        Dir::ToPlc,
+    ),
+    sym(
+        "hook_pos",
+        "GVL_Twin.aHookPos",
+        "ARRAY [0..2] OF LREAL",
+        24,
+        Dir::ToPlc,
+    ),
+    sym(
+        "mru",
+        "GVL_Twin.aMru",
+        "ARRAY [0..5] OF LREAL",
+        48,
+        Dir::ToPlc,
+    ),
+    sym("tool_mode", "GVL_Twin.nToolMode", "UDINT", 4, Dir::FromPlc),
+    sym(
+        "tool_frame",
+        "GVL_Twin.nToolFrame",
+        "UDINT",
+        4,
+        Dir::FromPlc,
+    ),
+    sym(
+        "tool_target",
+        "GVL_Twin.aToolTarget",
+        "ARRAY [0..2] OF LREAL",
+        24,
+        Dir::FromPlc,
+    ),
+    sym(
+        "tool_target_vel",
+        "GVL_Twin.aToolTargetVel",
+        "ARRAY [0..2] OF LREAL",
+        24,
+        Dir::FromPlc,
+    ),
+    sym(
+        "tool_point",
+        "GVL_Twin.aToolPoint",
+        "ARRAY [0..2] OF LREAL",
+        24,
+        Dir::ToPlc,
+    ),
+];
+
+/// The values of a twin → PLC symbol (by its key) in a state.
+pub fn output_values(key: &str, msg: &StateMsg) -> Vec<f64> {
+    let deg = f64::to_degrees;
+    let a = &msg.actuators;
+    match key {
+        "sim_time" => vec![msg.sim_time_s],
+        "joint_deg" => vec![
+            deg(msg.boom_angle_rad),
+            deg(msg.jib_angle_rad),
+            deg(msg.slew_angle_rad),
+        ],
+        "stroke" => a.iter().map(|x| x.position).collect(),
+        "stroke_rate" => a.iter().map(|x| x.velocity).collect(),
+        "pressure_a" => a.iter().map(|x| x.pressure_a_pa).collect(),
+        "pressure_b" => a.iter().map(|x| x.pressure_b_pa).collect(),
+        "rope_tension" => vec![msg.rope_tension_n],
+        "hook_pos" => msg.hook_vessel_m.to_vec(),
+        "tool_point" => msg.tool_point_m.to_vec(),
+        "mru" => vec![
+            msg.vessel_surge_m,
+            msg.vessel_sway_m,
+            msg.vessel_heave_m,
+            deg(msg.vessel_roll_rad),
+            deg(msg.vessel_pitch_rad),
+            deg(msg.vessel_yaw_rad),
+        ],
+        _ => Vec::new(),
+    }
+}
 
 /// What a PLC wrote, as one read of its inputs gives it.
 #[derive(Debug, Clone, Copy, Default)]
@@ -31,23 +223,87 @@ pub struct Inputs {
     pub forces: Option<[f64; VALVES]>,
 }
 
-/// How a PLC link is paced and watched.
+/// What every PLC link is given (`--lockstep`/`--realtime`, its cycle,
+/// `--watchdog-ms`, `--startup-timeout-s`, `--rt-priority`, `--pin-cpu`),
+/// and what the run sets from the model.
+#[derive(Debug, Clone)]
+pub struct PlcSettings {
+    /// Real time (the default) or lockstep on the heartbeat.
+    pub pacing: Pacing,
+    /// The exchange cycle [s] (a whole number of mechanics steps).
+    pub cycle_s: f64,
+    /// Heartbeat silence that sets the valves neutral [s].
+    pub watchdog_s: f64,
+    /// Lockstep: how long the twin waits for the first heartbeat [s].
+    pub startup_timeout_s: f64,
+    /// Real time: SCHED_FIFO priority of the sim thread.
+    pub rt_priority: Option<u8>,
+    /// Real time: pin the sim thread to this CPU.
+    pub pin_cpu: Option<usize>,
+    /// The mechanics step [s] (set from the model).
+    pub dt_s: f64,
+    /// The run's interrupt flag: the lockstep wait ends when it is set.
+    pub interrupt: Option<Arc<AtomicBool>>,
+    /// What the scene offers a tool-point request (set from the model).
+    pub tool_point: ToolPointSupport,
+}
+
+impl PlcSettings {
+    /// The settings checked; the cycle in mechanics steps. `cycle_flag`
+    /// names the cycle's option in the message (`--ads-cycle-ms`).
+    pub fn cycle_steps(&self, cycle_flag: &str) -> Result<u64> {
+        let ms = self.watchdog_s * 1e3;
+        if !(ms.is_finite() && (1.0..=60_000.0).contains(&ms)) {
+            bail!(
+                "--watchdog-ms {ms}: the watchdog must trip after 1 to 60000 ms of a still heartbeat"
+            );
+        }
+        if !(self.startup_timeout_s.is_finite()
+            && (0.001..=3600.0).contains(&self.startup_timeout_s))
+        {
+            bail!(
+                "--startup-timeout-s {}: must be 0.001 to 3600 s",
+                self.startup_timeout_s
+            );
+        }
+        let steps = self.cycle_s / self.dt_s;
+        if !(self.cycle_s.is_finite()
+            && steps >= 1.0 - 1e-9
+            && (steps - steps.round()).abs() < 1e-6)
+        {
+            bail!(
+                "{cycle_flag} {}: the cycle must be a whole number of mechanics steps ({} ms)",
+                self.cycle_s * 1e3,
+                self.dt_s * 1e3
+            );
+        }
+        Ok(steps.round() as u64)
+    }
+
+    /// Paced at the wall clock.
+    pub fn is_realtime(&self) -> bool {
+        self.pacing == Pacing::Realtime
+    }
+
+    /// The pacer of the sim thread (priority and CPU in real time only).
+    pub fn pacer(&self) -> Pacer {
+        if self.is_realtime() {
+            Pacer::new(self.dt_s, self.rt_priority, self.pin_cpu)
+        } else {
+            Pacer::new(self.dt_s, None, None)
+        }
+    }
+}
+
+/// How a PLC link is paced and watched, and named in the messages.
 #[derive(Debug, Clone)]
 pub struct Timing {
     /// `ADS`, `OPC UA`: how the messages name the link.
     pub protocol: &'static str,
     /// The PLC's address, for the messages.
     pub peer: String,
-    /// Real time (at the wall clock) or lockstep on the heartbeat.
-    pub pacing: Pacing,
-    /// Heartbeat silence that sets the valves neutral [s].
-    pub watchdog_s: f64,
-    /// Lockstep: how long the twin waits for the first heartbeat [s].
-    pub startup_timeout_s: f64,
-    /// The run's interrupt flag: the lockstep wait ends when it is set.
-    pub interrupt: Option<Arc<AtomicBool>>,
-    /// What the scene offers a tool-point request.
-    pub tool_point: ToolPointSupport,
+    /// Pacing, watchdog, start-up.
+    pub settings: PlcSettings,
 }
 
 /// The state of a PLC link's exchange, cycle by cycle.
@@ -104,6 +360,7 @@ impl PlcCycle {
 
     fn interrupted(&self) -> bool {
         self.timing
+            .settings
             .interrupt
             .as_ref()
             .is_some_and(|f| f.load(Ordering::Relaxed))
@@ -134,7 +391,7 @@ impl PlcCycle {
             tracing::warn!(
                 "{} watchdog: the heartbeat has not moved for {:.0} ms at t = {t} s; valves neutral until it moves",
                 self.timing.protocol,
-                self.timing.watchdog_s * 1e3
+                self.timing.settings.watchdog_s * 1e3
             );
         }
     }
@@ -149,7 +406,7 @@ impl PlcCycle {
     /// watchdog on the wall clock); the commands, the tool-point request and
     /// the forces checked, the last valid ones kept.
     pub fn take(&mut self, t: f64, mut read: impl FnMut() -> Result<Inputs>) -> Result<()> {
-        let lockstep = self.timing.pacing == Pacing::Lockstep;
+        let lockstep = self.timing.settings.pacing == Pacing::Lockstep;
         let wait_from = Instant::now();
         let mut polls = 0u32;
         let mut read_us;
@@ -165,7 +422,7 @@ impl PlcCycle {
             }
             let silent_s = self.heartbeat_wall.elapsed().as_secs_f64();
             if !lockstep {
-                if self.started && silent_s >= self.timing.watchdog_s {
+                if self.started && silent_s >= self.timing.settings.watchdog_s {
                     self.trip(t);
                 }
                 break inputs;
@@ -174,15 +431,15 @@ impl PlcCycle {
                 bail!("interrupted while waiting for the PLC's heartbeat");
             }
             if !self.started {
-                if wait_from.elapsed().as_secs_f64() > self.timing.startup_timeout_s {
+                if wait_from.elapsed().as_secs_f64() > self.timing.settings.startup_timeout_s {
                     bail!(
                         "{} lockstep: the heartbeat of {} did not move within {} s of the start (--startup-timeout-s): is the PLC program incrementing it?",
                         self.timing.protocol,
                         crate::output::escape(&self.timing.peer),
-                        self.timing.startup_timeout_s
+                        self.timing.settings.startup_timeout_s
                     );
                 }
-            } else if silent_s >= self.timing.watchdog_s {
+            } else if silent_s >= self.timing.settings.watchdog_s {
                 // the twin runs on with neutral valves until the heartbeat returns
                 self.trip(t);
                 break inputs;
@@ -232,7 +489,7 @@ impl PlcCycle {
             && self.tool_point_read != Some(m)
         {
             self.tool_point_read = Some(m);
-            match super::validate_tool_point(&m, self.timing.tool_point) {
+            match super::validate_tool_point(&m, self.timing.settings.tool_point) {
                 Ok(()) => self.tool_point_new = Some(m),
                 Err(e) => {
                     self.rejected += 1;
@@ -248,6 +505,11 @@ impl PlcCycle {
         self.exchange_us
             .push(std::mem::take(&mut self.write_us).saturating_add(read_us));
         Ok(())
+    }
+
+    /// The heartbeat last seen to move (`None` before).
+    pub fn heartbeat(&self) -> Option<u32> {
+        self.heartbeat
     }
 
     /// The commands in force (neutral while the watchdog is tripped).

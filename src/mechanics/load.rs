@@ -50,6 +50,9 @@ pub struct Landing {
     /// Approach speed along the deck's normal, payload relative to the deck,
     /// just before contact [m/s] (positive: closing).
     pub normal_speed_m_s: f64,
+    /// The same of the payload's lowest corner (the hook's lowest point
+    /// without a payload), the point that touches first [m/s].
+    pub corner_speed_m_s: f64,
     /// Peak rope tension from [`SNATCH_WINDOW_S`] before to after the landing [N]
     /// (final once `t_s + SNATCH_WINDOW_S` has passed).
     pub peak_tension_n: f64,
@@ -424,14 +427,31 @@ impl Hoist {
         (-free_rate * w.drum_inertia_kg_m2 / self.dt_s).clamp(-hold, hold)
     }
 
-    /// Approach speeds of the payload towards each deck along its normal
-    /// (positive closing) [m/s], before a step.
-    fn approach_speeds(&self, decks: &[DeckMotion]) -> [f64; MAX_DECKS] {
+    /// Approach speeds towards each deck along its normal (positive
+    /// closing) [m/s], before a step: of the body's centre of mass, and of
+    /// its contact point nearest the deck (the payload's lowest corner; the
+    /// hook's lowest point without a payload), which a swinging or turning
+    /// box lands on faster or slower than its centre.
+    fn approach_speeds(&self, decks: &[DeckMotion]) -> [[f64; 2]; MAX_DECKS] {
         let b = self.body();
+        let rot = DMat3::from_quat(b.pose.rotation);
         let com = b.pose.transform_point(self.com_local_m);
-        let mut speeds = [0.0; MAX_DECKS];
+        let mut speeds = [[0.0; 2]; MAX_DECKS];
         for (s, d) in speeds.iter_mut().zip(decks) {
-            *s = -(b.com_velocity_m_s - d.velocity_at(com)).dot(d.normal);
+            let lowest = self
+                .contact_points_m
+                .iter()
+                .map(|local| b.pose.translation + rot * *local)
+                .min_by(|p, q| {
+                    let h = |x: &DVec3| (*x - d.pose.translation).dot(d.normal);
+                    h(p).total_cmp(&h(q))
+                })
+                .unwrap_or(com);
+            let at_lowest = b.com_velocity_m_s + b.angvel_rad_s.cross(lowest - com);
+            *s = [
+                -(b.com_velocity_m_s - d.velocity_at(com)).dot(d.normal),
+                -(at_lowest - d.velocity_at(lowest)).dot(d.normal),
+            ];
         }
         speeds
     }
@@ -489,7 +509,8 @@ impl Hoist {
                 s.landings.push(Landing {
                     t_s: t1,
                     deck: self.decks[i].0,
-                    normal_speed_m_s: approach[i],
+                    normal_speed_m_s: approach[i][0],
+                    corner_speed_m_s: approach[i][1],
                     peak_tension_n: before.max(rope.tension_n),
                 });
             }

@@ -62,6 +62,11 @@ pub const METRICS: &[MetricInfo] = &[
         description: "largest approach speed normal to the deck over all landings (re-contacts included)",
     },
     MetricInfo {
+        name: "landing_corner_speed_m_s",
+        unit: "m/s",
+        description: "the same of the payload's lowest corner, the point that touches first (a swinging box's corner lands faster or slower than its centre)",
+    },
+    MetricInfo {
         name: "max_tool_point_excursion_m",
         unit: "m",
         description: "largest distance of the tool point from the controller's target (scenes with [control])",
@@ -395,6 +400,11 @@ fn metric(
             .landings
             .iter()
             .map(|l| l.normal_speed_m_s)
+            .reduce(f64::max),
+        "landing_corner_speed_m_s" => s
+            .landings
+            .iter()
+            .map(|l| l.corner_speed_m_s)
             .reduce(f64::max),
         "max_tool_point_excursion_m" => s.tracking.map(|t| t.max_m),
         "tracking_rms_cm" => s.tracking.map(|t| t.rms_norm_m() * 100.0),

@@ -63,6 +63,7 @@ fn short(metric: &str) -> &str {
         "slack_events" => "slack",
         "landings" => "landings",
         "landing_speed_m_s" => "v landing",
+        "landing_corner_speed_m_s" => "v corner",
         "max_tool_point_excursion_m" => "excursion",
         "tracking_rms_cm" => "tracking",
         "controller_saturated_pct" => "saturated",

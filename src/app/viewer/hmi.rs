@@ -119,10 +119,11 @@ impl Viewer {
                 ));
                 if let Some(land) = self.sim.stepper.landings().last() {
                     ui.label(format!(
-                        "landed at t = {:.2} s: {:.3} m/s onto the {}, peak tension {:.1} kN",
+                        "landed at t = {:.2} s: {:.3} m/s onto the {} (lowest corner {:.3} m/s), peak tension {:.1} kN",
                         land.t_s,
                         land.normal_speed_m_s,
                         land.deck.name(),
+                        land.corner_speed_m_s,
                         land.peak_tension_n / 1e3
                     ));
                 }
