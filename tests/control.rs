@@ -370,3 +370,63 @@ fn the_compensation_goals_hold_on_the_six_dof_seas() {
     }
     assert!(missed.is_empty(), "goals missed: {missed:?}");
 }
+
+/// The pump's flow shared (`pump_flow_share`, docs/control.md): the square
+/// on a pump of 300 L/min, a fifth of what its luffing edge asks. Unshared,
+/// the drives draw all the pump gives and the supply pressure collapses to
+/// ≈ 70 bar, starving the drive with the most load, and the tool point
+/// wanders off the path; shared, the motion slows along the path with the
+/// supply at the compensator's band (the hydraulics' own supply pressure,
+/// not the controller's estimate), the pump still giving all its flow, and
+/// the error across the path a fraction of the unshared one.
+#[test]
+fn a_saturated_pump_slows_the_motion_instead_of_collapsing_the_supply() {
+    let pump = ("model = \"pump\"", "model = \"pump\"\nmax_flow_lpm = 300.0");
+    let off = ("mode = \"hold\"", "mode = \"hold\"\npump_flow_share = 0.0");
+    let shared = run_variant("tool_point_square.toml", &[pump], 100.0);
+    let unshared = run_variant("tool_point_square.toml", &[pump, off], 100.0);
+    let look = |run: &cranetwin::app::RunOutcome| {
+        let s = &run.signals;
+        let (t, p, q) = (
+            s.column("t").expect("t"),
+            s.column("supply_p_pa").expect("supply"),
+            s.column("pump_q_m3_s").expect("pump"),
+        );
+        let mut late: Vec<f64> = (0..t.len())
+            .filter(|&k| t[k] >= 5.0)
+            .map(|k| p[k])
+            .collect();
+        late.sort_by(f64::total_cmp);
+        let p1_bar = late[late.len() / 100] / 1e5;
+        // the luffing edge, where the path asks far more than the pump has
+        let edge: Vec<f64> = (0..t.len())
+            .filter(|&k| (32.0..=45.0).contains(&t[k]))
+            .map(|k| q[k] * 60_000.0)
+            .collect();
+        let pump_lpm = edge.iter().sum::<f64>() / edge.len() as f64;
+        let across_cm = run.signals.tracking.expect("tracking").rms_m()[1] * 100.0;
+        (p1_bar, pump_lpm, across_cm)
+    };
+    let (p_shared, q_shared, y_shared) = look(&shared);
+    let (p_unshared, q_unshared, y_unshared) = look(&unshared);
+    eprintln!(
+        "supply 1st percentile {p_shared:.1} / {p_unshared:.1} bar, pump on the edge {q_shared:.1} / {q_unshared:.1} L/min, error across {y_shared:.2} / {y_unshared:.2} cm (shared / not)"
+    );
+    // the compensator's band starts 10 bar below its 250 bar
+    assert!(
+        p_shared > 0.9 * 240.0,
+        "shared: the supply sagged to {p_shared} bar"
+    );
+    assert!(
+        p_unshared < 120.0,
+        "unshared: the supply held {p_unshared} bar"
+    );
+    assert!(
+        q_shared > 0.97 * 300.0,
+        "shared: the pump gave only {q_shared} L/min"
+    );
+    assert!(
+        y_shared < 0.5 * y_unshared,
+        "across the path {y_shared} cm shared, {y_unshared} cm not"
+    );
+}

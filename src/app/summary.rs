@@ -283,7 +283,7 @@ fn control_summary(
     );
     let _ = writeln!(
         s,
-        "  controller saturated: {:.1} % of the steps (commands scaled down to stay within ±1)",
+        "  controller saturated: {:.1} % of the steps (commands scaled down to stay within ±1 or the pump's flow)",
         100.0 * t.saturated as f64 / t.samples.max(1) as f64
     );
     if let Some(reference) = reference {

@@ -77,6 +77,17 @@ pub(super) fn compression_rate(params: &ActuatorParams, (rate_a, rate_b): (f64, 
     }
 }
 
+/// The flow a drive draws from the supply at `rate` (stroke [m/s] or slew
+/// and drum [rad/s]) [m³/s]: its meter-in side's, the piston side extending,
+/// the annulus retracting, the displacement (through the gear) of a motor.
+pub(super) fn supply_flow_m3_s(params: &ActuatorParams, rate: f64) -> f64 {
+    match params {
+        ActuatorParams::Cylinder(c) if rate >= 0.0 => c.piston_area_m2() * rate,
+        ActuatorParams::Cylinder(c) => c.annulus_area_m2() * -rate,
+        ActuatorParams::Motor(mo) => mo.output_displacement_m3_per_rad() * rate.abs(),
+    }
+}
+
 /// The smallest share of its unloaded value the feedforward's metering
 /// pressure may fall to: bounds its gain to √(1/0.3) ≈ 1.8× the unloaded one, so
 /// a load near what the supply can move (or a pressure peak of the oil

@@ -38,7 +38,8 @@ pub struct ControlObservation {
     pub target_world_m: [f64; 3],
     /// Tool point minus target, in the path's frame axes [m].
     pub error_m: [f64; 3],
-    /// How far the command vector was scaled down (1: not at all; < 1: saturated).
+    /// How far the command vector was scaled down (1: not at all; < 1: the
+    /// valves or the pump saturated): the valves' scale times the pump's.
     pub scale: f64,
 }
 
@@ -192,6 +193,16 @@ fn arm_point(vessel: &Pose, world: DVec3, height_m: f64) -> DVec3 {
     DVec3::new((d * bx - b * by) / det, (a * by - c * bx) / det, height_m)
 }
 
+/// How fast the pump's share follows the supply [s]: a sag of
+/// [`PUMP_TRIM_BANDS`] regulation bands (or more) below the band takes the
+/// share down by all of it in this time; a supply at its setting (the pump
+/// idle) brings it back up as fast.
+pub const PUMP_TRIM_S: f64 = 0.5;
+/// The sag [regulation bands] at which the trim moves fastest.
+pub const PUMP_TRIM_BANDS: f64 = 10.0;
+/// The least share of the pump's flow the trim leaves the drives [-].
+pub const MIN_PUMP_TRIM: f64 = 0.05;
+
 /// The controller: settings, its pressure filters and its statistics.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Controller {
@@ -205,6 +216,9 @@ pub struct Controller {
     weight: Option<PressureFilters>,
     /// With the vertical on the winch: what was taken as it engaged.
     rope: RopeSplit,
+    /// The share of the pump's flow the drives may ask, trimmed down while
+    /// the supply sags below the compensator's band (1: as set).
+    pump_trim: f64,
     /// The tracking statistics so far.
     pub stats: TrackingStats,
     /// The target is still to be taken from the tool point at `engage_s`.
@@ -269,6 +283,7 @@ impl Controller {
             filters: Vec::new(),
             weight: None,
             rope: RopeSplit::default(),
+            pump_trim: 1.0,
             stats: TrackingStats::default(),
             capture: control.path.is_empty() && control.engage_s > 0.0,
             fixed: None,
@@ -458,6 +473,8 @@ impl Controller {
         w.update((weight_pa, 0.0), m.t_s, dt);
         let (weight_swing, weight_rate) = (weight_pa - w.slow_pa.0, w.rate_pa_s);
         let mut u = vec![None; crane.drives.len()];
+        // each drive's rate, its low-passed pressures and its pressure feedback
+        let mut asked = vec![None; crane.drives.len()];
         self.filters.resize(crane.drives.len(), None);
         let rope_gain = c.rope_gain_per_s;
         for (i, d) in crane.drives.iter().enumerate() {
@@ -513,10 +530,59 @@ impl Controller {
                     -(wanted_rate + rope_gain * (wanted - length)) / r
                 }
             };
-            let pressures = (m.supply_pa, model.hpu.tank_pressure_pa);
-            u[i] = Some(feedforward(params, pressures, x, rate, filtered) + u_pf);
+            asked[i] = Some((rate, filtered, u_pf));
         }
         self.rope = rope;
+        // the pump's flow shared: the drives together ask no more than the
+        // share of its largest flow; beyond it every rate slows alike (the
+        // path keeps its direction), so a saturated pump slows the motion
+        // instead of starving one drive and letting the supply collapse
+        // The estimate leaves out what the valves' pressure feedback and the
+        // oil's compression draw, and what other sources command: the
+        // supply's own pressure trims it, down while the supply sags below
+        // the compensator's band (the pump at its largest flow), back up
+        // while it is within it (time constant PUMP_TRIM_S)
+        let flow_scale = match (&model.hpu.pump, c.pump_flow_share) {
+            (Some(pump), share) if share > 0.0 => {
+                let band = pump.regulation_band_pa.max(1.0);
+                let sag = model.hpu.supply_pressure_pa - band - m.supply_pa;
+                // below the band: down, fastest from PUMP_TRIM_BANDS bands;
+                // within it (the pump has flow to spare): up, fastest at the
+                // supply's setting
+                let rate_per_s = if sag > 0.0 {
+                    -(sag / (PUMP_TRIM_BANDS * band)).min(1.0)
+                } else {
+                    (-sag / band).min(1.0)
+                };
+                self.pump_trim =
+                    (self.pump_trim + dt * rate_per_s / PUMP_TRIM_S).clamp(MIN_PUMP_TRIM, 1.0);
+                let share = share * self.pump_trim;
+                let demand_m3_s: f64 = asked
+                    .iter()
+                    .zip(&crane.drives)
+                    .filter_map(|(a, d)| {
+                        a.map(|(rate, ..)| {
+                            supply_flow_m3_s(&model.actuators[d.actuator].params, rate)
+                        })
+                    })
+                    .sum();
+                let available = share * pump.max_flow_m3_s;
+                if demand_m3_s > available {
+                    available / demand_m3_s
+                } else {
+                    1.0
+                }
+            }
+            _ => 1.0,
+        };
+        for (i, d) in crane.drives.iter().enumerate() {
+            if let Some((rate, filtered, u_pf)) = asked[i] {
+                let params = &model.actuators[d.actuator].params;
+                let pressures = (m.supply_pa, model.hpu.tank_pressure_pa);
+                let x = m.drives[i].0;
+                u[i] = Some(feedforward(params, pressures, x, flow_scale * rate, filtered) + u_pf);
+            }
+        }
         let peak = u.iter().flatten().fold(0.0_f64, |a, b| a.max(b.abs()));
         let scale = if peak > 1.0 { 1.0 / peak } else { 1.0 };
         for (cmd, ui) in commands.iter_mut().zip(&u) {
@@ -524,7 +590,7 @@ impl Controller {
                 *cmd = ui * scale;
             }
         }
-        scale
+        scale * flow_scale
     }
 
     /// The settings.
@@ -650,6 +716,7 @@ mod tests {
             pressure_feedback: 0.02,
             slew_compression_feedforward: 0.0,
             slew_weight_model: 0.0,
+            pump_flow_share: 0.0,
             vertical: Vertical::Arms,
             rope_gain_per_s: 8.0,
             measure_until_s: f64::INFINITY,

@@ -110,6 +110,10 @@ pub struct ControlModel {
     /// [`slew_weight_torque_n_m`]): its compression flow is fed forward and
     /// the pressure feedback leaves it alone.
     pub slew_weight_model: f64,
+    /// Share of the pump's largest flow the drives the controller commands
+    /// may ask together [-] (0: no limit; without a pump none): beyond it
+    /// every drive's rate is scaled down alike.
+    pub pump_flow_share: f64,
     /// What compensates vertically.
     pub vertical: Vertical,
     /// With the vertical on the winch: gain on the rope length's error

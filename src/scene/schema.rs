@@ -145,6 +145,9 @@ pub struct ControlSpec {
     /// Share of the slew's weight load (crane and payload on the tilted king
     /// axis) the controller models [-], default 0.
     pub slew_weight_model: Option<f64>,
+    /// Share of the pump's largest flow the controller's drives may ask
+    /// together [-], default 0.9 (0: no limit).
+    pub pump_flow_share: Option<f64>,
     /// Statistics until this time [s], default: the end.
     pub measure_until_s: Option<f64>,
     /// From this time on [s] the controller holds in `switch_frame`.

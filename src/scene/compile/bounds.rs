@@ -204,6 +204,7 @@ pub const BOUNDS: &[(&str, f64, f64, &str)] = &[
     ("pressure_feedback", 0.0, 100.0, "0 to 100"),
     ("slew_compression_feedforward", 0.0, 1.0, "0 to 1"),
     ("slew_weight_model", 0.0, 1.5, "0 to 1.5"),
+    ("pump_flow_share", 0.0, 1.0, "0 to 1"),
     ("rope_gain_per_s", 0.0, 100.0, "0 to 100 /s"),
     ("measure_until_s", 0.0, 1.0e6, "0 to 1e6 s"),
     ("switch_s", 0.0, 1.0e6, "0 to 1e6 s"),

@@ -183,6 +183,7 @@ pub(super) fn control(
             0.0,
         ),
         slew_weight_model: c.non_negative(cp("slew_weight_model"), s.slew_weight_model, 0.0),
+        pump_flow_share: c.non_negative(cp("pump_flow_share"), s.pump_flow_share, 0.9),
         vertical,
         rope_gain_per_s: c.non_negative(cp("rope_gain_per_s"), s.rope_gain_per_s, 8.0),
     })
