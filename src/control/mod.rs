@@ -768,6 +768,7 @@ mod tests {
             filters: Vec::new(),
             weight: None,
             rope: RopeSplit::default(),
+            pump_trim: 1.0,
             stats: TrackingStats::default(),
             capture: false,
             fixed: None,

@@ -162,7 +162,9 @@ async def lockstep(tag):
     port = free_port()
     path = f"{OUT}/opcua_{tag}.csv"
     started = time.monotonic()
-    proc = twin(port, path, "--lockstep", "--opcua-allow-anonymous-write")
+    # the watchdog is the ADS test's; a client slowed by a busy machine must
+    # not trip it here (the twin would run on without it and end early)
+    proc = twin(port, path, "--lockstep", "--opcua-allow-anonymous-write", "--watchdog-ms", "20000")
     proc.url = f"opc.tcp://127.0.0.1:{port}"
     read, tensions = await run_client(proc)
     out, err = proc.communicate(timeout=60)
@@ -215,6 +217,8 @@ async def main():
     if not lines:
         fail(f"no exchange statistics: {err}")
     print("exchange:", lines[0].strip())
+    if "watchdog tripped 0 time(s)" not in lines[0]:
+        fail(f"the watchdog tripped in lockstep: {lines[0]}")
 
     # 2. the same client again: the same bytes
     path_b, _, _, _ = await lockstep("b")
