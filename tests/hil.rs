@@ -593,7 +593,8 @@ fn forces_mode_at_a_1_ms_cycle_moves_the_crane_as_the_embedded_hydraulics_do() {
 /// joint angles read equal the CSV bit for bit, a subscription to the rope
 /// tension is told the CSV's values, lockstep twice gives identical signals,
 /// an anonymous client's write is refused unless allowed, a user writes over
-/// Basic256Sha256, a value of the wrong type is refused.
+/// Basic256Sha256, a value of the wrong type is not taken, the scene's
+/// controller reaches a tool-point target the client sets.
 #[test]
 fn an_opcua_client_drives_the_twin() {
     let dir = tempfile::tempdir().expect("tmp");
@@ -603,6 +604,7 @@ fn an_opcua_client_drives_the_twin() {
         .arg(env!("CARGO_BIN_EXE_cranetwin"))
         .arg(repo.join("scenes/default.toml"))
         .arg(dir.path())
+        .arg(repo.join("scenes/tool_point_square.toml"))
         .output()
         .expect("python3 (make python-deps installs asyncua)");
     let text = format!(

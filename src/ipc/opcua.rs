@@ -605,10 +605,22 @@ impl super::Link for OpcUaLink {
     }
 
     fn report(&self) -> Vec<String> {
-        vec![
-            self.cycle
-                .report(self.cycle_steps, "state write + input read"),
-        ]
+        let mut line = self
+            .cycle
+            .report(self.cycle_steps, "state write + input read");
+        if self.config.plc.tool_point.controller {
+            line.push_str(&format!(
+                "; tool-point variables in use, {} request(s) refused",
+                self.cycle.rejected()
+            ));
+        }
+        if self.refused > 0 {
+            line.push_str(&format!(
+                "; {} value(s) of the wrong type or length not taken",
+                self.refused
+            ));
+        }
+        vec![line]
     }
 }
 

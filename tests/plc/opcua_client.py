@@ -1,7 +1,7 @@
 """An OPC UA client for the twin's server (`--control opcua`), written with
 asyncua 2.1.0, an OPC UA implementation nobody here wrote.
 
-usage: opcua_client.py TWIN SCENE OUTDIR
+usage: opcua_client.py TWIN SCENE OUTDIR TOOL_SCENE
 
 1. Lockstep: the client finds the object `Crane` in the twin's namespace
    (urn:cranetwin) by its browse path, subscribes to fRopeTension, and runs a
@@ -14,7 +14,13 @@ usage: opcua_client.py TWIN SCENE OUTDIR
 3. Without --opcua-allow-anonymous-write an anonymous client reads but its
    write is refused (BadUserAccessDenied); a user of --opcua-user writes, over
    the Basic256Sha256 Sign&Encrypt endpoint with a client certificate.
-4. A value of the wrong type (aValveCmd as Int32) is refused by the server.
+4. Values the server takes but the twin must not (a Double in the UInt32
+   nHeartbeat, five values in aValveCmd): not taken, named in the twin's log.
+5. Tool point (TOOL_SCENE, a scene with [control]): the client asks the twin's
+   controller through nToolMode, nToolFrame, aToolTarget, aToolTargetVel to hold
+   the tool point 1.5 m out and 1 m up from where it starts; it gets there, the
+   aToolPoint read is the CSV's, and a request the scene cannot take
+   (compensate in the vessel frame) is refused and counted.
 Prints one line per check and "all OPC UA checks passed"; exits 1 on a failure.
 """
 import asyncio
@@ -28,7 +34,7 @@ import time
 
 from asyncua import Client, ua
 
-TWIN, SCENE, OUT = sys.argv[1], sys.argv[2], sys.argv[3]
+TWIN, SCENE, OUT, TOOL_SCENE = sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4]
 CYCLE_S = 0.01
 CYCLES = 300
 NS = "urn:cranetwin"
@@ -52,9 +58,9 @@ def free_port():
         return s.getsockname()[1]
 
 
-def twin(port, csv_path, *extra, cycles=CYCLES, env=None):
+def twin(port, csv_path, *extra, cycles=CYCLES, env=None, scene=None):
     PROCS.append(subprocess.Popen(
-        [TWIN, "run", SCENE, "--control", "opcua",
+        [TWIN, "run", scene or SCENE, "--control", "opcua",
          "--opcua-endpoint", f"opc.tcp://127.0.0.1:{port}",
          "--opcua-pki", f"{OUT}/pki",
          "--opcua-cycle-ms", str(CYCLE_S * 1000), "--duration", str(cycles * CYCLE_S),
@@ -282,6 +288,71 @@ async def main():
         if want not in err:
             fail(f"the twin did not say: {want}\n{err}")
     print("wrong type and wrong length: not taken, named in the twin's log")
+
+    # 5. tool point: the client drives the scene's controller
+    tool_cycles = 1500
+    port = free_port()
+    path = f"{OUT}/opcua_tool.csv"
+    proc = twin(port, path, "--lockstep", "--opcua-allow-anonymous-write", "--watchdog-ms",
+                "20000", cycles=tool_cycles, scene=TOOL_SCENE)
+    proc.url = f"opc.tcp://127.0.0.1:{port}"
+    client = Client(url=proc.url, timeout=10)
+    await connect(client, proc)
+    seen, last_t, heartbeat, target = [], -1.0, 0, None
+    try:
+        nodes = await crane_nodes(client)
+        for want in ["nToolMode", "nToolFrame", "aToolTarget", "aToolTargetVel", "aToolPoint"]:
+            if want not in nodes:
+                fail(f"a scene with [control] has no {want} on Crane: {sorted(nodes)}")
+        for n in range(tool_cycles):
+            deadline = time.monotonic() + 20.0
+            while True:
+                t = await nodes["fSimTime"].read_value()
+                if t != last_t:
+                    break
+                if proc.poll() is not None:
+                    fail(f"the tool-point twin ended at cycle {n}: {proc.stderr.read()}")
+                if time.monotonic() > deadline:
+                    fail(f"no new state from the tool-point twin at cycle {n}")
+                await asyncio.sleep(0.0002)
+            last_t = t
+            tool = list(await nodes["aToolPoint"].read_value())
+            seen.append((t, tool))
+            if target is None:
+                target = [tool[0] + 1.5, tool[1], tool[2] + 1.0]
+            # one cycle asks what the scene cannot do: compensate in the vessel frame
+            mode = 2 if n == 50 else 1
+            heartbeat += 1
+            await client.write_values(
+                [nodes["nToolMode"], nodes["nToolFrame"], nodes["aToolTarget"],
+                 nodes["aToolTargetVel"], nodes["nHeartbeat"]],
+                [ua.DataValue(ua.Variant(mode, ua.VariantType.UInt32)),
+                 ua.DataValue(ua.Variant(0, ua.VariantType.UInt32)),
+                 ua.DataValue(ua.Variant(target, ua.VariantType.Double)),
+                 ua.DataValue(ua.Variant([0.0] * 3, ua.VariantType.Double)),
+                 ua.DataValue(ua.Variant(heartbeat, ua.VariantType.UInt32))])
+    finally:
+        await client.disconnect()
+    _, err = proc.communicate(timeout=60)
+    if proc.returncode != 0:
+        fail(f"tool-point twin: {err}")
+    if "tool-point variables in use, 1 request(s) refused" not in err:
+        fail(f"the refused tool-point request is not reported: {err}")
+    header, data = rows(path)
+    col = {h: i for i, h in enumerate(header)}
+    by_t = {round(r[0] / CYCLE_S): r for r in data}
+    for t, tool in seen:
+        r = by_t[round(t / CYCLE_S)]
+        want = [r[col[f"tool_{a}_m"]] for a in "xyz"]
+        if tool != want:
+            fail(f"t = {t} s: the client read the tool point {tool}, the CSV says {want}")
+    end = [data[-1][col[f"tool_{a}_m"]] for a in "xyz"]
+    miss = max(abs(a - b) for a, b in zip(end, target))
+    if miss > 0.1:
+        fail(f"the tool point ended {miss:.3f} m from the client's target {target} (at {end})")
+    print(f"tool point: the client's target 1.5 m out and 1 m up reached within {miss * 100:.1f} cm "
+          f"in {tool_cycles * CYCLE_S:.0f} s; {len(seen)} aToolPoint readings equal to the CSV; "
+          "the request that did not fit the scene refused")
     print("all OPC UA checks passed")
 
 
