@@ -30,6 +30,8 @@ import time
 from pyads import constants
 from pyads.testserver import AdsTestServer, AdvancedHandler, PLCVariable
 
+from plc_checks import check_tool_points
+
 TWIN, SCENE, OUT, TOOL_SCENE = sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4]
 LREAL, BOOL, UDINT = constants.ADST_REAL64, constants.ADST_BIT, constants.ADST_UINT32
 CYCLE_S = 0.01
@@ -270,19 +272,7 @@ if proc.returncode != 0:
     fail(f"tool-point twin: {err}")
 if "tool-point symbols in use, 1 request(s) refused" not in err:
     fail(f"the refused tool-point request is not reported: {err}")
-header, data = rows(path)
-col = {h: i for i, h in enumerate(header)}
-by_t = {round(r[0] / CYCLE_S): r for r in data}
-for t, tool in seen:
-    r = by_t[round(t / CYCLE_S)]
-    want = [r[col[f"tool_{a}_m"]] for a in "xyz"]
-    if tool != want:
-        fail(f"t = {t} s: the PLC read the tool point {tool}, the CSV says {want}")
-end = [data[-1][col[f"tool_{a}_m"]] for a in "xyz"]
-miss = max(abs(a - b) for a, b in zip(end, target))
-start = seen[0][1]
-if miss > 0.1:
-    fail(f"the tool point ended {miss:.3f} m from the PLC's target {target} (at {end}, from {start})")
+miss = check_tool_points(path, seen, target, CYCLE_S, "PLC", fail)
 print(f"tool point: the PLC's target 1.5 m out and 1 m up reached within {miss * 100:.1f} cm in "
       f"{TOOL_CYCLES * CYCLE_S:.0f} s; {len(seen)} aToolPoint readings equal to the CSV; "
       "the request that did not fit the scene refused")

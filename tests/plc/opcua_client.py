@@ -34,6 +34,8 @@ import time
 
 from asyncua import Client, ua
 
+from plc_checks import check_tool_points
+
 TWIN, SCENE, OUT, TOOL_SCENE = sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4]
 CYCLE_S = 0.01
 CYCLES = 300
@@ -101,6 +103,20 @@ class Tensions:
         self.values.append(val)
 
 
+async def next_state(nodes, proc, last_t, n):
+    """Waits for the twin's next cycle (a new fSimTime); returns its time."""
+    deadline = time.monotonic() + 20.0
+    while True:
+        t = await nodes["fSimTime"].read_value()
+        if t != last_t:
+            return t
+        if proc.poll() is not None:
+            fail(f"the twin ended at cycle {n}: {proc.stderr.read()}")
+        if time.monotonic() > deadline:
+            fail(f"no new state from the twin at cycle {n}")
+        await asyncio.sleep(0.0002)
+
+
 async def run_client(proc):
     """The P loop over one lockstep run; returns what it read and the tensions
     its subscription was told."""
@@ -120,17 +136,7 @@ async def run_client(proc):
                                         sampling_interval=0)
         read, last_t, heartbeat, target = [], -1.0, 0, None
         for n in range(CYCLES):
-            deadline = time.monotonic() + 20.0
-            while True:
-                t = await nodes["fSimTime"].read_value()
-                if t != last_t:
-                    break
-                if proc.poll() is not None:
-                    fail(f"the twin ended at cycle {n}: {proc.stderr.read()}")
-                if time.monotonic() > deadline:
-                    fail(f"no new state from the twin at cycle {n}")
-                await asyncio.sleep(0.0002)
-            last_t = t
+            t = last_t = await next_state(nodes, proc, last_t, n)
             joints = await nodes["aJointDeg"].read_value()
             read.append((t, list(joints)))
             if target is None:
@@ -305,17 +311,7 @@ async def main():
             if want not in nodes:
                 fail(f"a scene with [control] has no {want} on Crane: {sorted(nodes)}")
         for n in range(tool_cycles):
-            deadline = time.monotonic() + 20.0
-            while True:
-                t = await nodes["fSimTime"].read_value()
-                if t != last_t:
-                    break
-                if proc.poll() is not None:
-                    fail(f"the tool-point twin ended at cycle {n}: {proc.stderr.read()}")
-                if time.monotonic() > deadline:
-                    fail(f"no new state from the tool-point twin at cycle {n}")
-                await asyncio.sleep(0.0002)
-            last_t = t
+            t = last_t = await next_state(nodes, proc, last_t, n)
             tool = list(await nodes["aToolPoint"].read_value())
             seen.append((t, tool))
             if target is None:
@@ -338,18 +334,7 @@ async def main():
         fail(f"tool-point twin: {err}")
     if "tool-point variables in use, 1 request(s) refused" not in err:
         fail(f"the refused tool-point request is not reported: {err}")
-    header, data = rows(path)
-    col = {h: i for i, h in enumerate(header)}
-    by_t = {round(r[0] / CYCLE_S): r for r in data}
-    for t, tool in seen:
-        r = by_t[round(t / CYCLE_S)]
-        want = [r[col[f"tool_{a}_m"]] for a in "xyz"]
-        if tool != want:
-            fail(f"t = {t} s: the client read the tool point {tool}, the CSV says {want}")
-    end = [data[-1][col[f"tool_{a}_m"]] for a in "xyz"]
-    miss = max(abs(a - b) for a, b in zip(end, target))
-    if miss > 0.1:
-        fail(f"the tool point ended {miss:.3f} m from the client's target {target} (at {end})")
+    miss = check_tool_points(path, seen, target, CYCLE_S, "client", fail)
     print(f"tool point: the client's target 1.5 m out and 1 m up reached within {miss * 100:.1f} cm "
           f"in {tool_cycles * CYCLE_S:.0f} s; {len(seen)} aToolPoint readings equal to the CSV; "
           "the request that did not fit the scene refused")
