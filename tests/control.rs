@@ -430,3 +430,62 @@ fn a_saturated_pump_slows_the_motion_instead_of_collapsing_the_supply() {
         "across the path {y_shared} cm shared, {y_unshared} cm not"
     );
 }
+
+/// A bumpless engagement (`engage_ramp_s`): in quartering seas of Hs 2 m,
+/// Tp 11 s the container hangs from the tool point as it rises with the
+/// crane vessel when the controller takes the valves at 44 s. Engaged as a
+/// step, the arms reverse at once to follow the supply deck, the load's
+/// momentum carries it on, the rope goes slack and snatches (the sweep's
+/// failure at Tp 11 s); blended in over 3 s from the tool point held in the
+/// vessel frame, the rope stays taut, near the container's weight.
+#[test]
+fn a_ramped_engagement_keeps_the_rope_taut() {
+    let sea = [
+        ("hs_m = 1.5", "hs_m = 2.0"),
+        ("tp_s = 7.0", "tp_s = 11.0"),
+        ("direction_deg = 60.0", "direction_deg = 135.0"),
+    ];
+    let ramp = ("engage_s = 44.0", "engage_s = 44.0\nengage_ramp_s = 3.0");
+    let step = run_variant("lift_compensated.toml", &sea, 48.0);
+    let ramped = run_variant(
+        "lift_compensated.toml",
+        &[sea[0], sea[1], sea[2], ramp],
+        48.0,
+    );
+    let window = |run: &cranetwin::app::RunOutcome| {
+        let s = &run.signals;
+        let (t, tension) = (
+            s.column("t").expect("t"),
+            s.column("rope_tension_n").expect("tension"),
+        );
+        (0..t.len())
+            .filter(|&k| (44.0..=48.0).contains(&t[k]))
+            .map(|k| tension[k])
+            .fold((f64::INFINITY, 0.0_f64), |(lo, hi), v| {
+                (lo.min(v), hi.max(v))
+            })
+    };
+    let (step_min, step_max) = window(&step);
+    let (ramp_min, ramp_max) = window(&ramped);
+    eprintln!(
+        "rope over 44–48 s: step {:.1}..{:.1} kN, ramped {:.1}..{:.1} kN",
+        step_min / 1e3,
+        step_max / 1e3,
+        ramp_min / 1e3,
+        ramp_max / 1e3
+    );
+    // the container's weight: 5300 kg (payload and hook)
+    let weight = 5300.0 * G;
+    assert!(
+        step_min < 0.05 * weight,
+        "the step did not slacken the rope: {step_min} N"
+    );
+    assert!(
+        ramp_min > 0.5 * weight,
+        "ramped, the rope fell to {ramp_min} N"
+    );
+    assert!(
+        ramp_max < 1.4 * weight,
+        "ramped, the rope peaked at {ramp_max} N"
+    );
+}

@@ -216,6 +216,9 @@ pub struct Controller {
     weight: Option<PressureFilters>,
     /// With the vertical on the winch: what was taken as it engaged.
     rope: RopeSplit,
+    /// The tool point as the controller engaged, in the vessel frame (the
+    /// engagement ramp's start) [m].
+    engage_hold_m: Option<[f64; 3]>,
     /// The share of the pump's flow the drives may ask, trimmed down while
     /// the supply sags below the compensator's band (1: as set).
     pump_trim: f64,
@@ -283,6 +286,7 @@ impl Controller {
             filters: Vec::new(),
             weight: None,
             rope: RopeSplit::default(),
+            engage_hold_m: None,
             pump_trim: 1.0,
             stats: TrackingStats::default(),
             capture: control.path.is_empty() && control.engage_s > 0.0,
@@ -448,6 +452,19 @@ impl Controller {
                 now.transform_point(p_star).z - w_now.z,
                 next.transform_point(p_next).z - w_next.z,
             );
+        }
+        // a bumpless engagement: over engage_ramp_s the target blends from
+        // the tool point held in the vessel frame (what the closed valves did
+        // before) to the frame's target, so the arms do not reverse at once
+        // against the load's momentum (a step slackened the rope)
+        if c.engage_ramp_s > 0.0 {
+            let hold = DVec3::from_array(*self.engage_hold_m.get_or_insert(p.to_array()));
+            let share = |t: f64| {
+                let x = ((t - c.engage_s) / c.engage_ramp_s).clamp(0.0, 1.0);
+                x * x * (3.0 - 2.0 * x)
+            };
+            p_star = hold.lerp(p_star, share(m.t_s));
+            p_next = hold.lerp(p_next, share(m.t_s + dt));
         }
         let v_ff = (p_next - p_star) / dt;
         let v = v_ff + (p_star - p) * c.position_gain_per_s;
@@ -713,6 +730,7 @@ mod tests {
             mru_noise_rad: noise_rad,
             measure_from_s: 0.0,
             engage_s: 0.0,
+            engage_ramp_s: 0.0,
             pressure_feedback: 0.02,
             slew_compression_feedforward: 0.0,
             slew_weight_model: 0.0,
@@ -768,6 +786,7 @@ mod tests {
             filters: Vec::new(),
             weight: None,
             rope: RopeSplit::default(),
+            engage_hold_m: None,
             pump_trim: 1.0,
             stats: TrackingStats::default(),
             capture: false,

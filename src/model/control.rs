@@ -99,6 +99,10 @@ pub struct ControlModel {
     /// other command sources drive them (a lift's programs). Without a path,
     /// the target is where the tool point is at this time.
     pub engage_s: f64,
+    /// Over this long after `engage_s` the target blends smoothly from the
+    /// tool point held in the vessel frame to the frame's target [s] (0: a
+    /// step).
+    pub engage_ramp_s: f64,
     /// Dynamic pressure feedback gain: command per load-pressure deviation
     /// from its low-passed value, as a share of the supply pressure [-].
     pub pressure_feedback: f64,

@@ -138,6 +138,9 @@ pub struct ControlSpec {
     /// The controller takes the valves from this time on [s], default 0; a
     /// path-less target is where the tool point is then.
     pub engage_s: Option<f64>,
+    /// The engagement's blend from the held tool point to the target [s],
+    /// default 0 (a step).
+    pub engage_ramp_s: Option<f64>,
     /// Dynamic pressure feedback gain [-], default 0.02.
     pub pressure_feedback: Option<f64>,
     /// Share of the slew's oil compression flow fed forward [-], default 0.

@@ -201,6 +201,7 @@ pub const BOUNDS: &[(&str, f64, f64, &str)] = &[
     ("mru_noise_deg", 0.0, 5.0, "0 to 5°"),
     ("measure_from_s", 0.0, 1.0e6, "0 to 1e6 s"),
     ("engage_s", 0.0, 1.0e6, "0 to 1e6 s"),
+    ("engage_ramp_s", 0.0, 600.0, "0 to 600 s"),
     ("pressure_feedback", 0.0, 100.0, "0 to 100"),
     ("slew_compression_feedforward", 0.0, 1.0, "0 to 1"),
     ("slew_weight_model", 0.0, 1.5, "0 to 1.5"),

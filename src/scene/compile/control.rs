@@ -176,6 +176,7 @@ pub(super) fn control(
         measure_until_s,
         switch,
         engage_s: c.non_negative(cp("engage_s"), s.engage_s, 0.0),
+        engage_ramp_s: c.non_negative(cp("engage_ramp_s"), s.engage_ramp_s, 0.0),
         pressure_feedback: c.non_negative(cp("pressure_feedback"), s.pressure_feedback, 0.02),
         slew_compression_feedforward: c.non_negative(
             cp("slew_compression_feedforward"),
