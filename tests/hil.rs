@@ -521,6 +521,31 @@ fn a_command_flood_in_lockstep_is_bounded_and_counted() {
     twin.wait().expect("reaped");
 }
 
+/// Runs the PLC test script `script` (tests/plc/) with the twin's binary, the
+/// scenes (folder scenes/), a scratch folder and `extra`; it must end well
+/// and print `done`. Returns what it printed.
+fn plc_script(script: &str, scenes: &[&str], extra: &[&str], package: &str, done: &str) -> String {
+    let dir = tempfile::tempdir().expect("tmp");
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let out = Command::new("python3")
+        .arg(repo.join("tests/plc").join(script))
+        .arg(env!("CARGO_BIN_EXE_cranetwin"))
+        .arg(repo.join("scenes").join(scenes[0]))
+        .arg(dir.path())
+        .args(scenes[1..].iter().map(|s| repo.join("scenes").join(s)))
+        .args(extra)
+        .output()
+        .unwrap_or_else(|e| panic!("python3 ({e}; make python-deps installs {package})"));
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(out.status.success() && text.contains(done), "{text}");
+    println!("{text}");
+    text
+}
+
 /// The ADS link against pyads' ADS test server as the PLC (tests/plc/ads_plc.py,
 /// docs/plc.md): a Python PLC program's P loop raises the boom through the
 /// twin, the sensor symbols it reads equal the CSV bit for bit, lockstep on
@@ -528,26 +553,13 @@ fn a_command_flood_in_lockstep_is_bounded_and_counted() {
 /// heartbeat stops, a missing or mistyped symbol is refused before the run.
 #[test]
 fn a_plc_over_ads_drives_the_twin() {
-    let dir = tempfile::tempdir().expect("tmp");
-    let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let out = Command::new("python3")
-        .arg(repo.join("tests/plc/ads_plc.py"))
-        .arg(env!("CARGO_BIN_EXE_cranetwin"))
-        .arg(repo.join("scenes/default.toml"))
-        .arg(dir.path())
-        .arg(repo.join("scenes/tool_point_square.toml"))
-        .output()
-        .expect("python3 (make python-deps installs pyads)");
-    let text = format!(
-        "{}{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
+    plc_script(
+        "ads_plc.py",
+        &["default.toml", "tool_point_square.toml"],
+        &[],
+        "pyads",
+        "all ADS checks passed",
     );
-    assert!(
-        out.status.success() && text.contains("all ADS checks passed"),
-        "{text}"
-    );
-    println!("{text}");
 }
 
 /// Forces mode (`--ads-plant mechanics`, the thesis' split): a Python PLC
@@ -558,24 +570,12 @@ fn a_plc_over_ads_drives_the_twin() {
 /// diverged, as the thesis' frame-rate-bound co-simulation did.
 #[test]
 fn forces_mode_at_a_1_ms_cycle_moves_the_crane_as_the_embedded_hydraulics_do() {
-    let dir = tempfile::tempdir().expect("tmp");
-    let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let out = Command::new("python3")
-        .arg(repo.join("tests/plc/forces_plc.py"))
-        .arg(env!("CARGO_BIN_EXE_cranetwin"))
-        .arg(repo.join("scenes/thesis_test2_main.toml"))
-        .arg(dir.path())
-        .args(["3", "1", "50"])
-        .output()
-        .expect("python3 (make python-deps installs pyads)");
-    let text = format!(
-        "{}{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert!(
-        out.status.success() && text.contains("forces mode: done"),
-        "{text}"
+    let text = plc_script(
+        "forces_plc.py",
+        &["thesis_test2_main.toml"],
+        &["3", "1", "50"],
+        "pyads",
+        "forces mode: done",
     );
     let line = |cycle: &str| {
         text.lines()
@@ -585,7 +585,6 @@ fn forces_mode_at_a_1_ms_cycle_moves_the_crane_as_the_embedded_hydraulics_do() {
     };
     assert!(line("1 ms cycle").contains("ran to the end"), "{text}");
     assert!(line("50 ms cycle").contains("diverged"), "{text}");
-    println!("{text}");
 }
 
 /// The OPC UA server (`--control opcua`, docs/plc.md) against asyncua 2.1.0
@@ -597,26 +596,13 @@ fn forces_mode_at_a_1_ms_cycle_moves_the_crane_as_the_embedded_hydraulics_do() {
 /// controller reaches a tool-point target the client sets.
 #[test]
 fn an_opcua_client_drives_the_twin() {
-    let dir = tempfile::tempdir().expect("tmp");
-    let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let out = Command::new("python3")
-        .arg(repo.join("tests/plc/opcua_client.py"))
-        .arg(env!("CARGO_BIN_EXE_cranetwin"))
-        .arg(repo.join("scenes/default.toml"))
-        .arg(dir.path())
-        .arg(repo.join("scenes/tool_point_square.toml"))
-        .output()
-        .expect("python3 (make python-deps installs asyncua)");
-    let text = format!(
-        "{}{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
+    plc_script(
+        "opcua_client.py",
+        &["default.toml", "tool_point_square.toml"],
+        &[],
+        "asyncua",
+        "all OPC UA checks passed",
     );
-    assert!(
-        out.status.success() && text.contains("all OPC UA checks passed"),
-        "{text}"
-    );
-    println!("{text}");
 }
 
 /// docs/ipc.md's iceoryx2 type names are the Rust definitions' and the Python

@@ -81,7 +81,6 @@ pub struct AdsLink {
     to_plc: Vec<Located>,
     /// Read buffers, one per symbol read from the PLC (reused).
     read_bufs: Vec<Vec<u8>>,
-    pacer: Pacer,
     /// The cycle's exchange (heartbeat, watchdog, checks, statistics).
     cycle: PlcCycle,
 }
@@ -224,8 +223,7 @@ impl AdsLink {
             from_plc: Vec::new(),
             to_plc: Vec::new(),
             read_bufs: Vec::new(),
-            pacer: config.plc.pacer(),
-            cycle: PlcCycle::new(timing.clone(), None),
+            cycle: PlcCycle::new(timing),
             config,
         };
         let (state, _) = link.device().get_state().map_err(|e| {
@@ -299,7 +297,7 @@ impl AdsLink {
             &link.from_plc,
             &mut link.read_bufs,
         )?;
-        link.cycle = PlcCycle::new(timing, now.heartbeat);
+        link.cycle.start_at(now.heartbeat);
         Ok(link)
     }
 
@@ -512,23 +510,20 @@ impl super::Link for AdsLink {
                     .map_err(|e| anyhow!("ADS: writing `{}` failed: {e}", SYMBOLS[l.spec].name))?;
             }
         }
-        self.cycle
-            .wrote(began.elapsed().as_micros().min(u128::from(u32::MAX)) as u32);
+        self.cycle.wrote(began);
         Ok(())
     }
 
     fn pace(&mut self, step: u64) {
-        if self.config.plc.is_realtime() {
-            self.pacer.pace(step);
-        }
+        self.cycle.pace(step);
     }
 
     fn is_realtime(&self) -> bool {
-        self.config.plc.is_realtime()
+        self.cycle.is_realtime()
     }
 
     fn pacer(&self) -> &Pacer {
-        &self.pacer
+        self.cycle.pacer()
     }
 
     fn report(&self) -> Vec<String> {

@@ -137,7 +137,6 @@ pub struct OpcUaLink {
     outputs: Vec<Node>,
     server: Option<std::thread::JoinHandle<()>>,
     cycle_steps: u64,
-    pacer: Pacer,
     cycle: PlcCycle,
     /// The value of the wrong type last warned of.
     wrong: Option<String>,
@@ -183,34 +182,27 @@ fn value_of(space: &AddressSpace, id: &NodeId) -> Option<Variant> {
     }
 }
 
-/// Doubles of a Double array (or scalar) value; `None` when of another type.
-fn doubles(v: &Variant) -> Option<Vec<f64>> {
+/// The elements of an array value, each taken by `element`; `None` when it
+/// is not an array or an element is of another type.
+fn array<T>(v: &Variant, element: impl Fn(&Variant) -> Option<T>) -> Option<Vec<T>> {
     match v {
-        Variant::Double(x) => Some(vec![*x]),
-        Variant::Array(a) => a
-            .values
-            .iter()
-            .map(|x| match x {
-                Variant::Double(d) => Some(*d),
-                _ => None,
-            })
-            .collect(),
+        Variant::Array(a) => a.values.iter().map(element).collect(),
         _ => None,
     }
 }
 
-fn booleans(v: &Variant) -> Option<Vec<bool>> {
-    match v {
-        Variant::Array(a) => a
-            .values
-            .iter()
-            .map(|x| match x {
-                Variant::Boolean(b) => Some(*b),
-                _ => None,
-            })
-            .collect(),
+fn doubles(v: &Variant) -> Option<Vec<f64>> {
+    array(v, |x| match x {
+        Variant::Double(d) => Some(*d),
         _ => None,
-    }
+    })
+}
+
+fn booleans(v: &Variant) -> Option<Vec<bool>> {
+    array(v, |x| match x {
+        Variant::Boolean(b) => Some(*b),
+        _ => None,
+    })
 }
 
 fn uint(v: &Variant) -> Option<u32> {
@@ -367,7 +359,6 @@ impl OpcUaLink {
             peer: config.endpoint.clone(),
             settings: config.plc.clone(),
         };
-        let pacer = config.plc.pacer();
         let mut link = Self {
             handle,
             manager,
@@ -376,14 +367,13 @@ impl OpcUaLink {
             outputs,
             server: Some(server),
             cycle_steps,
-            pacer,
-            cycle: PlcCycle::new(timing.clone(), None),
+            cycle: PlcCycle::new(timing),
             wrong: None,
             refused: 0,
             config,
         };
         let (now, _) = read_inputs(&link.manager, &link.inputs, None);
-        link.cycle = PlcCycle::new(timing, now.heartbeat);
+        link.cycle.start_at(now.heartbeat);
         Ok(link)
     }
 }
@@ -565,43 +555,34 @@ impl super::Link for OpcUaLink {
             return Ok(());
         }
         let began = Instant::now();
-        let values: Vec<(NodeId, DataValue)> = self
-            .outputs
-            .iter()
-            .map(|n| {
-                let s = &SYMBOLS[n.spec];
-                let v = output_values(s.key, &msg);
-                let variant = if s.plc_type.to_ascii_uppercase().starts_with("ARRAY") {
-                    Variant::from(v)
-                } else {
-                    Variant::from(v.first().copied().unwrap_or(0.0))
-                };
-                (n.id.clone(), DataValue::new_now(variant))
-            })
-            .collect();
+        // the table's types are written in capitals (`ARRAY [0..2] OF LREAL`)
+        let values = self.outputs.iter().map(|n| {
+            let s = &SYMBOLS[n.spec];
+            let v = output_values(s.key, &msg);
+            let variant = if s.plc_type.starts_with("ARRAY") {
+                Variant::from(v)
+            } else {
+                Variant::from(v.first().copied().unwrap_or(0.0))
+            };
+            (&n.id, None, DataValue::new_now(variant))
+        });
         self.manager
-            .set_values(
-                &self.subscriptions,
-                values.iter().map(|(id, v)| (id, None, v.clone())),
-            )
+            .set_values(&self.subscriptions, values)
             .map_err(|e| anyhow!("OPC UA: writing the state failed: {e}"))?;
-        self.cycle
-            .wrote(began.elapsed().as_micros().min(u128::from(u32::MAX)) as u32);
+        self.cycle.wrote(began);
         Ok(())
     }
 
     fn pace(&mut self, step: u64) {
-        if self.config.plc.is_realtime() {
-            self.pacer.pace(step);
-        }
+        self.cycle.pace(step);
     }
 
     fn is_realtime(&self) -> bool {
-        self.config.plc.is_realtime()
+        self.cycle.is_realtime()
     }
 
     fn pacer(&self) -> &Pacer {
-        &self.pacer
+        self.cycle.pacer()
     }
 
     fn report(&self) -> Vec<String> {

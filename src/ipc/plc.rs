@@ -333,16 +333,24 @@ pub struct PlcCycle {
     rejected: u64,
     /// Forces mode: the drives' forces read last (valid ones only).
     forces: [f64; VALVES],
+    /// The sim thread's pacing (real time only).
+    pacer: Pacer,
+}
+
+/// Microseconds since `t`, saturated to `u32`.
+fn micros_since(t: Instant) -> u32 {
+    t.elapsed().as_micros().min(u128::from(u32::MAX)) as u32
 }
 
 impl PlcCycle {
-    /// A link's exchange before its first cycle, the PLC's heartbeat now
-    /// `heartbeat` (the first change after it starts the run).
-    pub fn new(timing: Timing, heartbeat: Option<u32>) -> Self {
+    /// A link's exchange before its first cycle (its heartbeat from
+    /// [`PlcCycle::start_at`]; under SCHED_FIFO now when real time asks it).
+    pub fn new(timing: Timing) -> Self {
         Self {
+            pacer: timing.settings.pacer(),
             timing,
             current: [0.0; VALVES],
-            heartbeat,
+            heartbeat: None,
             heartbeat_wall: Instant::now(),
             started: false,
             tripped: false,
@@ -396,9 +404,34 @@ impl PlcCycle {
         }
     }
 
-    /// The state's write of this cycle took `us` µs (counted in the exchange).
-    pub fn wrote(&mut self, us: u32) {
-        self.write_us = us;
+    /// The PLC's heartbeat as the run starts (read once the link is checked):
+    /// the first change after it starts the run, the watchdog's clock from now.
+    pub fn start_at(&mut self, heartbeat: Option<u32>) {
+        self.heartbeat = heartbeat;
+        self.heartbeat_wall = Instant::now();
+    }
+
+    /// The state's write of this cycle began at `began` (counted in the exchange).
+    pub fn wrote(&mut self, began: Instant) {
+        self.write_us = micros_since(began);
+    }
+
+    /// Real time: waits for the end of step `step` (lockstep: the heartbeat
+    /// is the clock, nothing to wait for).
+    pub fn pace(&mut self, step: u64) {
+        if self.is_realtime() {
+            self.pacer.pace(step);
+        }
+    }
+
+    /// Paced at the wall clock.
+    pub fn is_realtime(&self) -> bool {
+        self.timing.settings.is_realtime()
+    }
+
+    /// The pacer and its statistics.
+    pub fn pacer(&self) -> &Pacer {
+        &self.pacer
     }
 
     /// One cycle's commands at `t`: `read` until the heartbeat moves
@@ -413,7 +446,7 @@ impl PlcCycle {
         let inputs = loop {
             let read_began = Instant::now();
             let inputs = read()?;
-            read_us = read_began.elapsed().as_micros().min(u128::from(u32::MAX)) as u32;
+            read_us = micros_since(read_began);
             if inputs.heartbeat != self.heartbeat {
                 self.heartbeat = inputs.heartbeat;
                 self.started = true;

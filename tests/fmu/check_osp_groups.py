@@ -7,7 +7,6 @@ beside the FMU) and accept its groups.
 usage: check_osp_groups.py CRANE_FMU OUTDIR
 """
 import os
-import shutil
 import subprocess
 import sys
 

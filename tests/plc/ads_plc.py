@@ -21,45 +21,21 @@ usage: ads_plc.py TWIN SCENE OUTDIR TOOL_SCENE
 Prints one line per check and "all ADS checks passed"; exits 1 on a failure.
 """
 import csv
-import math
 import struct
 import subprocess
 import sys
 import time
 
-from pyads import constants
 from pyads.testserver import AdsTestServer, AdvancedHandler, PLCVariable
+
+from gvl import SYMBOLS, TOOL_SYMBOLS
 
 from plc_checks import check_tool_points
 
 TWIN, SCENE, OUT, TOOL_SCENE = sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4]
-LREAL, BOOL, UDINT = constants.ADST_REAL64, constants.ADST_BIT, constants.ADST_UINT32
 CYCLE_S = 0.01
 CYCLES = 300
 
-# name, ADS type, PLC type, bytes (docs/plc.md, the default GVL_Twin)
-SYMBOLS = [
-    ("GVL_Twin.aValveCmd", LREAL, "ARRAY [0..3] OF LREAL", 32),
-    ("GVL_Twin.aValveEnable", BOOL, "ARRAY [0..3] OF BOOL", 4),
-    ("GVL_Twin.nHeartbeat", UDINT, "UDINT", 4),
-    ("GVL_Twin.fSimTime", LREAL, "LREAL", 8),
-    ("GVL_Twin.aJointDeg", LREAL, "ARRAY [0..2] OF LREAL", 24),
-    ("GVL_Twin.aStroke", LREAL, "ARRAY [0..3] OF LREAL", 32),
-    ("GVL_Twin.aStrokeRate", LREAL, "ARRAY [0..3] OF LREAL", 32),
-    ("GVL_Twin.aPressureA", LREAL, "ARRAY [0..3] OF LREAL", 32),
-    ("GVL_Twin.aPressureB", LREAL, "ARRAY [0..3] OF LREAL", 32),
-    ("GVL_Twin.fRopeTension", LREAL, "LREAL", 8),
-    ("GVL_Twin.aHookPos", LREAL, "ARRAY [0..2] OF LREAL", 24),
-    ("GVL_Twin.aMru", LREAL, "ARRAY [0..5] OF LREAL", 48),
-]
-# the tool-point symbols (a scene with [control])
-TOOL_SYMBOLS = [
-    ("GVL_Twin.nToolMode", UDINT, "UDINT", 4),
-    ("GVL_Twin.nToolFrame", UDINT, "UDINT", 4),
-    ("GVL_Twin.aToolTarget", LREAL, "ARRAY [0..2] OF LREAL", 24),
-    ("GVL_Twin.aToolTargetVel", LREAL, "ARRAY [0..2] OF LREAL", 24),
-    ("GVL_Twin.aToolPoint", LREAL, "ARRAY [0..2] OF LREAL", 24),
-]
 
 
 def fail(msg):

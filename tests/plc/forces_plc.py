@@ -22,28 +22,14 @@ import subprocess
 import sys
 import time
 
-from pyads import constants
 from pyads.testserver import AdsTestServer, AdvancedHandler, PLCVariable
+
+from gvl import FORCE_SYMBOL, SYMBOLS as GVL
 
 TWIN, SCENE, OUT = sys.argv[1], sys.argv[2], sys.argv[3]
 DURATION = float(sys.argv[4])
 CYCLES_MS = [float(c) for c in sys.argv[5:]]
-LREAL, BOOL, UDINT = constants.ADST_REAL64, constants.ADST_BIT, constants.ADST_UINT32
-SYMBOLS = [
-    ("GVL_Twin.aValveCmd", LREAL, "ARRAY [0..3] OF LREAL", 32),
-    ("GVL_Twin.aValveEnable", BOOL, "ARRAY [0..3] OF BOOL", 4),
-    ("GVL_Twin.nHeartbeat", UDINT, "UDINT", 4),
-    ("GVL_Twin.aForce", LREAL, "ARRAY [0..3] OF LREAL", 32),
-    ("GVL_Twin.fSimTime", LREAL, "LREAL", 8),
-    ("GVL_Twin.aJointDeg", LREAL, "ARRAY [0..2] OF LREAL", 24),
-    ("GVL_Twin.aStroke", LREAL, "ARRAY [0..3] OF LREAL", 32),
-    ("GVL_Twin.aStrokeRate", LREAL, "ARRAY [0..3] OF LREAL", 32),
-    ("GVL_Twin.aPressureA", LREAL, "ARRAY [0..3] OF LREAL", 32),
-    ("GVL_Twin.aPressureB", LREAL, "ARRAY [0..3] OF LREAL", 32),
-    ("GVL_Twin.fRopeTension", LREAL, "LREAL", 8),
-    ("GVL_Twin.aHookPos", LREAL, "ARRAY [0..2] OF LREAL", 24),
-    ("GVL_Twin.aMru", LREAL, "ARRAY [0..5] OF LREAL", 48),
-]
+SYMBOLS = GVL[:3] + [FORCE_SYMBOL] + GVL[3:]
 
 # --- the hydraulics, docs/hydraulics.md (thesis defaults: scenes/thesis_test2_*.toml) ---
 P_SUPPLY, P_TANK = 250.0e5, 1.2e5
