@@ -18,7 +18,8 @@ const LAYERS: &[&[&str]] = &[
     // stepping
     &["sim"],
     // building models, drawing results
-    &["scene", "plots", "assets"],
+    &["assets"],
+    &["scene", "plots"],
     // the user's commands
     &["app"],
     &["sweep"],

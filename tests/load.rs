@@ -77,13 +77,15 @@ fn a_hanging_load_pulls_the_rope_with_its_weight() {
 
 #[test]
 fn a_hook_on_a_rope_swings_with_the_pendulum_period() {
-    // hook alone (its CoM at the rope's end) on 20 m of rope: a short slew
-    // jerk starts a small swing; its period is 2π·√(L/g) (L with the static
-    // stretch, 1.2 mm). Measured from zero crossings of the hook's offset from
-    // the tool point, across the swing direction.
+    // hook alone (its CoM at the rope's end) on 16 m of rope (the tool
+    // point is 20 m up: 20 m of rope hung the hook inside the hull, which
+    // stops it now): a short slew jerk starts a small swing; its period is
+    // 2π·√(L/g) (L with the static stretch, 0.9 mm). Measured from zero
+    // crossings of the hook's offset from the tool point, across the swing
+    // direction.
     let s = run_text(
         &crane_with(
-            "[winch]\nrope_length_m = 20.0\n[actuators.slew.command]\nprogram = \"table\"\npoints = [[0.0, 0.0], [1.0, 0.0], [1.5, 0.6], [2.5, 0.6], [3.0, 0.0]]\n",
+            "[winch]\nrope_length_m = 16.0\n[actuators.slew.command]\nprogram = \"table\"\npoints = [[0.0, 0.0], [1.0, 0.0], [1.5, 0.6], [2.5, 0.6], [3.0, 0.0]]\n",
         ),
         60.0,
     );
@@ -109,7 +111,7 @@ fn a_hook_on_a_rope_swings_with_the_pendulum_period() {
         .collect();
     assert!(crossings.len() >= 4, "swing crossings: {crossings:?}");
     let period = (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64;
-    let length = 20.0 + 300.0 * G * 20.0 / 5.0e7;
+    let length = 16.0 + 300.0 * G * 16.0 / 5.0e7;
     let expected = 2.0 * std::f64::consts::PI * (length / G).sqrt();
     let rel = (period - expected) / expected;
     eprintln!(
@@ -322,6 +324,10 @@ fn hoist_on_deck(
         tool,
         (deck, &crane.deck),
         None,
+        crane
+            .structures
+            .as_deref()
+            .map(|s| std::sync::Arc::new(cranetwin::mechanics::collide::World::new(s, 0.0))),
     )
     .expect("hoist");
     (hoist, tool, dt)
@@ -407,11 +413,11 @@ fn a_deep_penetration_is_pushed_out_gently_not_launched() {
 }
 
 #[test]
-fn a_payload_on_a_heaving_deck_is_carried_by_its_four_corners_alike() {
+fn a_payload_on_a_heaving_deck_is_carried_by_its_four_corners_level() {
     // the container resting on a deck that heaves 1 m at 7 s: to follow it,
     // the deck must give it m·(g + z̈) — per step the discrete
-    // m·(z_{k+1} − 2·z_k + z_{k−1})/dt + m·g·dt — shared alike by its four
-    // bottom corners (its CoM is over their centre)
+    // m·(z_{k+1} − 2·z_k + z_{k−1})/dt + m·g·dt — through its four bottom
+    // corners, level (its CoM is over their centre)
     use cranetwin::mechanics::Pose;
     use cranetwin::mechanics::load::Deck;
     use glam::DVec3;
@@ -420,7 +426,7 @@ fn a_payload_on_a_heaving_deck_is_carried_by_its_four_corners_alike() {
     let pose = |t: f64| Pose::from_translation(DVec3::new(0.0, 0.0, z(t)));
     let (mut hoist, tool, dt) = hoist_on_deck(pose(0.0), DVec3::new(-20.0, 0.0, 30.0));
     let m = hoist.mass_kg;
-    let (mut worst_sum, mut worst_share): (f64, f64) = (0.0, 0.0);
+    let (mut worst_sum, mut worst_share, mut tilt): (f64, f64, f64) = (0.0, 0.0, 0.0);
     for k in 0..6000 {
         let t = k as f64 * dt;
         hoist.apply(tool, DVec3::ZERO, 0.0);
@@ -439,11 +445,21 @@ fn a_payload_on_a_heaving_deck_is_carried_by_its_four_corners_alike() {
         let expected = m * (z(t + dt) - 2.0 * z(t) + z(t - dt)) / dt + m * G * dt;
         let sum: f64 = normals.iter().sum();
         worst_sum = worst_sum.max((sum - expected).abs() / expected);
-        for n in &normals {
-            worst_share = worst_share.max((n / (sum / 4.0) - 1.0).abs());
+        // four corners of a rectangle under its CoM carry it statically
+        // indeterminately: any split with the diagonals alike balances the
+        // moments (the solver's split follows its sweep order); what the
+        // statics fix is that the two diagonals' pairs carry alike
+        let mut sorted = normals.clone();
+        sorted.sort_by(f64::total_cmp);
+        for pair in [[sorted[0], sorted[1]], [sorted[2], sorted[3]]] {
+            worst_share = worst_share.max((pair[0] / pair[1] - 1.0).abs());
         }
+        tilt = tilt.max(hoist.body().angvel_rad_s.length());
     }
-    eprintln!("worst: sum {worst_sum:.2e}, one corner's share {worst_share:.2e}");
+    eprintln!(
+        "worst: sum {worst_sum:.2e}, diagonals' shares {worst_share:.2e}, tilt rate {tilt:.2e} rad/s"
+    );
     assert!(worst_sum < 1e-3, "the deck carries m·(g + z̈): {worst_sum}");
-    assert!(worst_share < 1e-2, "the corners alike: {worst_share}");
+    assert!(worst_share < 1e-2, "the diagonals alike: {worst_share}");
+    assert!(tilt < 1e-4, "carried level: {tilt} rad/s");
 }

@@ -241,16 +241,12 @@ fn load_instances(crane: &crate::model::CraneModel, poses: &CranePoses, out: &mu
     const SUPPLY: usize = mesh_id("supply_vessel");
     let f = |v: glam::DVec3| Vec3::new(v.x as f32, v.y as f32, v.z as f32);
     if let (Some(pose), Some(deck)) = (poses.supply, crane.supply_deck) {
-        let [l, b] = crate::assets::SUPPLY_VESSEL_SIZE_M;
-        let lift = glamx::DPose3::from_translation(glam::DVec3::new(0.0, 0.0, deck.height_m - 1.5));
+        let ([sx, sy, sz], lift_m) = crate::assets::supply_vessel_placement(&deck);
+        let lift = glamx::DPose3::from_translation(glam::DVec3::new(0.0, 0.0, lift_m));
         out.push(Instance {
             mesh: SUPPLY,
             world_from_mesh: pose_matrix(&(pose * lift))
-                * Mat4::from_scale(Vec3::new(
-                    (deck.length_m / l) as f32,
-                    (deck.beam_m / b) as f32,
-                    1.0,
-                )),
+                * Mat4::from_scale(Vec3::new(sx as f32, sy as f32, sz as f32)),
             line: false,
         });
     }

@@ -333,6 +333,26 @@ fn hoist_summary(s: &mut String, model: &Model, signals: &Signals) {
             w.max / 1e3
         );
     }
+    for i in &signals.impacts {
+        let _ = writeln!(s, "  impact: {}", i.describe());
+    }
+    for i in &signals.crane_impacts {
+        let _ = writeln!(s, "  impact: {}", i.describe());
+    }
+    for (name, what) in [
+        (
+            "load_clearance_m",
+            "load (hook and payload) to the structures",
+        ),
+        (
+            "crane_clearance_m",
+            "crane to the crane vessel's structures",
+        ),
+    ] {
+        if let Some(c) = signals.stats(name).filter(|c| c.min.is_finite()) {
+            let _ = writeln!(s, "  clearance: {what} at least {:.2} m", c.min);
+        }
+    }
     for l in &signals.landings {
         let _ = writeln!(
             s,

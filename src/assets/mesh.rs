@@ -1,5 +1,10 @@
 //! Procedural triangle meshes: flat-shaded boxes, prisms, cylinders and lofts,
 //! grouped by material. Pure geometry; the GLB writer turns them into files.
+//! Every solid a part draws (box, cylinder, a loft's section between two
+//! rings, a plate) is recorded as the convex solid the contacts use
+//! (`model::structures`), named by the structure being drawn.
+
+use crate::model::structures::{Solid, SolidShape, Structure};
 
 /// A PBR metallic-roughness material (glTF's core model).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -21,13 +26,26 @@ pub struct Primitive {
     pub positions: Vec<[f32; 3]>,
     /// Vertex normals (unit).
     pub normals: Vec<[f32; 3]>,
+    /// The last cylinder's two rings (its solid's points).
+    last_rings: Vec<V3>,
 }
 
-/// A mesh: primitives with their materials.
+/// A mesh: primitives with their materials, and the solids they draw.
 #[derive(Debug, Clone, Default)]
 pub struct Mesh {
     /// `(material, triangles)` in draw order.
     pub parts: Vec<(Material, Primitive)>,
+    /// The convex solids drawn, in the mesh's frame.
+    pub solids: Vec<Solid>,
+    /// The structure being drawn (a crane link's when never set).
+    structure: Option<Structure>,
+}
+
+/// A part being drawn: its triangles and the mesh's solids.
+pub struct Part<'a> {
+    prim: &'a mut Primitive,
+    solids: &'a mut Vec<Solid>,
+    structure: Structure,
 }
 
 type V3 = [f64; 3];
@@ -158,7 +176,9 @@ impl Primitive {
                 })
                 .collect()
         };
-        self.loft(&[ring(t0), ring(t1)]);
+        let rings = [ring(t0), ring(t1)];
+        self.loft(&rings);
+        self.last_rings = rings.concat();
     }
 }
 
@@ -171,8 +191,8 @@ fn centroid(ring: &[V3]) -> V3 {
 }
 
 impl Mesh {
-    /// The primitive for `material`, created on first use.
-    pub fn part(&mut self, material: Material) -> &mut Primitive {
+    /// The part drawn in `material`, created on first use.
+    pub fn part(&mut self, material: Material) -> Part<'_> {
         let i = match self.parts.iter().position(|(m, _)| m.name == material.name) {
             Some(i) => i,
             None => {
@@ -180,6 +200,115 @@ impl Mesh {
                 self.parts.len() - 1
             }
         };
-        &mut self.parts[i].1
+        Part {
+            prim: &mut self.parts[i].1,
+            solids: &mut self.solids,
+            structure: self.structure.unwrap_or(Structure::Crane),
+        }
+    }
+
+    /// What the following parts' solids are part of.
+    pub fn structure(&mut self, structure: Structure) -> &mut Self {
+        self.structure = Some(structure);
+        self
+    }
+
+    /// Every drawn vertex [m].
+    pub fn vertices(&self) -> impl Iterator<Item = [f64; 3]> + '_ {
+        self.parts
+            .iter()
+            .flat_map(|(_, p)| &p.positions)
+            .map(|v| v.map(f64::from))
+    }
+}
+
+impl Part<'_> {
+    fn solid(&mut self, shape: SolidShape) {
+        self.solids.push(Solid {
+            structure: self.structure,
+            shape,
+        });
+    }
+
+    /// A triangle, drawn only (a surface of a solid recorded otherwise).
+    pub fn triangle(&mut self, a: V3, b: V3, c: V3) {
+        self.prim.triangle(a, b, c);
+    }
+
+    /// A quad, drawn only (a surface of a solid recorded otherwise).
+    pub fn quad(&mut self, a: V3, b: V3, c: V3, d: V3) {
+        self.prim.quad(a, b, c, d);
+    }
+
+    /// A plate: the quad a-b-c-d drawn (its visible face), the solid the
+    /// quad and its copy `depth` behind it along `back` (a unit vector).
+    pub fn plate(&mut self, [a, b, c, d]: [V3; 4], back: V3, depth: f64) {
+        self.prim.quad(a, b, c, d);
+        let shift = |p: V3| [0, 1, 2].map(|k| p[k] + depth * back[k]);
+        self.solid(SolidShape::Convex(vec![
+            a,
+            b,
+            c,
+            d,
+            shift(a),
+            shift(b),
+            shift(c),
+            shift(d),
+        ]));
+    }
+
+    /// The top face of the box from `min` to `max` drawn, the box the solid
+    /// (a deck plate: its sides and bottom are inside the hull).
+    pub fn slab(&mut self, min: V3, max: V3) {
+        let ([x0, y0, _], [x1, y1, z1]) = (min, max);
+        self.prim
+            .quad([x0, y0, z1], [x1, y0, z1], [x1, y1, z1], [x0, y1, z1]);
+        self.solid(SolidShape::Cuboid {
+            min_m: min,
+            max_m: max,
+        });
+    }
+
+    /// An axis-aligned box from `min` to `max`.
+    pub fn cuboid(&mut self, min: V3, max: V3) {
+        self.prim.cuboid(min, max);
+        self.solid(SolidShape::Cuboid {
+            min_m: min,
+            max_m: max,
+        });
+    }
+
+    /// A closed loft through rings (each convex): the solids are the convex
+    /// hulls of each ring and the next.
+    pub fn loft(&mut self, rings: &[Vec<V3>]) {
+        self.prim.loft(rings);
+        for w in rings.windows(2) {
+            self.solid(SolidShape::Convex([&w[0][..], &w[1][..]].concat()));
+        }
+    }
+
+    /// A capped cylinder along x (see [`Primitive::cylinder_x`]).
+    pub fn cylinder_x(&mut self, x0: f64, x1: f64, centre_yz: [f64; 2], radius: f64, n: usize) {
+        self.prim.cylinder_x(x0, x1, centre_yz, radius, n);
+        self.last_loft_solid();
+    }
+
+    /// A capped cylinder along y (see [`Primitive::cylinder_y`]).
+    pub fn cylinder_y(&mut self, y0: f64, y1: f64, centre_xz: [f64; 2], radius: f64, n: usize) {
+        self.prim.cylinder_y(y0, y1, centre_xz, radius, n);
+        self.last_loft_solid();
+    }
+
+    /// A capped cylinder along z (see [`Primitive::cylinder_z`]).
+    pub fn cylinder_z(&mut self, z0: f64, z1: f64, centre_xy: [f64; 2], radius: f64, n: usize) {
+        self.prim.cylinder_z(z0, z1, centre_xy, radius, n);
+        self.last_loft_solid();
+    }
+
+    /// The solid of the cylinder just drawn: the hull of its two rings, the
+    /// primitive's last ring pair.
+    fn last_loft_solid(&mut self) {
+        let rings = std::mem::take(&mut self.prim.last_rings);
+        self.solid(SolidShape::Convex(rings));
     }
 }

@@ -12,6 +12,7 @@ use anyhow::Result;
 use crate::mechanics::geometry::{
     REFERENCE_KNUCKLE_CYLINDER_M, REFERENCE_MAIN_CYLINDER_M, reference_crane,
 };
+use crate::model::structures::{CraneSolids, Link, Solid, Structure, StructuresModel};
 use mesh::{Material, Mesh};
 
 /// Every asset file name, in the order the renderer loads them.
@@ -138,7 +139,7 @@ const SAFETY_YELLOW: Material = Material {
 fn railing(m: &mut Mesh, points: &[[f64; 2]], z: f64) {
     const HEIGHT_M: f64 = 1.1;
     const MEMBER_M: f64 = 0.08;
-    let p = m.part(SAFETY_YELLOW);
+    let mut p = m.part(SAFETY_YELLOW);
     for w in points.windows(2) {
         let ([x0, y0], [x1, y1]) = (w[0], w[1]);
         let length = (x1 - x0).hypot(y1 - y0);
@@ -164,7 +165,7 @@ fn railing(m: &mut Mesh, points: &[[f64; 2]], z: f64) {
 fn bollards(m: &mut Mesh, x: f64, y: f64, z: f64) {
     m.part(DARK_STEEL)
         .cuboid([x - 0.9, y - 0.4, z], [x + 0.9, y + 0.4, z + 0.08]);
-    let p = m.part(DARK_STEEL);
+    let mut p = m.part(DARK_STEEL);
     for dx in [-0.5, 0.5] {
         p.cylinder_z(z, z + 0.7, [x + dx, y], 0.22, 10);
         p.cylinder_z(z + 0.7, z + 0.78, [x + dx, y], 0.3, 10);
@@ -183,7 +184,7 @@ fn container_stack(m: &mut Mesh, [x, y, z]: [f64; 3], rows: usize, tiers: usize)
             m.part(c)
                 .cuboid([x, y0, z0], [x + l, y0 + w, z0 + h - 0.02]);
             // door bars and corner posts read as a container, not a box
-            let d = m.part(DARK_STEEL);
+            let mut d = m.part(DARK_STEEL);
             for k in 1..4 {
                 let yy = y0 + w * k as f64 / 4.0;
                 d.cuboid(
@@ -198,6 +199,51 @@ fn container_stack(m: &mut Mesh, [x, y, z]: [f64; 3], rows: usize, tiers: usize)
                 );
             }
         }
+    }
+}
+
+/// The deck's height above the top of the hull's sides under it [m] (the
+/// deck plates' drawn face is their solid's top, the hull's sides end a
+/// little lower so the two never draw in the same plane).
+const DECK_ABOVE_HULL_M: f64 = 0.02;
+/// How deep below its face a deck plate's solid reaches into the hull [m].
+const DECK_PLATE_DEPTH_M: f64 = 1.0;
+/// A bulwark's thickness [m].
+const BULWARK_M: f64 = 0.1;
+
+/// The deck's plates over the stations: one slab over the stations where
+/// the deck is flat and full-width (a payload resting there touches one
+/// solid with its four corners), a plate per station where it tapers or
+/// rises (`half_beam` and `deck_at` of x, 5 cm inside the hull's side).
+fn deck_plates(
+    m: &mut Mesh,
+    stations: &[f64],
+    half_beam: impl Fn(f64) -> f64,
+    deck_at: impl Fn(f64) -> f64,
+) {
+    m.structure(Structure::Deck);
+    let (b_mid, d_mid) = (half_beam(stations[0]), deck_at(stations[0]));
+    let flat = stations
+        .iter()
+        .take_while(|&&x| half_beam(x) == b_mid && deck_at(x) == d_mid)
+        .count();
+    let mut p = m.part(DECK);
+    if flat >= 2 {
+        let b = b_mid - 0.05;
+        p.slab(
+            [stations[0], -b, d_mid - DECK_PLATE_DEPTH_M],
+            [stations[flat - 1], b, d_mid],
+        );
+    }
+    for w in stations[flat.max(1) - 1..].windows(2) {
+        let (x0, x1) = (w[0], w[1]);
+        let (b0, b1) = (half_beam(x0) - 0.05, half_beam(x1) - 0.05);
+        let (d0, d1) = (deck_at(x0), deck_at(x1));
+        p.plate(
+            [[x0, -b0, d0], [x1, -b1, d1], [x1, b1, d1], [x0, b0, d0]],
+            [0.0, 0.0, -1.0],
+            DECK_PLATE_DEPTH_M,
+        );
     }
 }
 
@@ -248,13 +294,14 @@ pub fn vessel() -> Mesh {
         ]
     };
     let lower: Vec<_> = stations.iter().map(|&x| section(x, -0.5)).collect();
+    m.structure(Structure::Hull);
     m.part(BOOT_TOP).loft(&lower);
     // topsides from the boot-top to the deck edge
     let topsides: Vec<Vec<[f64; 3]>> = stations
         .iter()
         .map(|&x| {
             let b = hull_half_beam(x);
-            let d = hull_deck(x);
+            let d = hull_deck(x) - DECK_ABOVE_HULL_M;
             vec![
                 [x, 0.0, -0.5],
                 [x, b, -0.5],
@@ -265,32 +312,58 @@ pub fn vessel() -> Mesh {
         })
         .collect();
     m.part(HULL).loft(&topsides);
-    // deck surface slightly above the hull's top, and bulwarks
+    // the deck 2 cm above the hull's top, and bulwarks
+    deck_plates(&mut m, &stations, hull_half_beam, hull_deck);
+    m.structure(Structure::Bulwark);
     for w in stations.windows(2) {
         let (x0, x1) = (w[0], w[1]);
-        let (b0, b1) = (hull_half_beam(x0) - 0.05, hull_half_beam(x1) - 0.05);
-        let (d0, d1) = (hull_deck(x0) + 0.02, hull_deck(x1) + 0.02);
-        m.part(DECK)
-            .quad([x0, -b0, d0], [x1, -b1, d1], [x1, b1, d1], [x0, b0, d0]);
+        let (d0, d1) = (
+            hull_deck(x0) - DECK_ABOVE_HULL_M,
+            hull_deck(x1) - DECK_ABOVE_HULL_M,
+        );
         for side in [-1.0, 1.0] {
             let (y0, y1) = (side * hull_half_beam(x0), side * hull_half_beam(x1));
-            let p = m.part(HULL);
-            p.quad(
-                [x0, y0, d0],
-                [x1, y1, d1],
-                [x1, y1, d1 + 1.0],
-                [x0, y0, d0 + 1.0],
-            );
-            p.quad(
-                [x1, y1, d1],
-                [x0, y0, d0],
-                [x0, y0, d0 + 1.0],
-                [x1, y1, d1 + 1.0],
-            );
+            let mut p = m.part(HULL);
+            let (inner, outer) = if side > 0.0 {
+                (
+                    [
+                        [x1, y1, d1],
+                        [x0, y0, d0],
+                        [x0, y0, d0 + 1.0],
+                        [x1, y1, d1 + 1.0],
+                    ],
+                    [
+                        [x0, y0, d0],
+                        [x1, y1, d1],
+                        [x1, y1, d1 + 1.0],
+                        [x0, y0, d0 + 1.0],
+                    ],
+                )
+            } else {
+                (
+                    [
+                        [x0, y0, d0],
+                        [x1, y1, d1],
+                        [x1, y1, d1 + 1.0],
+                        [x0, y0, d0 + 1.0],
+                    ],
+                    [
+                        [x1, y1, d1],
+                        [x0, y0, d0],
+                        [x0, y0, d0 + 1.0],
+                        [x1, y1, d1 + 1.0],
+                    ],
+                )
+            };
+            // the wall's solid: its outer face and 10 cm inboard
+            p.plate(outer, [0.0, -side, 0.0], BULWARK_M);
+            let [a, b, c, d] = inner;
+            p.quad(a, b, c, d);
         }
     }
     // superstructure forward: accommodation block, bridge deck, wheelhouse
-    let ws = m.part(WHITE_PAINT);
+    m.structure(Structure::Superstructure);
+    let mut ws = m.part(WHITE_PAINT);
     ws.cuboid([14.0, -9.0, 2.0], [33.0, 9.0, 8.0]);
     ws.cuboid([18.0, -7.5, 8.0], [32.0, 7.5, 11.0]);
     ws.cuboid([25.0, -9.6, 11.0], [32.5, 9.6, 14.6]);
@@ -305,23 +378,28 @@ pub fn vessel() -> Mesh {
     // crane pedestal, from the deck to the crane base frame 4 m above it
     let crane = reference_crane();
     let [px, py, pz] = crane.base_in_vessel_m;
+    m.structure(Structure::Pedestal);
     m.part(CRANE_YELLOW)
         .cylinder_z(2.0, pz - 0.05, [px, py], 1.5, 32);
     m.part(DARK_STEEL)
         .cuboid([px - 2.2, py - 2.2, 2.0], [px + 2.2, py + 2.2, 2.4]);
     // boom rest, aft of the pedestal on deck
+    m.structure(Structure::BoomRest);
     m.part(CRANE_YELLOW)
         .cuboid([px - 2.0, py - 0.4, 2.0], [px - 1.6, py + 0.4, 3.2]);
     // deck cargo for scale: six 20 ft containers on the port quarter, clear of
     // the crane's working area on the starboard side
-    container_stack(&mut m, [-43.0, 2.2, 2.02], 3, 2);
+    m.structure(Structure::DeckCargo);
+    container_stack(&mut m, [-43.0, 2.2, 2.0], 3, 2);
     // bollards along both sides, railings on the superstructure's decks and
     // across the stern above the bulwark
+    m.structure(Structure::Bollard);
     for x in [-42.0, -28.0, -12.0, 4.0] {
         for side in [-1.0, 1.0] {
-            bollards(&mut m, x, side * 8.9, 2.02);
+            bollards(&mut m, x, side * 8.9, 2.0);
         }
     }
+    m.structure(Structure::Railing);
     railing(&mut m, &[[-44.8, -9.9], [-44.8, 9.9]], 3.0);
     railing(&mut m, &[[14.0, -8.9], [14.0, 8.9]], 8.0);
     railing(&mut m, &[[14.0, 8.9], [18.0, 8.9]], 8.0);
@@ -341,7 +419,7 @@ pub fn king() -> Mesh {
     let half = c.main_cylinders.lateral_offset_m;
     m.part(DARK_STEEL)
         .cylinder_z(0.0, 0.45, [0.0, 0.0], 1.35, 40);
-    let y = m.part(CRANE_YELLOW);
+    let mut y = m.part(CRANE_YELLOW);
     y.cylinder_z(0.45, 1.2, [0.0, 0.0], 1.2, 32);
     y.loft(&[
         vec![
@@ -383,7 +461,7 @@ pub fn boom() -> Mesh {
         c.knuckle_cylinders.lateral_offset_m,
     );
     let end = c.knuckle_pin_x_m;
-    let y = m.part(CRANE_YELLOW);
+    let mut y = m.part(CRANE_YELLOW);
     // tapered box girder: taller at the root
     y.loft(&[
         vec![
@@ -406,7 +484,7 @@ pub fn boom() -> Mesh {
     y.cylinder_y(-0.36, 0.36, [rx, rz], 0.3, 20);
     // knuckle cylinder base lug on top
     y.cuboid([kx - 0.4, -0.3, kz - 0.3], [kx + 0.4, 0.3, 0.55]);
-    let d = m.part(DARK_STEEL);
+    let mut d = m.part(DARK_STEEL);
     d.cylinder_y(-mo - 0.25, mo + 0.25, [rx, rz], 0.12, 16);
     d.cylinder_y(-ko - 0.2, ko + 0.2, [kx, kz], 0.11, 16);
     d.cylinder_y(-0.42, 0.42, [0.0, 0.0], 0.18, 16);
@@ -420,7 +498,7 @@ pub fn jib() -> Mesh {
     let [rx, rz] = c.knuckle_cylinders.rod_pin_m;
     let ko = c.knuckle_cylinders.lateral_offset_m;
     let tip = c.tool_point_x_m;
-    let y = m.part(CRANE_YELLOW);
+    let mut y = m.part(CRANE_YELLOW);
     y.loft(&[
         vec![
             [-0.45, -0.3, -0.45],
@@ -438,7 +516,7 @@ pub fn jib() -> Mesh {
     y.cylinder_y(-0.3, 0.3, [0.0, 0.0], 0.45, 24);
     y.cuboid([rx - 0.4, -0.3, rz], [rx + 0.4, 0.3, -0.4]);
     y.cylinder_y(-0.3, 0.3, [rx, rz], 0.26, 20);
-    let d = m.part(DARK_STEEL);
+    let mut d = m.part(DARK_STEEL);
     d.cylinder_y(-ko - 0.2, ko + 0.2, [rx, rz], 0.1, 16);
     // tool point: sheave and hook block hanging below the tip
     d.cylinder_y(-0.12, 0.12, [tip, 0.0], 0.35, 20);
@@ -455,7 +533,7 @@ pub fn barrel(bore_m: f64, length_m: f64) -> Mesh {
     let r = bore_m / 2.0 + 0.035;
     m.part(CRANE_YELLOW)
         .cylinder_x(0.15, length_m, [0.0, 0.0], r, 28);
-    let d = m.part(DARK_STEEL);
+    let mut d = m.part(DARK_STEEL);
     d.cylinder_x(length_m - 0.12, length_m + 0.05, [0.0, 0.0], r + 0.02, 28);
     d.cylinder_x(0.05, 0.25, [0.0, 0.0], r + 0.015, 28);
     d.cylinder_y(-0.12, 0.12, [0.0, 0.0], r * 0.9, 20);
@@ -490,7 +568,7 @@ pub fn hook() -> Mesh {
     let mut m = Mesh::default();
     m.part(CRANE_YELLOW)
         .cuboid([-0.25, -0.18, -0.55], [0.25, 0.18, 0.0]);
-    let d = m.part(DARK_STEEL);
+    let mut d = m.part(DARK_STEEL);
     d.cylinder_y(-0.2, 0.2, [0.0, -0.2], 0.16, 16);
     d.cylinder_z(-0.85, -0.55, [0.0, 0.0], 0.06, 12);
     d.cylinder_y(-0.05, 0.05, [0.0, -1.0], 0.16, 16);
@@ -512,7 +590,7 @@ pub fn container() -> Mesh {
     let mut m = Mesh::default();
     let [a, b, c] = CONTAINER_SIZE_M.map(|v| v / 2.0);
     m.part(CONTAINER_BLUE).cuboid([-a, -b, -c], [a, b, c]);
-    let d = m.part(DARK_STEEL);
+    let mut d = m.part(DARK_STEEL);
     for x in [-a, a] {
         for y in [-b, b] {
             for z in [-c, c] {
@@ -522,7 +600,7 @@ pub fn container() -> Mesh {
         }
     }
     // corrugation ribs on the long sides
-    let w = m.part(CONTAINER_BLUE);
+    let mut w = m.part(CONTAINER_BLUE);
     let ribs = 18;
     for i in 0..ribs {
         let x = -a + 0.25 + (2.0 * a - 0.5) * i as f64 / (ribs - 1) as f64;
@@ -541,7 +619,7 @@ pub fn container() -> Mesh {
 /// bars, 1.2 m across, in a signal magenta no part of the scene has.
 pub fn marker() -> Mesh {
     let mut m = Mesh::default();
-    let p = m.part(MARKER);
+    let mut p = m.part(MARKER);
     let (l, w) = (0.6, 0.06);
     p.cuboid([-l, -w, -w], [l, w, w]);
     p.cuboid([-w, -l, -w], [w, l, w]);
@@ -570,7 +648,7 @@ pub fn supply_vessel() -> Mesh {
     let mut m = Mesh::default();
     let [length, beam] = SUPPLY_VESSEL_SIZE_M;
     let (half, b) = (length / 2.0, beam / 2.0);
-    let deck = 1.5;
+    let deck = SUPPLY_VESSEL_DECK_M;
     let stations: Vec<f64> = (0..=32).map(|i| -half + length * i as f64 / 32.0).collect();
     let half_beam = |x: f64| {
         let bow = half - SUPPLY_VESSEL_BOW_M;
@@ -592,7 +670,7 @@ pub fn supply_vessel() -> Mesh {
         .iter()
         .map(|&x| {
             let hb = half_beam(x);
-            let d = deck_at(x);
+            let d = deck_at(x) - DECK_ABOVE_HULL_M;
             vec![
                 [x, 0.0, -5.0],
                 [x, hb * 0.85, -5.0],
@@ -604,16 +682,12 @@ pub fn supply_vessel() -> Mesh {
             ]
         })
         .collect();
+    m.structure(Structure::Hull);
     m.part(SUPPLY_ORANGE).loft(&hull);
-    for w in stations.windows(2) {
-        let (x0, x1) = (w[0], w[1]);
-        let (b0, b1) = (half_beam(x0) - 0.05, half_beam(x1) - 0.05);
-        let (d0, d1) = (deck_at(x0) + 0.02, deck_at(x1) + 0.02);
-        m.part(DECK)
-            .quad([x0, -b0, d0], [x1, -b1, d1], [x1, b1, d1], [x0, b0, d0]);
-    }
+    deck_plates(&mut m, &stations, half_beam, deck_at);
     // cargo rails along the open deck, superstructure forward
-    let ws = m.part(WHITE_PAINT);
+    m.structure(Structure::CargoRail);
+    let mut ws = m.part(WHITE_PAINT);
     for side in [-1.0, 1.0] {
         let y = side * (b - 0.3);
         ws.cuboid(
@@ -621,6 +695,8 @@ pub fn supply_vessel() -> Mesh {
             [half - 26.0, y + 0.15, deck + 1.2],
         );
     }
+    m.structure(Structure::Superstructure);
+    let mut ws = m.part(WHITE_PAINT);
     ws.cuboid(
         [half - 26.0, -b + 0.5, deck],
         [half - 10.0, b - 0.5, deck + 6.0],
@@ -630,16 +706,19 @@ pub fn supply_vessel() -> Mesh {
         [half - 12.0, b - 1.5, deck + 9.0],
     );
     ws.cylinder_z(deck + 9.0, deck + 15.0, [half - 18.0, 0.0], 0.2, 8);
+    m.structure(Structure::Bollard);
     for x in [-half + 3.0, -half + 25.0, half - 30.0] {
         for side in [-1.0, 1.0] {
             bollards(&mut m, x, side * (b - 1.2), deck);
         }
     }
+    m.structure(Structure::Railing);
     railing(
         &mut m,
         &[[half - 26.0, -b + 0.6], [half - 26.0, b - 0.6]],
         deck + 6.0,
     );
+    m.structure(Structure::Superstructure);
     m.part(GLASS).cuboid(
         [half - 12.1, -b + 1.6, deck + 7.0],
         [half - 11.9, b - 1.6, deck + 8.5],
@@ -649,6 +728,65 @@ pub fn supply_vessel() -> Mesh {
         [half - 23.9, b - 1.6, deck + 8.5],
     );
     m
+}
+
+/// The supply vessel asset's deck height above its waterline [m].
+pub const SUPPLY_VESSEL_DECK_M: f64 = 1.5;
+
+/// How the supply vessel asset is placed for a deck of `deck`'s size: its
+/// scale along x, y, z and its lift along its hull's z [m] (the asset's deck
+/// to the deck's freeboard). The drawing and the solids use it alike.
+pub fn supply_vessel_placement(deck: &crate::model::DeckModel) -> ([f64; 3], f64) {
+    let [l, b] = SUPPLY_VESSEL_SIZE_M;
+    (
+        [deck.length_m / l, deck.beam_m / b, 1.0],
+        deck.height_m - SUPPLY_VESSEL_DECK_M,
+    )
+}
+
+/// Everything that collides, from the drawn assets: the crane vessel's
+/// solids, the supply vessel's placed as it is drawn for `supply` (its
+/// deck), the crane's links as the convex hulls of their meshes.
+pub fn structures(supply: Option<&crate::model::DeckModel>) -> StructuresModel {
+    let supply_vessel = supply.map_or_else(Vec::new, |deck| {
+        let ([sx, sy, sz], lift) = supply_vessel_placement(deck);
+        supply_vessel()
+            .solids
+            .into_iter()
+            .map(|s| Solid {
+                structure: s.structure,
+                shape: s.shape.map(|[x, y, z]| [sx * x, sy * y, sz * z + lift]),
+            })
+            .collect()
+    });
+    let meshes = all();
+    let mesh = |name: &str| {
+        meshes
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, m)| m.vertices().collect::<Vec<_>>())
+            .unwrap_or_default()
+    };
+    let links = Link::ALL
+        .into_iter()
+        .map(|link| {
+            let name = match link {
+                Link::King => "king",
+                Link::Boom => "boom",
+                Link::Jib => "jib",
+                Link::MainBarrel => "main_barrel",
+                Link::MainRod => "main_rod",
+                Link::KnuckleBarrel => "knuckle_barrel",
+                Link::KnuckleRod => "knuckle_rod",
+            };
+            (link, mesh(name))
+        })
+        .collect();
+    StructuresModel {
+        crane_vessel: vessel().solids,
+        supply_vessel,
+        crane: CraneSolids { links },
+    }
 }
 
 /// Every asset as `(name, mesh)`, from the reference parameters.

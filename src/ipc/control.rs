@@ -588,6 +588,11 @@ impl super::Link for ExternalControl {
         self.event(event::LANDING, step, t, normal_speed_m_s);
     }
 
+    /// Reports an impact with its approach speed along the contact's normal [m/s].
+    fn report_impact(&self, step: u64, t: f64, speed_m_s: f64) {
+        self.event(event::IMPACT, step, t, speed_m_s);
+    }
+
     fn pacer(&self) -> &Pacer {
         &self.pacer
     }

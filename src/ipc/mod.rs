@@ -51,6 +51,8 @@ pub trait Link {
     fn report_error(&self, _step: u64, _t: f64) {}
     /// A landing at `t` with its approach speed normal to the deck [m/s].
     fn report_landing(&self, _step: u64, _t: f64, _normal_speed_m_s: f64) {}
+    /// An impact on a structure at `t` with its approach speed [m/s].
+    fn report_impact(&self, _step: u64, _t: f64, _speed_m_s: f64) {}
     /// The pacing's statistics, for the report.
     fn pacer(&self) -> &control::Pacer;
     /// Lines the report adds (the link's own statistics), if any.
@@ -300,6 +302,9 @@ pub mod event {
     /// No valid tool-point message within the watchdog time: the target stops
     /// where it is (value: seconds since the last one).
     pub const TOOL_POINT_WATCHDOG_TRIPPED: u32 = 6;
+    /// The load or a crane link struck a structure (value: the approach
+    /// speed along the contact's normal [m/s]).
+    pub const IMPACT: u32 = 7;
 }
 
 /// Twin → controller, service `cranetwin/INSTANCE/events`.

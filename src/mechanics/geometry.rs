@@ -216,6 +216,7 @@ pub fn reference_crane() -> CraneModel {
         deck: REFERENCE_DECK,
         load: None,
         supply_deck: None,
+        structures: None,
     };
     update_closed_lengths(&mut crane);
     crane

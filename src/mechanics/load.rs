@@ -1,13 +1,19 @@
 //! The hoist: winch drum (a 1-DOF state of ours), the elastic tension-only
 //! rope from the sheave at the tool point to the hook (a force element), the
-//! hook block with its payload (one free rigid body of ours), the decks it can
-//! land on (the top faces of the hulls' deck boxes, moving with the hulls),
-//! their contacts (speculative velocity-level impulses with Coulomb friction)
-//! and the landing monitor.
+//! hook block with its payload (one free rigid body of ours), the vessels it
+//! can land on or strike (their structures' solids, moving with the hulls:
+//! contacts from parry's narrow phase, `collide`), the contacts' response
+//! (speculative velocity-level impulses with Coulomb friction, ours) and the
+//! landing and impact monitors.
+
+use std::sync::Arc;
 
 use glam::{DMat3, DQuat, DVec3};
 
+use crate::model::structures::Structure;
 use crate::model::{DeckModel, HOOK_RADIUS_M, LoadModel, LoadStart};
+
+use super::collide::{LoadShapes, Touch, World};
 
 use super::G;
 /// A payload counts as landing only after this long clear of every deck [s].
@@ -20,6 +26,13 @@ pub const MAX_DECKS: usize = 2;
 
 /// Most landings one run records.
 pub const MAX_LANDINGS: usize = 64;
+/// Most impacts one run records.
+pub const MAX_IMPACTS: usize = 64;
+/// An impact's force is reported as the mean over windows this long [s].
+pub const IMPACT_WINDOW_S: f64 = 0.1;
+/// Coulomb friction of the load against a structure that is not a deck
+/// (steel on steel, dry and painted; docs/collisions.md) [-].
+pub const STRUCTURE_FRICTION: f64 = 0.3;
 
 /// Which deck.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -37,6 +50,79 @@ impl Deck {
             Deck::Own => "crane vessel deck",
             Deck::Supply => "supply vessel deck",
         }
+    }
+
+    /// Its vessel's name.
+    pub fn vessel(self) -> &'static str {
+        match self {
+            Deck::Own => "crane vessel",
+            Deck::Supply => "supply vessel",
+        }
+    }
+}
+
+/// What of the load struck.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum LoadPart {
+    /// The hook block.
+    Hook,
+    /// The payload.
+    Payload,
+}
+
+impl LoadPart {
+    /// Its name in summaries and events.
+    pub fn name(self) -> &'static str {
+        match self {
+            LoadPart::Hook => "hook",
+            LoadPart::Payload => "payload",
+        }
+    }
+}
+
+/// One impact: the load's first contact with a structure other than a deck
+/// (a hull's side, the superstructure, deck cargo, a railing …) after being
+/// clear of it for [`CLEAR_BEFORE_LANDING_S`].
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Impact {
+    /// Time of the step that made contact [s].
+    pub t_s: f64,
+    /// The part of the load.
+    pub part: LoadPart,
+    /// The vessel struck.
+    pub vessel: Deck,
+    /// What of it.
+    pub structure: Structure,
+    /// Approach speed along the contact's normal, load relative to the
+    /// structure, just before contact [m/s] (the fastest of its points).
+    pub speed_m_s: f64,
+    /// The normal impulse over the first [`IMPACT_WINDOW_S`] [N·s].
+    pub impulse_n_s: f64,
+    /// The largest mean contact force over a window of [`IMPACT_WINDOW_S`]
+    /// while the contact lasts (windows from the impact on) [N]. Rigid
+    /// bodies meet in one step, so the force of that step is the impulse
+    /// over the step and halves with it; over a fixed window it does not.
+    pub peak_force_n: f64,
+    /// The last step's time with the contact carrying load [s].
+    pub last_contact_s: f64,
+    /// The current window's start [s] and impulse so far [N·s].
+    pub window: (f64, f64),
+}
+
+impl Impact {
+    /// Its summary line's text.
+    pub fn describe(&self) -> String {
+        format!(
+            "{} on the {} {} at {:.2} m/s (t = {:.2} s); peak contact force {:.0} kN ({} s mean), impulse {:.1} kN·s",
+            self.part.name(),
+            self.vessel.vessel(),
+            self.structure.name(),
+            self.speed_m_s,
+            self.t_s,
+            self.peak_force_n / 1e3,
+            IMPACT_WINDOW_S,
+            self.impulse_n_s / 1e3
+        )
     }
 }
 
@@ -71,6 +157,9 @@ pub struct HoistState {
     pub clear_s: f64,
     /// Touching a deck after the last step.
     pub in_contact: bool,
+    /// Resting on or pressed against a structure that is not a deck (a
+    /// contact carrying load) after the last step.
+    pub on_structure: bool,
     /// Landings so far.
     pub landings: Vec<Landing>,
     /// Per-0.1 s maxima of the rope tension over the last [`SNATCH_WINDOW_S`]:
@@ -82,9 +171,11 @@ pub struct HoistState {
     /// The decks' world poses now (translation, rotation x, y, z, w).
     pub decks: Vec<[f64; 7]>,
     /// The contact impulses of the last step that carried load, per contact
-    /// slot (deck × point): normal and the two tangents along the deck's x
-    /// and y [N·s]. The next step starts its sweeps from them (warm start).
-    pub contact_impulses_n_s: Vec<(u16, [f64; 3])>,
+    /// (its key: vessel, shape, solid, features): normal and the two
+    /// tangents [N·s]. The next step starts its sweeps from them (warm start).
+    pub contact_impulses_n_s: Vec<(u64, [f64; 3])>,
+    /// Impacts so far.
+    pub impacts: Vec<Impact>,
 }
 
 /// What the rope does at an instant.
@@ -153,11 +244,9 @@ const CONTACT_BIAS: f64 = 0.2;
 /// out at this speed, not launched (0.2 of a 0.5 m penetration per 1 ms step
 /// would be 100 m/s).
 const CONTACT_MAX_PUSH_M_S: f64 = 0.5;
-/// Most contact points of one step: the payload's eight corners and the
-/// hook's lowest point, on each deck.
-const MAX_CONTACTS: usize = POINTS_PER_DECK * MAX_DECKS;
-/// The hook's lowest point and the payload's eight corners.
-const POINTS_PER_DECK: usize = 9;
+/// Most contact points of one step (a payload across solids gets a
+/// manifold of up to four points from each).
+const MAX_CONTACTS: usize = 48;
 /// The sweeps stop once a whole sweep changes no contact point's velocity by
 /// more than this [m/s] (0.01 mm/s: 10 nm of travel in a 1 ms step).
 const CONTACT_TOLERANCE_M_S: f64 = 1.0e-5;
@@ -166,11 +255,17 @@ const CONTACT_TOLERANCE_M_S: f64 = 1.0e-5;
 /// r × d, the angular velocity a unit impulse along d gives, I⁻¹(r × d), and
 /// the deck point's velocity along d, so an impulse costs no matrix product in
 /// the sweeps.
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Copy)]
 struct Contact {
     deck: usize,
-    /// deck × point: the same contact in the next step.
-    slot: u16,
+    /// The same contact in the next step (vessel and the narrow phase's key).
+    slot: u64,
+    /// What it touches.
+    structure: Structure,
+    /// The load's part.
+    part: LoadPart,
+    /// Approach speed before the step (positive closing) [m/s].
+    approach_m_s: f64,
     dir: [DVec3; 3],
     lever: [DVec3; 3],
     spin: [DVec3; 3],
@@ -182,7 +277,7 @@ struct Contact {
 }
 
 /// The hoist's fixed numbers and evolving state.
-#[derive(Debug, Clone)]
+#[derive(Clone)]
 pub struct Hoist {
     /// The model.
     pub model: LoadModel,
@@ -209,6 +304,14 @@ pub struct Hoist {
     pub state: HoistState,
     /// The step's contacts: scratch, emptied at each step's start (no state).
     contacts: Vec<Contact>,
+    /// The load's collision shapes (hook sphere, payload box).
+    shapes: Arc<LoadShapes>,
+    /// The vessels' structures.
+    world: Option<Arc<World>>,
+    /// The narrow phase's scratch (no state).
+    manifold: parry3d_f64::query::ContactManifold<(), ()>,
+    /// The narrow phase's contacts of one vessel: scratch (no state).
+    touches: Vec<Touch>,
     /// The decks' poses at the end of the coming step (set before it).
     pub next_decks: Vec<super::Pose>,
     /// Tension and winch torque applied for the current step [N, N·m].
@@ -246,13 +349,16 @@ fn hook_above_bottom_m(load: &LoadModel) -> f64 {
 impl Hoist {
     /// Builds the hook body with the crane at its initial pose (tool point at
     /// `tool_m`, world), the vessels at rest at their poses; `dt_s` the
-    /// mechanics step, `contact_iterations` the contact sweeps per step.
+    /// mechanics step, `contact_iterations` the contact sweeps per step;
+    /// `world` the vessels' structures it collides with (none: it falls
+    /// through everything).
     pub fn new(
         load: &LoadModel,
         (dt_s, contact_iterations): (f64, usize),
         tool_m: DVec3,
         (vessel_pose, deck): (super::Pose, &DeckModel),
         supply: Option<(super::Pose, &DeckModel)>,
+        world: Option<Arc<World>>,
     ) -> anyhow::Result<Self> {
         let mut decks = vec![(Deck::Own, *deck)];
         let mut poses = vec![vessel_pose];
@@ -327,6 +433,14 @@ impl Hoist {
             dt_s,
             contact_iterations: contact_iterations.max(1),
             contacts: Vec::with_capacity(MAX_CONTACTS),
+            shapes: Arc::new(LoadShapes::new(
+                HOOK_RADIUS_M,
+                load.payload
+                    .map(|p| (p.size_m, -(p.sling_length_m + p.size_m[2] / 2.0))),
+            )),
+            world,
+            manifold: parry3d_f64::query::ContactManifold::new(),
+            touches: Vec::with_capacity(MAX_CONTACTS),
             state: HoistState {
                 rope_length_at_zero_m: rope_length_m,
                 clear_s: 0.0,
@@ -517,6 +631,8 @@ impl Hoist {
         }
         s.in_contact = any;
         s.clear_s = if any { 0.0 } else { s.clear_s + dt };
+        self.record_impacts(t1);
+        let s = &mut self.state;
         // tension peaks: 0.1 s buckets over the window, and open landings' after-windows
         let bucket = (t_s * 10.0).floor() as u64;
         match s.recent_peaks.last_mut() {
@@ -531,6 +647,102 @@ impl Hoist {
             }
         }
         brake
+    }
+
+    /// The step's contacts with structures other than the decks, as impacts:
+    /// a new one where the part and the structure were clear of each other
+    /// for [`CLEAR_BEFORE_LANDING_S`], else the open one's peak force.
+    fn record_impacts(&mut self, t1_s: f64) {
+        // (vessel, structure, part, fastest approach, normal impulse)
+        let mut pairs = [(0usize, Structure::Hull, LoadPart::Hook, 0.0f64, 0.0f64); 8];
+        let mut n = 0;
+        for c in &self.contacts {
+            if c.impulse[0] <= 0.0 || c.structure == Structure::Deck {
+                continue;
+            }
+            let key = (c.deck, c.structure, c.part);
+            match pairs[..n].iter_mut().find(|p| (p.0, p.1, p.2) == key) {
+                Some(p) => {
+                    p.3 = p.3.max(c.approach_m_s);
+                    p.4 += c.impulse[0];
+                }
+                None => {
+                    if let Some(slot) = pairs.get_mut(n) {
+                        *slot = (c.deck, c.structure, c.part, c.approach_m_s, c.impulse[0]);
+                        n += 1;
+                    }
+                }
+            }
+        }
+        self.state.on_structure = n > 0;
+        for &(i, structure, part, speed_m_s, impulse) in &pairs[..n] {
+            let vessel = self.decks[i].0;
+            let impacts = &mut self.state.impacts;
+            let count = impacts.len();
+            let open = impacts
+                .iter_mut()
+                .rev()
+                .find(|m| m.vessel == vessel && m.structure == structure && m.part == part);
+            let m = match open {
+                Some(m) if t1_s - m.last_contact_s <= CLEAR_BEFORE_LANDING_S => m,
+                _ if count < MAX_IMPACTS => {
+                    impacts.push(Impact {
+                        // the step's start: its impulse is the window's first
+                        t_s: t1_s - self.dt_s,
+                        part,
+                        vessel,
+                        structure,
+                        speed_m_s,
+                        impulse_n_s: 0.0,
+                        peak_force_n: 0.0,
+                        last_contact_s: t1_s,
+                        window: (t1_s - self.dt_s, 0.0),
+                    });
+                    let Some(m) = impacts.last_mut() else {
+                        continue;
+                    };
+                    m
+                }
+                _ => continue,
+            };
+            m.last_contact_s = t1_s;
+            // the step's impulse in the window it ends in (a window is
+            // closed by the first step ending past it)
+            if t1_s - m.window.0 > IMPACT_WINDOW_S + 1e-9 {
+                m.window = (
+                    m.window.0 + IMPACT_WINDOW_S * ((t1_s - m.window.0) / IMPACT_WINDOW_S).floor(),
+                    0.0,
+                );
+            }
+            m.window.1 += impulse;
+            if t1_s - m.t_s <= IMPACT_WINDOW_S + 1e-9 {
+                m.impulse_n_s += impulse;
+            }
+            m.peak_force_n = m.peak_force_n.max(m.window.1 / IMPACT_WINDOW_S);
+        }
+    }
+
+    /// The load's clearance to the structures of both vessels that are not
+    /// decks or hulls (docs/collisions.md): the nearest distance [m], the
+    /// vessel and what; `None` without such structures.
+    pub fn clearance(&self) -> Option<(f64, Deck, Structure)> {
+        let world = self.world.as_deref()?;
+        let body = self.body().pose;
+        let mut best: Option<(f64, Deck, Structure)> = None;
+        for (i, (deck, _)) in self.decks.iter().enumerate() {
+            let (Some(solids), Some(pose)) = (
+                world.vessel(*deck).and_then(|v| v.load_clearance.as_ref()),
+                self.state.decks.get(i),
+            ) else {
+                continue;
+            };
+            if let Some((d, s)) = self.shapes.clearance(&body, &pose_from_array(pose), solids)
+                && best.is_none_or(|(b, ..)| d < b)
+            {
+                best = Some((d, *deck, s));
+            }
+        }
+        best
     }
 
     /// One step of the free body under gravity and the rope's pull `rope_n`
@@ -558,74 +770,92 @@ impl Hoist {
         let mut v = b.com_velocity_m_s + dt * inv_mass * force;
         let w0 = b.angvel_rad_s;
         let mut w = w0 + dt * (inv_inertia * (torque - w0.cross(inertia * w0)));
-        // contact points
+        // contacts: per vessel, parry's narrow phase on the solids near the
+        // load (culled first by the whole body's reach), then ours
         let mut contacts = std::mem::take(&mut self.contacts);
         contacts.clear();
+        let mut touches = std::mem::take(&mut self.touches);
         let mut warm = std::mem::take(&mut self.state.contact_impulses_n_s);
-        // the points in the world once, and a sphere around them all
-        let mut points = [DVec3::ZERO; POINTS_PER_DECK];
-        for (p, local) in points.iter_mut().zip(&self.contact_points_m) {
-            *p = hook + rot * *local;
-        }
-        let n_points = self.contact_points_m.len().min(points.len());
         let reach = self.reach_m + (v.length() + w.length() * self.reach_m) * dt;
-        for (i, (d, (_, model))) in decks.iter().zip(&self.decks).enumerate() {
-            let (hx, hy) = (model.length_m / 2.0, model.beam_m / 2.0);
-            // a deck the whole body is far from (it cannot reach it this step) is skipped
-            let c = d.pose.inverse_transform_point(com);
+        let world = self.world.clone();
+        for (i, (d, (deck, model))) in decks.iter().zip(&self.decks).enumerate() {
+            let Some(solids) = world.as_deref().and_then(|w| w.vessel(*deck)) else {
+                continue;
+            };
+            // a vessel the whole body is far from (it cannot reach it this step) is skipped
             let far = reach + d.velocity_at(com).length() * dt + CONTACT_SLOP_M;
-            if c.z - model.height_m > far
-                || c.x.abs() > hx + far
-                || c.y.abs() > hy + far
-                || c.z - model.height_m < -1.0 - far
+            let c = d.pose.inverse_transform_point(com);
+            let bounds = solids.all.local_aabb();
+            if (c - bounds.center())
+                .abs()
+                .cmpgt(bounds.half_extents() + DVec3::splat(far))
+                .any()
             {
                 continue;
             }
-            let to_deck = DMat3::from_quat(d.pose.rotation).transpose();
-            for (k, world) in points[..n_points].iter().enumerate() {
-                // the hook sphere touches with its point nearest the deck
-                let p = if k == 0 {
-                    hook - d.normal * HOOK_RADIUS_M
-                } else {
-                    *world
-                };
-                let q = to_deck * (p - d.pose.translation);
-                let gap = q.z - model.height_m;
-                // on the deck's top face, not below its box (1 m deep)
-                if q.x.abs() > hx || q.y.abs() > hy || gap < -1.0 {
-                    continue;
-                }
+            touches.clear();
+            // what any point of the body and the vessel under it can close in the step
+            let travel = far - self.reach_m;
+            self.shapes.contacts(
+                &b.pose,
+                (&d.pose, solids),
+                travel,
+                &mut self.manifold,
+                (&mut touches, MAX_CONTACTS - contacts.len()),
+            );
+            for t in &touches {
+                let (p, normal) = (t.point_m, t.normal);
                 let r = p - com;
                 let deck_velocity = d.velocity_at(p);
-                let closing = -(v + w.cross(r) - deck_velocity).dot(d.normal);
-                if gap > closing.max(0.0) * dt + CONTACT_SLOP_M {
+                let closing = -(v + w.cross(r) - deck_velocity).dot(normal);
+                if t.gap_m > closing.max(0.0) * dt + CONTACT_SLOP_M {
                     continue;
                 }
+                let gap = t.gap_m;
                 let target_n = if gap >= 0.0 {
                     -gap / dt
                 } else {
                     (CONTACT_BIAS * (-gap - CONTACT_SLOP_M).max(0.0) / dt).min(CONTACT_MAX_PUSH_M_S)
                 };
-                if contacts.len() == MAX_CONTACTS {
-                    continue;
-                }
-                let t0 = d.tangent;
-                let dir = [d.normal, t0, d.normal.cross(t0)];
+                let structure = solids.structures[t.solid as usize];
+                let mu = if structure == Structure::Deck {
+                    model.friction
+                } else {
+                    STRUCTURE_FRICTION
+                };
+                // tangents: the vessel's x projected on the contact's plane
+                // (its y where the normal is along x)
+                let x = d.tangent - normal * d.tangent.dot(normal);
+                let t0 = if x.length_squared() > 1e-6 {
+                    x.normalize()
+                } else {
+                    let y = normal.cross(d.tangent);
+                    normal.cross(y).normalize()
+                };
+                let dir = [normal, t0, normal.cross(t0)];
                 let lever = dir.map(|u| r.cross(u));
                 let spin = lever.map(|l| inv_inertia * l);
-                let slot = (i * POINTS_PER_DECK + k) as u16;
+                let slot = ((i as u64) << 62) ^ t.key;
                 // warm start: the impulses this contact carried last step, the
                 // friction within the cone of the normal one
                 let impulse = match warm.iter().find(|(s, _)| *s == slot) {
                     Some(&(_, [n, t1, t2])) => {
-                        let limit = model.friction * n;
+                        let limit = mu * n;
                         [n, t1.clamp(-limit, limit), t2.clamp(-limit, limit)]
                     }
                     None => [0.0; 3],
                 };
+                let before = b.com_velocity_m_s + b.angvel_rad_s.cross(r);
                 contacts.push(Contact {
                     deck: i,
                     slot,
+                    structure,
+                    part: if t.shape == 0 {
+                        LoadPart::Hook
+                    } else {
+                        LoadPart::Payload
+                    },
+                    approach_m_s: -(before - deck_velocity).dot(normal),
                     dir,
                     lever,
                     spin,
@@ -633,10 +863,11 @@ impl Hoist {
                     target_n,
                     mass: [0, 1, 2].map(|k| 1.0 / (inv_mass + lever[k].dot(spin[k]))),
                     impulse,
-                    mu: model.friction,
+                    mu,
                 });
             }
         }
+        self.touches = touches;
         // the warm start's impulses applied, then sweeps until one changes no
         // contact point's velocity by more than the tolerance
         for c in &contacts {
@@ -686,7 +917,7 @@ impl Hoist {
         self.state.contact_impulses_n_s = warm;
         let mut touching = [false; MAX_DECKS];
         for c in &contacts {
-            if c.impulse[0] > 0.0 {
+            if c.impulse[0] > 0.0 && c.structure == Structure::Deck {
                 touching[c.deck] = true;
             }
         }

@@ -15,6 +15,7 @@
 //! `tests/support/rapier_crane.rs`, as the tests' and benchmarks' reference.
 
 mod chain;
+pub mod collide;
 pub mod geometry;
 pub mod kinematics;
 pub mod load;
@@ -288,9 +289,69 @@ pub struct Mechanics {
     /// report them at the step's end).
     brake_torques: Brakes,
     hoist: Option<load::Hoist>,
+    /// What the load and the crane collide with (from the model: no state).
+    world: Option<std::sync::Arc<collide::World>>,
+    /// The crane's links against the crane vessel's structures.
+    crane_contacts: CraneContacts,
     /// The frames of the current state, computed whenever the state changes
     /// (every step needs them: a lazy cell cost two copies of them a step).
     frames: Frames,
+}
+
+/// How far from the crane's base origin a point of its links can be,
+/// before the links' own extents: the main pin and the knuckle pin's
+/// distance from it [m] (with the links' extents, the lever of every
+/// joint rate on any link point).
+fn chain_reach(crane: &CraneModel) -> f64 {
+    crane.main_pin_m[0].hypot(crane.main_pin_m[1]) + crane.knuckle_pin_x_m.abs()
+}
+
+/// A crane link's contact with a structure of the crane vessel.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct CraneImpact {
+    /// Time of the step that made contact [s].
+    pub t_s: f64,
+    /// The link.
+    pub link: crate::model::structures::Link,
+    /// What it struck.
+    pub structure: crate::model::structures::Structure,
+    /// The link's approach speed along the contact's normal, relative to
+    /// the vessel, over the step that made contact [m/s].
+    pub speed_m_s: f64,
+    /// The last step's time in contact [s].
+    pub last_contact_s: f64,
+}
+
+impl CraneImpact {
+    /// Its summary line's text.
+    pub fn describe(&self) -> String {
+        format!(
+            "crane {} on the crane vessel {} at {:.2} m/s (t = {:.2} s)",
+            self.link.name(),
+            self.structure.name(),
+            self.speed_m_s,
+            self.t_s
+        )
+    }
+}
+
+/// Most crane impacts one run records.
+pub const MAX_CRANE_IMPACTS: usize = 64;
+/// The crane's clearance is measured exactly again once its links may have
+/// moved this close to a structure since the last measurement [m].
+const CRANE_CLEARANCE_MARGIN_M: f64 = 0.05;
+
+/// The crane's links against the crane vessel's structures: the impacts,
+/// and when to measure again (the last clearance and how far any link
+/// point may have moved since: within it, nothing can have touched).
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct CraneContacts {
+    /// Impacts so far.
+    pub impacts: Vec<CraneImpact>,
+    /// The clearance when last measured [m] (0 before the first).
+    pub clearance_m: f64,
+    /// The most any link point may have moved since [m].
+    pub moved_m: f64,
 }
 
 impl Mechanics {
@@ -334,6 +395,11 @@ impl Mechanics {
             brakes: Brakes::default(),
             brake_torques: Brakes::default(),
             hoist: None,
+            world: crane
+                .structures
+                .as_deref()
+                .map(|s| std::sync::Arc::new(collide::World::new(s, chain_reach(crane)))),
+            crane_contacts: CraneContacts::default(),
             frames,
         };
         if let Some(load) = &crane.load {
@@ -351,6 +417,7 @@ impl Mechanics {
                 tool,
                 (base.pose, &crane.deck),
                 supply,
+                mechanics.world.clone(),
             )?);
         }
         Ok(mechanics)
@@ -582,6 +649,115 @@ impl Mechanics {
             let torque = h.step(t_s, self.brakes.winch_n_m);
             self.brake_torques.winch_n_m = self.brakes.winch_n_m.map(|_| torque);
         }
+        self.check_crane_contacts(t_s + self.dt_s);
+    }
+
+    /// The links' poses in the vessel frame at the joints `q` (the base's
+    /// motion is the vessel's: it does not move them in its frame).
+    fn link_poses(&self, f: &Frames) -> Vec<(crate::model::structures::Link, Pose)> {
+        use crate::model::structures::Link;
+        let to_vessel = self.base.pose.inverse();
+        let mut out = vec![
+            (Link::King, to_vessel * f.king.pose()),
+            (Link::Boom, to_vessel * f.boom.pose()),
+            (Link::Jib, to_vessel * f.jib.pose()),
+        ];
+        for (pair, (barrel, rod), n) in [
+            (
+                &f.main,
+                (Link::MainBarrel, Link::MainRod),
+                self.chain.main.lateral_m.len(),
+            ),
+            (
+                &f.knuckle,
+                (Link::KnuckleBarrel, Link::KnuckleRod),
+                self.chain.knuckle.lateral_m.len(),
+            ),
+        ] {
+            let geometry = if barrel == Link::MainBarrel {
+                &self.chain.main
+            } else {
+                &self.chain.knuckle
+            };
+            for (b, r) in &geometry.poses(pair)[..n] {
+                out.push((barrel, to_vessel * *b));
+                out.push((rod, to_vessel * *r));
+            }
+        }
+        out
+    }
+
+    /// The crane's clearance to the crane vessel's structures now (not its
+    /// pedestal and boom rest): distance [m], link and structure.
+    pub fn crane_clearance(
+        &self,
+    ) -> Option<(
+        f64,
+        crate::model::structures::Link,
+        crate::model::structures::Structure,
+    )> {
+        let world = self.world.as_deref()?;
+        world.crane_clearance(&self.link_poses(self.frames()))
+    }
+
+    /// After a step ending at `t1_s`: measures the crane's clearance when
+    /// its links may have come near a structure, and records a contact as
+    /// an impact (new after [`load::CLEAR_BEFORE_LANDING_S`] apart).
+    fn check_crane_contacts(&mut self, t1_s: f64) {
+        let Some(world) = self.world.clone() else {
+            return;
+        };
+        let rate: f64 = self.qd.iter().map(|r| r.abs()).sum();
+        let c = &mut self.crane_contacts;
+        c.moved_m += rate * world.reach_m * self.dt_s;
+        if c.moved_m < c.clearance_m - CRANE_CLEARANCE_MARGIN_M {
+            return;
+        }
+        let now = self.link_poses(self.frames());
+        let Some((d, link, structure)) = world.crane_clearance(&now) else {
+            return;
+        };
+        let c = &mut self.crane_contacts;
+        c.clearance_m = d;
+        c.moved_m = 0.0;
+        if d > 0.0 {
+            return;
+        }
+        if let Some(open) = c
+            .impacts
+            .iter_mut()
+            .rev()
+            .find(|i| i.link == link && i.structure == structure)
+            && t1_s - open.last_contact_s <= load::CLEAR_BEFORE_LANDING_S
+        {
+            open.last_contact_s = t1_s;
+            return;
+        }
+        if c.impacts.len() >= MAX_CRANE_IMPACTS {
+            return;
+        }
+        // the approach: the contact point's motion over the step (the joints
+        // a step before, q − dt·q̇, exactly what semi-implicit Euler came from)
+        let q0: [f64; 3] = std::array::from_fn(|k| self.q[k] - self.dt_s * self.qd[k]);
+        let before = self.link_poses(&self.chain.frames(&self.base, &q0, &self.qd));
+        let speed_m_s = now
+            .iter()
+            .zip(&before)
+            .filter(|((l, _), _)| *l == link)
+            .filter_map(|((_, p1), (_, p0))| world.approach_m_s(link, (p0, p1), self.dt_s))
+            .fold(0.0, f64::max);
+        self.crane_contacts.impacts.push(CraneImpact {
+            t_s: t1_s,
+            link,
+            structure,
+            speed_m_s,
+            last_contact_s: t1_s,
+        });
+    }
+
+    /// The crane's impacts so far.
+    pub fn crane_impacts(&self) -> &[CraneImpact] {
+        &self.crane_contacts.impacts
     }
 
     /// The vessel's motion at the end of the next step (the sea prescribes it).
@@ -662,6 +838,7 @@ impl Mechanics {
             base: Vec<f64>,
             brake_torques: Brakes,
             hoist: Option<&'a load::HoistState>,
+            crane_contacts: &'a CraneContacts,
         }
         postcard::to_allocvec(&Saved {
             q: self.q,
@@ -669,6 +846,7 @@ impl Mechanics {
             base: self.base.to_array().to_vec(),
             brake_torques: self.brake_torques,
             hoist: self.hoist.as_ref().map(|h| &h.state),
+            crane_contacts: &self.crane_contacts,
         })
         .map_err(|e| anyhow!("cannot encode the mechanics state: {e}"))
     }
@@ -683,6 +861,7 @@ impl Mechanics {
             base: Vec<f64>,
             brake_torques: Brakes,
             hoist: Option<load::HoistState>,
+            crane_contacts: CraneContacts,
         }
         let saved: Saved = postcard::from_bytes(bytes)
             .map_err(|e| anyhow!("the mechanics state does not decode: {e}"))?;
@@ -731,6 +910,7 @@ impl Mechanics {
         self.q = saved.q;
         self.qd = saved.qd;
         self.brake_torques = saved.brake_torques;
+        self.crane_contacts = saved.crane_contacts;
         self.base = BaseMotion::from_array(&base);
         self.next_base = None;
         self.update_frames();

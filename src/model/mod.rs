@@ -4,6 +4,7 @@
 pub mod control;
 pub mod render;
 pub mod signals;
+pub mod structures;
 
 use crate::command::ValveCommand;
 use crate::hydraulics::{ActuatorParams, HpuParams, Integrator};
@@ -226,6 +227,9 @@ pub struct CraneModel {
     pub load: Option<LoadModel>,
     /// A supply vessel's deck (`[supply_vessel]`); its motion is the sea's.
     pub supply_deck: Option<DeckModel>,
+    /// What the load and the crane collide with (the drawn assets' solids);
+    /// `None`: nothing (a crane built without a scene).
+    pub structures: Option<std::sync::Arc<structures::StructuresModel>>,
 }
 
 /// A vessel's deck as a box (the hull down to 1 m below the deck), in the

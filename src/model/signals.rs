@@ -96,6 +96,8 @@ pub enum SignalSource {
     SupplyWaveElevation,
     /// Tool point world coordinate `.0` (0 x, 1 y, 2 z) [m].
     ToolPoint(usize),
+    /// The crane's links' clearance to the crane vessel's structures [m].
+    CraneClearance,
     /// A quantity of the hoist (crane with a winch).
     Load(LoadQuantity),
     /// A quantity of the supply line (pump HPU).
@@ -121,8 +123,11 @@ pub enum LoadQuantity {
     Hook(usize),
     /// Hook coordinate in the crane vessel's frame [m].
     HookVessel(usize),
-    /// 1 while the payload (or hook) touches a deck, else 0.
+    /// 1 while the payload (or hook) touches a deck or is carried by another
+    /// structure, else 0.
     Contact,
+    /// The load's clearance to the structures that are not decks or hulls [m].
+    Clearance,
 }
 
 /// Quantities of the supply line.
@@ -444,6 +449,12 @@ pub fn crane_table(drives: &[DriveColumns], extras: TableExtras) -> Vec<SignalMo
             "tool point z (world)",
             SignalSource::ToolPoint(2),
         ),
+        signal(
+            "crane_clearance_m",
+            "m",
+            "closest distance of the crane's links to the crane vessel's structures (not its pedestal and boom rest; 0: touching)",
+            SignalSource::CraneClearance,
+        ),
     ]);
     if extras.load {
         use LoadQuantity as L;
@@ -472,10 +483,16 @@ pub fn crane_table(drives: &[DriveColumns], extras: TableExtras) -> Vec<SignalMo
             ..signal(
                 "payload_contact",
                 "-",
-                "1 while the payload (or hook) touches a deck",
+                "1 while the payload (or hook) touches a deck, or rests on or presses against another structure",
                 SignalSource::Load(L::Contact),
             )
         });
+        t.push(signal(
+            "load_clearance_m",
+            "m",
+            "closest distance of the hook and payload to the vessels' structures other than decks and hulls (0: touching)",
+            SignalSource::Load(L::Clearance),
+        ));
     }
     if extras.control {
         t.extend(xyz(

@@ -331,6 +331,19 @@ impl Stepper {
             .map_or(&[], |h| h.state.landings.as_slice())
     }
 
+    /// The load's impacts on structures so far (none without a hoist).
+    pub fn impacts(&self) -> &[crate::mechanics::load::Impact] {
+        self.state
+            .mechanics
+            .hoist()
+            .map_or(&[], |h| h.state.impacts.as_slice())
+    }
+
+    /// The crane's links' impacts on the crane vessel's structures so far.
+    pub fn crane_impacts(&self) -> &[crate::mechanics::CraneImpact] {
+        self.state.mechanics.crane_impacts()
+    }
+
     /// The commands of the last step.
     pub fn last_commands(&self) -> &[f64] {
         &self.state.last_commands[..self.crane.drives.len()]
@@ -554,14 +567,28 @@ impl Stepper {
             return Ok(());
         }
         let landed = self.landings().len();
+        let struck = (self.impacts().len(), self.crane_impacts().len());
         let plant_forces = io
             .sources
             .external
             .as_deref()
             .and_then(|x| x.plant_forces());
         self.advance(t, &commands, plant_forces)?;
-        if let (Some(x), Some(l)) = (io.sources.external.as_mut(), self.landings().get(landed)) {
-            x.report_landing(step, l.t_s, l.normal_speed_m_s);
+        if let Some(x) = io.sources.external.as_mut() {
+            if let Some(l) = self.landings().get(landed) {
+                x.report_landing(step, l.t_s, l.normal_speed_m_s);
+            }
+            let speeds = self.impacts()[struck.0..]
+                .iter()
+                .map(|i| (i.t_s, i.speed_m_s))
+                .chain(
+                    self.crane_impacts()[struck.1..]
+                        .iter()
+                        .map(|i| (i.t_s, i.speed_m_s)),
+                );
+            for (t_s, speed) in speeds {
+                x.report_impact(step, t_s, speed);
+            }
         }
         if let Some(x) = io.sources.external.as_mut() {
             x.pace(step);

@@ -67,6 +67,10 @@ pub struct Signals {
     stream: Option<Box<Stream>>,
     /// The payload's landings during the run (crane scenes with a hoist).
     pub landings: Vec<crate::mechanics::load::Landing>,
+    /// The load's impacts on structures during the run.
+    pub impacts: Vec<crate::mechanics::load::Impact>,
+    /// The crane's links' impacts on the crane vessel's structures.
+    pub crane_impacts: Vec<crate::mechanics::CraneImpact>,
     /// The tool-point controller's statistics (scenes with `[control]`).
     pub tracking: Option<crate::control::TrackingStats>,
     /// Times the rope went slack with the payload clear of every deck (the
@@ -98,6 +102,8 @@ impl Clone for Signals {
             drop_rows: self.drop_rows,
             stream: None,
             landings: self.landings.clone(),
+            impacts: self.impacts.clone(),
+            crane_impacts: self.crane_impacts.clone(),
             tracking: self.tracking,
             slack_in_air: self.slack_in_air,
             slack_now: self.slack_now,
@@ -126,10 +132,13 @@ pub struct LoadObservation {
     pub hook_velocity_m_s: [f64; 3],
     /// Hook in the crane vessel's frame [m].
     pub hook_vessel_m: [f64; 3],
-    /// Touching a deck.
+    /// Touching a deck, or carried by another structure.
     pub contact: bool,
     /// Landings so far.
     pub landings: usize,
+    /// Clearance to the structures that are not decks or hulls [m] (NaN
+    /// without structures).
+    pub clearance_m: f64,
 }
 
 /// The most drives an observation holds.
@@ -196,6 +205,9 @@ pub struct Observation {
     pub supply_wave_elevation_m: f64,
     /// Tool point in the world [m].
     pub tool_point_m: [f64; 3],
+    /// The crane's clearance to the crane vessel's structures [m] (NaN
+    /// without structures).
+    pub crane_clearance_m: f64,
     /// The hoist, with a winch.
     pub load: Option<LoadObservation>,
     /// The supply line.
@@ -227,6 +239,7 @@ impl Observation {
             SignalSource::WaveElevation => self.wave_elevation_m,
             SignalSource::SupplyWaveElevation => self.supply_wave_elevation_m,
             SignalSource::ToolPoint(k) => self.tool_point_m[k],
+            SignalSource::CraneClearance => self.crane_clearance_m,
             SignalSource::Load(q) => {
                 let Some(l) = &self.load else {
                     return f64::NAN;
@@ -237,6 +250,7 @@ impl Observation {
                     LoadQuantity::Hook(k) => l.hook_m[k],
                     LoadQuantity::HookVessel(k) => l.hook_vessel_m[k],
                     LoadQuantity::Contact => f64::from(u8::from(l.contact)),
+                    LoadQuantity::Clearance => l.clearance_m,
                 }
             }
             SignalSource::Target(k) => self.control.map_or(f64::NAN, |c| c.target_world_m[k]),

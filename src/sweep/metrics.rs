@@ -67,6 +67,21 @@ pub const METRICS: &[MetricInfo] = &[
         description: "the same of the payload's lowest corner, the point that touches first (a swinging box's corner lands faster or slower than its centre)",
     },
     MetricInfo {
+        name: "impacts",
+        unit: "-",
+        description: "contacts of the load with a structure other than a deck (hull sides, superstructure, deck cargo, railings …) and of the crane's links with the crane vessel's structures, each after 0.5 s clear",
+    },
+    MetricInfo {
+        name: "max_impact_speed_m_s",
+        unit: "m/s",
+        description: "fastest approach speed along the contact's normal over all impacts (0 without any)",
+    },
+    MetricInfo {
+        name: "min_clearance_m",
+        unit: "m",
+        description: "closest approach of the load to a structure other than a deck or hull, and of the crane's links to the crane vessel's structures (not its pedestal and boom rest), at the output interval",
+    },
+    MetricInfo {
         name: "max_tool_point_excursion_m",
         unit: "m",
         description: "largest distance of the tool point from the controller's target (scenes with [control])",
@@ -363,6 +378,7 @@ fn metric(
     reference: Option<&crate::control::TrackingStats>,
 ) -> Option<f64> {
     let stat = |c: &str| s.stats(c).filter(|_| s.recorded() > 0);
+    let crane = matches!(model.plant, Plant::Crane(_));
     let actuators = || model.actuators.iter().map(|a| a.name.as_str());
     match name {
         "diverged" => Some(if diverged { 1.0 } else { 0.0 }),
@@ -406,6 +422,18 @@ fn metric(
             .iter()
             .map(|l| l.corner_speed_m_s)
             .reduce(f64::max),
+        "impacts" => crane.then_some((s.impacts.len() + s.crane_impacts.len()) as f64),
+        "max_impact_speed_m_s" => crane.then_some(
+            s.impacts
+                .iter()
+                .map(|i| i.speed_m_s)
+                .chain(s.crane_impacts.iter().map(|i| i.speed_m_s))
+                .fold(0.0, f64::max),
+        ),
+        "min_clearance_m" => ["load_clearance_m", "crane_clearance_m"]
+            .into_iter()
+            .filter_map(|c| stat(c).map(|c| c.min).filter(|m| m.is_finite()))
+            .reduce(f64::min),
         "max_tool_point_excursion_m" => s.tracking.map(|t| t.max_m),
         "tracking_rms_cm" => s.tracking.map(|t| t.rms_norm_m() * 100.0),
         "controller_saturated_pct" => s

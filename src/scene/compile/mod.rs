@@ -437,6 +437,9 @@ pub fn compile(
             crane.supply_deck = Some(deck);
             sea = sea.with_supply(response, placement);
         }
+        crane.structures = Some(std::sync::Arc::new(crate::assets::structures(
+            crane.supply_deck.as_ref(),
+        )));
     } else if file.winch.is_some() || file.supply_vessel.is_some() {
         c.error(
             key_path!["scene"],

@@ -56,6 +56,7 @@ impl Stepper {
         }
         let poses = m.poses();
         obs.tool_point_m = poses.tool_point_m.to_array();
+        obs.crane_clearance_m = m.crane_clearance().map_or(f64::NAN, |c| c.0);
         obs.supply = self.now.supply;
         obs.control = self.state.control_obs;
         if let (Some(rope), Some((hook, velocity))) = (m.rope(), m.hook_motion()) {
@@ -68,8 +69,11 @@ impl Stepper {
                 hook_m: hook.to_array(),
                 hook_velocity_m_s: velocity.to_array(),
                 hook_vessel_m: vessel.inverse_transform_point(hook).to_array(),
-                contact: hoist.is_some_and(|h| h.state.in_contact),
+                contact: hoist.is_some_and(|h| h.state.in_contact || h.state.on_structure),
                 landings: hoist.map_or(0, |h| h.state.landings.len()),
+                clearance_m: hoist
+                    .and_then(crate::mechanics::load::Hoist::clearance)
+                    .map_or(f64::NAN, |c| c.0),
             });
         }
         obs

@@ -119,6 +119,8 @@ pub fn run(model: &Model, options: &mut RunOptions<'_>) -> Result<Signals, (Sign
                 x.report_error(step, time_s);
             }
             signals.landings = stepper.landings().to_vec();
+            signals.impacts = stepper.impacts().to_vec();
+            signals.crane_impacts = stepper.crane_impacts().to_vec();
             signals.tracking = stepper.tracking();
             return Err((signals, e));
         }
@@ -138,6 +140,8 @@ pub fn run(model: &Model, options: &mut RunOptions<'_>) -> Result<Signals, (Sign
         }
         if last {
             signals.landings = stepper.landings().to_vec();
+            signals.impacts = stepper.impacts().to_vec();
+            signals.crane_impacts = stepper.crane_impacts().to_vec();
             signals.tracking = stepper.tracking();
             return Ok(signals);
         }

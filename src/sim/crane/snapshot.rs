@@ -28,7 +28,7 @@ pub struct Snapshot {
 /// The first bytes of a state file.
 pub const SNAPSHOT_MAGIC: &[u8; 16] = b"cranetwin-state\n";
 /// The state file format's version; another is refused.
-pub const SNAPSHOT_VERSION: u32 = 7;
+pub const SNAPSHOT_VERSION: u32 = 8;
 
 /// A fingerprint of everything in a model that shapes its dynamics (not its
 /// name, cameras or duration): a state file is only valid for the same one.
