@@ -4,7 +4,8 @@
 //! exchange, for the default scene (with its sea) and a Test #2 scene; then
 //! whether long runs keep their speed and whether runs side by side do.
 //!
-//! `cargo bench --bench crane`; `CRANETWIN_BENCH_LONG=1` makes the long run
+//! `cargo bench --bench crane` (`CRANETWIN_BENCH_ONLY=contacts`: the
+//! contacts' cost alone); `CRANETWIN_BENCH_LONG=1` makes the long run
 //! 3600 s instead of 600 s. The long run is timed in 60 s slices, each beside
 //! a fresh run's first 60 s, so a drifting machine speed cancels.
 
@@ -466,7 +467,92 @@ fn multibody_chain_us(steps: u64) -> f64 {
     t0.elapsed().as_secs_f64() / steps as f64 * 1e6
 }
 
+/// The hoist alone (no crane), its container hanging 10 m above the crane
+/// vessel's deck under a sheave 25 m up (`hanging`) or resting on the deck
+/// with the rope slack: µs per hoist step with the vessels' structures and
+/// with none (no contacts at all: the rope, gravity and the body's step).
+fn contacts_us(hanging: bool, with_structures: bool, steps: u64) -> f64 {
+    use cranetwin::mechanics::Pose;
+    use cranetwin::mechanics::load::{Deck, Hoist};
+    use glam::DVec3;
+    let winch = if hanging {
+        "[winch]\nrope_length_m = 7.9\n"
+    } else {
+        "[winch]\nstart = \"on_deck\"\nslack_m = 20.0\n"
+    };
+    let dir = std::env::temp_dir().join(format!("cranetwin-bench-contacts-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("tmp");
+    let path = dir.join("hoist.toml");
+    std::fs::write(
+        &path,
+        format!("[scene]\nname = \"hoist\"\nduration_s = 1.0\n[crane]\n{winch}[payload]\n"),
+    )
+    .expect("write");
+    let model = cranetwin::scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    let _ = std::fs::remove_dir_all(&dir);
+    let Plant::Crane(crane) = &model.plant else {
+        panic!("crane")
+    };
+    let deck = Pose::IDENTITY;
+    let tool = DVec3::new(-20.0, 0.0, 25.0);
+    let world = with_structures
+        .then_some(crane.structures.as_deref())
+        .flatten()
+        .map(|s| Arc::new(cranetwin::mechanics::collide::World::new(s, 0.0)));
+    let load = crane.load.as_ref().expect("hoist");
+    let dt = model.solver.mechanics_step_s;
+    let mut hoist = Hoist::new(
+        load,
+        (dt, crane.solver_iterations),
+        tool,
+        (deck, &crane.deck),
+        None,
+        world,
+    )
+    .expect("hoist");
+    // the winch brake holds the hanging load (released: the drum runs free)
+    let brake = hanging.then_some(1.0e9);
+    let step = |hoist: &mut Hoist, k: u64| {
+        hoist.apply(tool, DVec3::ZERO, 0.0);
+        hoist.set_next_deck_pose(Deck::Own, deck);
+        hoist.step(k as f64 * dt, brake);
+    };
+    // settled first (a hanging load's stretch, a resting one's contacts)
+    for k in 0..2000 {
+        step(&mut hoist, k);
+    }
+    let z = hoist.hook_m().z;
+    assert!(
+        (z > 16.0) == hanging,
+        "the hook at {z} m: hanging {hanging}"
+    );
+    let t0 = Instant::now();
+    for k in 0..steps {
+        step(&mut hoist, 2000 + k);
+    }
+    per_step_us(t0.elapsed().as_secs_f64(), steps)
+}
+
+/// The contacts' cost per hoist step, side by side in one run.
+fn contacts() {
+    let n = 200_000;
+    for round in 0..2 {
+        let far = contacts_us(true, true, n);
+        let far_none = contacts_us(true, false, n);
+        let rest = contacts_us(false, true, n);
+        println!(
+            "contacts, µs per hoist step (round {round}): hanging 10 m above the deck {far:.3} (without structures {far_none:.3}: the contacts add {:.3}), resting on the deck {rest:.3} (adds {:.3})",
+            far - far_none,
+            rest - far_none
+        );
+    }
+}
+
 fn main() {
+    contacts();
+    if std::env::var("CRANETWIN_BENCH_ONLY").is_ok_and(|v| v == "contacts") {
+        return;
+    }
     let (chain, rapier, multibody) = formulations_us(20_000);
     println!(
         "mechanics formulations, µs/step: reduced chain (the twin's) {chain:.2}, rapier impulse joints (11 bodies) {rapier:.2}, rapier multibody (3 DOF, no cylinder bodies) {multibody:.2}"

@@ -136,13 +136,18 @@ pub fn scene_instances(model: &Model, poses: &CranePoses) -> Vec<Instance> {
         load_instances(crane, poses, &mut instances);
     }
     path_instances(model, poses, &mut instances);
-    if let Some(t) = poses.target_m.filter(|_| model.render.overlays) {
-        const MARKER: usize = mesh_id("marker");
-        instances.push(Instance {
-            mesh: MARKER,
-            world_from_mesh: Mat4::from_translation(Vec3::new(t.x as f32, t.y as f32, t.z as f32)),
-            line: false,
-        });
+    // the overlays: where the latest impact struck, the controller's target
+    const MARKERS: [usize; 2] = [mesh_id("impact"), mesh_id("marker")];
+    for (mesh, at) in MARKERS.into_iter().zip([poses.impact_m, poses.target_m]) {
+        if let Some(t) = at.filter(|_| model.render.overlays) {
+            instances.push(Instance {
+                mesh,
+                world_from_mesh: Mat4::from_translation(Vec3::new(
+                    t.x as f32, t.y as f32, t.z as f32,
+                )),
+                line: false,
+            });
+        }
     }
     instances
 }

@@ -16,7 +16,7 @@ use crate::model::structures::{CraneSolids, Link, Solid, Structure, StructuresMo
 use mesh::{Material, Mesh};
 
 /// Every asset file name, in the order the renderer loads them.
-pub const ASSET_NAMES: [&str; 14] = [
+pub const ASSET_NAMES: [&str; 15] = [
     "vessel",
     "king",
     "boom",
@@ -31,6 +31,7 @@ pub const ASSET_NAMES: [&str; 14] = [
     "supply_vessel",
     "marker",
     "path",
+    "impact",
 ];
 
 /// The container asset's size (a 20 ft ISO container) [m]; other payload
@@ -627,6 +628,25 @@ pub fn marker() -> Mesh {
     m
 }
 
+/// The overlay marking an impact where it struck: three crossed bars, 2 m
+/// across, in a warning red-orange.
+pub fn impact() -> Mesh {
+    let mut m = Mesh::default();
+    let mut p = m.part(IMPACT_RED);
+    let (l, w) = (1.0, 0.1);
+    p.cuboid([-l, -w, -w], [l, w, w]);
+    p.cuboid([-w, -l, -w], [w, l, w]);
+    p.cuboid([-w, -w, -l], [w, w, l]);
+    m
+}
+
+const IMPACT_RED: Material = Material {
+    name: "overlay_impact",
+    base_colour: [1.0, 0.18, 0.02, 1.0],
+    metallic: 0.0,
+    roughness: 0.4,
+};
+
 /// One metre of the controller's path overlay along +x (a line instance,
 /// like the rope).
 pub fn path() -> Mesh {
@@ -815,6 +835,7 @@ pub fn all() -> Vec<(&'static str, Mesh)> {
         ("supply_vessel", supply_vessel()),
         ("marker", marker()),
         ("path", path()),
+        ("impact", impact()),
     ]
 }
 

@@ -183,6 +183,52 @@ impl LoadShapes {
         }
     }
 
+    /// How deep the load at `body` is inside the vessel's solids at
+    /// `vessel` [m] (the deepest of its shapes), with what it is inside;
+    /// `None` clear of them (or just touching).
+    pub fn penetration(
+        &self,
+        body: &Pose,
+        vessel: &Pose,
+        solids: &VesselSolids,
+    ) -> Option<(f64, Structure)> {
+        let mut deepest: Option<(f64, Structure)> = None;
+        for (local, s) in &self.shapes {
+            let pos = *body * *local;
+            let Ok(Some(c)) =
+                parry3d_f64::query::contact(&pos, s.as_ref(), vessel, &solids.all, 0.0)
+            else {
+                continue;
+            };
+            if c.dist < 0.0 && deepest.is_none_or(|(d, _)| -c.dist > d) {
+                // the solid it is in: the nearest to the contact's point
+                let inside = solids
+                    .all
+                    .shapes()
+                    .iter()
+                    .zip(&solids.structures)
+                    .map(|((p, sh), st)| {
+                        (sh.distance_to_point(&(*vessel * *p), c.point2, true), *st)
+                    })
+                    .min_by(|a, b| a.0.total_cmp(&b.0))
+                    .map_or(Structure::Hull, |x| x.1);
+                deepest = Some((-c.dist, inside));
+            }
+        }
+        deepest
+    }
+
+    /// The load's distance to `compound` at `vessel` (0 overlapping) [m].
+    pub fn distance(&self, body: &Pose, vessel: &Pose, compound: &Compound) -> f64 {
+        self.shapes
+            .iter()
+            .filter_map(|(local, s)| {
+                parry3d_f64::query::distance(&(*body * *local), s.as_ref(), vessel, compound).ok()
+            })
+            .map(|d| d.distance)
+            .fold(f64::INFINITY, f64::min)
+    }
+
     /// The load's distance to the nearest of `solids` (a compound at
     /// `vessel`, with its structures) and what that is [m].
     pub fn clearance(
@@ -282,15 +328,21 @@ impl World {
 
     /// The approach speed of `link` into the crane vessel's structures over
     /// a step of `dt_s` from pose `p0` to `p1` (vessel frame): the deepest
-    /// contact point's motion along the contact's normal [m/s].
-    pub fn approach_m_s(&self, link: Link, (p0, p1): (&Pose, &Pose), dt_s: f64) -> Option<f64> {
+    /// contact point's motion along the contact's normal [m/s], and that
+    /// point (vessel frame) [m].
+    pub fn approach_m_s(
+        &self,
+        link: Link,
+        (p0, p1): (&Pose, &Pose),
+        dt_s: f64,
+    ) -> Option<(f64, DVec3)> {
         let (solids, _) = self.crane_vessel.as_ref()?.crane_clearance.as_ref()?;
         let shape = self.link(link)?;
         let c = parry3d_f64::query::contact(p1, shape.as_ref(), &Pose::IDENTITY, solids, 0.0)
             .ok()??;
         let local = p1.inverse_transform_point(c.point1);
         let moved = c.point1 - p0.transform_point(local);
-        Some(moved.dot(c.normal1) / dt_s)
+        Some((moved.dot(c.normal1) / dt_s, c.point1))
     }
 
     /// The crane's clearance to the crane vessel's structures (not its

@@ -93,6 +93,8 @@ pub struct Impact {
     pub vessel: Deck,
     /// What of it.
     pub structure: Structure,
+    /// The first contact's point in the struck vessel's frame [m].
+    pub point_m: [f64; 3],
     /// Approach speed along the contact's normal, load relative to the
     /// structure, just before contact [m/s] (the fastest of its points).
     pub speed_m_s: f64,
@@ -235,6 +237,9 @@ fn pose_from_array(a: &[f64; 7]) -> super::Pose {
     )
 }
 
+/// A load may start this far inside a structure (resting on a deck is
+/// touching it) [m].
+const START_PENETRATION_M: f64 = 0.01;
 /// Penetration left uncorrected [m].
 const CONTACT_SLOP_M: f64 = 1e-3;
 /// The share of the penetration beyond the slop pushed out per step.
@@ -266,6 +271,8 @@ struct Contact {
     part: LoadPart,
     /// Approach speed before the step (positive closing) [m/s].
     approach_m_s: f64,
+    /// The point on the load, world [m].
+    point_m: DVec3,
     dir: [DVec3; 3],
     lever: [DVec3; 3],
     spin: [DVec3; 3],
@@ -312,6 +319,13 @@ pub struct Hoist {
     manifold: parry3d_f64::query::ContactManifold<(), ()>,
     /// The narrow phase's contacts of one vessel: scratch (no state).
     touches: Vec<Touch>,
+    /// Per vessel the body's distance to its solids when last measured and
+    /// how far any point of the body may have moved relative to the vessel
+    /// since [m]: while the one exceeds the other by more than a step can
+    /// close, nothing can touch and the narrow phase is skipped. A cache
+    /// that cannot change a result (what it skips finds nothing), so it is
+    /// not state: a restored hoist measures again at its first step.
+    proximity: [(f64, f64); MAX_DECKS],
     /// The decks' poses at the end of the coming step (set before it).
     pub next_decks: Vec<super::Pose>,
     /// Tension and winch torque applied for the current step [N, N·m].
@@ -417,6 +431,34 @@ impl Hoist {
             com_velocity_m_s: DVec3::ZERO,
             angvel_rad_s: DVec3::ZERO,
         };
+        let shapes = Arc::new(LoadShapes::new(
+            HOOK_RADIUS_M,
+            load.payload
+                .map(|p| (p.size_m, -(p.sling_length_m + p.size_m[2] / 2.0))),
+        ));
+        // a load that starts inside a structure cannot be pushed out of it
+        // sensibly (it is held there from every side): refused
+        if let Some(w) = world.as_deref() {
+            let vessels = std::iter::once((Deck::Own, vessel_pose))
+                .chain(supply.map(|(pose, _)| (Deck::Supply, pose)));
+            for (deck, pose) in vessels {
+                let Some(solids) = w.vessel(deck) else {
+                    continue;
+                };
+                if let Some((depth, what)) = shapes.penetration(&body.pose, &pose, solids)
+                    && depth > START_PENETRATION_M
+                {
+                    anyhow::bail!(
+                        "[winch] the load starts {depth:.2} m inside the {} {} (the hook at {:.2}, {:.2}, {:.2} m in the world): change rope_length_m or the crane's initial pose so that it hangs clear",
+                        deck.vessel(),
+                        what.name(),
+                        body.pose.translation.x,
+                        body.pose.translation.y,
+                        body.pose.translation.z,
+                    );
+                }
+            }
+        }
         let reach_m = contact_points_m
             .iter()
             .map(|p| (*p - com).length())
@@ -433,14 +475,11 @@ impl Hoist {
             dt_s,
             contact_iterations: contact_iterations.max(1),
             contacts: Vec::with_capacity(MAX_CONTACTS),
-            shapes: Arc::new(LoadShapes::new(
-                HOOK_RADIUS_M,
-                load.payload
-                    .map(|p| (p.size_m, -(p.sling_length_m + p.size_m[2] / 2.0))),
-            )),
+            shapes,
             world,
             manifold: parry3d_f64::query::ContactManifold::new(),
             touches: Vec::with_capacity(MAX_CONTACTS),
+            proximity: [(f64::NAN, 0.0); MAX_DECKS],
             state: HoistState {
                 rope_length_at_zero_m: rope_length_m,
                 clear_s: 0.0,
@@ -653,8 +692,15 @@ impl Hoist {
     /// a new one where the part and the structure were clear of each other
     /// for [`CLEAR_BEFORE_LANDING_S`], else the open one's peak force.
     fn record_impacts(&mut self, t1_s: f64) {
-        // (vessel, structure, part, fastest approach, normal impulse)
-        let mut pairs = [(0usize, Structure::Hull, LoadPart::Hook, 0.0f64, 0.0f64); 8];
+        // (vessel, structure, part, fastest approach, normal impulse, its point)
+        let mut pairs = [(
+            0usize,
+            Structure::Hull,
+            LoadPart::Hook,
+            0.0f64,
+            0.0f64,
+            DVec3::ZERO,
+        ); 8];
         let mut n = 0;
         for c in &self.contacts {
             if c.impulse[0] <= 0.0 || c.structure == Structure::Deck {
@@ -663,20 +709,34 @@ impl Hoist {
             let key = (c.deck, c.structure, c.part);
             match pairs[..n].iter_mut().find(|p| (p.0, p.1, p.2) == key) {
                 Some(p) => {
-                    p.3 = p.3.max(c.approach_m_s);
+                    if c.approach_m_s > p.3 {
+                        (p.3, p.5) = (c.approach_m_s, c.point_m);
+                    }
                     p.4 += c.impulse[0];
                 }
                 None => {
                     if let Some(slot) = pairs.get_mut(n) {
-                        *slot = (c.deck, c.structure, c.part, c.approach_m_s, c.impulse[0]);
+                        *slot = (
+                            c.deck,
+                            c.structure,
+                            c.part,
+                            c.approach_m_s,
+                            c.impulse[0],
+                            c.point_m,
+                        );
                         n += 1;
                     }
                 }
             }
         }
         self.state.on_structure = n > 0;
-        for &(i, structure, part, speed_m_s, impulse) in &pairs[..n] {
+        for &(i, structure, part, speed_m_s, impulse, point) in &pairs[..n] {
             let vessel = self.decks[i].0;
+            let local = self
+                .state
+                .decks
+                .get(i)
+                .map_or(point, |d| pose_from_array(d).inverse_transform_point(point));
             let impacts = &mut self.state.impacts;
             let count = impacts.len();
             let open = impacts
@@ -692,6 +752,7 @@ impl Hoist {
                         part,
                         vessel,
                         structure,
+                        point_m: local.to_array(),
                         speed_m_s,
                         impulse_n_s: 0.0,
                         peak_force_n: 0.0,
@@ -793,9 +854,19 @@ impl Hoist {
             {
                 continue;
             }
-            touches.clear();
             // what any point of the body and the vessel under it can close in the step
             let travel = far - self.reach_m;
+            let speed =
+                (v - d.velocity_at(com)).length() + (w - d.angvel_rad_s).length() * self.reach_m;
+            if !near(
+                &mut self.proximity[i],
+                (&self.shapes, &b.pose, &d.pose, solids),
+                travel,
+                speed * dt,
+            ) {
+                continue;
+            }
+            touches.clear();
             self.shapes.contacts(
                 &b.pose,
                 (&d.pose, solids),
@@ -829,8 +900,8 @@ impl Hoist {
                 let t0 = if x.length_squared() > 1e-6 {
                     x.normalize()
                 } else {
-                    let y = normal.cross(d.tangent);
-                    normal.cross(y).normalize()
+                    let y = d.pose.rotation.mul_vec3(DVec3::Y);
+                    (y - normal * y.dot(normal)).normalize()
                 };
                 let dir = [normal, t0, normal.cross(t0)];
                 let lever = dir.map(|u| r.cross(u));
@@ -856,6 +927,7 @@ impl Hoist {
                         LoadPart::Payload
                     },
                     approach_m_s: -(before - deck_velocity).dot(normal),
+                    point_m: p,
                     dir,
                     lever,
                     spin,
@@ -945,6 +1017,37 @@ impl Hoist {
     pub fn is_finite(&self) -> bool {
         self.state.body.iter().all(|v| v.is_finite())
     }
+}
+
+/// Whether the load at `body` may come within `travel_m` of a vessel's
+/// `solids` (at `vessel`) in this step, any of its points moving at most
+/// `step_m` relative to it: from `proximity` (the distance last measured,
+/// how far it may have moved since), measuring again when that no longer
+/// tells (far: once the bound is used up; near, within `NEAR_M`: after
+/// moving that far; NaN: never measured).
+fn near(
+    (distance, moved): &mut (f64, f64),
+    (shapes, body, vessel, solids): (
+        &LoadShapes,
+        &super::Pose,
+        &super::Pose,
+        &super::collide::VesselSolids,
+    ),
+    travel_m: f64,
+    step_m: f64,
+) -> bool {
+    /// Within this the narrow phase runs every step [m].
+    const NEAR_M: f64 = 0.25;
+    *moved += step_m;
+    if *distance - *moved > travel_m + CONTACT_SLOP_M {
+        return false;
+    }
+    if *distance < NEAR_M && *moved < NEAR_M {
+        return true;
+    }
+    *distance = shapes.distance(body, vessel, &solids.all);
+    *moved = 0.0;
+    *distance <= travel_m + CONTACT_SLOP_M
 }
 
 /// A deck's motion over one step: its pose at the start, its top's normal

@@ -102,6 +102,9 @@ pub struct CranePoses {
     /// The tool-point controller's target in the world, while it drives the
     /// crane (drawn as an overlay).
     pub target_m: Option<DVec3>,
+    /// The latest impact's point in the world, for a few seconds after it
+    /// (drawn as an overlay).
+    pub impact_m: Option<DVec3>,
 }
 
 fn lerp_pose(a: &Pose, b: &Pose, alpha: f64) -> Pose {
@@ -145,6 +148,7 @@ impl CranePoses {
                 (Some(a), Some(b)) => Some(a.lerp(b, alpha)),
                 (a, b) => b.or(a),
             },
+            impact_m: next.impact_m.or(self.impact_m),
         }
     }
 }
@@ -315,6 +319,8 @@ pub struct CraneImpact {
     pub link: crate::model::structures::Link,
     /// What it struck.
     pub structure: crate::model::structures::Structure,
+    /// The contact's point in the crane vessel's frame [m].
+    pub point_m: [f64; 3],
     /// The link's approach speed along the contact's normal, relative to
     /// the vessel, over the step that made contact [m/s].
     pub speed_m_s: f64,
@@ -740,16 +746,17 @@ impl Mechanics {
         // a step before, q − dt·q̇, exactly what semi-implicit Euler came from)
         let q0: [f64; 3] = std::array::from_fn(|k| self.q[k] - self.dt_s * self.qd[k]);
         let before = self.link_poses(&self.chain.frames(&self.base, &q0, &self.qd));
-        let speed_m_s = now
+        let (speed_m_s, point_m) = now
             .iter()
             .zip(&before)
             .filter(|((l, _), _)| *l == link)
             .filter_map(|((_, p1), (_, p0))| world.approach_m_s(link, (p0, p1), self.dt_s))
-            .fold(0.0, f64::max);
+            .fold((0.0, DVec3::ZERO), |a, b| if b.0 > a.0 { b } else { a });
         self.crane_contacts.impacts.push(CraneImpact {
             t_s: t1_s,
             link,
             structure,
+            point_m: point_m.to_array(),
             speed_m_s,
             last_contact_s: t1_s,
         });
@@ -795,6 +802,7 @@ impl Mechanics {
                 .as_ref()
                 .and_then(|h| h.deck_pose(load::Deck::Supply)),
             target_m: None,
+            impact_m: None,
         }
     }
 

@@ -362,6 +362,30 @@ impl Stepper {
                 .control_obs
                 .map(|o| glam::DVec3::from_array(o.target_world_m));
         }
+        // the latest impact, marked for a few seconds where it struck
+        const IMPACT_MARK_S: f64 = 3.0;
+        let now = self.time_s();
+        let load = self.impacts().iter().map(|i| {
+            let frame = match i.vessel {
+                crate::mechanics::load::Deck::Own => Some(p.vessel),
+                crate::mechanics::load::Deck::Supply => p.supply,
+            };
+            (
+                i.t_s,
+                frame.map(|f| f.transform_point(glam::DVec3::from_array(i.point_m))),
+            )
+        });
+        let crane = self.crane_impacts().iter().map(|i| {
+            (
+                i.t_s,
+                Some(p.vessel.transform_point(glam::DVec3::from_array(i.point_m))),
+            )
+        });
+        p.impact_m = load
+            .chain(crane)
+            .filter(|(t, _)| (0.0..=IMPACT_MARK_S).contains(&(now - t)))
+            .max_by(|a, b| a.0.total_cmp(&b.0))
+            .and_then(|(_, at)| at);
         p
     }
 

@@ -428,6 +428,7 @@ impl RapierCrane {
             hook: None,
             supply: None,
             target_m: None,
+            impact_m: None,
         }
     }
 

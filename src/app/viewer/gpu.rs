@@ -108,6 +108,7 @@ impl Viewer {
         let mut poses = self.sim.previous.interpolate(&self.sim.current, alpha);
         if !self.overlays {
             poses.target_m = None;
+            poses.impact_m = None;
         }
         let t = self.sim.stepper.time_s();
         let desc = frame_desc(&self.model, &poses, t, &self.camera());

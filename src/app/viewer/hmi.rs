@@ -115,8 +115,11 @@ impl Viewer {
                     if l.rope_slack { " (slack)" } else { "" },
                     l.hook_m[2],
                     l.hook_vessel_m[2],
-                    if l.contact { "on a deck" } else { "in the air" }
+                    if l.contact { "on a deck or structure" } else { "in the air" }
                 ));
+                if l.clearance_m.is_finite() {
+                    ui.label(format!("clearance to structures {:.2} m", l.clearance_m));
+                }
                 if let Some(land) = self.sim.stepper.landings().last() {
                     ui.label(format!(
                         "landed at t = {:.2} s: {:.3} m/s onto the {} (lowest corner {:.3} m/s), peak tension {:.1} kN",
@@ -126,6 +129,32 @@ impl Viewer {
                         land.corner_speed_m_s,
                         land.peak_tension_n / 1e3
                     ));
+                }
+            }
+            // impacts: the load's on structures, the crane's links' on the vessel's
+            let impacts: Vec<(f64, String)> = self
+                .sim
+                .stepper
+                .impacts()
+                .iter()
+                .map(|i| (i.t_s, i.describe()))
+                .chain(self.sim.stepper.crane_impacts().iter().map(|i| (i.t_s, i.describe())))
+                .collect();
+            if let Some(o) = last.as_ref().filter(|o| o.crane_clearance_m.is_finite()) {
+                ui.label(format!(
+                    "crane clearance to the vessel's structures {:.2} m",
+                    o.crane_clearance_m
+                ));
+            }
+            if !impacts.is_empty() {
+                ui.separator();
+                ui.label(
+                    egui::RichText::new(format!("⚠ {} impact(s)", impacts.len()))
+                        .strong()
+                        .color(egui::Color32::from_rgb(230, 80, 40)),
+                );
+                for (_, text) in impacts.iter().rev().take(3) {
+                    ui.label(egui::RichText::new(text).color(egui::Color32::from_rgb(230, 80, 40)));
                 }
             }
             if let (Some(c), Some(o)) = (&self.model.control, last.as_ref().and_then(|o| o.control))
