@@ -325,37 +325,15 @@ pub fn vessel() -> Mesh {
         for side in [-1.0, 1.0] {
             let (y0, y1) = (side * hull_half_beam(x0), side * hull_half_beam(x1));
             let mut p = m.part(HULL);
-            let (inner, outer) = if side > 0.0 {
-                (
-                    [
-                        [x1, y1, d1],
-                        [x0, y0, d0],
-                        [x0, y0, d0 + 1.0],
-                        [x1, y1, d1 + 1.0],
-                    ],
-                    [
-                        [x0, y0, d0],
-                        [x1, y1, d1],
-                        [x1, y1, d1 + 1.0],
-                        [x0, y0, d0 + 1.0],
-                    ],
-                )
-            } else {
-                (
-                    [
-                        [x0, y0, d0],
-                        [x1, y1, d1],
-                        [x1, y1, d1 + 1.0],
-                        [x0, y0, d0 + 1.0],
-                    ],
-                    [
-                        [x1, y1, d1],
-                        [x0, y0, d0],
-                        [x0, y0, d0 + 1.0],
-                        [x1, y1, d1 + 1.0],
-                    ],
-                )
-            };
+            // the wall's two faces: the same quad wound each way
+            let q = [
+                [x0, y0, d0],
+                [x1, y1, d1],
+                [x1, y1, d1 + 1.0],
+                [x0, y0, d0 + 1.0],
+            ];
+            let r = [q[1], q[0], q[3], q[2]];
+            let (inner, outer) = if side > 0.0 { (r, q) } else { (q, r) };
             // the wall's solid: its outer face and 10 cm inboard
             p.plate(outer, [0.0, -side, 0.0], BULWARK_M);
             let [a, b, c, d] = inner;
